@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.18)
+project(swirl VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SWIRL_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(SWIRL_DOUBLE "Store particle fields in double precision" OFF)
+option(SWIRL_BUILD_TESTS "Build the tests and benchmarks" ON)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(SWIRL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+# ---- fluid: Eigen and TBB only --------------------------------------------------------------------
+add_library(fluid
+  fluid/particle_store.cpp
+  fluid/neighborhood.cpp
+  fluid/boundary.cpp
+  fluid/dfsph.cpp
+  fluid/simulation.cpp
+  fluid/effects/gravity.cpp
+  fluid/effects/xsph.cpp
+)
+target_include_directories(fluid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(fluid PUBLIC Eigen3::Eigen TBB::tbb)
+if(SWIRL_DOUBLE)
+  target_compile_definitions(fluid PUBLIC SWIRL_DOUBLE)
+endif()
+
+# ---- coupling: fluid + Bullet + assimp (rigid bodies arrive with the coupling issue) ---------------
+add_library(coupling coupling/coupling.cpp)
+target_link_libraries(coupling PUBLIC fluid)
+
+# ---- app: scenes, outputs, CLI ---------------------------------------------------------------------
+add_library(swirl_app
+  app/scene_schema.cpp
+  app/scene.cpp
+  app/scene_builder.cpp
+  app/ply_writer.cpp
+  app/file_util.cpp
+  app/runner.cpp
+)
+target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
+add_executable(swirl app/main.cpp)
+target_link_libraries(swirl PRIVATE swirl_app CLI11::CLI11)
+
+if(SWIRL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,20 @@
+// Files that a crash never leaves half-written, and process statistics.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace swirl {
+
+// Writes `bytes` to `path + ".tmp"`, flushes, closes and renames it to `path`. On any failure (disk full,
+// permissions, a file-size limit) the temporary is removed and std::runtime_error names the path and
+// the system's reason.
+void writeFileAtomically(const std::string& path, const std::string& bytes);
+
+// Creates `dir` (and parents) and checks that files can be created in it.
+void ensureWritableDirectory(const std::string& dir);
+
+// Peak resident memory of this process (VmHWM), bytes; 0 where unknown.
+std::size_t peakMemoryBytes();
+
+}  // namespace swirl

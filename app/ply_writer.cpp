@@ -1,0 +1,70 @@
+#include "app/ply_writer.h"
+
+#include "app/file_util.h"
+
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <vector>
+
+namespace swirl {
+
+namespace {
+struct Column {
+    const char* name;
+    std::function<float(std::size_t)> value;
+};
+
+std::vector<Column> particleColumns(const Simulation& sim) {
+    const ParticleStore& f = sim.fluid();
+    const Vec3* x = f.get<Vec3>("x").data();
+    const Vec3* v = f.get<Vec3>("v").data();
+    const Real* rho = f.get<Real>("density").data();
+    const Real* kappa = f.get<Real>("dfsph.kappa").data();
+    const double rho0 = sim.restDensity();
+    std::vector<Column> c = {
+        {"x", [=](std::size_t i) { return float(x[i][0]); }},
+        {"y", [=](std::size_t i) { return float(x[i][1]); }},
+        {"z", [=](std::size_t i) { return float(x[i][2]); }},
+        {"vx", [=](std::size_t i) { return float(v[i][0]); }},
+        {"vy", [=](std::size_t i) { return float(v[i][1]); }},
+        {"vz", [=](std::size_t i) { return float(v[i][2]); }},
+        {"density", [=](std::size_t i) { return float(rho[i]); }},
+        // p = κ ρ² / ρ0 (dfsph.h), Pa
+        {"pressure", [=](std::size_t i) { return float(double(kappa[i]) * rho[i] * rho[i] / rho0); }},
+    };
+    return c;
+}
+}  // namespace
+
+std::string encodeParticlesPly(const Simulation& sim) {
+    const auto columns = particleColumns(sim);
+    const std::size_t n = sim.fluid().size();
+    std::string header = "ply\nformat binary_little_endian 1.0\ncomment swirl particles\nelement vertex " +
+                         std::to_string(n) + "\n";
+    for (auto& c : columns) header += std::string("property float ") + c.name + "\n";
+    header += "end_header\n";
+    std::string bytes = header;
+    const std::size_t stride = columns.size() * sizeof(float);
+    bytes.resize(header.size() + n * stride);
+    char* out = bytes.data() + header.size();
+    forEachParticle(n, [&](std::size_t i) {
+        char* p = out + i * stride;
+        for (auto& c : columns) {
+            const float f = c.value(i);  // x86-64 is little-endian, as the header says
+            std::memcpy(p, &f, sizeof f);
+            p += sizeof f;
+        }
+    });
+    return bytes;
+}
+
+std::string writeParticleFrame(const Simulation& sim, const std::string& dir, int frame) {
+    char name[64];
+    std::snprintf(name, sizeof name, "particles.%04d.ply", frame);
+    const std::string path = dir + "/" + name;
+    writeFileAtomically(path, encodeParticlesPly(sim));
+    return path;
+}
+
+}  // namespace swirl

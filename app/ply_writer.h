@@ -1,0 +1,17 @@
+// Per-frame particle files: binary little-endian PLY with one float property per column
+// (x y z vx vy vz density pressure; effects add theirs, e.g. wx wy wz for micropolar).
+#pragma once
+
+#include "fluid/simulation.h"
+
+#include <string>
+
+namespace swirl {
+
+// The file's bytes (header + data) for the current state of the fluid.
+std::string encodeParticlesPly(const Simulation& sim);
+
+// Atomically writes particles.NNNN.ply (1-based frame number, 4-digit padding) into `dir`; returns the path.
+std::string writeParticleFrame(const Simulation& sim, const std::string& dir, int frame);
+
+}  // namespace swirl

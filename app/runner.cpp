@@ -1,0 +1,239 @@
+#include "app/runner.h"
+
+#include "app/file_util.h"
+#include "app/ply_writer.h"
+
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <unistd.h>
+
+namespace swirl {
+
+void RunStatistics::add(const StepReport& r) {
+    ++steps;
+    pressureIterationsSum += r.pressureIterations;
+    divergenceIterationsSum += r.divergenceIterations;
+    pressureIterationsMax = std::max(pressureIterationsMax, r.pressureIterations);
+    divergenceIterationsMax = std::max(divergenceIterationsMax, r.divergenceIterations);
+    densityErrorSum += r.densityErrorPercent;
+    densityErrorMax = std::max(densityErrorMax, r.densityErrorPercent);
+    divergenceErrorSum += r.divergenceErrorPercent;
+    divergenceErrorMax = std::max(divergenceErrorMax, r.divergenceErrorPercent);
+    pressureCappedSteps += r.pressureCapped;
+    divergenceCappedSteps += r.divergenceCapped;
+    minDt = std::min(minDt, r.dt);
+    maxDt = std::max(maxDt, r.dt);
+}
+
+Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnostics& d, double wallSeconds,
+                 int framesWritten, int threads, bool nanDetected) {
+    const Simulation& sim = *scene.simulation;
+    const double steps = std::max<long>(1, st.steps);
+    Json s;
+    s["scene"] = scene.name;
+    s["dimension"] = sim.dimension();
+    s["particle_radius"] = sim.settings().particleRadius;
+    s["fluid_particles"] = sim.fluid().size();
+    s["boundary_particles"] = sim.boundary().size();
+    s["removed_fluid_particles"] = scene.removedFluidParticles;
+    s["threads"] = threads;
+    s["steps"] = st.steps;
+    s["frames_written"] = framesWritten;
+    s["simulated_seconds"] = sim.time();
+    s["wall_seconds"] = wallSeconds;
+    s["ms_per_step"] = 1000.0 * wallSeconds / steps;
+    s["us_per_particle_step"] = 1e6 * wallSeconds / steps / std::max<std::size_t>(1, sim.fluid().size());
+    s["time_step_seconds"] = {{"min", st.steps ? st.minDt : 0.0}, {"max", st.maxDt}};
+    Json phases = Json::object();
+    for (auto& stage : sim.timer().stages()) phases[stage.name] = stage.seconds;
+    s["phase_seconds"] = phases;
+    s["pressure_iterations"] = {{"avg", st.pressureIterationsSum / steps}, {"max", st.pressureIterationsMax}};
+    s["divergence_iterations"] = {{"avg", st.divergenceIterationsSum / steps}, {"max", st.divergenceIterationsMax}};
+    s["density_error_percent"] = {{"avg", st.densityErrorSum / steps}, {"max", st.densityErrorMax}};
+    s["divergence_error_percent"] = {{"avg", st.divergenceErrorSum / steps}, {"max", st.divergenceErrorMax}};
+    s["pressure_capped_steps"] = st.pressureCappedSteps;
+    s["divergence_capped_steps"] = st.divergenceCappedSteps;
+    s["kinetic_energy"] = d.kineticEnergy;
+    s["potential_energy"] = d.potentialEnergy;
+    s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};
+    s["max_speed"] = d.maxSpeed;
+    s["simulation_memory_bytes"] = sim.memoryBytes();
+    s["peak_memory_bytes"] = peakMemoryBytes();
+    s["peak_memory_bytes_per_fluid_particle"] = double(peakMemoryBytes()) / std::max<std::size_t>(1, sim.fluid().size());
+    s["nan_detected"] = nanDetected;
+    s["particles_outside_domain"] = d.outsideDomain;
+    return s;
+}
+
+namespace {
+
+std::string formatDuration(double s) {
+    char buf[32];
+    if (!std::isfinite(s) || s < 0) return "?";
+    if (s < 60)
+        std::snprintf(buf, sizeof buf, "%.0fs", s);
+    else if (s < 3600)
+        std::snprintf(buf, sizeof buf, "%dm%02ds", int(s / 60), int(s) % 60);
+    else
+        std::snprintf(buf, sizeof buf, "%dh%02dm", int(s / 3600), int(s / 60) % 60);
+    return buf;
+}
+
+class Progress {
+public:
+    Progress(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO)) {}
+
+    void update(const Simulation& sim, double endTime, int frame, int frames, double wall, bool force) {
+        if (quiet_) return;
+        const double frac = endTime > 0 ? std::min(1.0, sim.time() / endTime) : 1.0;
+        if (tty_) {
+            if (!force && wall - lastPrint_ < 0.25) return;
+        } else if (!force && frac < nextFraction_) {
+            return;
+        }
+        lastPrint_ = wall;
+        while (nextFraction_ <= frac) nextFraction_ += 0.1;
+        const double stepsPerSecond = wall > 0 ? sim.stepCount() / wall : 0;
+        const double eta = frac > 0 ? wall * (1 - frac) / frac : -1;
+        const StepReport& r = sim.lastStep();
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "t %.3f/%.3f s  frame %d/%d  %.1f steps/s  ETA %s  %zu particles  iters p %d d %d  "
+                      "dt %.2g s",
+                      sim.time(), endTime, frame, frames, stepsPerSecond, formatDuration(eta).c_str(),
+                      sim.fluid().size(), r.pressureIterations, r.divergenceIterations, r.dt);
+        if (tty_)
+            std::fprintf(stderr, "\r%s\033[K", line);
+        else
+            std::fprintf(stderr, "%s\n", line);
+    }
+    void finish() {
+        if (!quiet_ && tty_) std::fprintf(stderr, "\n");
+    }
+
+private:
+    bool quiet_, tty_;
+    double lastPrint_ = -1;
+    double nextFraction_ = 0;
+};
+
+}  // namespace
+
+int runScene(const RunOptions& opt) {
+    std::unique_ptr<tbb::global_control> threadLimit;
+    if (opt.threads > 0)
+        threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
+    const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
+
+    BuiltScene scene;
+    std::string outDir;
+    try {
+        Json resolved = loadScene(opt.scenePath, opt.overrides);
+        scene = buildScene(resolved, opt.scenePath);
+        outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
+        if (scene.writeParticles || !opt.summaryPath.empty()) ensureWritableDirectory(outDir);
+        if (!opt.summaryPath.empty()) {
+            const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
+            if (!parent.empty()) ensureWritableDirectory(parent.string());
+        }
+    } catch (const SceneError& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        return 2;
+    }
+    Simulation& sim = *scene.simulation;
+    const double endTime = opt.endTime >= 0 ? opt.endTime : scene.endTime;
+    const int frames = 1 + int(std::floor(endTime * scene.fps + 1e-9));
+    if (!opt.quiet) {
+        std::fprintf(stderr, "swirl: %s: %zu fluid particles, %zu boundary particles, %dD, r = %g m, %d threads\n",
+                     scene.name.c_str(), sim.fluid().size(), sim.boundary().size(), sim.dimension(),
+                     sim.settings().particleRadius, threads);
+        if (scene.removedFluidParticles)
+            std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside walls or obstacles\n",
+                         scene.removedFluidParticles);
+    }
+
+    const StageTimer::Id writeStage = sim.timer().add("write particles");
+    RunStatistics stats;
+    Progress progress(opt.quiet);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    int frame = 0;
+    int exitCode = 0;
+    bool nan = false;
+    auto writeFrame = [&] {
+        ++frame;
+        if (scene.writeParticles) sim.timer().time(writeStage, [&] { writeParticleFrame(sim, outDir, frame); });
+    };
+    try {
+        writeFrame();  // frame 1 is the initial state at t = 0
+        while (sim.time() < endTime - 1e-9) {
+            // Steps land exactly on frame times; the run may end between two frames (--end-time).
+            const double frameTime = frame / scene.fps;
+            const double target = std::min(frameTime, endTime);
+            while (sim.time() < target - 1e-9) {
+                sim.step(target);
+                const StepReport& r = sim.lastStep();
+                stats.add(r);
+                if (!std::isfinite(r.densityErrorPercent) || !std::isfinite(r.divergenceErrorPercent) ||
+                    !std::isfinite(r.maxSpeed)) {
+                    nan = true;
+                    throw std::runtime_error("the simulation produced NaN or Inf at step " +
+                                             std::to_string(sim.stepCount()) + ", t = " + std::to_string(sim.time()) +
+                                             " s; try a smaller simulation.time_step.max or cfl");
+                }
+                progress.update(sim, endTime, frame, frames, wall(), false);
+            }
+            if (sim.time() >= frameTime - 1e-9) writeFrame();
+            progress.update(sim, endTime, frame, frames, wall(), false);
+        }
+        progress.update(sim, endTime, frame, frames, wall(), true);
+    } catch (const std::exception& e) {
+        progress.finish();
+        std::cerr << "error: " << e.what() << "\n";
+        if (frame > 0 && scene.writeParticles)
+            std::cerr << "swirl: the " << frame - (nan ? 0 : 1) << " frames written so far are kept in " << outDir << "\n";
+        exitCode = nan ? 3 : 4;
+    }
+    progress.finish();
+    const double wallSeconds = wall();
+    const Diagnostics d = sim.diagnostics();
+    const Json summary = makeSummary(scene, stats, d, wallSeconds, frame, threads, nan || d.nonFinite > 0);
+    if (!opt.summaryPath.empty()) {
+        try {
+            writeFileAtomically(opt.summaryPath, summary.dump(2) + "\n");
+        } catch (const std::exception& e) {
+            std::cerr << "error: " << e.what() << "\n";
+            if (!exitCode) exitCode = 4;
+        }
+    }
+    if (!opt.quiet) {
+        std::fprintf(stderr,
+                     "swirl: %ld steps, %.3f s simulated in %.1f s (%.1f ms/step, %.2f us per particle-step)\n"
+                     "       pressure iterations avg %.1f max %d, divergence avg %.1f max %d, "
+                     "density error avg %.4f%% max %.4f%%\n"
+                     "       peak memory %.1f MB; %d frames in %s\n",
+                     stats.steps, sim.time(), wallSeconds, summary["ms_per_step"].get<double>(),
+                     summary["us_per_particle_step"].get<double>(), summary["pressure_iterations"]["avg"].get<double>(),
+                     stats.pressureIterationsMax, summary["divergence_iterations"]["avg"].get<double>(),
+                     stats.divergenceIterationsMax, summary["density_error_percent"]["avg"].get<double>(),
+                     stats.densityErrorMax, peakMemoryBytes() / 1e6, frame,
+                     scene.writeParticles ? outDir.c_str() : "(no outputs requested)");
+        if (stats.pressureCappedSteps)
+            std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
+                         stats.pressureCappedSteps);
+        if (d.outsideDomain) std::fprintf(stderr, "       %zu particles ended outside the domain\n", d.outsideDomain);
+    }
+    return exitCode;
+}
+
+}  // namespace swirl

@@ -1,0 +1,38 @@
+// Scene files: JSON in SI units, validated against the parameter registry (scene_schema.h), and turned
+// into a ready-to-step Simulation (scene_builder.cpp).
+#pragma once
+
+#include "app/scene_schema.h"
+#include "fluid/simulation.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace swirl {
+
+// Reads and parses a scene file; a missing file or malformed JSON throws SceneError naming the file
+// (and line/column for syntax errors).
+Json readSceneFile(const std::string& path);
+
+// Applies "--set path=value" overrides to the raw scene before validation. `path` uses dots and [i]
+// ("simulation.end_time", "fluid.blocks[0].max"); `value` is JSON, or a plain string if it is not.
+void applyOverride(Json& scene, const std::string& assignment, const std::string& file);
+
+// readSceneFile + overrides + resolveScene.
+Json loadScene(const std::string& path, const std::vector<std::string>& overrides = {});
+
+struct BuiltScene {
+    std::string name;
+    std::unique_ptr<Simulation> simulation;
+    double endTime = 0;  // s
+    double fps = 30;     // 1/s
+    bool writeParticles = false;
+    std::size_t removedFluidParticles = 0;  // lattice points inside obstacles or outside tanks
+};
+
+// Builds the simulation a resolved scene describes. Inconsistent scenes (a 3-vector in a 2D scene, a
+// block with min > max, no fluid, time_step.min > max) throw SceneError naming the JSON path.
+BuiltScene buildScene(const Json& resolved, const std::string& file);
+
+}  // namespace swirl

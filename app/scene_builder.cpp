@@ -1,0 +1,166 @@
+// Resolved scene -> Simulation: settings, fluid lattice, wall samples and the named effects, in the
+// order the scene lists them.
+#include "app/scene.h"
+
+#include "fluid/boundary.h"
+#include "fluid/effects/gravity.h"
+#include "fluid/effects/xsph.h"
+
+#include <cmath>
+#include <cstdlib>
+
+namespace swirl {
+
+namespace {
+
+struct Context {
+    std::string file;
+    int dimension;
+    [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+        throw SceneError(file + ": " + path + ": " + what);
+    }
+    Vec3d vec(const Json& v, const std::string& path) const {
+        if (dimension == 3 && v.size() != 3) fail(path, "expected 3 numbers in a 3D scene, got " + std::to_string(v.size()));
+        if (dimension == 2 && v.size() == 3 && v[2].get<double>() != 0.0)
+            fail(path, "a 2D scene lives in the z = 0 plane: give 2 numbers (or z = 0)");
+        return Vec3d(v[0].get<double>(), v[1].get<double>(), v.size() == 3 ? v[2].get<double>() : 0.0);
+    }
+    Aabb box(const Json& o, const std::string& path) const {
+        Aabb b{vec(o["min"], path + ".min"), vec(o["max"], path + ".max")};
+        for (int a = 0; a < dimension; ++a)
+            if (!(b.max[a] > b.min[a])) fail(path, "max must be greater than min in every coordinate");
+        if (dimension == 2) b.min[2] = -1, b.max[2] = 1;  // 2D boxes are infinite slabs in z
+        return b;
+    }
+};
+
+}  // namespace
+
+BuiltScene buildScene(const Json& scene, const std::string& file) {
+    const Json& sim = scene["simulation"];
+    Context ctx{file, sim["dimension"].get<int>()};
+
+    FluidSettings fs;
+    fs.dimension = ctx.dimension;
+    fs.particleRadius = sim["particle_radius"].get<double>();
+    fs.restDensity = scene["fluid"]["density"].get<double>();
+    fs.sortEvery = sim["sort_every"].get<int>();
+    const Json& ts = sim["time_step"];
+    fs.timeStep.cflFactor = ts["cfl"].get<double>();
+    fs.timeStep.minStep = ts["min"].get<double>();
+    fs.timeStep.maxStep = ts["max"].get<double>();
+    if (fs.timeStep.minStep > fs.timeStep.maxStep)
+        ctx.fail("simulation.time_step", "min (" + ts["min"].dump() + " s) is larger than max (" + ts["max"].dump() + " s)");
+    const Json& ps = sim["pressure"];
+    fs.pressure.iteration = ps["iteration"].get<std::string>() == "jacobi" ? PressureIteration::Jacobi
+                                                                            : PressureIteration::ConjugateGradient;
+    fs.pressure.maxDensityErrorPercent = ps["max_density_error_percent"].get<double>();
+    fs.pressure.maxDivergenceErrorPercent = ps["max_divergence_error_percent"].get<double>();
+    fs.pressure.minIterations = ps["min_iterations"].get<int>();
+    fs.pressure.maxIterations = ps["max_iterations"].get<int>();
+    fs.pressure.divergenceSolve = ps["divergence_solver"].get<bool>();
+    fs.pressure.minDivergenceIterations = ps["min_divergence_iterations"].get<int>();
+    fs.pressure.maxDivergenceIterations = ps["max_divergence_iterations"].get<int>();
+    fs.pressure.warmStartFactor = ps["warm_start"].get<double>();
+    if (fs.pressure.minIterations > fs.pressure.maxIterations)
+        ctx.fail("simulation.pressure.min_iterations", "is larger than max_iterations");
+    if (fs.pressure.minDivergenceIterations > fs.pressure.maxDivergenceIterations)
+        ctx.fail("simulation.pressure.min_divergence_iterations", "is larger than max_divergence_iterations");
+
+    const double r = fs.particleRadius, spacing = fs.spacing();
+
+    // Tanks and obstacles.
+    struct Wall {
+        Aabb box;
+        bool inside, openTop;
+    };
+    std::vector<Wall> walls;
+    for (std::size_t i = 0; i < scene["boundaries"].size(); ++i) {
+        const Json& b = scene["boundaries"][i];
+        const std::string path = "boundaries[" + std::to_string(i) + "]";
+        walls.push_back({ctx.box(b, path), b["inside"].get<bool>(), b["open_top"].get<bool>()});
+    }
+
+    // A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
+    auto startsInWall = [&](const Wall& w, const Vec3d& p) {
+        if (!w.inside) return w.box.expanded(0.5 * r).contains(p);
+        Aabb interior = w.box.expanded(-0.5 * r);
+        if (w.openTop) interior.max[1] = 1e300;
+        return !interior.contains(p);
+    };
+
+    // Fluid lattice: particle centres at min + r + 2r·k, as many as fit in the block.
+    std::vector<Vec3> x, v;
+    std::size_t removed = 0;
+    const Json& blocks = scene["fluid"]["blocks"];
+    if (blocks.empty()) ctx.fail("fluid.blocks", "the scene has no fluid block; add one with min and max corners");
+    Aabb bounds;
+    bool haveBounds = false;
+    for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
+        const std::string path = "fluid.blocks[" + std::to_string(bi) + "]";
+        const Aabb blk = ctx.box(blocks[bi], path);
+        const Vec3d vel = ctx.vec(blocks[bi]["velocity"], path + ".velocity");
+        if (haveBounds) bounds.extend(blk); else bounds = blk, haveBounds = true;
+        int n[3] = {1, 1, 1};
+        for (int a = 0; a < ctx.dimension; ++a) n[a] = int(std::floor((blk.max[a] - blk.min[a]) / spacing + 1e-6));
+        if (std::size_t(n[0]) * n[1] * n[2] == 0 || n[0] == 0 || n[1] == 0 || n[2] == 0)
+            ctx.fail(path, "the block is thinner than one particle diameter (2r = " + std::to_string(spacing) + " m)");
+        if (double(n[0]) * n[1] * n[2] > 4.0e9) ctx.fail(path, "the block holds more than 4e9 particles");
+        for (int i = 0; i < n[0]; ++i)
+            for (int j = 0; j < n[1]; ++j)
+                for (int k = 0; k < n[2]; ++k) {
+                    Vec3d p(blk.min[0] + r + i * spacing, blk.min[1] + r + j * spacing,
+                            ctx.dimension == 3 ? blk.min[2] + r + k * spacing : 0.0);
+                    bool keep = true;
+                    for (const Wall& w : walls) keep &= !startsInWall(w, p);
+                    if (!keep) {
+                        ++removed;
+                        continue;
+                    }
+                    x.push_back(p.cast<Real>());
+                    v.push_back(vel.cast<Real>());
+                }
+    }
+    if (x.empty()) ctx.fail("fluid.blocks", "every fluid particle lies inside a wall or obstacle; nothing to simulate");
+
+    // Domain: given, or everything the scene contains plus 4r.
+    if (sim.contains("domain")) {
+        fs.domain = ctx.box(sim["domain"], "simulation.domain");
+    } else {
+        for (const Wall& w : walls) bounds.extend(w.box);
+        fs.domain = bounds.expanded(4 * r);
+    }
+    if (ctx.dimension == 2) fs.domain.min[2] = -fs.supportRadius(), fs.domain.max[2] = fs.supportRadius();
+
+    BuiltScene out;
+    out.name = scene["name"].get<std::string>();
+    out.endTime = sim["end_time"].get<double>();
+    out.fps = sim["fps"].get<double>();
+    out.writeParticles = scene["outputs"].contains("particles");
+    out.removedFluidParticles = removed;
+    out.simulation = std::make_unique<Simulation>(fs);
+    Simulation& s = *out.simulation;
+    s.addFluidParticles(x, v);
+
+    const double offset = akinciWallOffset(r, ctx.dimension);
+    for (const Wall& w : walls) {
+        // Samples sit `offset` beyond the surface on the solid side: outward for a tank, inward for an obstacle.
+        BoxWall bw{w.inside ? w.box.expanded(offset) : w.box.expanded(-offset), w.openTop && w.inside};
+        for (int a = 0; a < ctx.dimension; ++a)
+            if (bw.box.max[a] <= bw.box.min[a]) bw.box = w.box;  // thinner than 2·offset: sample the surface
+        s.addBoundaryParticles(sampleBoxSurface(bw, spacing, ctx.dimension));
+    }
+
+    // Effects, in the order the scene names them.
+    for (auto it = scene["effects"].begin(); it != scene["effects"].end(); ++it) {
+        const std::string path = "effects." + it.key();
+        if (it.key() == "gravity")
+            s.addEffect(std::make_unique<Gravity>(ctx.vec(it.value()["g"], path + ".g")));
+        else if (it.key() == "xsph")
+            s.addEffect(std::make_unique<Xsph>(it.value()["epsilon"].get<double>()));
+    }
+    s.initialize();
+    return out;
+}
+
+}  // namespace swirl

@@ -1,0 +1,291 @@
+#include "app/scene_schema.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+namespace swirl {
+
+namespace {
+
+using T = ParamType;
+constexpr double inf = 1e300;
+
+ParamSpec leaf(std::string path, T type, Json def, std::string unit, double lo, double hi, std::string desc,
+               bool loExclusive = false) {
+    ParamSpec s;
+    s.path = std::move(path);
+    s.type = type;
+    s.defaultValue = std::move(def);
+    s.unit = std::move(unit);
+    s.min = lo;
+    s.max = hi;
+    s.minExclusive = loExclusive;
+    s.description = std::move(desc);
+    return s;
+}
+ParamSpec object(std::string path, T type, std::string desc) {
+    return leaf(std::move(path), type, Json(), "", -inf, inf, std::move(desc));
+}
+ParamSpec choice(std::string path, std::string def, std::vector<std::string> choices, std::string desc) {
+    ParamSpec s = leaf(std::move(path), T::String, def, "", -inf, inf, std::move(desc));
+    s.choices = std::move(choices);
+    return s;
+}
+ParamSpec vec(std::string path, Json def, std::string unit, std::string desc) {
+    return leaf(std::move(path), T::Vector, std::move(def), std::move(unit), -inf, inf, std::move(desc));
+}
+
+std::vector<ParamSpec> buildRegistry() {
+    std::vector<ParamSpec> p;
+    p.push_back(leaf("name", T::String, "scene", "", -inf, inf, "scene name, written into output metadata"));
+    p.push_back(leaf("description", T::String, "", "", -inf, inf, "free text for people reading the scene"));
+
+    p.push_back(object("simulation", T::Object, "resolution, time stepping and pressure solver"));
+    p.push_back(leaf("simulation.dimension", T::Integer, 3, "", 2, 3, "2 (unit depth, 2D kernel) or 3"));
+    p.push_back(leaf("simulation.particle_radius", T::Number, 0.025, "m", 0, 10,
+                     "fluid particle radius r; lattice spacing 2r, kernel support 4r", true));
+    p.push_back(leaf("simulation.end_time", T::Number, 5.0, "s", 0, 1e6, "simulated time at which the run stops"));
+    p.push_back(leaf("simulation.fps", T::Number, 30.0, "1/s", 0, 1e4, "output frames per simulated second", true));
+    p.push_back(leaf("simulation.sort_every", T::Integer, 32, "steps", 0, 1e6,
+                     "steps between Morton re-sorts of the particles for cache locality (0: never)"));
+    p.push_back(object("simulation.time_step", T::Object, "adaptive time step from the CFL condition"));
+    p.push_back(leaf("simulation.time_step.cfl", T::Number, 1.0, "", 0, 2,
+                     "CFL factor λ: Δt = λ · 0.4 · 2r / max|v|", true));
+    p.push_back(leaf("simulation.time_step.min", T::Number, 1e-5, "s", 0, 1, "smallest allowed time step", true));
+    p.push_back(leaf("simulation.time_step.max", T::Number, 5e-3, "s", 0, 1, "largest allowed time step", true));
+    p.push_back(object("simulation.pressure", T::Object, "DFSPH pressure solver (Bender & Koschier 2017)"));
+    p.push_back(choice("simulation.pressure.iteration", "cg", {"cg", "jacobi"},
+                       "how each DFSPH solve iterates: preconditioned conjugate gradients, or the paper's Jacobi"));
+    p.push_back(leaf("simulation.pressure.max_density_error_percent", T::Number, 0.01, "%", 0, 100,
+                     "tolerance of the constant-density solve: mean (ρ − ρ0)/ρ0", true));
+    p.push_back(leaf("simulation.pressure.max_divergence_error_percent", T::Number, 0.1, "%", 0, 100,
+                     "tolerance of the divergence solve: mean Δt (Dρ/Dt)/ρ0", true));
+    p.push_back(leaf("simulation.pressure.min_iterations", T::Integer, 2, "", 0, 10000,
+                     "fewest constant-density iterations per step"));
+    p.push_back(leaf("simulation.pressure.max_iterations", T::Integer, 100, "", 1, 10000,
+                     "most constant-density iterations per step (steps that hit it are counted)"));
+    p.push_back(leaf("simulation.pressure.divergence_solver", T::Boolean, true, "", -inf, inf,
+                     "enforce a divergence-free velocity field each step"));
+    p.push_back(leaf("simulation.pressure.min_divergence_iterations", T::Integer, 1, "", 0, 10000,
+                     "fewest divergence iterations per step"));
+    p.push_back(leaf("simulation.pressure.max_divergence_iterations", T::Integer, 100, "", 1, 10000,
+                     "most divergence iterations per step"));
+    p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
+                     "share of last step's pressure applied before iterating (0 disables the warm start)"));
+    p.push_back(object("simulation.domain", T::OptionalObject,
+                       "region the fluid must stay in (default: the boundaries and fluid blocks, plus 4r)"));
+    p.push_back(vec("simulation.domain.min", Json(), "m", "lower corner"));
+    p.push_back(vec("simulation.domain.max", Json(), "m", "upper corner"));
+
+    p.push_back(object("fluid", T::Object, "the fluid and where it starts"));
+    p.push_back(leaf("fluid.density", T::Number, 1000.0, "kg/m³", 0, 1e5, "rest density ρ0", true));
+    p.push_back(object("fluid.blocks", T::ObjectArray, "boxes filled with particles on a lattice of spacing 2r"));
+    p.push_back(vec("fluid.blocks[].min", Json(), "m", "lower corner of the block"));
+    p.push_back(vec("fluid.blocks[].max", Json(), "m", "upper corner of the block"));
+    p.push_back(vec("fluid.blocks[].velocity", Json::array({0, 0, 0}), "m/s", "initial velocity"));
+
+    p.push_back(object("boundaries", T::ObjectArray, "static walls, sampled into Akinci boundary particles"));
+    p.push_back(choice("boundaries[].shape", "box", {"box"}, "boundary shape"));
+    p.push_back(vec("boundaries[].min", Json(), "m", "lower corner of the box"));
+    p.push_back(vec("boundaries[].max", Json(), "m", "upper corner of the box"));
+    p.push_back(leaf("boundaries[].inside", T::Boolean, true, "", -inf, inf,
+                     "true: a tank holding the fluid inside; false: a solid obstacle"));
+    p.push_back(leaf("boundaries[].open_top", T::Boolean, false, "", -inf, inf, "tank without a lid (no wall at max y)"));
+
+    p.push_back(object("effects", T::Object, "the physics the step runs; an effect not named costs nothing"));
+    p.push_back(object("effects.gravity", T::OptionalObject, "uniform gravity"));
+    p.push_back(vec("effects.gravity.g", Json::array({0, -9.81, 0}), "m/s²", "gravitational acceleration"));
+    p.push_back(object("effects.xsph", T::OptionalObject, "XSPH velocity smoothing (paper Section 5)"));
+    p.push_back(leaf("effects.xsph.epsilon", T::Number, 0.002, "", 0, 1, "smoothing coefficient ε (paper: 0.002)"));
+
+    p.push_back(object("outputs", T::Object, "files written per frame"));
+    p.push_back(object("outputs.particles", T::OptionalObject, "particles as binary PLY, particles.0001.ply, ..."));
+    p.push_back(choice("outputs.particles.format", "ply", {"ply"}, "file format"));
+    return p;
+}
+
+std::string parentOf(const std::string& path) {
+    const auto dot = path.rfind('.');
+    if (dot == std::string::npos) return "";
+    return path.substr(0, dot);
+}
+std::string keyOf(const std::string& path) {
+    const auto dot = path.rfind('.');
+    return dot == std::string::npos ? path : path.substr(dot + 1);
+}
+
+std::size_t editDistance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diag = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+std::string typeName(const Json& v) {
+    if (v.is_null()) return "null";
+    if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+    if (v.is_number()) return "the number " + v.dump();
+    if (v.is_string()) return "the string " + v.dump();
+    if (v.is_array()) return "an array of " + std::to_string(v.size());
+    return "an object";
+}
+
+std::string fmtNumber(double x) {
+    std::ostringstream s;
+    s << x;
+    return s.str();
+}
+
+class Resolver {
+public:
+    Resolver(const std::string& file) : file_(file) {
+        for (auto& s : sceneParameters()) byPath_[s.path] = &s;
+        for (auto& s : sceneParameters()) children_[parentOf(s.path)].push_back(&s);
+    }
+
+    // `specPath`: registry path of this object ("" for the root); `jsonPath`: where it is in the file.
+    Json object(const Json& in, const std::string& specPath, const std::string& jsonPath) {
+        if (!in.is_object()) fail(jsonPath, "expected an object, got " + typeName(in));
+        const auto& kids = children_[specPath];
+        for (auto it = in.begin(); it != in.end(); ++it) {
+            const std::string childSpec = specPath.empty() ? it.key() : specPath + "." + it.key();
+            if (!byPath_.count(childSpec)) unknownKey(it.key(), kids, join(jsonPath, it.key()));
+        }
+        Json out = Json::object();
+        // Keys the user wrote keep their order (effects run in scene order); defaults follow.
+        for (auto it = in.begin(); it != in.end(); ++it) {
+            const ParamSpec& s = *byPath_.at(specPath.empty() ? it.key() : specPath + "." + it.key());
+            out[it.key()] = value(it.value(), s, join(jsonPath, it.key()));
+        }
+        for (const ParamSpec* s : kids) {
+            const std::string key = keyOf(s->path);
+            if (in.contains(key)) continue;
+            switch (s->type) {
+                case T::Object: out[key] = object(Json::object(), s->path, join(jsonPath, key)); break;
+                case T::OptionalObject: break;
+                case T::ObjectArray: out[key] = Json::array(); break;
+                default:
+                    if (s->defaultValue.is_null())
+                        fail(join(jsonPath, key), "missing; expected " + describeExpected(*s));
+                    out[key] = s->defaultValue;
+            }
+        }
+        return out;
+    }
+
+private:
+    Json value(const Json& v, const ParamSpec& s, const std::string& jsonPath) {
+        switch (s.type) {
+            case T::Object:
+            case T::OptionalObject: return object(v, s.path, jsonPath);
+            case T::ObjectArray: {
+                if (!v.is_array()) fail(jsonPath, "expected an array of objects, got " + typeName(v));
+                Json out = Json::array();
+                for (std::size_t i = 0; i < v.size(); ++i)
+                    out.push_back(object(v[i], s.path + "[]", jsonPath + "[" + std::to_string(i) + "]"));
+                return out;
+            }
+            case T::Boolean:
+                if (!v.is_boolean()) fail(jsonPath, "expected " + describeExpected(s) + ", got " + typeName(v));
+                return v;
+            case T::String:
+                if (!v.is_string()) fail(jsonPath, "expected " + describeExpected(s) + ", got " + typeName(v));
+                if (!s.choices.empty() &&
+                    std::find(s.choices.begin(), s.choices.end(), v.get<std::string>()) == s.choices.end())
+                    fail(jsonPath, "expected " + describeExpected(s) + ", got " + v.dump());
+                return v;
+            case T::Vector:
+                if (!v.is_array() || v.size() < 2 || v.size() > 3 ||
+                    !std::all_of(v.begin(), v.end(), [](const Json& e) { return e.is_number(); }))
+                    fail(jsonPath, "expected " + describeExpected(s) + ", got " + typeName(v));
+                for (auto& e : v)
+                    if (!std::isfinite(e.get<double>())) fail(jsonPath, "expected finite numbers");
+                return v;
+            case T::Integer:
+            case T::Number: {
+                if (!v.is_number() || (s.type == T::Integer && !v.is_number_integer()))
+                    fail(jsonPath, "expected " + describeExpected(s) + ", got " + typeName(v));
+                const double x = v.get<double>();
+                if (!std::isfinite(x) || x > s.max || x < s.min || (s.minExclusive && x <= s.min))
+                    fail(jsonPath, "expected " + describeExpected(s) + ", got " + v.dump());
+                return v;
+            }
+        }
+        return v;
+    }
+
+    void unknownKey(const std::string& key, const std::vector<const ParamSpec*>& kids, const std::string& jsonPath) {
+        std::string best;
+        std::size_t bestD = 1000;
+        std::string known;
+        for (const ParamSpec* s : kids) {
+            const std::string k = keyOf(s->path);
+            known += (known.empty() ? "" : ", ") + k;
+            const std::size_t d = editDistance(key, k);
+            if (d < bestD) bestD = d, best = k;
+        }
+        std::string msg = "unknown key";
+        if (!best.empty() && bestD <= std::max<std::size_t>(2, key.size() / 3)) msg += "; did you mean '" + best + "'?";
+        if (!known.empty()) msg += " (known keys here: " + known + ")";
+        fail(jsonPath, msg);
+    }
+
+    static std::string join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+    [[noreturn]] void fail(const std::string& jsonPath, const std::string& what) const {
+        throw SceneError(file_ + ": " + (jsonPath.empty() ? "(top level)" : jsonPath) + ": " + what);
+    }
+
+    std::string file_;
+    std::map<std::string, const ParamSpec*> byPath_;
+    std::map<std::string, std::vector<const ParamSpec*>> children_;
+};
+
+}  // namespace
+
+const std::vector<ParamSpec>& sceneParameters() {
+    static const std::vector<ParamSpec> registry = buildRegistry();
+    return registry;
+}
+
+std::string describeExpected(const ParamSpec& s) {
+    std::string unit = s.unit.empty() ? "" : " " + s.unit;
+    switch (s.type) {
+        case T::Boolean: return "true or false";
+        case T::String: {
+            if (s.choices.empty()) return "a string";
+            std::string c;
+            for (auto& x : s.choices) c += (c.empty() ? "" : ", ") + ("\"" + x + "\"");
+            return "one of " + c;
+        }
+        case T::Vector: return "an array of 2 or 3 numbers" + unit;
+        case T::Object:
+        case T::OptionalObject: return "an object";
+        case T::ObjectArray: return "an array of objects";
+        case T::Integer:
+        case T::Number: {
+            std::string kind = s.type == T::Integer ? "an integer" : "a number";
+            const bool hasLo = s.min > -inf, hasHi = s.max < inf;
+            if (!hasLo && !hasHi) return kind + unit;
+            std::string lo = hasLo ? fmtNumber(s.min) : "-inf", hi = hasHi ? fmtNumber(s.max) : "inf";
+            return kind + " in " + (s.minExclusive ? "(" : "[") + lo + ", " + hi + "]" + unit;
+        }
+    }
+    return "";
+}
+
+Json resolveScene(const Json& scene, const std::string& file) {
+    Resolver r(file);
+    return r.object(scene, "", "");
+}
+
+}  // namespace swirl

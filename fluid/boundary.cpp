@@ -1,0 +1,69 @@
+#include "fluid/boundary.h"
+
+#include "fluid/parallel.h"
+
+#include <cmath>
+
+namespace swirl {
+
+std::vector<Vec3> sampleBoxSurface(const BoxWall& wall, double spacing, int dimension) {
+    std::vector<Vec3> out;
+    const Vec3d lo = wall.box.min, hi = wall.box.max;
+    int n[3];
+    double d[3];
+    for (int a = 0; a < 3; ++a) {
+        n[a] = std::max(1, int(std::ceil((hi[a] - lo[a]) / spacing - 1e-9)));
+        d[a] = (hi[a] - lo[a]) / n[a];
+    }
+    if (dimension == 2) {
+        n[2] = 0;
+        d[2] = 0;
+    }
+    auto at = [&](int i, int j, int k) {
+        return Vec3(Real(lo[0] + i * d[0]), Real(lo[1] + j * d[1]), Real(dimension == 2 ? 0.0 : lo[2] + k * d[2]));
+    };
+    for (int i = 0; i <= n[0]; ++i)
+        for (int j = 0; j <= n[1]; ++j) {
+            const bool sideIJ = i == 0 || i == n[0] || j == 0;
+            const bool top = j == n[1];
+            if (dimension == 2) {
+                // Outline of the rectangle; an open top keeps its two rim points.
+                if (sideIJ || (top && (!wall.openTop || i == 0 || i == n[0]))) out.push_back(at(i, j, 0));
+                continue;
+            }
+            for (int k = 0; k <= n[2]; ++k) {
+                const bool sideK = k == 0 || k == n[2];
+                const bool onSide = sideIJ || sideK;  // on a face other than the top
+                if (onSide) {
+                    out.push_back(at(i, j, k));
+                } else if (top && !wall.openTop) {
+                    out.push_back(at(i, j, k));
+                }
+            }
+        }
+    return out;
+}
+
+void registerBoundaryFields(ParticleStore& store) {
+    store.add<Vec3>("x", Vec3::Zero());
+    store.add<Vec3>("v", Vec3::Zero());
+    store.add<Real>("volume", Real(0));
+}
+
+void computeBoundaryVolumes(ParticleStore& boundary, const CellGrid& grid, const CubicSplineKernel& kernel) {
+    const Vec3* x = boundary.get<Vec3>("x").data();
+    Real* volume = boundary.get<Real>("volume").data();
+    const Vec3* xs = grid.sortedPositions();
+    const Real h2 = kernel.supportRadius() * kernel.supportRadius();
+    forEachParticle(boundary.size(), [&](std::size_t b) {
+        const Vec3 xb = x[b];
+        Real sum = 0;  // includes b itself (its sorted copy is at distance 0)
+        grid.forEachCandidate(xb, [&](Index k) {
+            const Vec3 d = xb - xs[k];
+            if (d.squaredNorm() < h2) sum += kernel.W(d);
+        });
+        volume[b] = Real(1) / sum;
+    });
+}
+
+}  // namespace swirl

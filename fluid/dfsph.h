@@ -1,0 +1,88 @@
+// Divergence-free SPH (Bender & Koschier 2017, "Divergence-Free SPH for Incompressible and Viscous
+// Fluids", IEEE TVCG 23(3)), with a conjugate-gradient variant of its pressure solves.
+//
+// Design note. Everything is written in the density ratio ρ̃ = ρ/ρ0 and particle volumes V = m/ρ0, so
+// the solver is independent of the density unit. The pressure acceleration in symmetric form is
+//   a_i = −(M κ)_i,  (M κ)_i = Σ_j V (κ_i + κ_j) ∇W_ij + κ_i Σ_b ψ_b ∇W_ib,     κ = ρ0 p / ρ²  (m²/s²),
+// with Akinci boundaries mirroring the fluid particle's own κ_i, and the rate of change of ρ̃ is
+//   (D v)_i = Σ_j V (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_b)·∇W_ib.
+// A pressure κ applied over Δt changes the predicted ratio by −Δt² (D M κ)_i. D is the transpose of M
+// (sum over pairs, ∇W_ij = −∇W_ji), so A = D M is symmetric positive semi-definite. Both solves reduce
+// the per-particle error b_i (predicted compression ρ̃* − 1, or Δt · Dρ̃/Dt, clamped at 0 so a free
+// surface is never pulled) by solving Δt² A κ = b:
+//   - "jacobi" (the paper's Alg. 2/3): κ_i = b_i α_i / Δt² with the DFSPH factor
+//       α_i = 1 / ( |Σ_j V ∇W_ij + Σ_b ψ_b ∇W_ib|² + Σ_j |V ∇W_ij|² )  ≈ 1 / A_ii   (m²),
+//     repeated until the mean error is below tolerance. Each iteration is two neighbour passes.
+//   - "cg": preconditioned conjugate gradients on the same system, restricted to the particles that are
+//     compressed (the others are free surface with κ = 0, as air cells are in a grid solver), with α
+//     as the Jacobi preconditioner. Each iteration is the same two neighbour passes, but the error of
+//     smooth, column-sized modes falls in O(√cond) instead of O(cond) iterations: a 50-particle-deep
+//     column at Δt = 5 ms needs tens of Jacobi iterations per step and diverges when they are capped.
+//     When the solve is done, particles that the new pressure compressed join the set and the solve
+//     repeats (rarely more than once).
+// κ is kept in pressure units (not an impulse), so the warm start — a share of last step's total κ,
+// applied first to the particles that are compressed — stays correct when Δt changes between steps.
+#pragma once
+
+#include "fluid/particle_store.h"
+#include "fluid/settings.h"
+#include "fluid/types.h"
+
+namespace swirl {
+
+class Simulation;
+struct StepReport;
+
+class DfsphSolver {
+public:
+    void attach(ParticleStore& fluid, PressureIteration iteration);
+    // α_i from the current neighbourhoods (Alg. 1, line 4 of the paper).
+    void computeFactors(Simulation& sim);
+    // Makes Dρ/Dt ≈ 0 with the current velocities (Alg. 2); uses the previous step's Δt.
+    void solveDivergence(Simulation& sim, StepReport& report);
+    // Makes the density after x += Δt v equal ρ0 (Alg. 3).
+    void solveDensity(Simulation& sim, StepReport& report);
+
+    Field<Real>& factor() { return *alpha_; }
+    // Total κ of the last constant-density solve (m²/s²); pressure p = κ ρ² / ρ0.
+    Field<Real>& densityStiffness() { return *kappa_; }
+
+private:
+    // u = M κ for the per-particle κ in `kappa` (u: a Vec3 per particle).
+    void applyM(Simulation& sim, const Real* kappa, Vec3* u);
+    // v_i −= Δt (M κ)_i.
+    void applyPressure(Simulation& sim, const Real* kappa, double dt);
+    // Error pass for the divergence solve: fills error_ with the signed b_i = Δt Dρ̃/Dt and active_,
+    // returns the mean of max(b_i, 0), the solve's error measure.
+    double divergencePass(Simulation& sim, double dt);
+    // Error pass for the density solve: b_i = ρ̃_i + Δt (D v)_i − 1.
+    double densityPass(Simulation& sim, double dt);
+    // Warm start, then the chosen iteration until the mean error is below `tolerance` (after at least
+    // minIterations) or maxIterations is reached. Returns the number of iterations after the warm start.
+    template <class Pass>
+    int solve(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations, double dt,
+              Pass&& pass, double& error);
+    template <class Pass>
+    int solveJacobi(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations,
+                    double dt, Pass&& pass, double& error);
+    template <class Pass>
+    int solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
+                               int maxIterations, double dt, Pass&& pass, double& error);
+
+    Field<Real>* alpha_ = nullptr;      // α, m²
+    Field<Real>* kappa_ = nullptr;      // κ of the density solve (warm start), m²/s²
+    Field<Real>* kappaV_ = nullptr;     // κ of the divergence solve (warm start), m²/s²
+    Field<Real>* kappaStep_ = nullptr;  // scratch: this iteration's κ (Jacobi) or the solve's κ (CG)
+    Field<Real>* error_ = nullptr;      // scratch: b_i, then the CG residual
+    Field<std::uint8_t>* active_ = nullptr;  // scratch: particle takes part in the CG system
+    // A particle joins the CG system when its predicted error is above −1 %: slightly expanded interior
+    // particles must carry pressure too (with b = 0, "stay as you are"), or the pressure field has holes
+    // that the rest of the fluid squeezes; free-surface particles, several % below ρ0, stay out (κ = 0).
+    static constexpr double kActiveMargin = 0.01;
+    // CG only (registered when the scene chooses it):
+    Field<Real>* direction_ = nullptr;  // scratch: search direction p
+    Field<Real>* product_ = nullptr;    // scratch: Δt² A p
+    Field<Vec3>* mp_ = nullptr;         // scratch: M p
+};
+
+}  // namespace swirl

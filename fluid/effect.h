@@ -1,0 +1,38 @@
+// An effect is one optional piece of physics or bookkeeping that a scene names (gravity, XSPH, later
+// micropolar, vorticity confinement, viscosity, rigid coupling, ...). The simulation asks each effect
+// which stages it joins and schedules exactly those; an effect that the scene does not name is never
+// constructed, so it registers no field and runs no loop.
+#pragma once
+
+#include <string>
+
+namespace swirl {
+
+class Simulation;
+
+enum class StageHook : unsigned {
+    None = 0,
+    BeforeNeighborhood = 1u << 0,  // move boundaries, emit particles (before the search sees them)
+    Accelerations = 1u << 1,       // add non-pressure accelerations to "a"
+    VelocityFilter = 1u << 2,      // modify v after v += Δt a, before the density solve (XSPH)
+    AfterStep = 1u << 3,           // after x += Δt v (coupling, counters)
+};
+inline StageHook operator|(StageHook a, StageHook b) { return StageHook(unsigned(a) | unsigned(b)); }
+inline bool has(StageHook set, StageHook h) { return (unsigned(set) & unsigned(h)) != 0; }
+
+class Effect {
+public:
+    virtual ~Effect() = default;
+    // The name of the effect's timed stage, e.g. "xsph".
+    virtual std::string name() const = 0;
+    virtual StageHook hooks() const = 0;
+    // Called once before the first step: register fields, size buffers.
+    virtual void attach(Simulation&) {}
+
+    virtual void beforeNeighborhood(Simulation&) {}
+    virtual void addAccelerations(Simulation&) {}
+    virtual void filterVelocities(Simulation&) {}
+    virtual void afterStep(Simulation&) {}
+};
+
+}  // namespace swirl

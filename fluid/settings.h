@@ -1,0 +1,52 @@
+// Settings of the fluid layer, with the symbol and unit of every field. The app fills these from the
+// scene (app/scene_schema.cpp holds the user-facing names, defaults and ranges).
+#pragma once
+
+#include "fluid/types.h"
+
+namespace swirl {
+
+struct TimeStepSettings {
+    double cflFactor = 1.0;  // λ, 1: Δt = λ · 0.4 · 2r / max|v|
+    double minStep = 1e-5;   // Δt_min, s
+    double maxStep = 5e-3;   // Δt_max, s
+};
+
+enum class PressureIteration { Jacobi, ConjugateGradient };
+
+// DFSPH (Bender & Koschier 2017). Errors are averages over the fluid particles, relative to ρ0.
+struct PressureSolverSettings {
+    PressureIteration iteration = PressureIteration::ConjugateGradient;  // see fluid/dfsph.h
+    double maxDensityErrorPercent = 0.01;    // η, %: mean (ρ* − ρ0)/ρ0 after the constant-density solve
+    double maxDivergenceErrorPercent = 0.1;  // η_v, %: mean Δt · (Dρ/Dt)/ρ0 after the divergence solve
+    int minIterations = 2;                   // constant-density solve
+    int maxIterations = 100;
+    bool divergenceSolve = true;
+    int minDivergenceIterations = 1;
+    int maxDivergenceIterations = 100;
+    double warmStartFactor = 0.5;  // share of last step's stiffness applied first (0 disables), 1
+    // Particles with fewer neighbours (fluid + boundary) are free-surface spray: the divergence solve
+    // leaves them alone, as in the reference implementation (20 in 3D, 7 in 2D).
+    int minNeighborsDivergence3d = 20;
+    int minNeighborsDivergence2d = 7;
+};
+
+struct FluidSettings {
+    int dimension = 3;              // 2 or 3
+    double particleRadius = 0.025;  // r, m; lattice spacing 2r, support radius h = 4r
+    double restDensity = 1000.0;    // ρ0, kg/m³
+    TimeStepSettings timeStep;
+    PressureSolverSettings pressure;
+    int sortEvery = 32;  // steps between Morton re-sorts of the particle store
+    Aabb domain;         // m; particles outside are counted (and clamped into the search grid)
+
+    double supportRadius() const { return 4.0 * particleRadius; }
+    double spacing() const { return 2.0 * particleRadius; }
+    // Volume of one fluid particle, (2r)^d (unit depth in 2D), m³.
+    double particleVolume() const {
+        const double d = spacing();
+        return dimension == 2 ? d * d : d * d * d;
+    }
+};
+
+}  // namespace swirl

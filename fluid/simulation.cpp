@@ -1,0 +1,219 @@
+// The step pipeline (DFSPH, Bender & Koschier 2017, Alg. 1), composed at initialize() from the effects
+// the scene names. Every line of step() is one named, timed stage; a stage that no effect asks for is
+// not in the pipeline at all.
+#include "fluid/simulation.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace swirl {
+
+Simulation::Simulation(const FluidSettings& settings) : settings_(settings) {
+    if (settings_.dimension != 2 && settings_.dimension != 3)
+        throw std::invalid_argument("dimension must be 2 or 3");
+    kernel_.reset(Real(settings_.supportRadius()), settings_.dimension);
+    // V = (2r)^d, corrected by the kernel's own lattice sum so that a particle inside a lattice of
+    // spacing 2r has exactly ρ0: Σ_k W(x_k) (2r)^d = 1.00086 in 2D and 0.99997 in 3D for the cubic spline
+    // at h = 4r. Without it a 2D block starts 0.086 % compressed, and the first constant-density solve
+    // kicks a 0.5 m column apart at 0.4 m/s.
+    double latticeSum = 0;
+    const int reach = 3;
+    const double d = settings_.spacing();
+    for (int i = -reach; i <= reach; ++i)
+        for (int j = -reach; j <= reach; ++j)
+            for (int k = settings_.dimension == 3 ? -reach : 0; k <= (settings_.dimension == 3 ? reach : 0); ++k)
+                latticeSum += double(kernel_.W(Vec3(Real(i * d), Real(j * d), Real(k * d))));
+    volume_ = Real(1.0 / latticeSum);
+    mass_ = Real(settings_.restDensity / latticeSum);
+    x_ = &fluid_.add<Vec3>("x", Vec3::Zero());
+    v_ = &fluid_.add<Vec3>("v", Vec3::Zero());
+    a_ = &fluid_.add<Vec3>("a", Vec3::Zero());
+    fluid_.add<Real>("mass", mass_);
+    density_ = &fluid_.add<Real>("density", Real(settings_.restDensity));
+    registerBoundaryFields(boundary_);
+    dfsph_.attach(fluid_, settings_.pressure.iteration);
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::addFluidParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v) {
+    if (initialized_) throw std::logic_error("addFluidParticles after initialize");
+    const std::size_t n0 = fluid_.size();
+    fluid_.resize(n0 + x.size());
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        (*x_)[n0 + k] = x[k];
+        (*v_)[n0 + k] = k < v.size() ? v[k] : Vec3::Zero();
+    }
+}
+
+void Simulation::addBoundaryParticles(const std::vector<Vec3>& x) {
+    if (initialized_) throw std::logic_error("addBoundaryParticles after initialize");
+    const std::size_t n0 = boundary_.size();
+    boundary_.resize(n0 + x.size());
+    auto& xb = boundary_.get<Vec3>("x");
+    for (std::size_t k = 0; k < x.size(); ++k) xb[n0 + k] = x[k];
+}
+
+void Simulation::addEffect(std::unique_ptr<Effect> effect) {
+    if (initialized_) throw std::logic_error("addEffect after initialize");
+    effects_.push_back(std::move(effect));
+}
+
+void Simulation::initialize() {
+    gridSpec_ = GridSpec::covering(settings_.domain.expanded(settings_.supportRadius()), settings_.supportRadius(),
+                                   settings_.dimension);
+    boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size());
+    computeBoundaryVolumes(boundary_, boundaryGrid_, kernel_);
+
+    // The timer lists stages in pipeline order.
+    auto schedule = [&](StageHook hook, std::vector<Scheduled>& list) {
+        for (auto& e : effects_)
+            if (has(e->hooks(), hook)) list.push_back({e.get(), timer_.add(e->name())});
+    };
+    for (auto& e : effects_) e->attach(*this);
+    schedule(StageHook::BeforeNeighborhood, beforeNeighborhood_);
+    stages_.sort = timer_.add("sort");
+    stages_.neighborhood = timer_.add("neighborhood search");
+    stages_.densities = timer_.add("densities");
+    stages_.factors = timer_.add("dfsph factors");
+    if (settings_.pressure.divergenceSolve) stages_.divergence = timer_.add("divergence solve");
+    schedule(StageHook::Accelerations, accelerations_);
+    stages_.timeStep = timer_.add("time step");
+    stages_.integrateVelocities = timer_.add("integrate velocities");
+    schedule(StageHook::VelocityFilter, velocityFilters_);
+    stages_.pressure = timer_.add("density solve");
+    stages_.integratePositions = timer_.add("integrate positions");
+    schedule(StageHook::AfterStep, afterStep_);
+
+    dt_ = settings_.timeStep.maxStep;
+    const double vmax = diagnostics().maxSpeed;
+    if (vmax > 0)
+        dt_ = std::clamp(settings_.timeStep.cflFactor * 0.4 * settings_.spacing() / vmax, settings_.timeStep.minStep,
+                         settings_.timeStep.maxStep);
+    initialized_ = true;
+}
+
+void Simulation::step(double untilTime) {
+    if (!initialized_) throw std::logic_error("step before initialize");
+    for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
+    if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
+    stage(stages_.neighborhood, [&] { updateNeighborhoods(); });
+    stage(stages_.densities, [&] { computeDensities(); });
+    stage(stages_.factors, [&] { dfsph_.computeFactors(*this); });
+    if (settings_.pressure.divergenceSolve)
+        stage(stages_.divergence, [&] { dfsph_.solveDivergence(*this, report_); });
+    for (auto& s : accelerations_) stage(s.stage, [&] { s.effect->addAccelerations(*this); });
+    stage(stages_.timeStep, [&] { computeTimeStep(untilTime); });
+    stage(stages_.integrateVelocities, [&] { integrateVelocities(); });
+    for (auto& s : velocityFilters_) stage(s.stage, [&] { s.effect->filterVelocities(*this); });
+    stage(stages_.pressure, [&] { dfsph_.solveDensity(*this, report_); });
+    stage(stages_.integratePositions, [&] { integratePositions(); });
+    time_ += dt_;
+    ++steps_;
+    for (auto& s : afterStep_) stage(s.stage, [&] { s.effect->afterStep(*this); });
+}
+
+void Simulation::sortParticles() {
+    mortonOrder(gridSpec_, x_->data(), fluid_.size(), sortOrder_, sortKeys_);
+    fluid_.permute(sortOrder_);
+}
+
+void Simulation::updateNeighborhoods() {
+    const Real h = kernel_.supportRadius();
+    fluidGrid_.build(gridSpec_, x_->data(), fluid_.size());
+    search_.find(x_->data(), fluid_.size(), fluidGrid_, h, true, fluidNeighbors_);
+    search_.find(x_->data(), fluid_.size(), boundaryGrid_, h, false, boundaryNeighbors_);
+}
+
+void Simulation::computeDensities() {
+    const Vec3* x = x_->data();
+    const Vec3* xb = boundary_.get<Vec3>("x").data();
+    const Real* psi = boundary_.get<Real>("volume").data();
+    Real* rho = density_->data();
+    const Real m = mass_, rho0 = restDensity();
+    forEachParticle(fluid_.size(), [&](std::size_t i) {
+        const Vec3 xi = x[i];
+        Real fluidSum = kernel_.W0();
+        for (const Index* j = fluidNeighbors_.begin(i); j != fluidNeighbors_.end(i); ++j) fluidSum += kernel_.W(xi - x[*j]);
+        Real boundarySum = 0;
+        for (const Index* b = boundaryNeighbors_.begin(i); b != boundaryNeighbors_.end(i); ++b)
+            boundarySum += psi[*b] * kernel_.W(xi - xb[*b]);
+        rho[i] = m * fluidSum + rho0 * boundarySum;
+    });
+}
+
+void Simulation::computeTimeStep(double untilTime) {
+    const Vec3* v = v_->data();
+    const Vec3* a = a_->data();
+    const Real dtPrev = Real(dt_);
+    const double vmax2 = reducer_.max(fluid_.size(), 0.0, [&](std::size_t i) {
+        return double((v[i] + dtPrev * a[i]).squaredNorm());
+    });
+    const auto& ts = settings_.timeStep;
+    const double vmax = std::sqrt(vmax2);
+    double dt = vmax > 0 ? ts.cflFactor * 0.4 * settings_.spacing() / vmax : ts.maxStep;
+    dt = std::clamp(dt, ts.minStep, ts.maxStep);
+    // Land exactly on the next frame time without leaving a sliver of a step behind.
+    const double remaining = untilTime - time_;
+    if (remaining > 0) {
+        if (remaining <= dt)
+            dt = remaining;
+        else if (remaining < 2 * dt)
+            dt = 0.5 * remaining;
+    }
+    dt_ = dt;
+    report_.dt = dt;
+    report_.maxSpeed = vmax;
+}
+
+void Simulation::integrateVelocities() {
+    Vec3* v = v_->data();
+    Vec3* a = a_->data();
+    const Real dt = Real(dt_);
+    forEachParticle(fluid_.size(), [&](std::size_t i) {
+        v[i] += dt * a[i];
+        a[i].setZero();
+    });
+}
+
+void Simulation::integratePositions() {
+    Vec3* x = x_->data();
+    const Vec3* v = v_->data();
+    const Real dt = Real(dt_);
+    forEachParticle(fluid_.size(), [&](std::size_t i) { x[i] += dt * v[i]; });
+}
+
+Diagnostics Simulation::diagnostics() {
+    Diagnostics d;
+    const std::size_t n = fluid_.size();
+    const Vec3* x = x_->data();
+    const Vec3* v = v_->data();
+    const Real* rho = density_->data();
+    const double m = mass_;
+    const Vec3d g = gravity_;
+    d.kineticEnergy = reducer_.sum(n, [&](std::size_t i) { return 0.5 * m * v[i].cast<double>().squaredNorm(); });
+    d.potentialEnergy = reducer_.sum(n, [&](std::size_t i) { return -m * g.dot(x[i].cast<double>()); });
+    for (int a = 0; a < 3; ++a)
+        d.linearMomentum[a] = reducer_.sum(n, [&](std::size_t i) { return m * double(v[i][a]); });
+    d.maxSpeed = std::sqrt(reducer_.max(n, 0.0, [&](std::size_t i) { return double(v[i].squaredNorm()); }));
+    d.nonFinite = std::size_t(reducer_.sum(n, [&](std::size_t i) {
+        return (x[i].allFinite() && v[i].allFinite()) ? 0.0 : 1.0;
+    }));
+    const Aabb dom = settings_.domain;
+    d.outsideDomain = std::size_t(reducer_.sum(n, [&](std::size_t i) {
+        return dom.contains(x[i].cast<double>()) ? 0.0 : 1.0;
+    }));
+    const double rho0 = settings_.restDensity;
+    d.maxDensityErrorPercent =
+        100.0 * reducer_.max(n, 0.0, [&](std::size_t i) { return (double(rho[i]) - rho0) / rho0; });
+    return d;
+}
+
+std::size_t Simulation::memoryBytes() const {
+    return fluid_.memoryBytes() + boundary_.memoryBytes() + fluidGrid_.memoryBytes() + boundaryGrid_.memoryBytes() +
+           search_.memoryBytes() + fluidNeighbors_.memoryBytes() + boundaryNeighbors_.memoryBytes() +
+           sortOrder_.capacity() * sizeof(Index) + sortKeys_.capacity() * sizeof(std::uint64_t);
+}
+
+}  // namespace swirl

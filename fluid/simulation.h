@@ -1,0 +1,139 @@
+// The fluid simulation: particle stores, neighbourhoods, the DFSPH solver and the effects a scene names.
+// simulation.cpp holds the step pipeline.
+#pragma once
+
+#include "fluid/boundary.h"
+#include "fluid/dfsph.h"
+#include "fluid/effect.h"
+#include "fluid/kernel.h"
+#include "fluid/neighborhood.h"
+#include "fluid/parallel.h"
+#include "fluid/particle_store.h"
+#include "fluid/settings.h"
+#include "fluid/stage_timer.h"
+
+#include <memory>
+#include <vector>
+
+namespace swirl {
+
+struct StepReport {
+    double dt = 0;                        // s
+    int pressureIterations = 0;           // constant-density solve
+    int divergenceIterations = 0;
+    double densityErrorPercent = 0;       // achieved mean density error
+    double divergenceErrorPercent = 0;    // achieved mean divergence error
+    bool pressureCapped = false;          // hit maxIterations above tolerance
+    bool divergenceCapped = false;
+    double maxSpeed = 0;                  // m/s, used for the CFL step
+};
+
+struct Diagnostics {
+    double kineticEnergy = 0;    // J (J/m in 2D)
+    double potentialEnergy = 0;  // J, −Σ m g·x (zero without gravity)
+    Vec3d linearMomentum{0, 0, 0};  // kg m/s
+    double maxSpeed = 0;
+    std::size_t nonFinite = 0;       // particles with NaN/Inf position or velocity
+    std::size_t outsideDomain = 0;   // particles outside settings().domain
+    double maxDensityErrorPercent = 0;  // max over particles of (ρ − ρ0)/ρ0
+};
+
+class Simulation {
+public:
+    explicit Simulation(const FluidSettings& settings);
+    ~Simulation();
+
+    // Scene assembly, before initialize().
+    void addFluidParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v);
+    void addBoundaryParticles(const std::vector<Vec3>& x);
+    void addEffect(std::unique_ptr<Effect> effect);
+    // Boundary volumes, effect fields, the pipeline and the first neighbour search.
+    void initialize();
+
+    // One DFSPH step. The step never goes past `untilTime` (s), so frames land on their times.
+    void step(double untilTime = 1e300);
+
+    // Access for effects, exporters and tests.
+    const FluidSettings& settings() const { return settings_; }
+    int dimension() const { return settings_.dimension; }
+    const CubicSplineKernel& kernel() const { return kernel_; }
+    ParticleStore& fluid() { return fluid_; }
+    const ParticleStore& fluid() const { return fluid_; }
+    ParticleStore& boundary() { return boundary_; }
+    const ParticleStore& boundary() const { return boundary_; }
+    const NeighborList& fluidNeighbors() const { return fluidNeighbors_; }
+    const NeighborList& boundaryNeighbors() const { return boundaryNeighbors_; }
+    Real particleMass() const { return mass_; }         // m = ρ0 V, kg
+    Real particleVolume() const { return volume_; }     // V ≈ (2r)^d (lattice-calibrated, see constructor), m³
+    Real restDensity() const { return Real(settings_.restDensity); }
+    double time() const { return time_; }
+    double dt() const { return dt_; }
+    long stepCount() const { return steps_; }
+    const StepReport& lastStep() const { return report_; }
+    StageTimer& timer() { return timer_; }
+    const StageTimer& timer() const { return timer_; }
+    ChunkReducer<double>& reducer() { return reducer_; }
+    const std::vector<std::unique_ptr<Effect>>& effects() const { return effects_; }
+    // Gravity vector if a gravity effect is present (for potential energy), else zero.
+    Vec3d gravity() const { return gravity_; }
+    void setGravity(const Vec3d& g) { gravity_ = g; }
+
+    // Neighbour search and densities for the current positions (also called by tests).
+    void updateNeighborhoods();
+    void computeDensities();
+
+    Diagnostics diagnostics();
+    std::size_t memoryBytes() const;
+
+private:
+    void computeTimeStep(double untilTime);
+    void integrateVelocities();
+    void integratePositions();
+    void sortParticles();
+    template <class F>
+    void stage(StageTimer::Id id, F&& f) {
+        timer_.time(id, f);
+    }
+
+    FluidSettings settings_;
+    CubicSplineKernel kernel_;
+    Real mass_ = 0, volume_ = 0;
+
+    ParticleStore fluid_;
+    ParticleStore boundary_;
+    Field<Vec3>* x_ = nullptr;
+    Field<Vec3>* v_ = nullptr;
+    Field<Vec3>* a_ = nullptr;
+    Field<Real>* density_ = nullptr;
+
+    GridSpec gridSpec_;
+    CellGrid fluidGrid_, boundaryGrid_;
+    NeighborSearch search_;
+    NeighborList fluidNeighbors_, boundaryNeighbors_;
+    std::vector<Index> sortOrder_;
+    std::vector<std::uint64_t> sortKeys_;
+
+    DfsphSolver dfsph_;
+    std::vector<std::unique_ptr<Effect>> effects_;
+    struct Scheduled {
+        Effect* effect;
+        StageTimer::Id stage;
+    };
+    std::vector<Scheduled> beforeNeighborhood_, accelerations_, velocityFilters_, afterStep_;
+
+    StageTimer timer_;
+    struct {
+        StageTimer::Id sort, neighborhood, densities, factors, divergence, timeStep, integrateVelocities,
+            pressure, integratePositions;
+    } stages_{};
+    ChunkReducer<double> reducer_;
+
+    Vec3d gravity_{0, 0, 0};
+    double time_ = 0;
+    double dt_ = 0;
+    long steps_ = 0;
+    bool initialized_ = false;
+    StepReport report_;
+};
+
+}  // namespace swirl

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs what swirl needs from Debian 12 packages. Idempotent: quick when everything is present.
+set -euo pipefail
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev libtbb-dev
+  libbullet-dev libassimp-dev
+  libopenvdb-dev libblosc-dev libboost-iostreams-dev libimath-dev
+  nlohmann-json3-dev libcli11-dev
+  libgtest-dev libbenchmark-dev libpng-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "setup: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+
+add_executable(swirl_tests
+  unit/kernel_test.cpp
+  unit/neighborhood_test.cpp
+  unit/density_test.cpp
+  unit/hydrostatic_test.cpp
+  unit/dam_break_test.cpp
+  unit/scene_test.cpp
+  unit/determinism_test.cpp
+  unit/particle_store_test.cpp
+)
+target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
+target_compile_definitions(swirl_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWIRL_BINARY="$<TARGET_FILE:swirl>")
+add_dependencies(swirl_tests swirl)
+include(GoogleTest)
+gtest_discover_tests(swirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# The CLI as a user runs it: bad scenes must fail with a clear message and a non-zero exit.
+add_test(NAME cli.check_dam_break_2d COMMAND swirl check ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_2d.json)
+add_test(NAME cli.params COMMAND swirl params)
+add_test(NAME cli.run_hydrostatic_2d COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic_2d.json
+         --end-time 0.05 --out ${CMAKE_CURRENT_BINARY_DIR}/cli_out --quiet --summary ${CMAKE_CURRENT_BINARY_DIR}/cli_out/summary.json)
+add_test(NAME cli.unknown_key_fails COMMAND swirl check ${PROJECT_SOURCE_DIR}/tests/data/bad_unknown_key.json)
+set_tests_properties(cli.unknown_key_fails PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(cli.check_dam_break_2d cli.params cli.run_hydrostatic_2d cli.unknown_key_fails PROPERTIES LABELS cli)
+
+add_executable(bench_scene bench/bench_scene.cpp)
+target_link_libraries(bench_scene PRIVATE swirl_app)
+target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

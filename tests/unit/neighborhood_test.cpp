@@ -1,0 +1,96 @@
+#include "fluid/neighborhood.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+
+using namespace swirl;
+
+namespace {
+
+std::vector<Vec3> randomPoints(std::size_t n, int dim, double extent, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.f, float(extent));
+    std::vector<Vec3> x(n);
+    for (auto& p : x) p = Vec3(u(rng), u(rng), dim == 3 ? u(rng) : 0.f);
+    return x;
+}
+
+void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>& targets, const GridSpec& spec,
+                             Real h, bool excludeSelf) {
+    CellGrid grid;
+    grid.build(spec, targets.data(), targets.size());
+    NeighborSearch search;
+    NeighborList list;
+    search.find(x.data(), x.size(), grid, h, excludeSelf, list);
+    ASSERT_EQ(list.particleCount(), x.size());
+    std::size_t pairs = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+        std::set<Index> expected;
+        for (std::size_t j = 0; j < targets.size(); ++j)
+            if ((!excludeSelf || j != i) && (x[i] - targets[j]).squaredNorm() < h * h) expected.insert(Index(j));
+        std::set<Index> found(list.begin(i), list.end(i));
+        ASSERT_EQ(found.size(), list.count(i)) << "duplicate neighbour of " << i;
+        ASSERT_EQ(found, expected) << "particle " << i;
+        pairs += expected.size();
+    }
+    EXPECT_GT(pairs, x.size());  // the test has neighbours to find
+}
+
+}  // namespace
+
+class NeighborSearchTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(NeighborSearchTest, EqualsBruteForceForRandomPoints) {
+    const int dim = GetParam();
+    const Real h = 0.1f;
+    const auto x = randomPoints(dim == 3 ? 3000 : 1500, dim, 1.0, 1);
+    const GridSpec spec = GridSpec::covering({Vec3d::Zero(), Vec3d::Ones()}, h, dim);
+    expectMatchesBruteForce(x, x, spec, h, true);
+}
+
+TEST_P(NeighborSearchTest, EqualsBruteForceAfterMortonSortAndMotion) {
+    const int dim = GetParam();
+    const Real h = 0.1f;
+    auto x = randomPoints(2000, dim, 1.0, 2);
+    const GridSpec spec = GridSpec::covering({Vec3d::Zero(), Vec3d::Ones()}, h, dim);
+    std::vector<Index> order;
+    std::vector<std::uint64_t> keys;
+    mortonOrder(spec, x.data(), x.size(), order, keys);
+    // The order is a permutation.
+    std::vector<Index> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k = 0; k < sorted.size(); ++k) ASSERT_EQ(sorted[k], k);
+    std::vector<Vec3> permuted(x.size());
+    for (std::size_t k = 0; k < x.size(); ++k) permuted[k] = x[order[k]];
+    expectMatchesBruteForce(permuted, permuted, spec, h, true);
+    // Move every particle by up to half a cell and search again on the same grid spec.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-0.05f, 0.05f);
+    for (auto& p : permuted) p += Vec3(u(rng), u(rng), dim == 3 ? u(rng) : 0.f);
+    expectMatchesBruteForce(permuted, permuted, spec, h, true);
+}
+
+TEST_P(NeighborSearchTest, StaysExactForParticlesOutsideTheGrid) {
+    const int dim = GetParam();
+    const Real h = 0.1f;
+    auto x = randomPoints(1500, dim, 1.0, 4);
+    for (std::size_t i = 0; i < 200; ++i) x[i] = x[i] * 1.6f - Vec3(0.3f, 0.3f, dim == 3 ? 0.3f : 0.f);
+    // The grid covers only [0.2, 0.8]^d: most points are clamped into border cells.
+    const GridSpec spec = GridSpec::covering({Vec3d::Constant(0.2), Vec3d::Constant(0.8)}, h, dim);
+    expectMatchesBruteForce(x, x, spec, h, true);
+}
+
+TEST_P(NeighborSearchTest, FindsNeighboursInAnotherSet) {
+    const int dim = GetParam();
+    const Real h = 0.1f;
+    const auto x = randomPoints(800, dim, 1.0, 5);
+    const auto b = randomPoints(1200, dim, 1.0, 6);
+    const GridSpec spec = GridSpec::covering({Vec3d::Zero(), Vec3d::Ones()}, h, dim);
+    expectMatchesBruteForce(x, b, spec, h, false);
+}
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, NeighborSearchTest, ::testing::Values(2, 3),
+                         [](const auto& info) { return std::to_string(info.param) + "D"; });

@@ -1,0 +1,139 @@
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+
+using namespace swirl;
+
+namespace {
+
+Json minimalScene() {
+    return Json::parse(R"({
+      "simulation": { "dimension": 2, "particle_radius": 0.01 },
+      "fluid": { "blocks": [ { "min": [0, 0], "max": [0.1, 0.1] } ] },
+      "boundaries": [ { "min": [0, 0], "max": [0.2, 0.2] } ]
+    })");
+}
+
+std::string errorOf(const Json& scene) {
+    try {
+        test::buildFromJson(scene);
+    } catch (const SceneError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(SceneErrors, UnknownKeyNamesPathAndSuggestsTheKnownKey) {
+    Json s = minimalScene();
+    s["simulation"]["particle_radus"] = 0.01;
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("<test>: simulation.particle_radus: unknown key"), std::string::npos) << e;
+    EXPECT_NE(e.find("did you mean 'particle_radius'"), std::string::npos) << e;
+}
+
+TEST(SceneErrors, WrongTypeNamesPathAndExpectedType) {
+    Json s = minimalScene();
+    s["simulation"]["end_time"] = "long";
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("simulation.end_time: expected a number in [0, 1e+06] s, got the string \"long\""), std::string::npos) << e;
+}
+
+TEST(SceneErrors, OutOfRangeNamesPathAndRange) {
+    Json s = minimalScene();
+    s["simulation"]["particle_radius"] = -0.01;
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("simulation.particle_radius: expected a number in (0, 10] m, got -0.01"), std::string::npos) << e;
+}
+
+TEST(SceneErrors, ArrayElementPathHasIndex) {
+    Json s = minimalScene();
+    s["fluid"]["blocks"][0]["velocity"] = Json::array({1, "x"});
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("fluid.blocks[0].velocity: expected an array of 2 or 3 numbers m/s"), std::string::npos) << e;
+}
+
+TEST(SceneErrors, MissingRequiredKey) {
+    Json s = minimalScene();
+    s["fluid"]["blocks"][0].erase("max");
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("fluid.blocks[0].max: missing"), std::string::npos) << e;
+}
+
+TEST(SceneErrors, UnknownEnumValueListsChoices) {
+    Json s = minimalScene();
+    s["boundaries"][0]["shape"] = "sphere";
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("boundaries[0].shape: expected one of \"box\", got \"sphere\""), std::string::npos) << e;
+}
+
+TEST(SceneErrors, InconsistentValuesAreErrors) {
+    Json s = minimalScene();
+    s["simulation"]["time_step"] = {{"min", 0.01}, {"max", 0.001}};
+    EXPECT_NE(errorOf(s).find("simulation.time_step: min"), std::string::npos);
+    s = minimalScene();
+    s["simulation"]["dimension"] = 3;
+    EXPECT_NE(errorOf(s).find("].min: expected 3 numbers in a 3D scene, got 2"), std::string::npos);
+    s = minimalScene();
+    s["fluid"]["blocks"][0]["max"] = Json::array({-1, 0.1});
+    EXPECT_NE(errorOf(s).find("fluid.blocks[0]: max must be greater than min"), std::string::npos);
+}
+
+TEST(SceneErrors, MalformedJsonNamesFileAndLine) {
+    const std::string path = testing::TempDir() + "/malformed.json";
+    std::ofstream(path) << "{\n  \"simulation\": { \"dimension\": 2, }\n}\n";
+    try {
+        loadScene(path);
+        FAIL() << "no error";
+    } catch (const SceneError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find(path + ": malformed JSON"), std::string::npos) << m;
+        EXPECT_NE(m.find("line 2"), std::string::npos) << m;
+    }
+}
+
+TEST(SceneErrors, MissingFileIsAClearError) {
+    EXPECT_THROW(loadScene("/nonexistent/scene.json"), SceneError);
+}
+
+TEST(SceneDefaults, EveryParameterIsFilledIn) {
+    const Json r = resolveScene(minimalScene(), "<test>");
+    EXPECT_EQ(r["simulation"]["pressure"]["max_density_error_percent"], 0.01);
+    EXPECT_EQ(r["simulation"]["time_step"]["cfl"], 1.0);
+    EXPECT_EQ(r["boundaries"][0]["inside"], true);
+    EXPECT_TRUE(r["effects"].empty());  // effects are opt-in
+}
+
+TEST(SceneOverrides, SetReplacesNestedAndArrayValues) {
+    Json s = minimalScene();
+    applyOverride(s, "simulation.end_time=0.25", "<test>");
+    applyOverride(s, "fluid.blocks[0].max=[0.05,0.05]", "<test>");
+    applyOverride(s, "effects.xsph.epsilon=0.01", "<test>");
+    EXPECT_EQ(s["simulation"]["end_time"], 0.25);
+    EXPECT_EQ(s["fluid"]["blocks"][0]["max"][0], 0.05);
+    EXPECT_EQ(s["effects"]["xsph"]["epsilon"], 0.01);
+    EXPECT_THROW(applyOverride(s, "fluid.blocks[3].max=[1,1]", "<test>"), SceneError);
+    EXPECT_THROW(applyOverride(s, "no_equals_sign", "<test>"), SceneError);
+}
+
+TEST(ShippedScenes, AllValidate) {
+    for (const char* f : {"hydrostatic_2d.json", "hydrostatic_3d.json", "dam_break_2d.json", "dam_break_3d.json",
+                          "bench/dam_break_118k.json"})
+        EXPECT_NO_THROW(loadScene(test::sourcePath(std::string("assets/scenes/") + f))) << f;
+}
+
+// The CLI exits non-zero and prints the path for a bad scene.
+TEST(Cli, BadSceneExitsNonZeroWithMessage) {
+    const std::string out = testing::TempDir() + "/cli_err.txt";
+    const std::string cmd = std::string(SWIRL_BINARY) + " check " + test::sourcePath("tests/data/bad_unknown_key.json") +
+                            " >/dev/null 2>" + out;
+    const int status = std::system(cmd.c_str());
+    EXPECT_NE(status, 0);
+    std::ifstream in(out);
+    std::string msg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(msg.find("simulation.particle_radus: unknown key; did you mean 'particle_radius'?"), std::string::npos) << msg;
+}
