@@ -14,6 +14,8 @@ option(SWIRL_DOUBLE "Store particle fields in double precision" OFF)
 option(SWIRL_BUILD_TESTS "Build the tests and benchmarks" ON)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Math functions never report through errno here; without it sqrt and friends vectorise.
+add_compile_options(-fno-math-errno)
 if(SWIRL_NATIVE)
   add_compile_options(-march=native)
 endif()

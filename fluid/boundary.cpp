@@ -53,13 +53,12 @@ void registerBoundaryFields(ParticleStore& store) {
 void computeBoundaryVolumes(ParticleStore& boundary, const CellGrid& grid, const CubicSplineKernel& kernel) {
     const Vec3* x = boundary.get<Vec3>("x").data();
     Real* volume = boundary.get<Real>("volume").data();
-    const Vec3* xs = grid.sortedPositions();
     const Real h2 = kernel.supportRadius() * kernel.supportRadius();
     forEachParticle(boundary.size(), [&](std::size_t b) {
         const Vec3 xb = x[b];
         Real sum = 0;  // includes b itself (its sorted copy is at distance 0)
         grid.forEachCandidate(xb, [&](Index k) {
-            const Vec3 d = xb - xs[k];
+            const Vec3 d = xb - grid.sortedPosition(k);
             if (d.squaredNorm() < h2) sum += kernel.W(d);
         });
         volume[b] = Real(1) / sum;

@@ -7,6 +7,76 @@
 
 namespace swirl {
 
+namespace {
+
+// The data every DFSPH pass reads, gathered once per call.
+struct PassData {
+    const NeighborList& fn;
+    const NeighborList& bn;
+    const Vec3* x;
+    Vec3* v;
+    const Vec3* xb;
+    const Vec3* vb;
+    const Real* psi;
+    Real V;
+
+    explicit PassData(Simulation& sim)
+        : fn(sim.fluidNeighbors()),
+          bn(sim.boundaryNeighbors()),
+          x(sim.fluid().get<Vec3>("x").data()),
+          v(sim.fluid().get<Vec3>("v").data()),
+          xb(sim.boundary().get<Vec3>("x").data()),
+          vb(sim.boundary().get<Vec3>("v").data()),
+          psi(sim.boundary().get<Real>("volume").data()),
+          V(sim.particleVolume()) {}
+
+    // (M κ)_i = V Σ_j (κ_i + κ_j) ∇W_ij + κ_i Σ_b ψ_b ∇W_ib.
+    Vec3 pressureGradient(std::size_t i, const Real* k) const {
+        const Vec3 xi = x[i];
+        const Real ki = k[i];
+        const Index* nj = fn.begin(i);
+        const Real* fj = fn.gradFactors(i);
+        Vec3 a = Vec3::Zero();
+        for (Index n = 0, c = fn.count(i); n < c; ++n) {
+            const Index j = nj[n];
+            a += ((ki + k[j]) * fj[n]) * (xi - x[j]);
+        }
+        a *= V;
+        if (ki != Real(0)) {
+            const Index* nb = bn.begin(i);
+            const Real* fb = bn.gradFactors(i);
+            Vec3 gb = Vec3::Zero();
+            for (Index n = 0, c = bn.count(i); n < c; ++n) gb += (psi[nb[n]] * fb[n]) * (xi - xb[nb[n]]);
+            a += ki * gb;
+        }
+        return a;
+    }
+
+    // (D u)_i = V Σ_j (u_i − u_j)·∇W_ij + Σ_b ψ_b (u_i − u_b)·∇W_ib, with u_b the boundary velocity
+    // when `boundaryU` is given, else 0.
+    Real divergence(std::size_t i, const Vec3* u, const Vec3* boundaryU) const {
+        const Vec3 xi = x[i], ui = u[i];
+        const Index* nj = fn.begin(i);
+        const Real* fj = fn.gradFactors(i);
+        Real s = 0;
+        for (Index n = 0, c = fn.count(i); n < c; ++n) {
+            const Index j = nj[n];
+            s += fj[n] * (ui - u[j]).dot(xi - x[j]);
+        }
+        s *= V;
+        const Index* nb = bn.begin(i);
+        const Real* fb = bn.gradFactors(i);
+        for (Index n = 0, c = bn.count(i); n < c; ++n) {
+            const Index b = nb[n];
+            const Vec3 ub = boundaryU ? Vec3(ui - boundaryU[b]) : ui;
+            s += psi[b] * fb[n] * ub.dot(xi - xb[b]);
+        }
+        return s;
+    }
+};
+
+}  // namespace
+
 void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
     alpha_ = &fluid.add<Real>("dfsph.alpha", Real(0));
     kappa_ = &fluid.add<Real>("dfsph.kappa", Real(0));
@@ -22,108 +92,36 @@ void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
 }
 
 void DfsphSolver::computeFactors(Simulation& sim) {
-    const auto& fn = sim.fluidNeighbors();
-    const auto& bn = sim.boundaryNeighbors();
-    const auto& kernel = sim.kernel();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
-    const Real V = sim.particleVolume();
+    const PassData d(sim);
     Real* alpha = alpha_->data();
     forEachParticle(sim.fluid().size(), [&](std::size_t i) {
-        const Vec3 xi = x[i];
+        const Vec3 xi = d.x[i];
+        const Index* nj = d.fn.begin(i);
+        const Real* fj = d.fn.gradFactors(i);
         Vec3 g = Vec3::Zero();
         Real s = 0;
-        for (const Index* j = fn.begin(i); j != fn.end(i); ++j) {
-            const Vec3 gj = V * kernel.gradW(xi - x[*j]);
+        for (Index n = 0, c = d.fn.count(i); n < c; ++n) {
+            const Vec3 gj = (d.V * fj[n]) * (xi - d.x[nj[n]]);
             g += gj;
             s += gj.squaredNorm();
         }
-        for (const Index* b = bn.begin(i); b != bn.end(i); ++b) g += psi[*b] * kernel.gradW(xi - xb[*b]);
+        const Index* nb = d.bn.begin(i);
+        const Real* fb = d.bn.gradFactors(i);
+        for (Index n = 0, c = d.bn.count(i); n < c; ++n) g += (d.psi[nb[n]] * fb[n]) * (xi - d.xb[nb[n]]);
         const Real denom = g.squaredNorm() + s;
         // An isolated particle has no gradient to push along: it gets no pressure.
-        alpha[i] = denom > Real(1e-9) * V * V ? Real(1) / denom : Real(0);
-    });
-}
-
-void DfsphSolver::applyM(Simulation& sim, const Real* k, Vec3* u) {
-    const auto& fn = sim.fluidNeighbors();
-    const auto& bn = sim.boundaryNeighbors();
-    const auto& kernel = sim.kernel();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
-    const Real V = sim.particleVolume();
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) {
-        const Vec3 xi = x[i];
-        const Real ki = k[i];
-        Vec3 a = Vec3::Zero();
-        for (const Index* j = fn.begin(i); j != fn.end(i); ++j) {
-            const Real kij = ki + k[*j];
-            if (kij != Real(0)) a += kij * kernel.gradW(xi - x[*j]);
-        }
-        a *= V;
-        if (ki != Real(0)) {
-            Vec3 gb = Vec3::Zero();
-            for (const Index* b = bn.begin(i); b != bn.end(i); ++b) gb += psi[*b] * kernel.gradW(xi - xb[*b]);
-            a += ki * gb;
-        }
-        u[i] = a;
+        alpha[i] = denom > Real(1e-9) * d.V * d.V ? Real(1) / denom : Real(0);
     });
 }
 
 void DfsphSolver::applyPressure(Simulation& sim, const Real* k, double dtD) {
-    const auto& fn = sim.fluidNeighbors();
-    const auto& bn = sim.boundaryNeighbors();
-    const auto& kernel = sim.kernel();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    Vec3* v = sim.fluid().get<Vec3>("v").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
-    const Real V = sim.particleVolume();
+    const PassData d(sim);
     const Real dt = Real(dtD);
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) {
-        const Vec3 xi = x[i];
-        const Real ki = k[i];
-        Vec3 a = Vec3::Zero();
-        for (const Index* j = fn.begin(i); j != fn.end(i); ++j) {
-            const Real kij = ki + k[*j];
-            if (kij != Real(0)) a += kij * kernel.gradW(xi - x[*j]);
-        }
-        a *= V;
-        if (ki != Real(0)) {
-            Vec3 gb = Vec3::Zero();
-            for (const Index* b = bn.begin(i); b != bn.end(i); ++b) gb += psi[*b] * kernel.gradW(xi - xb[*b]);
-            a += ki * gb;
-        }
-        v[i] -= dt * a;
-    });
+    forEachParticle(sim.fluid().size(), [&](std::size_t i) { d.v[i] -= dt * d.pressureGradient(i, k); });
 }
 
-namespace {
-// (D v)_i = Σ_j V (v_i − v_j)·∇W_ij + Σ_b ψ_b (v_i − v_b)·∇W_ib: the rate of change of ρ̃_i (1/s).
-inline Real densityRate(std::size_t i, const Vec3* x, const Vec3* v, const Vec3* xb, const Vec3* vb,
-                        const Real* psi, Real V, const NeighborList& fn, const NeighborList& bn,
-                        const CubicSplineKernel& kernel) {
-    const Vec3 xi = x[i], vi = v[i];
-    Real rate = 0;
-    for (const Index* j = fn.begin(i); j != fn.end(i); ++j) rate += (vi - v[*j]).dot(kernel.gradW(xi - x[*j]));
-    rate *= V;
-    for (const Index* b = bn.begin(i); b != bn.end(i); ++b)
-        rate += psi[*b] * (vi - vb[*b]).dot(kernel.gradW(xi - xb[*b]));
-    return rate;
-}
-}  // namespace
-
-double DfsphSolver::divergencePass(Simulation& sim, double dt) {
-    const auto& fn = sim.fluidNeighbors();
-    const auto& bn = sim.boundaryNeighbors();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* v = sim.fluid().get<Vec3>("v").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Vec3* vb = sim.boundary().get<Vec3>("v").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
-    const Real V = sim.particleVolume();
+double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidual) {
+    const PassData d(sim);
     Real* b = error_->data();
     std::uint8_t* active = active_->data();
     const Real dtR = Real(dt);
@@ -132,8 +130,11 @@ double DfsphSolver::divergencePass(Simulation& sim, double dt) {
     const std::size_t n = sim.fluid().size();
     const double sum = sim.reducer().sum(n, [&](std::size_t i) {
         Real e = 0;
-        bool enough = fn.count(i) + bn.count(i) >= minNeighbors;
-        if (enough) e = dtR * densityRate(i, x, v, xb, vb, psi, V, fn, bn, sim.kernel());
+        const bool enough = d.fn.count(i) + d.bn.count(i) >= minNeighbors;
+        if (reuseResidual && active[i])
+            e = b[i];  // the CG residual is this particle's predicted error (linear in v)
+        else if (enough)
+            e = dtR * d.divergence(i, d.v, d.vb);
         active[i] = enough && e > -Real(kActiveMargin);
         b[i] = e;
         return double(std::max(Real(0), e));
@@ -141,27 +142,21 @@ double DfsphSolver::divergencePass(Simulation& sim, double dt) {
     return n ? sum / double(n) : 0.0;
 }
 
-double DfsphSolver::densityPass(Simulation& sim, double dt) {
-    const auto& fn = sim.fluidNeighbors();
-    const auto& bn = sim.boundaryNeighbors();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* v = sim.fluid().get<Vec3>("v").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Vec3* vb = sim.boundary().get<Vec3>("v").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
+double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) {
+    const PassData d(sim);
     const Real* rho = sim.fluid().get<Real>("density").data();
-    const Real V = sim.particleVolume();
     const Real invRho0 = Real(1) / sim.restDensity();
     Real* b = error_->data();
     std::uint8_t* active = active_->data();
     const Real dtR = Real(dt);
     const std::size_t n = sim.fluid().size();
     const double sum = sim.reducer().sum(n, [&](std::size_t i) {
-        const Real predicted = rho[i] * invRho0 + dtR * densityRate(i, x, v, xb, vb, psi, V, fn, bn, sim.kernel());
-        // Only compression is corrected: a free surface is allowed to be less dense (no tension).
-        active[i] = predicted > Real(1 - kActiveMargin);
-        b[i] = predicted - Real(1);
-        return double(std::max(Real(0), predicted - Real(1)));
+        const Real e = (reuseResidual && active[i]) ? b[i]
+                                                    : rho[i] * invRho0 + dtR * d.divergence(i, d.v, d.vb) - Real(1);
+        active[i] = e > -Real(kActiveMargin);
+        b[i] = e;
+        // Only compression counts: a free surface is allowed to be less dense (no tension).
+        return double(std::max(Real(0), e));
     });
     return n ? sum / double(n) : 0.0;
 }
@@ -174,13 +169,13 @@ int DfsphSolver::solve(Simulation& sim, Field<Real>& total, double tolerance, in
     Real* ks = kappaStep_->data();
     const double warmStart = sim.settings().pressure.warmStartFactor;
     if (warmStart > 0) {
-        // Warm start only where the fluid is predicted to be compressed: last step's pressure on a
-        // particle that is now at the free surface would only spray it off.
-        pass();
-        const Real* b = error_->data();
+        // Warm start only inside the fluid (density within 1 % of ρ0 or above): last step's pressure on
+        // a particle that is now at the free surface would only spray it off.
+        const Real* rho = sim.fluid().get<Real>("density").data();
+        const Real threshold = Real((1 - kActiveMargin) * sim.restDensity());
         const Real w = Real(warmStart);
         forEachParticle(n, [&](std::size_t i) {
-            ks[i] = b[i] > Real(0) ? w * kt[i] : Real(0);  // b: signed error of pass A
+            ks[i] = rho[i] >= threshold ? w * kt[i] : Real(0);
             kt[i] = ks[i];
         });
         applyPressure(sim, ks, dt);
@@ -201,7 +196,7 @@ int DfsphSolver::solveJacobi(Simulation& sim, Field<Real>& total, double toleran
     const Real* b = error_->data();
     const Real* alpha = alpha_->data();
     const Real invDt2 = Real(1.0 / (dt * dt));
-    error = pass();
+    error = pass(false);
     int it = 0;
     while ((error > tolerance || it < minIterations) && it < maxIterations) {
         forEachParticle(n, [&](std::size_t i) {
@@ -209,7 +204,7 @@ int DfsphSolver::solveJacobi(Simulation& sim, Field<Real>& total, double toleran
             kt[i] += ks[i];
         });
         applyPressure(sim, ks, dt);
-        error = pass();
+        error = pass(false);
         ++it;
     }
     return it;
@@ -219,15 +214,9 @@ template <class Pass>
 int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                         int maxIterations, double dt, Pass&& pass, double& error) {
     const std::size_t n = sim.fluid().size();
-    const auto& fn = sim.fluidNeighbors();
-    const auto& bn = sim.boundaryNeighbors();
-    const auto& kernel = sim.kernel();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
-    const Real V = sim.particleVolume();
+    const PassData d(sim);
     Real* kt = total.data();
-    Real* xk = kappaStep_->data();  // the solution κ of this solve
+    Real* xk = kappaStep_->data();  // the κ this solve adds
     Real* r = error_->data();       // b, then the residual
     Real* p = direction_->data();
     Real* q = product_->data();
@@ -236,11 +225,13 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     const Real* alpha = alpha_->data();
     const double dt2 = dt * dt;
     const Real precond = Real(1.0 / dt2);  // z = α r / Δt² ≈ (Δt² A_ii)⁻¹ r
+    const Real dtR = Real(dt);
     auto& red = sim.reducer();
 
-    error = pass();
+    error = pass(false);
     int it = 0;
-    // Outer loop: the active set is the particles with b > 0 (compressed); inactive particles keep κ = 0.
+    // Outer loop: the active set is fixed during one CG solve; particles that the new pressure
+    // compresses join it for the next (pass(true) re-evaluates only the inactive ones).
     for (int outer = 0; outer < 4 && (error > tolerance || it < minIterations) && it < maxIterations; ++outer) {
         forEachParticle(n, [&](std::size_t i) {
             xk[i] = 0;
@@ -250,26 +241,16 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
         double rz = red.sum(n, [&](std::size_t i) { return double(r[i]) * double(p[i]); });
         if (!(rz > 0)) break;
         while (it < maxIterations) {
-            // q = Δt² D M p on the active set.
-            applyM(sim, p, mp);
-            forEachParticle(n, [&](std::size_t i) {
-                if (!active[i]) {
-                    q[i] = 0;
-                    return;
-                }
-                const Vec3 xi = x[i], ui = mp[i];
-                Real s = 0;
-                for (const Index* j = fn.begin(i); j != fn.end(i); ++j) s += (ui - mp[*j]).dot(kernel.gradW(xi - x[*j]));
-                s *= V;
-                for (const Index* b = bn.begin(i); b != bn.end(i); ++b) s += psi[*b] * ui.dot(kernel.gradW(xi - xb[*b]));
-                q[i] = Real(dt2) * s;
-            });
+            // q = Δt² D M p on the active set; M p is kept, it is the velocity change of this direction.
+            forEachParticle(n, [&](std::size_t i) { mp[i] = d.pressureGradient(i, p); });
+            forEachParticle(n, [&](std::size_t i) { q[i] = active[i] ? Real(dt2) * d.divergence(i, mp, nullptr) : Real(0); });
             const double pq = red.sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); });
             if (!(pq > 0)) break;
             const Real a = Real(rz / pq);
             // The residual is the remaining predicted error of each active particle (the prediction is
             // linear in v), so its mean magnitude is the solver's error measure.
             const double resid = red.sum(n, [&](std::size_t i) {
+                d.v[i] -= (dtR * a) * mp[i];
                 if (!active[i]) return 0.0;
                 xk[i] += a * p[i];
                 r[i] -= a * q[i];
@@ -284,9 +265,8 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
                 if (active[i]) p[i] = alpha[i] * precond * r[i] + beta * p[i];
             });
         }
-        applyPressure(sim, xk, dt);
         forEachParticle(n, [&](std::size_t i) { kt[i] += xk[i]; });
-        error = pass();  // the true predicted error, including particles the new pressure compressed
+        error = pass(true);  // the true predicted error, including particles the new pressure compressed
     }
     return it;
 }
@@ -296,8 +276,9 @@ void DfsphSolver::solveDivergence(Simulation& sim, StepReport& report) {
     const double dt = sim.dt();
     const double tolerance = ps.maxDivergenceErrorPercent * 0.01;
     double error = 0;
-    report.divergenceIterations = solve(sim, *kappaV_, tolerance, ps.minDivergenceIterations,
-                                        ps.maxDivergenceIterations, dt, [&] { return divergencePass(sim, dt); }, error);
+    report.divergenceIterations =
+        solve(sim, *kappaV_, tolerance, ps.minDivergenceIterations, ps.maxDivergenceIterations, dt,
+              [&](bool reuse) { return divergencePass(sim, dt, reuse); }, error);
     report.divergenceErrorPercent = error * 100.0;
     report.divergenceCapped = error > tolerance;
 }
@@ -308,7 +289,7 @@ void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
     const double tolerance = ps.maxDensityErrorPercent * 0.01;
     double error = 0;
     report.pressureIterations = solve(sim, *kappa_, tolerance, ps.minIterations, ps.maxIterations, dt,
-                                      [&] { return densityPass(sim, dt); }, error);
+                                      [&](bool reuse) { return densityPass(sim, dt, reuse); }, error);
     report.densityErrorPercent = error * 100.0;
     report.pressureCapped = error > tolerance;
 }

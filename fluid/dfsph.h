@@ -48,15 +48,14 @@ public:
     Field<Real>& densityStiffness() { return *kappa_; }
 
 private:
-    // u = M κ for the per-particle κ in `kappa` (u: a Vec3 per particle).
-    void applyM(Simulation& sim, const Real* kappa, Vec3* u);
     // v_i −= Δt (M κ)_i.
     void applyPressure(Simulation& sim, const Real* kappa, double dt);
     // Error pass for the divergence solve: fills error_ with the signed b_i = Δt Dρ̃/Dt and active_,
     // returns the mean of max(b_i, 0), the solve's error measure.
-    double divergencePass(Simulation& sim, double dt);
-    // Error pass for the density solve: b_i = ρ̃_i + Δt (D v)_i − 1.
-    double densityPass(Simulation& sim, double dt);
+    double divergencePass(Simulation& sim, double dt, bool reuseResidual);
+    // Error pass for the density solve: b_i = ρ̃_i + Δt (D v)_i − 1. With `reuseResidual`, active
+    // particles take their CG residual instead of a neighbour loop.
+    double densityPass(Simulation& sim, double dt, bool reuseResidual);
     // Warm start, then the chosen iteration until the mean error is below `tolerance` (after at least
     // minIterations) or maxIterations is reached. Returns the number of iterations after the warm start.
     template <class Pass>

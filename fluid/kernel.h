@@ -10,6 +10,7 @@
 
 #include "fluid/types.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace swirl {
@@ -50,6 +51,23 @@ public:
         return Real(0);
     }
     Real W(const Vec3& x) const { return W(x.norm()); }
+
+    // f(|x|²) such that ∇W(x) = f · x. Stored per neighbour pair by the neighbourhood search, so that the
+    // solver loops need three multiplications per pair instead of a square root, a division and a
+    // branch.
+    Real gradFactor(Real r2) const {
+        // dW/dq / (r h): for q ≤ ½ this is σ'(3q − 2)/h², for q > ½ it is −σ'(1 − q)²/(q h²). Written
+        // with selects rather than branches so that the loop over a neighbour list vectorises.
+        const Real q = std::sqrt(r2) * invH_;
+        const Real c = gradSigma_ * invH_ * invH_;
+        const Real f = Real(1) - q;
+        const Real qSafe = std::max(q, Real(1e-9));
+        const Real inner = c * (Real(3) * q - Real(2));
+        const Real outer = -c * f * f / qSafe;  // finite for every q, so the masks below may multiply it
+        const Real isInner = Real(q <= Real(0.5));
+        const Real inSupport = Real((q <= Real(1)) & (q >= Real(1e-9)));
+        return inSupport * (isInner * inner + (Real(1) - isInner) * outer);
+    }
 
     // ∇W with respect to the first particle's position, for x = x_i − x_j.
     Vec3 gradW(const Vec3& x) const {

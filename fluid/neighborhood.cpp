@@ -34,7 +34,9 @@ void CellGrid::build(const GridSpec& spec, const Vec3* x, std::size_t n) {
     cellStart_.assign(cells + 1, 0);
     cellOfParticle_.resize(n);
     sortedIds_.resize(n);
-    sortedPos_.resize(n);
+    sx_.resize(n);
+    sy_.resize(n);
+    sz_.resize(n);
 
     forEachParticle(n, [&](std::size_t i) {
         const auto c = spec_.cellOf(x[i]);
@@ -50,59 +52,89 @@ void CellGrid::build(const GridSpec& spec, const Vec3* x, std::size_t n) {
     }
     for (std::size_t c = cells; c > 0; --c) cellStart_[c] = cellStart_[c - 1];
     cellStart_[0] = 0;
-    forEachParticle(n, [&](std::size_t k) { sortedPos_[k] = x[sortedIds_[k]]; });
+    forEachParticle(n, [&](std::size_t k) {
+        const Vec3& p = x[sortedIds_[k]];
+        sx_[k] = p[0];
+        sy_[k] = p[1];
+        sz_[k] = p[2];
+    });
 }
 
 std::size_t CellGrid::memoryBytes() const {
     return (cellStart_.capacity() + sortedIds_.capacity() + cellOfParticle_.capacity()) * sizeof(Index) +
-           sortedPos_.capacity() * sizeof(Vec3);
+           (sx_.capacity() + sy_.capacity() + sz_.capacity()) * sizeof(Real);
 }
 
-void NeighborSearch::find(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
-                          NeighborList& out) {
+void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
+                   const CubicSplineKernel* kernel, NeighborList& out) {
+    static_assert(NeighborList::kChunkSize == kChunk, "neighbour lists are chunked like the particle loops");
     const Real r2 = radius * radius;
     const std::size_t chunks = chunkCount(nq);
-    if (chunkIds_.size() < chunks) chunkIds_.resize(chunks);
-    out.offsets_.resize(nq + 1);
+    if (out.ids_.size() < chunks) out.ids_.resize(chunks);
+    if (out.grad_.size() < chunks) out.grad_.resize(chunks);
+    out.start_.resize(nq);
+    out.count_.resize(nq);
     const Index* ids = grid.sortedIds();
-    const Vec3* xs = grid.sortedPositions();
+    const Real* sx = grid.sortedX();
+    const Real* sy = grid.sortedY();
+    const Real* sz = grid.sortedZ();
+    std::vector<std::size_t> used(chunks, 0);
 
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           for (std::size_t c = r.begin(); c != r.end(); ++c) {
-                              std::vector<Index>& buf = chunkIds_[c];
-                              buf.clear();
+                              std::vector<Index>& buf = out.ids_[c];
+                              std::vector<Real>& d2buf = out.grad_[c];
+                              std::size_t n = 0;
                               const std::size_t b = c * kChunk, e = std::min(nq, b + kChunk);
                               for (std::size_t i = b; i < e; ++i) {
                                   const Vec3 xi = xq[i];
-                                  const std::size_t before = buf.size();
-                                  grid.forEachCandidate(xi, [&](Index k) {
-                                      if ((xs[k] - xi).squaredNorm() < r2) {
-                                          const Index j = ids[k];
-                                          if (!excludeSelf || j != Index(i)) buf.push_back(j);
+                                  Index rb[9], re[9];
+                                  const int runs = grid.candidateRuns(xi, rb, re);
+                                  std::size_t candidates = 0;
+                                  for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
+                                  if (buf.size() < n + candidates) {
+                                      // Grows rarely (buffers are kept between steps); the slack lets the
+                                      // scan below write every candidate before deciding to keep it.
+                                      const std::size_t size = std::max(2 * buf.size(), n + candidates + 4096);
+                                      buf.resize(size);
+                                      d2buf.resize(size);
+                                  }
+                                  Index* o = buf.data() + n;
+                                  Real* od = d2buf.data() + n;
+                                  const Index self = excludeSelf ? Index(i) : Index(~0u);
+                                  std::size_t cnt = 0;
+                                  for (int run = 0; run < runs; ++run)
+                                      for (Index k = rb[run]; k < re[run]; ++k) {
+                                          const Real dx = sx[k] - xi[0], dy = sy[k] - xi[1], dz = sz[k] - xi[2];
+                                          const Real d2 = dx * dx + dy * dy + dz * dz;
+                                          o[cnt] = ids[k];
+                                          od[cnt] = d2;
+                                          // Branch-free append: the slot is overwritten unless kept.
+                                          cnt += std::size_t((d2 < r2) & (ids[k] != self));
                                       }
-                                  });
-                                  out.offsets_[i + 1] = Index(buf.size() - before);
+                                  out.start_[i] = Index(n);
+                                  out.count_[i] = Index(cnt);
+                                  n += cnt;
                               }
+                              if (kernel) {
+                                  const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
+                                  Real* g = d2buf.data();
+                                  for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
+                              }
+                              used[c] = n;
                           }
                       },
                       tbb::simple_partitioner());
-
-    out.offsets_[0] = 0;
-    for (std::size_t i = 0; i < nq; ++i) out.offsets_[i + 1] += out.offsets_[i];
-    out.ids_.resize(out.offsets_[nq]);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                          for (std::size_t c = r.begin(); c != r.end(); ++c) {
-                              const std::vector<Index>& buf = chunkIds_[c];
-                              std::copy(buf.begin(), buf.end(), out.ids_.begin() + out.offsets_[c * kChunk]);
-                          }
-                      });
+    std::size_t total = 0;
+    for (std::size_t c = 0; c < chunks; ++c) total += used[c];
+    out.totalPairs_ = total;
 }
 
-std::size_t NeighborSearch::memoryBytes() const {
-    std::size_t bytes = 0;
-    for (auto& b : chunkIds_) bytes += b.capacity() * sizeof(Index);
+std::size_t NeighborList::memoryBytes() const {
+    std::size_t bytes = (start_.capacity() + count_.capacity()) * sizeof(Index);
+    for (auto& b : ids_) bytes += b.capacity() * sizeof(Index);
+    for (auto& b : grad_) bytes += b.capacity() * sizeof(Real);
     return bytes;
 }
 

@@ -16,6 +16,7 @@
 // every few steps (mortonOrder), so that neighbours are also neighbours in memory.
 #pragma once
 
+#include "fluid/kernel.h"
 #include "fluid/types.h"
 
 #include <array>
@@ -53,8 +54,31 @@ public:
     const GridSpec& spec() const { return spec_; }
     std::size_t size() const { return sortedIds_.size(); }
     const Index* sortedIds() const { return sortedIds_.data(); }
-    const Vec3* sortedPositions() const { return sortedPos_.data(); }
+    // Positions in cell order, one array per coordinate so that a run of candidates is a stream.
+    const Real* sortedX() const { return sx_.data(); }
+    const Real* sortedY() const { return sy_.data(); }
+    const Real* sortedZ() const { return sz_.data(); }
+    Vec3 sortedPosition(std::size_t k) const { return Vec3(sx_[k], sy_[k], sz_[k]); }
     const Index* cellStart() const { return cellStart_.data(); }
+
+    // The (at most 9) runs [begin, end) of sorted slots that cover the 3^d cells around x.
+    int candidateRuns(const Vec3& x, Index* begin, Index* end) const {
+        const auto c = spec_.cellOf(x);
+        const int x0 = c[0] > 0 ? c[0] - 1 : 0;
+        const int x1 = c[0] + 1 < spec_.dims[0] ? c[0] + 1 : c[0];
+        const int z0 = c[2] > 0 ? c[2] - 1 : 0;
+        const int z1 = c[2] + 1 < spec_.dims[2] ? c[2] + 1 : c[2];
+        const int y0 = c[1] > 0 ? c[1] - 1 : 0;
+        const int y1 = c[1] + 1 < spec_.dims[1] ? c[1] + 1 : c[1];
+        int runs = 0;
+        for (int z = z0; z <= z1; ++z)
+            for (int y = y0; y <= y1; ++y) {
+                begin[runs] = cellStart_[spec_.linear(x0, y, z)];
+                end[runs] = cellStart_[spec_.linear(x1, y, z) + 1];
+                ++runs;
+            }
+        return runs;
+    }
 
     // Calls f(k) for every sorted slot k in the 3^d cells around x.
     template <class F>
@@ -80,36 +104,39 @@ private:
     GridSpec spec_;
     std::vector<Index> cellStart_;  // cellCount + 1 prefix offsets into the sorted arrays
     std::vector<Index> sortedIds_;
-    std::vector<Vec3> sortedPos_;
+    std::vector<Real> sx_, sy_, sz_;
     std::vector<Index> cellOfParticle_;
 };
 
+// Compact neighbour lists, stored in the per-chunk buffers they were built in (no concatenation copy).
+// With a kernel, each pair also carries f_ij with ∇W_ij = f_ij (x_i − x_j), valid until positions change.
 class NeighborList {
 public:
-    std::size_t particleCount() const { return offsets_.empty() ? 0 : offsets_.size() - 1; }
-    Index count(std::size_t i) const { return offsets_[i + 1] - offsets_[i]; }
-    const Index* begin(std::size_t i) const { return ids_.data() + offsets_[i]; }
-    const Index* end(std::size_t i) const { return ids_.data() + offsets_[i + 1]; }
-    std::size_t totalPairs() const { return offsets_.empty() ? 0 : offsets_.back(); }
-    std::size_t memoryBytes() const { return (offsets_.capacity() + ids_.capacity()) * sizeof(Index); }
-
-private:
-    friend class NeighborSearch;
-    std::vector<Index> offsets_;
-    std::vector<Index> ids_;
-};
-
-class NeighborSearch {
-public:
-    // Lists, for each query point, the grid particles closer than `radius`. With `excludeSelf` the query
-    // points are the grid's own particles and i is not its own neighbour.
-    void find(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
-              NeighborList& out);
+    std::size_t particleCount() const { return count_.size(); }
+    Index count(std::size_t i) const { return count_[i]; }
+    const Index* begin(std::size_t i) const { return ids_[i / kChunkSize].data() + start_[i]; }
+    const Index* end(std::size_t i) const { return begin(i) + count_[i]; }
+    // f_ij for the pairs of i, in list order (only if built with a kernel).
+    const Real* gradFactors(std::size_t i) const { return grad_[i / kChunkSize].data() + start_[i]; }
+    std::size_t totalPairs() const { return totalPairs_; }
     std::size_t memoryBytes() const;
 
 private:
-    std::vector<std::vector<Index>> chunkIds_;
+    friend void findNeighbors(const Vec3*, std::size_t, const CellGrid&, Real, bool, const CubicSplineKernel*,
+                              NeighborList&);
+    static constexpr std::size_t kChunkSize = 512;  // = kChunk of parallel.h
+    std::vector<Index> start_, count_;               // per particle: offset in its chunk's buffer, count
+    std::vector<std::vector<Index>> ids_;            // per chunk; only grows (the used part is start+count)
+    std::vector<std::vector<Real>> grad_;            // per chunk, parallel to ids_
+    std::size_t totalPairs_ = 0;
 };
+
+// Lists, for each query point, the grid particles closer than `radius`. With `excludeSelf` the query
+// points are the grid's own particles and i is not its own neighbour. With a kernel, also stores the
+// gradient factor of each pair. Buffers are reused between calls, so a step does not allocate once
+// sizes settle.
+void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
+                   const CubicSplineKernel* kernel, NeighborList& out);
 
 // Permutation that sorts particles along the Morton (Z-order) curve of their grid cells; ties keep
 // index order, so the result is deterministic.

@@ -122,8 +122,8 @@ void Simulation::sortParticles() {
 void Simulation::updateNeighborhoods() {
     const Real h = kernel_.supportRadius();
     fluidGrid_.build(gridSpec_, x_->data(), fluid_.size());
-    search_.find(x_->data(), fluid_.size(), fluidGrid_, h, true, fluidNeighbors_);
-    search_.find(x_->data(), fluid_.size(), boundaryGrid_, h, false, boundaryNeighbors_);
+    findNeighbors(x_->data(), fluid_.size(), fluidGrid_, h, true, &kernel_, fluidNeighbors_);
+    findNeighbors(x_->data(), fluid_.size(), boundaryGrid_, h, false, &kernel_, boundaryNeighbors_);
 }
 
 void Simulation::computeDensities() {
@@ -212,7 +212,7 @@ Diagnostics Simulation::diagnostics() {
 
 std::size_t Simulation::memoryBytes() const {
     return fluid_.memoryBytes() + boundary_.memoryBytes() + fluidGrid_.memoryBytes() + boundaryGrid_.memoryBytes() +
-           search_.memoryBytes() + fluidNeighbors_.memoryBytes() + boundaryNeighbors_.memoryBytes() +
+           fluidNeighbors_.memoryBytes() + boundaryNeighbors_.memoryBytes() +
            sortOrder_.capacity() * sizeof(Index) + sortKeys_.capacity() * sizeof(std::uint64_t);
 }
 

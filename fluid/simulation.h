@@ -108,7 +108,6 @@ private:
 
     GridSpec gridSpec_;
     CellGrid fluidGrid_, boundaryGrid_;
-    NeighborSearch search_;
     NeighborList fluidNeighbors_, boundaryNeighbors_;
     std::vector<Index> sortOrder_;
     std::vector<std::uint64_t> sortKeys_;

@@ -22,9 +22,9 @@ void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>
                              Real h, bool excludeSelf) {
     CellGrid grid;
     grid.build(spec, targets.data(), targets.size());
-    NeighborSearch search;
     NeighborList list;
-    search.find(x.data(), x.size(), grid, h, excludeSelf, list);
+    const CubicSplineKernel kernel(h, 3);
+    findNeighbors(x.data(), x.size(), grid, h, excludeSelf, &kernel, list);
     ASSERT_EQ(list.particleCount(), x.size());
     std::size_t pairs = 0;
     for (std::size_t i = 0; i < x.size(); ++i) {
@@ -34,6 +34,12 @@ void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>
         std::set<Index> found(list.begin(i), list.end(i));
         ASSERT_EQ(found.size(), list.count(i)) << "duplicate neighbour of " << i;
         ASSERT_EQ(found, expected) << "particle " << i;
+        // The stored gradient factor reproduces the kernel gradient of each pair.
+        const Real* f = list.gradFactors(i);
+        for (Index k = 0; k < list.count(i); ++k) {
+            const Vec3 d = x[i] - targets[list.begin(i)[k]];
+            ASSERT_LE((f[k] * d - kernel.gradW(d)).norm(), 1e-5f * kernel.gradW(d).norm() + 1e-6f);
+        }
         pairs += expected.size();
     }
     EXPECT_GT(pairs, x.size());  // the test has neighbours to find
