@@ -38,7 +38,10 @@ void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>
         const Real* f = list.gradFactors(i);
         for (Index k = 0; k < list.count(i); ++k) {
             const Vec3 d = x[i] - targets[list.begin(i)[k]];
-            ASSERT_LE((f[k] * d - kernel.gradW(d)).norm(), 1e-5f * kernel.gradW(d).norm() + 1e-6f);
+            // Both are float expressions of the same formula, arranged differently: equal to ~10 ulp of
+            // the kernel's steepest gradient (at q = 1/3).
+            const Real steepest = kernel.gradW(Vec3(h / 3, 0, 0)).norm();
+            ASSERT_LE((f[k] * d - kernel.gradW(d)).norm(), 1e-6f * steepest);
         }
         pairs += expected.size();
     }
