@@ -52,6 +52,17 @@ public:
     }
     Real W(const Vec3& x) const { return W(x.norm()); }
 
+    // W of a distance given as its square, with selects instead of branches (vectorises).
+    Real WFromSquared(Real r2) const {
+        const Real q = std::sqrt(r2) * invH_;
+        const Real q2 = q * q;
+        const Real f = std::max(Real(1) - q, Real(0));
+        const Real inner = Real(6) * q2 * q - Real(6) * q2 + Real(1);
+        const Real outer = Real(2) * f * f * f;  // zero beyond the support
+        const Real isInner = Real(q <= Real(0.5));
+        return sigma_ * (isInner * inner + (Real(1) - isInner) * outer);
+    }
+
     // f(|x|²) such that ∇W(x) = f · x. Stored per neighbour pair by the neighbourhood search, so that the
     // solver loops need three multiplications per pair instead of a square root, a division and a
     // branch.

@@ -66,7 +66,7 @@ std::size_t CellGrid::memoryBytes() const {
 }
 
 void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
-                   const CubicSplineKernel* kernel, NeighborList& out) {
+                   const CubicSplineKernel* kernel, NeighborList& out, const Real* weights, Real* kernelSum) {
     static_assert(NeighborList::kChunkSize == kChunk, "neighbour lists are chunked like the particle loops");
     const Real r2 = radius * radius;
     const std::size_t chunks = chunkCount(nq);
@@ -120,6 +120,18 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
                               if (kernel) {
                                   const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
                                   Real* g = d2buf.data();
+                                  if (kernelSum) {
+                                      const Index* o = buf.data();
+                                      for (std::size_t i = b; i < e; ++i) {
+                                          Real s = 0;
+                                          const std::size_t k0 = out.start_[i], k1 = k0 + out.count_[i];
+                                          if (weights)
+                                              for (std::size_t k = k0; k < k1; ++k) s += weights[o[k]] * kern.WFromSquared(g[k]);
+                                          else
+                                              for (std::size_t k = k0; k < k1; ++k) s += kern.WFromSquared(g[k]);
+                                          kernelSum[i] = s;
+                                      }
+                                  }
                                   for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
                               }
                               used[c] = n;

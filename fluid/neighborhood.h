@@ -123,7 +123,7 @@ public:
 
 private:
     friend void findNeighbors(const Vec3*, std::size_t, const CellGrid&, Real, bool, const CubicSplineKernel*,
-                              NeighborList&);
+                              NeighborList&, const Real*, Real*);
     static constexpr std::size_t kChunkSize = 512;  // = kChunk of parallel.h
     std::vector<Index> start_, count_;               // per particle: offset in its chunk's buffer, count
     std::vector<std::vector<Index>> ids_;            // per chunk; only grows (the used part is start+count)
@@ -133,10 +133,13 @@ private:
 
 // Lists, for each query point, the grid particles closer than `radius`. With `excludeSelf` the query
 // points are the grid's own particles and i is not its own neighbour. With a kernel, also stores the
-// gradient factor of each pair. Buffers are reused between calls, so a step does not allocate once
+// gradient factor of each pair and, if `kernelSum` is given, writes kernelSum[i] = Σ_j w_j W_ij over the
+// neighbours found (w_j = weights[j] by grid particle id, or 1 without weights): the density sum comes
+// for free with the distances. Buffers are reused between calls, so a step does not allocate once
 // sizes settle.
 void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
-                   const CubicSplineKernel* kernel, NeighborList& out);
+                   const CubicSplineKernel* kernel, NeighborList& out, const Real* weights = nullptr,
+                   Real* kernelSum = nullptr);
 
 // Permutation that sorts particles along the Morton (Z-order) curve of their grid cells; ties keep
 // index order, so the result is deterministic.

@@ -31,6 +31,8 @@ Simulation::Simulation(const FluidSettings& settings) : settings_(settings) {
     a_ = &fluid_.add<Vec3>("a", Vec3::Zero());
     fluid_.add<Real>("mass", mass_);
     density_ = &fluid_.add<Real>("density", Real(settings_.restDensity));
+    fluidKernelSum_ = &fluid_.addScratch<Real>("kernel_sum.fluid", Real(0));
+    boundaryKernelSum_ = &fluid_.addScratch<Real>("kernel_sum.boundary", Real(0));
     registerBoundaryFields(boundary_);
     dfsph_.attach(fluid_, settings_.pressure.iteration);
 }
@@ -122,25 +124,20 @@ void Simulation::sortParticles() {
 void Simulation::updateNeighborhoods() {
     const Real h = kernel_.supportRadius();
     fluidGrid_.build(gridSpec_, x_->data(), fluid_.size());
-    findNeighbors(x_->data(), fluid_.size(), fluidGrid_, h, true, &kernel_, fluidNeighbors_);
-    findNeighbors(x_->data(), fluid_.size(), boundaryGrid_, h, false, &kernel_, boundaryNeighbors_);
+    // The searches also sum the kernel for the densities (computeDensities combines them).
+    findNeighbors(x_->data(), fluid_.size(), fluidGrid_, h, true, &kernel_, fluidNeighbors_, nullptr,
+                  fluidKernelSum_->data());
+    findNeighbors(x_->data(), fluid_.size(), boundaryGrid_, h, false, &kernel_, boundaryNeighbors_,
+                  boundary_.get<Real>("volume").data(), boundaryKernelSum_->data());
 }
 
 void Simulation::computeDensities() {
-    const Vec3* x = x_->data();
-    const Vec3* xb = boundary_.get<Vec3>("x").data();
-    const Real* psi = boundary_.get<Real>("volume").data();
+    // ρ_i = m (W_ii + Σ_j W_ij) + ρ0 Σ_b ψ_b W_ib; the sums were taken by the neighbour search.
     Real* rho = density_->data();
-    const Real m = mass_, rho0 = restDensity();
-    forEachParticle(fluid_.size(), [&](std::size_t i) {
-        const Vec3 xi = x[i];
-        Real fluidSum = kernel_.W0();
-        for (const Index* j = fluidNeighbors_.begin(i); j != fluidNeighbors_.end(i); ++j) fluidSum += kernel_.W(xi - x[*j]);
-        Real boundarySum = 0;
-        for (const Index* b = boundaryNeighbors_.begin(i); b != boundaryNeighbors_.end(i); ++b)
-            boundarySum += psi[*b] * kernel_.W(xi - xb[*b]);
-        rho[i] = m * fluidSum + rho0 * boundarySum;
-    });
+    const Real* fluidSum = fluidKernelSum_->data();
+    const Real* boundarySum = boundaryKernelSum_->data();
+    const Real m = mass_, rho0 = restDensity(), w0 = kernel_.W0();
+    forEachParticle(fluid_.size(), [&](std::size_t i) { rho[i] = m * (w0 + fluidSum[i]) + rho0 * boundarySum[i]; });
 }
 
 void Simulation::computeTimeStep(double untilTime) {

@@ -78,7 +78,8 @@ public:
     Vec3d gravity() const { return gravity_; }
     void setGravity(const Vec3d& g) { gravity_ = g; }
 
-    // Neighbour search and densities for the current positions (also called by tests).
+    // Neighbour search (with the kernel sums) and densities for the current positions (also called by
+    // tests; computeDensities needs the sums of the last updateNeighborhoods).
     void updateNeighborhoods();
     void computeDensities();
 
@@ -105,6 +106,8 @@ private:
     Field<Vec3>* v_ = nullptr;
     Field<Vec3>* a_ = nullptr;
     Field<Real>* density_ = nullptr;
+    Field<Real>* fluidKernelSum_ = nullptr;     // scratch: Σ_j W_ij, from the neighbour search
+    Field<Real>* boundaryKernelSum_ = nullptr;  // scratch: Σ_b ψ_b W_ib
 
     GridSpec gridSpec_;
     CellGrid fluidGrid_, boundaryGrid_;
