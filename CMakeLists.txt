@@ -35,6 +35,9 @@ add_library(fluid
   fluid/simulation.cpp
   fluid/effects/gravity.cpp
   fluid/effects/xsph.cpp
+  fluid/effects/micropolar.cpp
+  fluid/effects/vorticity_confinement.cpp
+  fluid/effects/viscosity.cpp
 )
 target_include_directories(fluid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fluid PUBLIC Eigen3::Eigen TBB::tbb)

@@ -33,6 +33,12 @@ std::vector<Column> particleColumns(const Simulation& sim) {
         // p = κ ρ² / ρ0 (dfsph.h), Pa
         {"pressure", [=](std::size_t i) { return float(double(kappa[i]) * rho[i] * rho[i] / rho0); }},
     };
+    if (f.has("micropolar.omega")) {
+        const Vec3* w = f.get<Vec3>("micropolar.omega").data();
+        c.push_back({"wx", [=](std::size_t i) { return float(w[i][0]); }});
+        c.push_back({"wy", [=](std::size_t i) { return float(w[i][1]); }});
+        c.push_back({"wz", [=](std::size_t i) { return float(w[i][2]); }});
+    }
     return c;
 }
 }  // namespace

@@ -4,6 +4,9 @@
 
 #include "fluid/boundary.h"
 #include "fluid/effects/gravity.h"
+#include "fluid/effects/micropolar.h"
+#include "fluid/effects/viscosity.h"
+#include "fluid/effects/vorticity_confinement.h"
 #include "fluid/effects/xsph.h"
 
 #include <cmath>
@@ -158,6 +161,27 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             s.addEffect(std::make_unique<Gravity>(ctx.vec(it.value()["g"], path + ".g")));
         else if (it.key() == "xsph")
             s.addEffect(std::make_unique<Xsph>(it.value()["epsilon"].get<double>()));
+        else if (it.key() == "viscosity")
+            s.addEffect(std::make_unique<Viscosity>(it.value()["nu"].get<double>()));
+        else if (it.key() == "vorticity_confinement")
+            s.addEffect(std::make_unique<VorticityConfinement>(it.value()["epsilon"].get<double>()));
+        else if (it.key() == "micropolar") {
+            const Json& mp = it.value();
+            MicropolarSettings ms;
+            ms.transferCoefficient = mp["transfer"].get<double>();
+            ms.microinertia = mp["inertia"].get<double>();
+            ms.omegaSmoothing = mp["omega_xsph"].get<double>();
+            ms.viscosity = mp["viscosity"].get<double>();
+            ms.rotationalViscosity = mp["rotational_viscosity"].get<double>();
+            ms.torque = ctx.vec(mp["torque"], path + ".torque");
+            // Second law (paper Section 3.2): μ ≥ 0 and μ_t ≥ −μ.
+            if (ms.transferCoefficient < -ms.viscosity)
+                ctx.fail(path + ".transfer", "the second law of thermodynamics needs transfer ≥ −viscosity (ν_t ≥ −ν); got ν_t = " +
+                                                 mp["transfer"].dump() + " m²/s with ν = " + mp["viscosity"].dump() + " m²/s");
+            if (ms.viscosity > 0 && scene["effects"].contains("viscosity"))
+                ctx.fail(path + ".viscosity", "ν is set both here and in effects.viscosity; set it in one place");
+            s.addEffect(std::make_unique<Micropolar>(ms));
+        }
     }
     s.initialize();
     return out;

@@ -100,6 +100,24 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(object("effects.xsph", T::OptionalObject, "XSPH velocity smoothing (paper Section 5)"));
     p.push_back(leaf("effects.xsph.epsilon", T::Number, 0.002, "", 0, 1, "smoothing coefficient ε (paper: 0.002)"));
 
+    p.push_back(object("effects.viscosity", T::OptionalObject, "kinematic viscosity ν Δv (SPH Laplacian, paper Section 4)"));
+    p.push_back(leaf("effects.viscosity.nu", T::Number, 1e-6, "m²/s", 0, 100, "kinematic viscosity ν (water: 1e-6)"));
+    p.push_back(object("effects.micropolar", T::OptionalObject, "micropolar turbulence model (paper eqs. 6–9)"));
+    p.push_back(leaf("effects.micropolar.transfer", T::Number, 0.1, "m²/s", -100, 100,
+                     "transfer coefficient ν_t between v and ω (paper: 0.05–0.3); must be ≥ −ν"));
+    p.push_back(leaf("effects.micropolar.inertia", T::Number, 2.0, "m²", 0, 1e6, "microinertia Θ (paper: 2)", true));
+    p.push_back(leaf("effects.micropolar.omega_xsph", T::Number, 0.125, "", 0, 1,
+                     "XSPH coefficient η for ω (paper: 0.125)"));
+    p.push_back(leaf("effects.micropolar.viscosity", T::Number, 0.0, "m²/s", 0, 100,
+                     "kinematic viscosity ν of eqs. (6)–(7): adds ν Δv and raises the transfer to ν + ν_t"));
+    p.push_back(leaf("effects.micropolar.rotational_viscosity", T::Number, 0.0, "m²/s", 0, 100,
+                     "rotational viscosity ζ (ζ Δω)"));
+    p.push_back(vec("effects.micropolar.torque", Json::array({0, 0, 0}), "N m/m³", "external torque density τ"));
+    p.push_back(object("effects.vorticity_confinement", T::OptionalObject,
+                       "vorticity confinement (Macklin & Müller 2013), the paper's VCSPH comparator"));
+    p.push_back(leaf("effects.vorticity_confinement.epsilon", T::Number, 0.1, "m/s", 0, 1e3,
+                     "confinement strength ε (paper Fig. 2: 0.1)"));
+
     p.push_back(object("outputs", T::Object, "files written per frame"));
     p.push_back(object("outputs.particles", T::OptionalObject, "particles as binary PLY, particles.0001.ply, ..."));
     p.push_back(choice("outputs.particles.format", "ply", {"ply"}, "file format"));

@@ -122,7 +122,7 @@ TEST(SceneOverrides, SetReplacesNestedAndArrayValues) {
 
 TEST(ShippedScenes, AllValidate) {
     for (const char* f : {"hydrostatic_2d.json", "hydrostatic_3d.json", "dam_break_2d.json", "dam_break_3d.json",
-                          "bench/dam_break_118k.json"})
+                          "bench/dam_break_118k.json", "bench/dam_break_118k_micropolar.json"})
         EXPECT_NO_THROW(loadScene(test::sourcePath(std::string("assets/scenes/") + f))) << f;
 }
 

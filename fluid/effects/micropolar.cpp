@@ -1,0 +1,94 @@
+#include "fluid/effects/micropolar.h"
+
+#include "fluid/simulation.h"
+#include "fluid/sph_operators.h"
+
+namespace swirl {
+
+void Micropolar::attach(Simulation& sim) {
+    omega_ = &sim.fluid().add<Vec3>("micropolar.omega", Vec3::Zero());
+    alpha_ = &sim.fluid().addScratch<Vec3>("micropolar.alpha", Vec3::Zero());
+    omegaOverRho2_ = &sim.fluid().addScratch<Vec3>("micropolar.omega_over_rho2", Vec3::Zero());
+    volume_ = &sim.fluid().addScratch<Real>("micropolar.volume", Real(0));
+    // Angular velocity of boundary particles: zero for static walls, set by the coupling layer for bodies.
+    sim.boundary().add<Vec3>("omega", Vec3::Zero());
+}
+
+void Micropolar::addAccelerations(Simulation& sim) {
+    const ParticleStore& f = sim.fluid();
+    const auto& fn = sim.fluidNeighbors();
+    const auto& bn = sim.boundaryNeighbors();
+    const Vec3* x = f.get<Vec3>("x").data();
+    const Vec3* v = f.get<Vec3>("v").data();
+    const Real* rho = f.get<Real>("density").data();
+    Vec3* a = sim.fluid().get<Vec3>("a").data();
+    const Vec3* w = omega_->data();
+    Vec3* alpha = alpha_->data();
+    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
+    const Vec3* vb = sim.boundary().get<Vec3>("v").data();
+    const Vec3* wb = sim.boundary().get<Vec3>("omega").data();
+    const Real* psi = sim.boundary().get<Real>("volume").data();
+    const Real m = sim.particleMass(), rho0 = sim.restDensity();
+    const Real transfer = Real(s_.viscosity + s_.transferCoefficient);  // ν + ν_t
+    const Real nu = Real(s_.viscosity), zeta = Real(s_.rotationalViscosity);
+    const Real invTheta = Real(1.0 / s_.microinertia);
+    const Vec3 tau = s_.torque.cast<Real>();
+    const bool hasTorque = !s_.torque.isZero();
+    const Real h2 = sim.kernel().supportRadius() * sim.kernel().supportRadius();
+    const OperatorContext ops{fn, bn, x, rho, m, xb, psi, rho0, h2};
+    const Real invRho0Sq = Real(1) / (rho0 * rho0);
+
+    Vec3* wr = omegaOverRho2_->data();
+    Real* vol = volume_->data();
+    forEachParticle(f.size(), [&](std::size_t i) {
+        wr[i] = w[i] / (rho[i] * rho[i]);
+        vol[i] = m / rho[i];
+    });
+    const auto& kernel = sim.kernel();
+    const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
+
+    forEachParticle(f.size(), [&](std::size_t i) {
+        const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wr[i];
+        Vec3 linear = Vec3::Zero();  // Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij  (m_j = m: applied after the loop)
+        Vec3 curl = Vec3::Zero();    // Σ m_j (v_i − v_j) × ∇W_ij
+        Vec3 smooth = Vec3::Zero();  // Σ (m_j/ρ_j)(ω_j − ω_i) W_ij
+        const Index* nj = fn.begin(i);
+        const Real* fj = fn.gradFactors(i);
+        for (Index n = 0, c = fn.count(i); n < c; ++n) {
+            const Index j = nj[n];
+            const Vec3 xij = xi - x[j];
+            const Vec3 g = fj[n] * xij;
+            linear += (wri + wr[j]).cross(g);
+            curl += (vi - v[j]).cross(g);
+            smooth += (vol[j] * kernel.WFromSquared(xij.squaredNorm())) * (w[j] - wi);
+        }
+        linear *= m;
+        curl *= m;
+        const Index* nb = bn.begin(i);
+        const Real* fb = bn.gradFactors(i);
+        for (Index n = 0, c = bn.count(i); n < c; ++n) {
+            const Index b = nb[n];
+            const Real mb = psi[b] * rho0;
+            const Vec3 xib = xi - xb[b];
+            const Vec3 g = fb[n] * xib;
+            linear += mb * (wri + wb[b] * invRho0Sq).cross(g);
+            curl += mb * (vi - vb[b]).cross(g);
+            smooth += (psi[b] * kernel.WFromSquared(xib.squaredNorm())) * (wb[b] - wi);
+        }
+        if (transfer != Real(0)) a[i] -= (rho0 * transfer) * linear;
+        if (nu != Real(0)) a[i] += nu * laplacian(ops, i, v, vb);
+        Vec3 ang = transfer * ((rho0 / (rho[i] * rho[i])) * curl - Real(2) * wi);
+        if (zeta != Real(0)) ang += zeta * laplacian(ops, i, w, wb);
+        if (hasTorque) ang += tau / rho[i];
+        alpha[i] = invTheta * ang + smoothingRate * smooth;
+    });
+}
+
+void Micropolar::filterVelocities(Simulation& sim) {
+    Vec3* w = omega_->data();
+    const Vec3* alpha = alpha_->data();
+    const Real dt = Real(sim.dt());
+    forEachParticle(sim.fluid().size(), [&](std::size_t i) { w[i] += dt * alpha[i]; });
+}
+
+}  // namespace swirl

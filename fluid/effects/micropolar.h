@@ -1,0 +1,73 @@
+// Micropolar fluid (Bender et al., "Turbulent Micropolar SPH Fluids with Foam", eqs. 6–9):
+//   Dv/Dt    = −∇p/ρ + ν Δv + (ν + ν_t) ∇×ω + f/ρ                       (6)
+//   Θ Dω/Dt  = ζ Δω + (ν + ν_t)(∇×v − 2ω) + τ/ρ                          (7)
+// which for ν = ζ = 0 are the inviscid equations (8)–(9). ω is a microrotation per particle,
+// allocated only when the scene names this effect.
+//
+// Design note: the discrete forms.
+// - Linear transfer: eq. (1) reads ρ Dv/Dt = ∇·T, so the term is (μ_t/ρ_i)(∇×ω)_i with μ_t = ρ0 ν_t. With
+//   Price's symmetric curl (paper Section 4), (∇×ω)_i = −ρ_i Σ_j m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij, the
+//   ρ_i of the operator cancels the 1/ρ_i of eq. (1):
+//       a_i = −ρ0 (ν + ν_t) Σ_j m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij.
+//   The pair term is symmetric in i, j apart from ∇W_ij = −∇W_ji, so m_i a_i(j) = −m_j a_j(i) exactly:
+//   linear momentum is exchanged pairwise and conserved to round-off (tested).
+// - Angular transfer: the curl of v is the discrete adjoint of the operator above,
+//       c_i = (ρ0/ρ_i²) Σ_j m_j (v_i − v_j) × ∇W_ij  ≈ ∇×v,
+//   chosen so that the power the ω-field receives from v is exactly what the v-field receives from ω
+//   (Σ m_i v_i·a_i = ν_t Σ m_i ω_i·c_i, a summation by parts), as in the continuous model.
+// - Boundary particles enter both sums with mass ψ_b ρ0, density ρ0 and their own v_b and Ω_b (zero for
+//   static walls; a rigid body's velocity and angular velocity when the coupling layer sets them).
+// - Laplacians (only when ν or ζ are set): paper Section 4.
+// - XSPH on ω (Section 5, η) is folded into α as the rate (η/Δt') Σ_j (m_j/ρ_j)(ω_j − ω_i) W_ij with Δt'
+//   the previous step's size, so that the whole model is one neighbour loop (as in the authors'
+//   implementation); boundaries enter with Ω_b (a no-spin wall for static walls). After v += Δt a,
+//   ω += Δt α (no neighbour loop).
+//
+// Stability note (measured, and a finding to keep in mind when choosing ν_t). For a divergence-free plane
+// wave v, ω ∝ e^{ik·x}, eqs. (8)–(9) with ν = ζ = 0 give Θλ² + 2ν_t λ − ν_t² k² = 0, whose roots are
+// real with product −ν_t²k²/Θ: one mode grows at λ = ν_t (√(1 + Θk²) − 1)/Θ ≈ ν_t k/√Θ. The classical
+// micropolar model is stable because it keeps a (ν + ν_r)Δv term that the inviscid model drops. What
+// bounds the growth in practice is the XSPH smoothing of ω (η), which damps particle-scale ω at a rate
+// of order η/Δt, and the numerical dissipation of SPH. The growth rate scales with ν_t/r: in a closed
+// 2D box of 5 mm particles (tests/unit/micropolar_test.cpp) ν_t = 0.05 loses energy like classical SPH,
+// ν_t = 0.3 gains it (kinetic + rotational energy ×2.7 in 0.3 s). The authors' implementation uses the
+// same signs as the paper (and as here).
+#pragma once
+
+#include "fluid/effect.h"
+#include "fluid/particle_store.h"
+
+namespace swirl {
+
+struct MicropolarSettings {
+    double transferCoefficient = 0.1;  // ν_t, m²/s (paper: 0.05–0.3)
+    double microinertia = 2.0;         // Θ, m² (paper: 2)
+    double omegaSmoothing = 0.125;     // η, 1: XSPH coefficient for ω (paper: 0.125)
+    double viscosity = 0.0;            // ν, m²/s: adds ν Δv and raises the transfer to ν + ν_t
+    double rotationalViscosity = 0.0;  // ζ, m²/s
+    Vec3d torque{0, 0, 0};             // τ, N m/m³: external torque density
+};
+
+class Micropolar final : public Effect {
+public:
+    explicit Micropolar(const MicropolarSettings& s) : s_(s) {}
+    std::string name() const override { return "micropolar"; }
+    StageHook hooks() const override { return StageHook::Accelerations | StageHook::VelocityFilter; }
+    void attach(Simulation& sim) override;
+    // Linear transfer (+ ν Δv) into "a" and the angular acceleration α of eq. (7) with the ω-XSPH rate:
+    // one neighbour loop.
+    void addAccelerations(Simulation& sim) override;
+    // ω += Δt α.
+    void filterVelocities(Simulation& sim) override;
+
+    const MicropolarSettings& settings() const { return s_; }
+
+private:
+    MicropolarSettings s_;
+    Field<Vec3>* omega_ = nullptr;      // ω, 1/s
+    Field<Vec3>* alpha_ = nullptr;       // scratch: Dω/Dt, 1/s²
+    Field<Vec3>* omegaOverRho2_ = nullptr;  // scratch: ω/ρ², so the pair loop does not divide
+    Field<Real>* volume_ = nullptr;      // scratch: m/ρ
+};
+
+}  // namespace swirl

@@ -1,0 +1,20 @@
+// Kinematic viscosity ν Δv with the SPH Laplacian of the paper's Section 4 (Monaghan 1992; Ihmsen et al.
+// 2014). Walls enter with their own velocity, so they drag the fluid (a no-slip-like wall friction).
+#pragma once
+
+#include "fluid/effect.h"
+
+namespace swirl {
+
+class Viscosity final : public Effect {
+public:
+    explicit Viscosity(double nu) : nu_(nu) {}  // ν, m²/s
+    std::string name() const override { return "viscosity"; }
+    StageHook hooks() const override { return StageHook::Accelerations; }
+    void addAccelerations(Simulation& sim) override;
+
+private:
+    double nu_;
+};
+
+}  // namespace swirl

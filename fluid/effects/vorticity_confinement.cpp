@@ -1,0 +1,55 @@
+#include "fluid/effects/vorticity_confinement.h"
+
+#include "fluid/simulation.h"
+#include "fluid/sph_operators.h"
+
+namespace swirl {
+
+void VorticityConfinement::attach(Simulation& sim) {
+    curl_ = &sim.fluid().addScratch<Vec3>("vc.curl", Vec3::Zero());
+    norm_ = &sim.fluid().addScratch<Real>("vc.curl_norm", Real(0));
+}
+
+void VorticityConfinement::addAccelerations(Simulation& sim) {
+    const auto& fn = sim.fluidNeighbors();
+    const Vec3* x = sim.fluid().get<Vec3>("x").data();
+    const Vec3* v = sim.fluid().get<Vec3>("v").data();
+    const Real* rho = sim.fluid().get<Real>("density").data();
+    Vec3* a = sim.fluid().get<Vec3>("a").data();
+    const Real h2 = sim.kernel().supportRadius() * sim.kernel().supportRadius();
+    const OperatorContext ops{fn,
+                              sim.boundaryNeighbors(),
+                              x,
+                              rho,
+                              sim.particleMass(),
+                              sim.boundary().get<Vec3>("x").data(),
+                              sim.boundary().get<Real>("volume").data(),
+                              sim.restDensity(),
+                              h2};
+    const Vec3* vb = sim.boundary().get<Vec3>("v").data();
+    Vec3* curl = curl_->data();
+    Real* norm = norm_->data();
+    const std::size_t n = sim.fluid().size();
+    forEachParticle(n, [&](std::size_t i) {
+        curl[i] = differenceCurl(ops, i, v, vb);
+        norm[i] = curl[i].norm();
+    });
+    const Real m = sim.particleMass();
+    const Real eps = Real(epsilon_);
+    forEachParticle(n, [&](std::size_t i) {
+        // ∇|ω| by the difference gradient Σ_j V_j (|ω_j| − |ω_i|) ∇W_ij (fluid neighbours only: the wall has
+        // no vorticity of its own to point at).
+        const Vec3 xi = x[i];
+        Vec3 g = Vec3::Zero();
+        const Index* nj = fn.begin(i);
+        const Real* fj = fn.gradFactors(i);
+        for (Index k = 0, c = fn.count(i); k < c; ++k) {
+            const Index j = nj[k];
+            g += (m / rho[j] * (norm[j] - norm[i]) * fj[k]) * (xi - x[j]);
+        }
+        const Real len = g.norm();
+        if (len > Real(1e-12)) a[i] += eps * (g / len).cross(curl[i]);
+    });
+}
+
+}  // namespace swirl

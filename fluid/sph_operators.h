@@ -1,0 +1,73 @@
+// SPH differential operators for one particle, over the neighbour lists and their stored kernel-gradient
+// factors (∇W_ij = f_ij x_ij, x_ij = x_i − x_j). Boundary particles enter with their own field values
+// (body velocity, body angular velocity; zero for static walls) and mass ψ_b ρ0.
+//
+// Signs, checked by integration by parts and by tests on rigid rotations:
+//   Σ_j V_j (A_i − A_j) × ∇W_ij ≈ +∇×A       (difference curl, Monaghan 1992)
+//   −ρ_i Σ_j m_j (A_i/ρ_i² + A_j/ρ_j²) × ∇W_ij ≈ +∇×A   (symmetric curl, Price 2010; paper Section 4)
+//   2 Σ_j V_j A_ij (x_ij·∇W_ij) / (|x_ij|² + 0.01 h²) ≈ ΔA   (paper Section 4, after Monaghan 1992)
+#pragma once
+
+#include "fluid/neighborhood.h"
+#include "fluid/types.h"
+
+namespace swirl {
+
+// The arrays an operator reads for the fluid and the boundary.
+struct OperatorContext {
+    const NeighborList& fluidNeighbors;
+    const NeighborList& boundaryNeighbors;
+    const Vec3* x;       // fluid positions
+    const Real* rho;     // fluid densities
+    Real mass;           // fluid particle mass
+    const Vec3* xb;      // boundary positions
+    const Real* psi;     // boundary volumes
+    Real rho0;
+    Real h2;             // support radius squared (for the 0.01 h² regulariser)
+};
+
+// Difference curl of a per-particle field A (boundary values Ab, or zero if null), ≈ ∇×A at i. Uses the
+// rest density for the boundary's density.
+inline Vec3 differenceCurl(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab) {
+    const Vec3 xi = c.x[i], Ai = A[i];
+    Vec3 s = Vec3::Zero();
+    const Index* nj = c.fluidNeighbors.begin(i);
+    const Real* fj = c.fluidNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.fluidNeighbors.count(i); n < cnt; ++n) {
+        const Index j = nj[n];
+        s += (c.mass * fj[n] / c.rho[j]) * (Ai - A[j]).cross(xi - c.x[j]);
+    }
+    const Index* nb = c.boundaryNeighbors.begin(i);
+    const Real* fb = c.boundaryNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
+        const Index b = nb[n];
+        const Vec3 Aib = Ab ? Vec3(Ai - Ab[b]) : Ai;
+        s += (c.psi[b] * fb[n]) * Aib.cross(xi - c.xb[b]);
+    }
+    return s;
+}
+
+// SPH Laplacian of a per-particle field (boundary values Ab, or zero if null).
+inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab) {
+    const Vec3 xi = c.x[i], Ai = A[i];
+    const Real eps = Real(0.01) * c.h2;
+    Vec3 s = Vec3::Zero();
+    const Index* nj = c.fluidNeighbors.begin(i);
+    const Real* fj = c.fluidNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.fluidNeighbors.count(i); n < cnt; ++n) {
+        const Index j = nj[n];
+        const Real r2 = (xi - c.x[j]).squaredNorm();
+        s += (c.mass / c.rho[j] * fj[n] * r2 / (r2 + eps)) * (Ai - A[j]);
+    }
+    const Index* nb = c.boundaryNeighbors.begin(i);
+    const Real* fb = c.boundaryNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
+        const Index b = nb[n];
+        const Real r2 = (xi - c.xb[b]).squaredNorm();
+        const Vec3 Aib = Ab ? Vec3(Ai - Ab[b]) : Ai;
+        s += (c.psi[b] * fb[n] * r2 / (r2 + eps)) * Aib;
+    }
+    return Real(2) * s;
+}
+
+}  // namespace swirl
