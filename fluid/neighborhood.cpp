@@ -66,12 +66,15 @@ std::size_t CellGrid::memoryBytes() const {
 }
 
 void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
-                   const CubicSplineKernel* kernel, NeighborList& out, const Real* weights, Real* kernelSum) {
+                   const CubicSplineKernel* kernel, NeighborList& out, const Real* weights, Real* kernelSum,
+                   bool storeKernelValues) {
+    storeKernelValues = storeKernelValues && kernel;
     static_assert(NeighborList::kChunkSize == kChunk, "neighbour lists are chunked like the particle loops");
     const Real r2 = radius * radius;
     const std::size_t chunks = chunkCount(nq);
     if (out.ids_.size() < chunks) out.ids_.resize(chunks);
     if (out.grad_.size() < chunks) out.grad_.resize(chunks);
+    if (storeKernelValues && out.w_.size() < chunks) out.w_.resize(chunks);
     out.start_.resize(nq);
     out.count_.resize(nq);
     const Index* ids = grid.sortedIds();
@@ -120,6 +123,12 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
                               if (kernel) {
                                   const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
                                   Real* g = d2buf.data();
+                                  if (storeKernelValues) {
+                                      std::vector<Real>& wv = out.w_[c];
+                                      if (wv.size() < d2buf.size()) wv.resize(d2buf.size());
+                                      Real* wp = wv.data();
+                                      for (std::size_t k = 0; k < n; ++k) wp[k] = kern.WFromSquared(g[k]);
+                                  }
                                   if (kernelSum) {
                                       const Index* o = buf.data();
                                       for (std::size_t i = b; i < e; ++i) {
@@ -147,6 +156,7 @@ std::size_t NeighborList::memoryBytes() const {
     std::size_t bytes = (start_.capacity() + count_.capacity()) * sizeof(Index);
     for (auto& b : ids_) bytes += b.capacity() * sizeof(Index);
     for (auto& b : grad_) bytes += b.capacity() * sizeof(Real);
+    for (auto& b : w_) bytes += b.capacity() * sizeof(Real);
     return bytes;
 }
 

@@ -118,16 +118,19 @@ public:
     const Index* end(std::size_t i) const { return begin(i) + count_[i]; }
     // f_ij for the pairs of i, in list order (only if built with a kernel).
     const Real* gradFactors(std::size_t i) const { return grad_[i / kChunkSize].data() + start_[i]; }
+    // W_ij for the pairs of i, in list order (only if built with storeKernelValues).
+    const Real* kernelValues(std::size_t i) const { return w_[i / kChunkSize].data() + start_[i]; }
     std::size_t totalPairs() const { return totalPairs_; }
     std::size_t memoryBytes() const;
 
 private:
     friend void findNeighbors(const Vec3*, std::size_t, const CellGrid&, Real, bool, const CubicSplineKernel*,
-                              NeighborList&, const Real*, Real*);
+                              NeighborList&, const Real*, Real*, bool);
     static constexpr std::size_t kChunkSize = 512;  // = kChunk of parallel.h
     std::vector<Index> start_, count_;               // per particle: offset in its chunk's buffer, count
     std::vector<std::vector<Index>> ids_;            // per chunk; only grows (the used part is start+count)
     std::vector<std::vector<Real>> grad_;            // per chunk, parallel to ids_
+    std::vector<std::vector<Real>> w_;               // per chunk, parallel to ids_ (only when requested)
     std::size_t totalPairs_ = 0;
 };
 
@@ -136,10 +139,11 @@ private:
 // gradient factor of each pair and, if `kernelSum` is given, writes kernelSum[i] = Σ_j w_j W_ij over the
 // neighbours found (w_j = weights[j] by grid particle id, or 1 without weights): the density sum comes
 // for free with the distances. Buffers are reused between calls, so a step does not allocate once
-// sizes settle.
+// sizes settle. With `storeKernelValues` (and a kernel) each pair also keeps W_ij, for effects that
+// smooth with W (XSPH, micropolar) and would otherwise take a square root per pair again.
 void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
                    const CubicSplineKernel* kernel, NeighborList& out, const Real* weights = nullptr,
-                   Real* kernelSum = nullptr);
+                   Real* kernelSum = nullptr, bool storeKernelValues = false);
 
 // Permutation that sorts particles along the Morton (Z-order) curve of their grid cells; ties keep
 // index order, so the result is deterministic.

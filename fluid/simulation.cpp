@@ -126,9 +126,9 @@ void Simulation::updateNeighborhoods() {
     fluidGrid_.build(gridSpec_, x_->data(), fluid_.size());
     // The searches also sum the kernel for the densities (computeDensities combines them).
     findNeighbors(x_->data(), fluid_.size(), fluidGrid_, h, true, &kernel_, fluidNeighbors_, nullptr,
-                  fluidKernelSum_->data());
+                  fluidKernelSum_->data(), storeKernelValues_);
     findNeighbors(x_->data(), fluid_.size(), boundaryGrid_, h, false, &kernel_, boundaryNeighbors_,
-                  boundary_.get<Real>("volume").data(), boundaryKernelSum_->data());
+                  boundary_.get<Real>("volume").data(), boundaryKernelSum_->data(), storeKernelValues_);
 }
 
 void Simulation::computeDensities() {

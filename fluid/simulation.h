@@ -77,6 +77,9 @@ public:
     // Gravity vector if a gravity effect is present (for potential energy), else zero.
     Vec3d gravity() const { return gravity_; }
     void setGravity(const Vec3d& g) { gravity_ = g; }
+    // An effect that smooths with W asks for it in attach(): the neighbour lists then keep W_ij per pair
+    // (4 bytes a pair), which the search computes anyway for the densities.
+    void requestKernelValues() { storeKernelValues_ = true; }
 
     // Neighbour search (with the kernel sums) and densities for the current positions (also called by
     // tests; computeDensities needs the sums of the last updateNeighborhoods).
@@ -131,6 +134,7 @@ private:
     ChunkReducer<double> reducer_;
 
     Vec3d gravity_{0, 0, 0};
+    bool storeKernelValues_ = false;
     double time_ = 0;
     double dt_ = 0;
     long steps_ = 0;

@@ -12,6 +12,7 @@ void Micropolar::attach(Simulation& sim) {
     volume_ = &sim.fluid().addScratch<Real>("micropolar.volume", Real(0));
     // Angular velocity of boundary particles: zero for static walls, set by the coupling layer for bodies.
     sim.boundary().add<Vec3>("omega", Vec3::Zero());
+    if (s_.omegaSmoothing != 0) sim.requestKernelValues();
 }
 
 void Micropolar::addAccelerations(Simulation& sim) {
@@ -44,7 +45,6 @@ void Micropolar::addAccelerations(Simulation& sim) {
         wr[i] = w[i] / (rho[i] * rho[i]);
         vol[i] = m / rho[i];
     });
-    const auto& kernel = sim.kernel();
     const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
 
     forEachParticle(f.size(), [&](std::size_t i) {
@@ -56,11 +56,13 @@ void Micropolar::addAccelerations(Simulation& sim) {
         const Real* fj = fn.gradFactors(i);
         for (Index n = 0, c = fn.count(i); n < c; ++n) {
             const Index j = nj[n];
-            const Vec3 xij = xi - x[j];
-            const Vec3 g = fj[n] * xij;
+            const Vec3 g = fj[n] * (xi - x[j]);
             linear += (wri + wr[j]).cross(g);
             curl += (vi - v[j]).cross(g);
-            smooth += (vol[j] * kernel.WFromSquared(xij.squaredNorm())) * (w[j] - wi);
+        }
+        if (smoothingRate != Real(0)) {
+            const Real* Wj = fn.kernelValues(i);
+            for (Index n = 0, c = fn.count(i); n < c; ++n) smooth += (vol[nj[n]] * Wj[n]) * (w[nj[n]] - wi);
         }
         linear *= m;
         curl *= m;
@@ -69,11 +71,10 @@ void Micropolar::addAccelerations(Simulation& sim) {
         for (Index n = 0, c = bn.count(i); n < c; ++n) {
             const Index b = nb[n];
             const Real mb = psi[b] * rho0;
-            const Vec3 xib = xi - xb[b];
-            const Vec3 g = fb[n] * xib;
+            const Vec3 g = fb[n] * (xi - xb[b]);
             linear += mb * (wri + wb[b] * invRho0Sq).cross(g);
             curl += mb * (vi - vb[b]).cross(g);
-            smooth += (psi[b] * kernel.WFromSquared(xib.squaredNorm())) * (wb[b] - wi);
+            if (smoothingRate != Real(0)) smooth += (psi[b] * bn.kernelValues(i)[n]) * (wb[b] - wi);
         }
         if (transfer != Real(0)) a[i] -= (rho0 * transfer) * linear;
         if (nu != Real(0)) a[i] += nu * laplacian(ops, i, v, vb);

@@ -4,16 +4,17 @@
 
 namespace swirl {
 
-void Xsph::attach(Simulation& sim) { dv_ = &sim.fluid().addScratch<Vec3>("xsph.dv", Vec3::Zero()); }
+void Xsph::attach(Simulation& sim) {
+    dv_ = &sim.fluid().addScratch<Vec3>("xsph.dv", Vec3::Zero());
+    sim.requestKernelValues();
+}
 
 void Xsph::filterVelocities(Simulation& sim) {
     const auto& fn = sim.fluidNeighbors();
     const auto& bn = sim.boundaryNeighbors();
-    const auto& kernel = sim.kernel();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
+
     Vec3* v = sim.fluid().get<Vec3>("v").data();
     const Real* rho = sim.fluid().get<Real>("density").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
     const Vec3* vb = sim.boundary().get<Vec3>("v").data();
     const Real* psi = sim.boundary().get<Real>("volume").data();
     const Real m = sim.particleMass();
@@ -21,11 +22,14 @@ void Xsph::filterVelocities(Simulation& sim) {
     Vec3* dv = dv_->data();
     const std::size_t n = sim.fluid().size();
     forEachParticle(n, [&](std::size_t i) {
-        const Vec3 xi = x[i], vi = v[i];
+        const Vec3 vi = v[i];
         Vec3 s = Vec3::Zero();
-        for (const Index* j = fn.begin(i); j != fn.end(i); ++j)
-            s += (m / rho[*j] * kernel.W(xi - x[*j])) * (v[*j] - vi);
-        for (const Index* b = bn.begin(i); b != bn.end(i); ++b) s += (psi[*b] * kernel.W(xi - xb[*b])) * (vb[*b] - vi);
+        const Index* nj = fn.begin(i);
+        const Real* Wj = fn.kernelValues(i);
+        for (Index n = 0, c = fn.count(i); n < c; ++n) s += (m / rho[nj[n]] * Wj[n]) * (v[nj[n]] - vi);
+        const Index* nb = bn.begin(i);
+        const Real* Wb = bn.kernelValues(i);
+        for (Index n = 0, c = bn.count(i); n < c; ++n) s += (psi[nb[n]] * Wb[n]) * (vb[nb[n]] - vi);
         dv[i] = eps * s;
     });
     forEachParticle(n, [&](std::size_t i) { v[i] += dv[i]; });
