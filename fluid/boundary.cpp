@@ -53,14 +53,18 @@ void registerBoundaryFields(ParticleStore& store) {
 void computeBoundaryVolumes(ParticleStore& boundary, const CellGrid& grid, const CubicSplineKernel& kernel) {
     const Vec3* x = boundary.get<Vec3>("x").data();
     Real* volume = boundary.get<Real>("volume").data();
-    const Real h2 = kernel.supportRadius() * kernel.supportRadius();
+    const Real h = kernel.supportRadius(), h2 = h * h;
+    const int reach = int(std::ceil(double(h) / grid.spec().cellSize - 1e-9));
     forEachParticle(boundary.size(), [&](std::size_t b) {
         const Vec3 xb = x[b];
         Real sum = 0;  // includes b itself (its sorted copy is at distance 0)
-        grid.forEachCandidate(xb, [&](Index k) {
-            const Vec3 d = xb - grid.sortedPosition(k);
-            if (d.squaredNorm() < h2) sum += kernel.W(d);
-        });
+        Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
+        const int runs = grid.candidateRuns(xb, h, reach, rb, re);
+        for (int r = 0; r < runs; ++r)
+            for (Index k = rb[r]; k < re[r]; ++k) {
+                const Vec3 d = xb - grid.sortedPosition(k);
+                if (d.squaredNorm() < h2) sum += kernel.W(d);
+            }
         volume[b] = Real(1) / sum;
     });
 }

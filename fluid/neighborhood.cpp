@@ -81,6 +81,8 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
     const Real* sx = grid.sortedX();
     const Real* sy = grid.sortedY();
     const Real* sz = grid.sortedZ();
+    const int reach = int(std::ceil(double(radius) / grid.spec().cellSize - 1e-9));
+    if (reach > 2) throw std::logic_error("findNeighbors: the grid's cells must be at least radius/2 wide");
     std::vector<std::size_t> used(chunks, 0);
 
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
@@ -92,8 +94,8 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
                               const std::size_t b = c * kChunk, e = std::min(nq, b + kChunk);
                               for (std::size_t i = b; i < e; ++i) {
                                   const Vec3 xi = xq[i];
-                                  Index rb[9], re[9];
-                                  const int runs = grid.candidateRuns(xi, rb, re);
+                                  Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
+                                  const int runs = grid.candidateRuns(xi, radius, reach, rb, re);
                                   std::size_t candidates = 0;
                                   for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
                                   if (buf.size() < n + candidates) {

@@ -19,6 +19,7 @@
 #include "fluid/kernel.h"
 #include "fluid/types.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -61,41 +62,36 @@ public:
     Vec3 sortedPosition(std::size_t k) const { return Vec3(sx_[k], sy_[k], sz_[k]); }
     const Index* cellStart() const { return cellStart_.data(); }
 
-    // The (at most 9) runs [begin, end) of sorted slots that cover the 3^d cells around x.
-    int candidateRuns(const Vec3& x, Index* begin, Index* end) const {
+    // The runs [begin, end) of sorted slots (one per cell row along x) that cover every cell within
+    // `reach` cells of x's cell; rows whose y–z extent is farther than `radius` from x are skipped.
+    // At most kMaxRuns runs.
+    static constexpr int kMaxRuns = 25;
+    int candidateRuns(const Vec3& x, Real radius, int reach, Index* begin, Index* end) const {
         const auto c = spec_.cellOf(x);
-        const int x0 = c[0] > 0 ? c[0] - 1 : 0;
-        const int x1 = c[0] + 1 < spec_.dims[0] ? c[0] + 1 : c[0];
-        const int z0 = c[2] > 0 ? c[2] - 1 : 0;
-        const int z1 = c[2] + 1 < spec_.dims[2] ? c[2] + 1 : c[2];
-        const int y0 = c[1] > 0 ? c[1] - 1 : 0;
-        const int y1 = c[1] + 1 < spec_.dims[1] ? c[1] + 1 : c[1];
+        const int x0 = std::max(c[0] - reach, 0), x1 = std::min(c[0] + reach, spec_.dims[0] - 1);
+        const int y0 = std::max(c[1] - reach, 0), y1 = std::min(c[1] + reach, spec_.dims[1] - 1);
+        const int z0 = std::max(c[2] - reach, 0), z1 = std::min(c[2] + reach, spec_.dims[2] - 1);
+        const double cs = spec_.cellSize, r2 = double(radius) * radius;
         int runs = 0;
-        for (int z = z0; z <= z1; ++z)
+        // Distance from x to the slab of cells k along axis a, 0 inside it, and 0 for the border slabs:
+        // those also hold every clamped particle beyond the grid, so they are never pruned.
+        auto slabDistance = [&](int a, int k) {
+            if (k == 0 || k == spec_.dims[a] - 1) return 0.0;
+            const double lo = spec_.origin[a] + k * cs;
+            return std::max({lo - double(x[a]), double(x[a]) - (lo + cs), 0.0});
+        };
+        for (int z = z0; z <= z1; ++z) {
+            const double dz = slabDistance(2, z);
+            if (dz * dz >= r2) continue;
             for (int y = y0; y <= y1; ++y) {
+                const double dy = slabDistance(1, y);
+                if (dy * dy + dz * dz >= r2) continue;
                 begin[runs] = cellStart_[spec_.linear(x0, y, z)];
                 end[runs] = cellStart_[spec_.linear(x1, y, z) + 1];
                 ++runs;
             }
+        }
         return runs;
-    }
-
-    // Calls f(k) for every sorted slot k in the 3^d cells around x.
-    template <class F>
-    void forEachCandidate(const Vec3& x, F&& f) const {
-        const auto c = spec_.cellOf(x);
-        const int x0 = c[0] > 0 ? c[0] - 1 : 0;
-        const int x1 = c[0] + 1 < spec_.dims[0] ? c[0] + 1 : c[0];
-        const int z0 = c[2] > 0 ? c[2] - 1 : 0;
-        const int z1 = c[2] + 1 < spec_.dims[2] ? c[2] + 1 : c[2];
-        const int y0 = c[1] > 0 ? c[1] - 1 : 0;
-        const int y1 = c[1] + 1 < spec_.dims[1] ? c[1] + 1 : c[1];
-        for (int z = z0; z <= z1; ++z)
-            for (int y = y0; y <= y1; ++y) {
-                const Index b = cellStart_[spec_.linear(x0, y, z)];
-                const Index e = cellStart_[spec_.linear(x1, y, z) + 1];
-                for (Index k = b; k < e; ++k) f(k);
-            }
     }
 
     std::size_t memoryBytes() const;

@@ -63,8 +63,10 @@ void Simulation::addEffect(std::unique_ptr<Effect> effect) {
 }
 
 void Simulation::initialize() {
-    gridSpec_ = GridSpec::covering(settings_.domain.expanded(settings_.supportRadius()), settings_.supportRadius(),
-                                   settings_.dimension);
+    // Cells of edge h. Cells of h/2 scan ~125 candidates per particle instead of ~216 (3D), but the 25
+    // shorter runs cost as much as they save: no measurable difference on the bench scene, and 8× the cells.
+    gridSpec_ = GridSpec::covering(settings_.domain.expanded(settings_.supportRadius()),
+                                   settings_.supportRadius() * kCellFraction, settings_.dimension);
     boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size());
     computeBoundaryVolumes(boundary_, boundaryGrid_, kernel_);
 

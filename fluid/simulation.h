@@ -112,6 +112,7 @@ private:
     Field<Real>* fluidKernelSum_ = nullptr;     // scratch: Σ_j W_ij, from the neighbour search
     Field<Real>* boundaryKernelSum_ = nullptr;  // scratch: Σ_b ψ_b W_ib
 
+    static constexpr double kCellFraction = 1.0;  // grid cell edge / support radius
     GridSpec gridSpec_;
     CellGrid fluidGrid_, boundaryGrid_;
     NeighborList fluidNeighbors_, boundaryNeighbors_;

@@ -18,8 +18,8 @@ std::vector<Vec3> randomPoints(std::size_t n, int dim, double extent, unsigned s
     return x;
 }
 
-void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>& targets, const GridSpec& spec,
-                             Real h, bool excludeSelf) {
+void expectMatchesBruteForceOnGrid(const std::vector<Vec3>& x, const std::vector<Vec3>& targets, const GridSpec& spec,
+                                   Real h, bool excludeSelf) {
     CellGrid grid;
     grid.build(spec, targets.data(), targets.size());
     NeighborList list;
@@ -46,6 +46,17 @@ void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>
         pairs += expected.size();
     }
     EXPECT_GT(pairs, x.size());  // the test has neighbours to find
+}
+
+// On grids with cells of h (3^d block) and of h/2 (5^d block with row pruning, the production grid).
+void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>& targets, const GridSpec& spec,
+                             Real h, bool excludeSelf) {
+    const int dim = spec.dims[2] == 1 ? 2 : 3;
+    const Aabb box{spec.origin, spec.origin + Vec3d(spec.dims[0], spec.dims[1], dim == 3 ? spec.dims[2] : 0) * spec.cellSize};
+    for (double fraction : {1.0, 0.5}) {
+        SCOPED_TRACE("cell size " + std::to_string(fraction) + " h");
+        expectMatchesBruteForceOnGrid(x, targets, GridSpec::covering(box, h * fraction, dim), h, excludeSelf);
+    }
 }
 
 }  // namespace
