@@ -57,6 +57,7 @@ add_library(swirl_app
   app/ply_writer.cpp
   app/file_util.cpp
   app/runner.cpp
+  app/sampling.cpp
 )
 target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
 add_executable(swirl app/main.cpp)

@@ -76,12 +76,17 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     struct Wall {
         Aabb box;
         bool inside, openTop;
+        Vec3d lidVelocity;
     };
     std::vector<Wall> walls;
     for (std::size_t i = 0; i < scene["boundaries"].size(); ++i) {
         const Json& b = scene["boundaries"][i];
         const std::string path = "boundaries[" + std::to_string(i) + "]";
-        walls.push_back({ctx.box(b, path), b["inside"].get<bool>(), b["open_top"].get<bool>()});
+        const Vec3d lid = ctx.vec(b["lid_velocity"], path + ".lid_velocity");
+        if (lid[1] != 0) ctx.fail(path + ".lid_velocity", "a lid slides along its plane: the y component must be 0");
+        if (!lid.isZero() && (b["open_top"].get<bool>() || !b["inside"].get<bool>()))
+            ctx.fail(path + ".lid_velocity", "only a closed tank (inside: true, open_top: false) has a lid");
+        walls.push_back({ctx.box(b, path), b["inside"].get<bool>(), b["open_top"].get<bool>(), lid});
     }
 
     // A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
@@ -151,7 +156,11 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         BoxWall bw{w.inside ? w.box.expanded(offset) : w.box.expanded(-offset), w.openTop && w.inside};
         for (int a = 0; a < ctx.dimension; ++a)
             if (bw.box.max[a] <= bw.box.min[a]) bw.box = w.box;  // thinner than 2·offset: sample the surface
-        s.addBoundaryParticles(sampleBoxSurface(bw, spacing, ctx.dimension));
+        const std::vector<Vec3> samples = sampleBoxSurface(bw, spacing, ctx.dimension);
+        std::vector<Vec3> velocities(samples.size(), Vec3::Zero());
+        for (std::size_t k = 0; k < samples.size(); ++k)
+            if (samples[k][1] >= Real(bw.box.max[1] - 1e-6)) velocities[k] = w.lidVelocity.cast<Real>();
+        s.addBoundaryParticles(samples, velocities);
     }
 
     // Effects, in the order the scene names them.

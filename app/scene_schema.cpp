@@ -93,6 +93,8 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("boundaries[].inside", T::Boolean, true, "", -inf, inf,
                      "true: a tank holding the fluid inside; false: a solid obstacle"));
     p.push_back(leaf("boundaries[].open_top", T::Boolean, false, "", -inf, inf, "tank without a lid (no wall at max y)"));
+    p.push_back(vec("boundaries[].lid_velocity", Json::array({0, 0, 0}), "m/s",
+                    "tangential velocity of the wall at max y (a sliding lid; the samples stay in place)"));
 
     p.push_back(object("effects", T::Object, "the physics the step runs; an effect not named costs nothing"));
     p.push_back(object("effects.gravity", T::OptionalObject, "uniform gravity"));

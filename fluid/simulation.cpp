@@ -49,12 +49,16 @@ void Simulation::addFluidParticles(const std::vector<Vec3>& x, const std::vector
     }
 }
 
-void Simulation::addBoundaryParticles(const std::vector<Vec3>& x) {
+void Simulation::addBoundaryParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v) {
     if (initialized_) throw std::logic_error("addBoundaryParticles after initialize");
     const std::size_t n0 = boundary_.size();
     boundary_.resize(n0 + x.size());
     auto& xb = boundary_.get<Vec3>("x");
-    for (std::size_t k = 0; k < x.size(); ++k) xb[n0 + k] = x[k];
+    auto& vb = boundary_.get<Vec3>("v");
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        xb[n0 + k] = x[k];
+        vb[n0 + k] = k < v.size() ? v[k] : Vec3::Zero();
+    }
 }
 
 void Simulation::addEffect(std::unique_ptr<Effect> effect) {

@@ -45,7 +45,8 @@ public:
 
     // Scene assembly, before initialize().
     void addFluidParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v);
-    void addBoundaryParticles(const std::vector<Vec3>& x);
+    // Boundary samples with their velocities (m/s; a sliding lid), zero if `v` is empty.
+    void addBoundaryParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v = {});
     void addEffect(std::unique_ptr<Effect> effect);
     // Boundary volumes, effect fields, the pipeline and the first neighbour search.
     void initialize();

@@ -1,4 +1,5 @@
-// Micropolar fluid (Bender et al., "Turbulent Micropolar SPH Fluids with Foam", eqs. 6–9):
+// Micropolar fluid (Bender, Koschier, Kugelstadt & Weiler 2017, "A Micropolar Material Model for Turbulent SPH
+// Fluids", eqs. 6–9):
 //   Dv/Dt    = −∇p/ρ + ν Δv + (ν + ν_t) ∇×ω + f/ρ                       (6)
 //   Θ Dω/Dt  = ζ Δω + (ν + ν_t)(∇×v − 2ω) + τ/ρ                          (7)
 // which for ν = ζ = 0 are the inviscid equations (8)–(9). ω is a microrotation per particle,
