@@ -72,6 +72,9 @@ std::vector<ParamSpec> buildRegistry() {
                      "fewest divergence iterations per step"));
     p.push_back(leaf("simulation.pressure.max_divergence_iterations", T::Integer, 100, "", 1, 10000,
                      "most divergence iterations per step"));
+    p.push_back(leaf("simulation.pressure.cg_stop_on_compression", T::Boolean, false, "", -inf, inf,
+                     "cg: stop when the mean compression is below tolerance, leaving expansion uncorrected "
+                     "(~18 % fewer iterations, less energy-conserving)"));
     p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
                      "share of last step's pressure applied before iterating (0 disables the warm start)"));
     p.push_back(object("simulation.domain", T::OptionalObject,

@@ -248,13 +248,17 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             if (!(pq > 0)) break;
             const Real a = Real(rz / pq);
             // The residual is the remaining predicted error of each active particle (the prediction is
-            // linear in v), so its mean magnitude is the solver's error measure.
+            // linear in v). By default the solve stops on its mean magnitude, so expansion inside the fluid
+            // is corrected too; stopping on the compressed part alone (what DFSPH reports) saves ~18 % of
+            // the iterations on the bench scene but lets a confined swirl gain 13 % energy instead of 1.6 %
+            // (tests/unit/micropolar_test.cpp, measured).
+            const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
             const double resid = red.sum(n, [&](std::size_t i) {
                 d.v[i] -= (dtR * a) * mp[i];
                 if (!active[i]) return 0.0;
                 xk[i] += a * p[i];
                 r[i] -= a * q[i];
-                return double(std::abs(r[i]));
+                return double(compressionOnly ? std::max(Real(0), r[i]) : std::abs(r[i]));
             });
             ++it;
             if (resid / double(n) <= tolerance && it >= minIterations) break;

@@ -25,6 +25,7 @@ struct PressureSolverSettings {
     int minDivergenceIterations = 1;
     int maxDivergenceIterations = 100;
     double warmStartFactor = 0.5;  // share of last step's stiffness applied first (0 disables), 1
+    bool stopOnCompressionOnly = false;  // CG: stop on the mean compression instead of the mean |error|
     // Particles with fewer neighbours (fluid + boundary) are free-surface spray: the divergence solve
     // leaves them alone, as in the reference implementation (20 in 3D, 7 in 2D).
     int minNeighborsDivergence3d = 20;
