@@ -69,7 +69,8 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.pressure.divergence_solver", T::Boolean, true, "", -inf, inf,
                      "enforce a divergence-free velocity field each step"));
     p.push_back(leaf("simulation.pressure.min_divergence_iterations", T::Integer, 1, "", 0, 10000,
-                     "fewest divergence iterations per step"));
+                     "fewest divergence iterations per step (0 skips it when the warm start meets the tolerance: "
+                     "faster, less energy-conserving)"));
     p.push_back(leaf("simulation.pressure.max_divergence_iterations", T::Integer, 100, "", 1, 10000,
                      "most divergence iterations per step"));
     p.push_back(leaf("simulation.pressure.cg_stop_on_compression", T::Boolean, false, "", -inf, inf,
