@@ -187,6 +187,19 @@ void Simulation::integratePositions() {
     forEachParticle(fluid_.size(), [&](std::size_t i) { x[i] += dt * v[i]; });
 }
 
+OperatorContext Simulation::operators() const {
+    const Real h = kernel_.supportRadius();
+    return OperatorContext{fluidNeighbors_,
+                           boundaryNeighbors_,
+                           x_->data(),
+                           density_->data(),
+                           mass_,
+                           boundary_.get<Vec3>("x").data(),
+                           boundary_.get<Real>("volume").data(),
+                           restDensity(),
+                           h * h};
+}
+
 Diagnostics Simulation::diagnostics() {
     Diagnostics d;
     const std::size_t n = fluid_.size();

@@ -10,6 +10,7 @@
 #include "fluid/parallel.h"
 #include "fluid/particle_store.h"
 #include "fluid/settings.h"
+#include "fluid/sph_operators.h"
 #include "fluid/stage_timer.h"
 
 #include <memory>
@@ -86,6 +87,9 @@ public:
     // tests; computeDensities needs the sums of the last updateNeighborhoods).
     void updateNeighborhoods();
     void computeDensities();
+
+    // The arrays the SPH operators of fluid/sph_operators.h read, for the current neighbourhoods.
+    OperatorContext operators() const;
 
     Diagnostics diagnostics();
     std::size_t memoryBytes() const;

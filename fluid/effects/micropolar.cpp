@@ -35,8 +35,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
     const Real invTheta = Real(1.0 / s_.microinertia);
     const Vec3 tau = s_.torque.cast<Real>();
     const bool hasTorque = !s_.torque.isZero();
-    const Real h2 = sim.kernel().supportRadius() * sim.kernel().supportRadius();
-    const OperatorContext ops{fn, bn, x, rho, m, xb, psi, rho0, h2};
+    const OperatorContext ops = sim.operators();
     const Real invRho0Sq = Real(1) / (rho0 * rho0);
 
     Vec3* wr = omegaOverRho2_->data();

@@ -6,16 +6,7 @@
 namespace swirl {
 
 void Viscosity::addAccelerations(Simulation& sim) {
-    const Real h2 = sim.kernel().supportRadius() * sim.kernel().supportRadius();
-    const OperatorContext ops{sim.fluidNeighbors(),
-                              sim.boundaryNeighbors(),
-                              sim.fluid().get<Vec3>("x").data(),
-                              sim.fluid().get<Real>("density").data(),
-                              sim.particleMass(),
-                              sim.boundary().get<Vec3>("x").data(),
-                              sim.boundary().get<Real>("volume").data(),
-                              sim.restDensity(),
-                              h2};
+    const OperatorContext ops = sim.operators();
     const Vec3* v = sim.fluid().get<Vec3>("v").data();
     const Vec3* vb = sim.boundary().get<Vec3>("v").data();
     Vec3* a = sim.fluid().get<Vec3>("a").data();

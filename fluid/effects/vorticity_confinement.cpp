@@ -16,16 +16,7 @@ void VorticityConfinement::addAccelerations(Simulation& sim) {
     const Vec3* v = sim.fluid().get<Vec3>("v").data();
     const Real* rho = sim.fluid().get<Real>("density").data();
     Vec3* a = sim.fluid().get<Vec3>("a").data();
-    const Real h2 = sim.kernel().supportRadius() * sim.kernel().supportRadius();
-    const OperatorContext ops{fn,
-                              sim.boundaryNeighbors(),
-                              x,
-                              rho,
-                              sim.particleMass(),
-                              sim.boundary().get<Vec3>("x").data(),
-                              sim.boundary().get<Real>("volume").data(),
-                              sim.restDensity(),
-                              h2};
+    const OperatorContext ops = sim.operators();
     const Vec3* vb = sim.boundary().get<Vec3>("v").data();
     Vec3* curl = curl_->data();
     Real* norm = norm_->data();
