@@ -13,15 +13,18 @@
 //   - "jacobi" (the paper's Alg. 2/3): κ_i = b_i α_i / Δt² with the DFSPH factor
 //       α_i = 1 / ( |Σ_j V ∇W_ij + Σ_b ψ_b ∇W_ib|² + Σ_j |V ∇W_ij|² )  ≈ 1 / A_ii   (m²),
 //     repeated until the mean error is below tolerance. Each iteration is two neighbour passes.
-//   - "cg": preconditioned conjugate gradients on the same system, restricted to the particles that are
-//     compressed (the others are free surface with κ = 0, as air cells are in a grid solver), with α
-//     as the Jacobi preconditioner. Each iteration is the same two neighbour passes, but the error of
+//   - "cg": preconditioned conjugate gradients on the same system, restricted to the particles whose
+//     predicted error is above −1 % (the others are free surface with κ = 0, as air cells are in a grid
+//     solver; slightly expanded interior particles stay in with b = 0 so the pressure field has no holes),
+//     with α as the Jacobi preconditioner. Inside the set the error is signed, so the solve also undoes
+//     expansion (it stops on the mean |error|; see cg_stop_on_compression for the faster variant). Each iteration is the same two neighbour passes, but the error of
 //     smooth, column-sized modes falls in O(√cond) instead of O(cond) iterations: a 50-particle-deep
 //     column at Δt = 5 ms needs tens of Jacobi iterations per step and diverges when they are capped.
 //     When the solve is done, particles that the new pressure compressed join the set and the solve
 //     repeats (rarely more than once).
 // κ is kept in pressure units (not an impulse), so the warm start — a share of last step's total κ,
-// applied first to the particles that are compressed — stays correct when Δt changes between steps.
+// applied first to the particles inside the fluid (current density within 1 % of ρ0 or above) — stays
+// correct when Δt changes between steps.
 #pragma once
 
 #include "fluid/particle_store.h"
