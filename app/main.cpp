@@ -1,5 +1,8 @@
 // swirl: fluid–rigid co-simulation, headless. `swirl --help` lists the commands.
+#include "app/file_util.h"
+#include "app/ply_writer.h"
 #include "app/runner.h"
+#include "app/sampling.h"
 #include "app/scene.h"
 
 #include <CLI/CLI.hpp>
@@ -20,6 +23,66 @@ int checkScene(const std::string& path, const std::vector<std::string>& override
                   << built.simulation->boundary().size() << " boundary particles";
         if (built.removedFluidParticles) std::cerr << " (" << built.removedFluidParticles << " removed from walls)";
         std::cerr << "\n";
+        return 0;
+    } catch (const std::exception& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        return 2;
+    }
+}
+
+struct SampleOptions {
+    std::string scene, frame, outDir = ".", referenceDir = "assets/reference";
+    int reynolds = 0;
+    double lidSpeed = 1.0;
+};
+
+// Centre-line profiles of a lid-driven cavity frame (the scene's first boundary box), as CSV, and their
+// errors against Ghia et al. (1982) when a Reynolds number is given.
+int sampleCavity(const SampleOptions& o) {
+    try {
+        const Json scene = loadScene(o.scene);
+        if (scene["boundaries"].empty()) throw SceneError(o.scene + ": boundaries: sample needs the cavity's box");
+        const Json& box = scene["boundaries"][0];
+        const Vec3d lo(box["min"][0].get<double>(), box["min"][1].get<double>(), 0);
+        const double size = box["max"][0].get<double>() - lo[0];
+        if (std::abs(box["max"][1].get<double>() - lo[1] - size) > 1e-9 * size)
+            throw SceneError(o.scene + ": boundaries[0]: sample expects a square cavity");
+        const double r = scene["simulation"]["particle_radius"].get<double>();
+        const CubicSplineKernel kernel(Real(4 * r), scene["simulation"]["dimension"].get<int>());
+        const ParticleData data = readParticlesPly(o.frame);
+        ensureWritableDirectory(o.outDir);
+
+        ReferenceProfile uLine, vLine;
+        for (int k = 0; k <= 128; ++k) {
+            uLine.position.push_back(k / 128.0);
+            vLine.position.push_back(k / 128.0);
+        }
+        uLine.value.assign(129, 0.0);
+        vLine.value.assign(129, 0.0);
+        const ProfileError u = compareCentreline(data, kernel, uLine, true, lo, size, o.lidSpeed);
+        const ProfileError v = compareCentreline(data, kernel, vLine, false, lo, size, o.lidSpeed);
+        std::string uCsv = "y,u\n", vCsv = "x,v\n";
+        for (int k = 0; k <= 128; ++k) {
+            uCsv += std::to_string(uLine.position[k]) + "," + std::to_string(u.sampled[k]) + "\n";
+            vCsv += std::to_string(vLine.position[k]) + "," + std::to_string(v.sampled[k]) + "\n";
+        }
+        writeFileAtomically(o.outDir + "/centreline_u.csv", uCsv);
+        writeFileAtomically(o.outDir + "/centreline_v.csv", vCsv);
+        std::cout << "wrote " << o.outDir << "/centreline_u.csv and centreline_v.csv (unit cavity coordinates, "
+                  << "velocities over the lid speed)\n";
+        if (o.reynolds > 0) {
+            const ReferenceProfile gu = readGhiaProfile(o.referenceDir + "/ghia1982_table1_u_vertical_centerline.csv", o.reynolds);
+            const ReferenceProfile gv = readGhiaProfile(o.referenceDir + "/ghia1982_table2_v_horizontal_centerline.csv", o.reynolds);
+            const ProfileError eu = compareCentreline(data, kernel, gu, true, lo, size, o.lidSpeed);
+            const ProfileError ev = compareCentreline(data, kernel, gv, false, lo, size, o.lidSpeed);
+            Json errors = {{"reynolds", o.reynolds},
+                           {"source", "Ghia, Ghia & Shin, J. Comput. Phys. 48 (1982) 387, Tables I and II"},
+                           {"u_vertical_centreline", {{"l2", eu.l2}, {"max", eu.max}}},
+                           {"v_horizontal_centreline", {{"l2", ev.l2}, {"max", ev.max}}}};
+            writeFileAtomically(o.outDir + "/ghia_errors.json", errors.dump(2) + "\n");
+            std::printf("Ghia Re = %d: u(x = 0.5) L2 %.4f max %.4f; v(y = 0.5) L2 %.4f max %.4f\n", o.reynolds, eu.l2,
+                        eu.max, ev.l2, ev.max);
+        }
         return 0;
     } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";
@@ -64,6 +127,15 @@ int main(int argc, char** argv) {
     checkCmd->add_option("scene", checkPath, "scene file (JSON)")->required();
     checkCmd->add_option("--set", checkOverrides, "override a scene value: path=value (repeatable)");
 
+    SampleOptions sample;
+    CLI::App* sampleCmd = app.add_subcommand("sample", "centre-line profiles of a lid-driven cavity frame (CSV), and errors against Ghia et al. 1982");
+    sampleCmd->add_option("scene", sample.scene, "the scene the frame came from (cavity box, particle radius)")->required();
+    sampleCmd->add_option("frame", sample.frame, "a particles.NNNN.ply file")->required();
+    sampleCmd->add_option("--out", sample.outDir, "output directory (default: .)");
+    sampleCmd->add_option("--reynolds", sample.reynolds, "compare with Ghia et al. at this Re (100, 400 or 1000)");
+    sampleCmd->add_option("--lid-speed", sample.lidSpeed, "lid speed, m/s (default 1)");
+    sampleCmd->add_option("--reference", sample.referenceDir, "folder with the Ghia tables (default: assets/reference)");
+
     bool markdown = false;
     CLI::App* paramsCmd = app.add_subcommand("params", "list every scene parameter with unit, default and range");
     paramsCmd->add_flag("--markdown", markdown, "as a Markdown table");
@@ -75,6 +147,7 @@ int main(int argc, char** argv) {
     }
     if (*runCmd) return runScene(run);
     if (*checkCmd) return checkScene(checkPath, checkOverrides);
+    if (*sampleCmd) return sampleCavity(sample);
     if (*paramsCmd) {
         listParameters(markdown);
         return 0;

@@ -1,6 +1,12 @@
 #include "app/ply_writer.h"
 
 #include "app/file_util.h"
+#include "app/sampling.h"
+
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
 
 #include <cstdio>
 #include <cstring>
@@ -71,6 +77,56 @@ std::string writeParticleFrame(const Simulation& sim, const std::string& dir, in
     const std::string path = dir + "/" + name;
     writeFileAtomically(path, encodeParticlesPly(sim));
     return path;
+}
+
+ParticleData readParticlesPly(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot open " + path);
+    std::string line;
+    std::getline(in, line);
+    if (line != "ply") throw std::runtime_error(path + ": not a PLY file");
+    std::size_t count = 0;
+    bool binary = false, inVertex = false;
+    std::vector<std::string> properties;
+    while (std::getline(in, line) && line != "end_header") {
+        std::istringstream ss(line);
+        std::string word;
+        ss >> word;
+        if (word == "format") {
+            std::string kind;
+            ss >> kind;
+            binary = kind == "binary_little_endian";
+        } else if (word == "element") {
+            std::string name;
+            ss >> name >> count;
+            inVertex = name == "vertex";
+        } else if (word == "property" && inVertex) {
+            std::string type, name;
+            ss >> type >> name;
+            if (type != "float") throw std::runtime_error(path + ": property " + name + " is " + type + ", expected float");
+            properties.push_back(name);
+        }
+    }
+    if (!binary) throw std::runtime_error(path + ": expected format binary_little_endian");
+    std::map<std::string, std::size_t> column;
+    for (std::size_t k = 0; k < properties.size(); ++k) column[properties[k]] = k;
+    for (const char* need : {"x", "y", "z", "vx", "vy", "vz", "density"})
+        if (!column.count(need)) throw std::runtime_error(path + ": the vertex element has no property " + need);
+    std::vector<float> row(properties.size());
+    ParticleData p;
+    p.x.resize(count);
+    p.v.resize(count);
+    p.density.resize(count);
+    for (std::size_t i = 0; i < count; ++i) {
+        if (!in.read(reinterpret_cast<char*>(row.data()), std::streamsize(row.size() * sizeof(float))))
+            throw std::runtime_error(path + ": file ends after " + std::to_string(i) + " of " + std::to_string(count) +
+                                     " particles");
+        auto at = [&](const char* name) { return Real(row[column[name]]); };
+        p.x[i] = Vec3(at("x"), at("y"), at("z"));
+        p.v[i] = Vec3(at("vx"), at("vy"), at("vz"));
+        p.density[i] = at("density");
+    }
+    return p;
 }
 
 }  // namespace swirl

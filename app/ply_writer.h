@@ -11,6 +11,12 @@ namespace swirl {
 // The file's bytes (header + data) for the current state of the fluid.
 std::string encodeParticlesPly(const Simulation& sim);
 
+// Reads back a particle file written by swirl (or any binary little-endian PLY with float properties
+// x y z vx vy vz density): the positions, velocities and densities. Throws std::runtime_error naming the
+// file and what is wrong with it.
+struct ParticleData;
+ParticleData readParticlesPly(const std::string& path);
+
 // Atomically writes particles.NNNN.ply (1-based frame number, 4-digit padding) into `dir`; returns the path.
 std::string writeParticleFrame(const Simulation& sim, const std::string& dir, int frame);
 

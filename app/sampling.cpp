@@ -7,22 +7,23 @@
 
 namespace swirl {
 
-std::vector<Vec3d> sampleVelocity(const Simulation& sim, const std::vector<Vec3d>& points) {
-    const auto& x = sim.fluid().get<Vec3>("x");
-    const auto& v = sim.fluid().get<Vec3>("v");
-    const auto& rho = sim.fluid().get<Real>("density");
-    const auto& kernel = sim.kernel();
-    const double m = sim.particleMass();
+ParticleData particleData(const Simulation& sim) {
+    return {sim.fluid().get<Vec3>("x").values(), sim.fluid().get<Vec3>("v").values(),
+            sim.fluid().get<Real>("density").values()};
+}
+
+std::vector<Vec3d> sampleVelocity(const ParticleData& p, const CubicSplineKernel& kernel,
+                                  const std::vector<Vec3d>& points) {
     std::vector<Vec3d> out(points.size(), Vec3d::Zero());
     forEachParticle(points.size(), [&](std::size_t q) {
-        const Vec3 p = points[q].cast<Real>();
+        const Vec3 at = points[q].cast<Real>();
         Vec3d num = Vec3d::Zero();
         double den = 0;
-        for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
-            const double w = kernel.W(p - x[i]);
+        for (std::size_t i = 0; i < p.x.size(); ++i) {
+            const double w = kernel.W(at - p.x[i]);
             if (w <= 0) continue;
-            const double vw = m / rho[i] * w;
-            num += vw * v[i].cast<double>();
+            const double vw = w / p.density[i];
+            num += vw * p.v[i].cast<double>();
             den += vw;
         }
         if (den > 0) out[q] = num / den;
@@ -55,11 +56,12 @@ ReferenceProfile readGhiaProfile(const std::string& csvPath, int re) {
     return p;
 }
 
-ProfileError compareCentreline(const Simulation& sim, const ReferenceProfile& ref, bool vertical, double centre,
-                               double lidSpeed) {
+ProfileError compareCentreline(const ParticleData& p, const CubicSplineKernel& kernel, const ReferenceProfile& ref,
+                               bool vertical, const Vec3d& origin, double size, double lidSpeed) {
     std::vector<Vec3d> points;
-    for (double s : ref.position) points.push_back(vertical ? Vec3d(centre, s, 0) : Vec3d(s, centre, 0));
-    const std::vector<Vec3d> v = sampleVelocity(sim, points);
+    for (double s : ref.position)
+        points.push_back(origin + size * (vertical ? Vec3d(0.5, s, 0) : Vec3d(s, 0.5, 0)));
+    const std::vector<Vec3d> v = sampleVelocity(p, kernel, points);
     ProfileError e;
     std::size_t n = 0;
     for (std::size_t k = 0; k < points.size(); ++k) {
@@ -75,5 +77,4 @@ ProfileError compareCentreline(const Simulation& sim, const ReferenceProfile& re
     e.l2 = n ? std::sqrt(e.l2 / double(n)) : 0.0;
     return e;
 }
-
 }  // namespace swirl

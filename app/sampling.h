@@ -10,9 +10,18 @@
 
 namespace swirl {
 
-// Velocity at each point (zero where no particle is within the kernel support). Brute force over the
-// particles per point: meant for tens of probe points, not for whole grids.
-std::vector<Vec3d> sampleVelocity(const Simulation& sim, const std::vector<Vec3d>& points);
+// What the sampler needs of a particle set: from a live simulation or read back from a PLY frame.
+struct ParticleData {
+    std::vector<Vec3> x, v;
+    std::vector<Real> density;
+};
+ParticleData particleData(const Simulation& sim);
+
+// Velocity at each point (zero where no particle is within the kernel support). Equal particle masses
+// cancel in the normalised sum, so only the densities are needed. Brute force over the particles per point:
+// meant for a few hundred probe points, not for whole grids.
+std::vector<Vec3d> sampleVelocity(const ParticleData& p, const CubicSplineKernel& kernel,
+                                  const std::vector<Vec3d>& points);
 
 // One published centre-line profile: coordinates along the line and the velocity component there.
 struct ReferenceProfile {
@@ -28,8 +37,9 @@ struct ProfileError {
     std::vector<double> sampled;
 };
 
-// u along x = x0 (vertical centre line, `vertical`) or v along y = y0, against the reference.
-ProfileError compareCentreline(const Simulation& sim, const ReferenceProfile& ref, bool vertical, double centre,
-                               double lidSpeed);
+// u along x = x0 (vertical centre line, `vertical`) or v along y = y0 of a unit cavity whose lower-left
+// corner is `origin` and edge `size`, against the reference (given in unit-cavity coordinates).
+ProfileError compareCentreline(const ParticleData& p, const CubicSplineKernel& kernel, const ReferenceProfile& ref,
+                               bool vertical, const Vec3d& origin, double size, double lidSpeed);
 
 }  // namespace swirl

@@ -28,6 +28,15 @@ add_test(NAME cli.unknown_key_fails COMMAND swirl check ${PROJECT_SOURCE_DIR}/te
 set_tests_properties(cli.unknown_key_fails PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.check_dam_break_2d cli.params cli.run_hydrostatic_2d cli.unknown_key_fails PROPERTIES LABELS cli)
 
+# A short cavity run, then `swirl sample` on its last frame against Ghia et al. (1982).
+add_test(NAME cli.run_cavity COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json --end-time 0.5
+         --set simulation.particle_radius=0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out --quiet)
+add_test(NAME cli.sample_cavity COMMAND swirl sample ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json
+         ${CMAKE_CURRENT_BINARY_DIR}/cavity_out/particles.0002.ply --reynolds 100
+         --reference ${PROJECT_SOURCE_DIR}/assets/reference --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out)
+set_tests_properties(cli.run_cavity PROPERTIES FIXTURES_SETUP cavity_frames LABELS cli)
+set_tests_properties(cli.sample_cavity PROPERTIES FIXTURES_REQUIRED cavity_frames LABELS cli)
+
 add_executable(bench_scene bench/bench_scene.cpp)
 target_link_libraries(bench_scene PRIVATE swirl_app)
 target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

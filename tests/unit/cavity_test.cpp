@@ -21,10 +21,13 @@ TEST(LidDrivenCavity, Re100CentrelinesFollowGhia) {
     sim.updateNeighborhoods();
     sim.computeDensities();
     const std::string ref = test::sourcePath("assets/reference/");
-    const ProfileError u = compareCentreline(
-        sim, readGhiaProfile(ref + "ghia1982_table1_u_vertical_centerline.csv", 100), true, 0.5, 1.0);
-    const ProfileError v = compareCentreline(
-        sim, readGhiaProfile(ref + "ghia1982_table2_v_horizontal_centerline.csv", 100), false, 0.5, 1.0);
+    const ParticleData data = particleData(sim);
+    const ProfileError u = compareCentreline(data, sim.kernel(),
+                                             readGhiaProfile(ref + "ghia1982_table1_u_vertical_centerline.csv", 100),
+                                             true, Vec3d::Zero(), 1.0, 1.0);
+    const ProfileError v = compareCentreline(data, sim.kernel(),
+                                             readGhiaProfile(ref + "ghia1982_table2_v_horizontal_centerline.csv", 100),
+                                             false, Vec3d::Zero(), 1.0, 1.0);
     std::printf("  u(x=0.5): L2 %.4f max %.4f;  v(y=0.5): L2 %.4f max %.4f\n", u.l2, u.max, v.l2, v.max);
     EXPECT_LT(u.l2, 0.08);
     EXPECT_LT(u.max, 0.15);
