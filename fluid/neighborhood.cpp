@@ -83,7 +83,9 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
     const Real* sz = grid.sortedZ();
     const int reach = int(std::ceil(double(radius) / grid.spec().cellSize - 1e-9));
     if (reach > 2) throw std::logic_error("findNeighbors: the grid's cells must be at least radius/2 wide");
-    std::vector<std::size_t> used(chunks, 0);
+    // Pairs used in each chunk buffer; kept in the list so that a step does not allocate.
+    std::vector<std::size_t>& used = out.used_;
+    used.assign(chunks, 0);
 
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
                       [&](const tbb::blocked_range<std::size_t>& r) {

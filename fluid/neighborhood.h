@@ -127,6 +127,7 @@ private:
     std::vector<std::vector<Index>> ids_;            // per chunk; only grows (the used part is start+count)
     std::vector<std::vector<Real>> grad_;            // per chunk, parallel to ids_
     std::vector<std::vector<Real>> w_;               // per chunk, parallel to ids_ (only when requested)
+    std::vector<std::size_t> used_;                  // per chunk: pairs written (scratch of the search)
     std::size_t totalPairs_ = 0;
 };
 
