@@ -45,9 +45,18 @@ if(SWIRL_DOUBLE)
   target_compile_definitions(fluid PUBLIC SWIRL_DOUBLE)
 endif()
 
-# ---- coupling: fluid + Bullet + assimp (rigid bodies arrive with the coupling issue) ---------------
-add_library(coupling coupling/coupling.cpp)
-target_link_libraries(coupling PUBLIC fluid)
+# ---- coupling: fluid + Bullet + assimp --------------------------------------------------------------
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+find_package(assimp REQUIRED)
+add_library(coupling
+  coupling/mesh.cpp
+  coupling/surface_sampling.cpp
+  coupling/rigid_coupling.cpp
+)
+target_link_libraries(coupling PUBLIC fluid PRIVATE PkgConfig::BULLET assimp::assimp)
+# GCC 12 reports false -Warray-bounds on Eigen's fixed-size double vectors under -march=native (AVX-512
+# loads of a Vec3d, and -Wmaybe-uninitialized inside its AVX-512 SVD kernels); the code indexes nothing by hand.
+target_compile_options(coupling PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 
 # ---- app: scenes, outputs, CLI ---------------------------------------------------------------------
 add_library(swirl_app
@@ -58,6 +67,7 @@ add_library(swirl_app
   app/file_util.cpp
   app/runner.cpp
   app/sampling.cpp
+  app/body_writer.cpp
 )
 target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
 add_executable(swirl app/main.cpp)

@@ -1,5 +1,7 @@
 #include "app/runner.h"
 
+#include "app/body_writer.h"
+
 #include "app/file_util.h"
 #include "app/ply_writer.h"
 
@@ -138,7 +140,7 @@ int runScene(const RunOptions& opt) {
         Json resolved = loadScene(opt.scenePath, opt.overrides);
         scene = buildScene(resolved, opt.scenePath);
         outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
-        if (scene.writeParticles || !opt.summaryPath.empty()) ensureWritableDirectory(outDir);
+        if (scene.writeParticles || scene.writeBodies || !opt.summaryPath.empty()) ensureWritableDirectory(outDir);
         if (!opt.summaryPath.empty()) {
             const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
             if (!parent.empty()) ensureWritableDirectory(parent.string());
@@ -160,9 +162,18 @@ int runScene(const RunOptions& opt) {
         if (scene.removedFluidParticles)
             std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside walls or obstacles\n",
                          scene.removedFluidParticles);
+        if (scene.removedInsideBodies)
+            std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside rigid bodies\n",
+                         scene.removedInsideBodies);
     }
 
     const StageTimer::Id writeStage = sim.timer().add("write particles");
+    std::unique_ptr<BodyWriter> bodyWriter;
+    StageTimer::Id bodyStage{};
+    if (scene.writeBodies && scene.rigid) {
+        bodyWriter = std::make_unique<BodyWriter>(outDir, scene.writeBodyMeshes);
+        bodyStage = sim.timer().add("write bodies");
+    }
     RunStatistics stats;
     Progress progress(opt.quiet);
     const auto t0 = std::chrono::steady_clock::now();
@@ -173,6 +184,7 @@ int runScene(const RunOptions& opt) {
     auto writeFrame = [&] {
         ++frame;
         if (scene.writeParticles) sim.timer().time(writeStage, [&] { writeParticleFrame(sim, outDir, frame); });
+        if (bodyWriter) sim.timer().time(bodyStage, [&] { bodyWriter->writeFrame(*scene.rigid, frame, sim.time()); });
     };
     try {
         writeFrame();  // frame 1 is the initial state at t = 0
@@ -200,7 +212,7 @@ int runScene(const RunOptions& opt) {
     } catch (const std::exception& e) {
         progress.finish();
         std::cerr << "error: " << e.what() << "\n";
-        if (frame > 0 && scene.writeParticles)
+        if (frame > 0 && (scene.writeParticles || scene.writeBodies))
             std::cerr << "swirl: the " << frame - (nan ? 0 : 1) << " frames written so far are kept in " << outDir << "\n";
         exitCode = nan ? 3 : 4;
     }
@@ -227,7 +239,7 @@ int runScene(const RunOptions& opt) {
                      stats.pressureIterationsMax, summary["divergence_iterations"]["avg"].get<double>(),
                      stats.divergenceIterationsMax, summary["density_error_percent"]["avg"].get<double>(),
                      stats.densityErrorMax, peakMemoryBytes() / 1e6, frame,
-                     scene.writeParticles ? outDir.c_str() : "(no outputs requested)");
+                     (scene.writeParticles || scene.writeBodies) ? outDir.c_str() : "(no outputs requested)");
         if (stats.pressureCappedSteps)
             std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
                          stats.pressureCappedSteps);

@@ -11,6 +11,8 @@
 
 namespace swirl {
 
+class RigidCoupling;
+
 // Reads and parses a scene file; a missing file or malformed JSON throws SceneError naming the file
 // (and line/column for syntax errors).
 Json readSceneFile(const std::string& path);
@@ -29,6 +31,10 @@ struct BuiltScene {
     double fps = 30;     // 1/s
     bool writeParticles = false;
     std::size_t removedFluidParticles = 0;  // lattice points inside obstacles or outside tanks
+    std::size_t removedInsideBodies = 0;    // lattice points inside rigid bodies
+    RigidCoupling* rigid = nullptr;         // owned by the simulation; null without rigid bodies
+    bool writeBodies = false;               // bodies.csv and bodies.0001.json
+    bool writeBodyMeshes = false;           // <name>.0001.obj
 };
 
 // Builds the simulation a resolved scene describes. Inconsistent scenes (a 3-vector in a 2D scene, a

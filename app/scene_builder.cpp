@@ -2,6 +2,7 @@
 // order the scene lists them.
 #include "app/scene.h"
 
+#include "coupling/rigid_coupling.h"
 #include "fluid/boundary.h"
 #include "fluid/effects/gravity.h"
 #include "fluid/effects/micropolar.h"
@@ -11,6 +12,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <set>
 
 namespace swirl {
 
@@ -34,6 +37,13 @@ struct Context {
             if (!(b.max[a] > b.min[a])) fail(path, "max must be greater than min in every coordinate");
         if (dimension == 2) b.min[2] = -1, b.max[2] = 1;  // 2D boxes are infinite slabs in z
         return b;
+    }
+    // Rotations and angular velocities: always 3 numbers; a 2D scene turns about z only.
+    Vec3d axial(const Json& v, const std::string& path) const {
+        if (v.size() != 3) fail(path, "expected 3 numbers [x, y, z], got " + std::to_string(v.size()));
+        const Vec3d a(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+        if (dimension == 2 && (a.x() != 0 || a.y() != 0)) fail(path, "a 2D scene rotates about z only: give [0, 0, z]");
+        return a;
     }
 };
 
@@ -90,6 +100,80 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         walls.push_back({ctx.box(b, path), b["inside"].get<bool>(), b["open_top"].get<bool>(), lid});
     }
 
+    // Rigid bodies: an effect like the others, built only when the scene has bodies (no Bullet world
+    // otherwise). Built before the fluid so that lattice points inside bodies can be removed.
+    std::unique_ptr<RigidCoupling> rigid;
+    const Json& bodies = scene["rigid_bodies"];
+    if (!bodies.empty()) {
+        RigidWorldSettings ws;
+        ws.dimension = ctx.dimension;
+        ws.particleRadius = r;
+        ws.restDensity = fs.restDensity;
+        ws.substeps = sim["rigid_substeps"].get<int>();
+        ws.gravity = scene["effects"].contains("gravity") ? ctx.vec(scene["effects"]["gravity"]["g"], "effects.gravity.g")
+                                                          : Vec3d::Zero();
+        for (const Wall& w : walls) ws.walls.push_back({w.box, w.inside, w.openTop});
+        std::vector<RigidBodySettings> specs;
+        std::set<std::string> names;
+        const std::filesystem::path sceneDir = std::filesystem::path(file).parent_path();
+        for (std::size_t i = 0; i < bodies.size(); ++i) {
+            const Json& b = bodies[i];
+            const std::string path = "rigid_bodies[" + std::to_string(i) + "]";
+            RigidBodySettings rb;
+            rb.name = b["name"].get<std::string>();
+            if (rb.name.empty()) ctx.fail(path + ".name", "a body needs a non-empty name");
+            if (!names.insert(rb.name).second) ctx.fail(path + ".name", "two bodies are named '" + rb.name + "'");
+            const std::string shape = b["shape"].get<std::string>();
+            rb.shape = shape == "box" ? BodyShape::Box : shape == "sphere" ? BodyShape::Sphere
+                     : shape == "cylinder" ? BodyShape::Cylinder : BodyShape::Mesh;
+            if (ctx.dimension == 2 && (rb.shape == BodyShape::Cylinder || rb.shape == BodyShape::Mesh))
+                ctx.fail(path + ".shape", "2D scenes take \"box\" and \"sphere\" (a disc) bodies");
+            rb.halfExtents = 0.5 * ctx.vec(b["size"], path + ".size");
+            for (int a = 0; a < ctx.dimension; ++a)
+                if (!(rb.halfExtents[a] > 0)) ctx.fail(path + ".size", "every edge length must be positive");
+            rb.radius = b["radius"].get<double>();
+            rb.halfHeight = 0.5 * b["height"].get<double>();
+            if (rb.shape == BodyShape::Mesh) {
+                const std::string mesh = b["mesh"].get<std::string>();
+                if (mesh.empty()) ctx.fail(path + ".mesh", "a \"mesh\" body needs a mesh file");
+                const std::filesystem::path mp(mesh);
+                rb.meshFile = (mp.is_absolute() ? mp : sceneDir / mp).lexically_normal().string();
+            } else if (!b["mesh"].get<std::string>().empty()) {
+                ctx.fail(path + ".mesh", "only bodies with shape \"mesh\" take a mesh file (this one is a " + shape + ")");
+            }
+            rb.scale = b["scale"].get<double>();
+            rb.position = ctx.vec(b["position"], path + ".position");
+            rb.rotation = rotationFromEulerDegrees(ctx.axial(b["rotation"], path + ".rotation"));
+            const std::string type = b["type"].get<std::string>();
+            rb.motion = type == "static" ? BodyMotion::Static : type == "dynamic" ? BodyMotion::Dynamic
+                      : type == "kinematic" ? BodyMotion::Kinematic : BodyMotion::Motor;
+            rb.density = b["density"].get<double>();
+            rb.mass = b["mass"].get<double>();
+            if ((type == "dynamic" || type == "motor") && (rb.density > 0) == (rb.mass > 0))
+                ctx.fail(path, "a " + type + " body needs exactly one of density (kg/m³) and mass (kg), both positive");
+            rb.friction = b["friction"].get<double>();
+            rb.restitution = b["restitution"].get<double>();
+            rb.linearVelocity = ctx.vec(b["velocity"], path + ".velocity");
+            rb.angularVelocity = ctx.axial(b["angular_velocity"], path + ".angular_velocity");
+            rb.surfaceInset = b["surface_offset"].get<double>();
+            if (b.contains("motor")) {
+                if (type != "motor") ctx.fail(path + ".motor", "only bodies of type \"motor\" take a motor block");
+                const Json& m = b["motor"];
+                rb.motor.axis = ctx.vec(m["axis"], path + ".motor.axis");
+                if (!(rb.motor.axis.norm() > 0)) ctx.fail(path + ".motor.axis", "the axis must not be zero");
+                rb.motor.rpm = m["rpm"].get<double>();
+                rb.motor.maxTorque = m["max_torque"].get<double>();
+            }
+            if (ctx.dimension == 2 && type == "motor") rb.motor.axis = Vec3d::UnitZ();
+            specs.push_back(rb);
+        }
+        try {
+            rigid = std::make_unique<RigidCoupling>(ws, specs);
+        } catch (const MeshError& e) {
+            throw SceneError(file + ": rigid_bodies: " + e.what());
+        }
+    }
+
     // A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
     auto startsInWall = [&](const Wall& w, const Vec3d& p) {
         if (!w.inside) return w.box.expanded(0.5 * r).contains(p);
@@ -100,7 +184,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
 
     // Fluid lattice: particle centres at min + r + 2r·k, as many as fit in the block.
     std::vector<Vec3> x, v;
-    std::size_t removed = 0;
+    std::size_t removed = 0, insideBodies = 0;
     const Json& blocks = scene["fluid"]["blocks"];
     if (blocks.empty()) ctx.fail("fluid.blocks", "the scene has no fluid block; add one with min and max corners");
     Aabb bounds;
@@ -126,11 +210,17 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
                         ++removed;
                         continue;
                     }
+                    // At least r/2 clear of a body's surface, as for walls.
+                    if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
+                        ++insideBodies;
+                        continue;
+                    }
                     x.push_back(p.cast<Real>());
                     v.push_back(vel.cast<Real>());
                 }
     }
-    if (x.empty()) ctx.fail("fluid.blocks", "every fluid particle lies inside a wall or obstacle; nothing to simulate");
+    if (x.empty())
+        ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body; nothing to simulate");
 
     // Domain: given, or everything the scene contains plus 4r.
     if (sim.contains("domain")) {
@@ -147,6 +237,9 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     out.fps = sim["fps"].get<double>();
     out.writeParticles = scene["outputs"].contains("particles");
     out.removedFluidParticles = removed;
+    out.removedInsideBodies = insideBodies;
+    out.writeBodies = scene["outputs"].contains("bodies");
+    out.writeBodyMeshes = out.writeBodies && scene["outputs"]["bodies"]["meshes"].get<bool>();
     out.simulation = std::make_unique<Simulation>(fs);
     Simulation& s = *out.simulation;
     s.addFluidParticles(x, v);
@@ -163,6 +256,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             if (samples[k][1] >= Real(bw.box.max[1] - 1e-6)) velocities[k] = w.lidVelocity.cast<Real>();
         s.addBoundaryParticles(samples, velocities);
     }
+    if (rigid) rigid->addBoundaryParticles(s);
 
     // Effects, in the order the scene names them.
     for (auto it = scene["effects"].begin(); it != scene["effects"].end(); ++it) {
@@ -192,6 +286,11 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
                 ctx.fail(path + ".viscosity", "ν is set both here and in effects.viscosity; set it in one place");
             s.addEffect(std::make_unique<Micropolar>(ms));
         }
+    }
+    // Rigid coupling runs after the other effects in each stage it joins (it reads what they recorded).
+    if (rigid) {
+        out.rigid = rigid.get();
+        s.addEffect(std::move(rigid));
     }
     s.initialize();
     return out;

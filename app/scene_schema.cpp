@@ -50,6 +50,7 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.fps", T::Number, 30.0, "1/s", 0, 1e4, "output frames per simulated second", true));
     p.push_back(leaf("simulation.sort_every", T::Integer, 32, "steps", 0, 1e6,
                      "steps between Morton re-sorts of the particles for cache locality (0: never)"));
+    p.push_back(leaf("simulation.rigid_substeps", T::Integer, 1, "", 1, 1000, "Bullet steps per fluid step"));
     p.push_back(object("simulation.time_step", T::Object, "adaptive time step from the CFL condition"));
     p.push_back(leaf("simulation.time_step.cfl", T::Number, 1.0, "", 0, 2,
                      "CFL factor λ: Δt = λ · 0.4 · 2r / max|v|", true));
@@ -100,6 +101,40 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(vec("boundaries[].lid_velocity", Json::array({0, 0, 0}), "m/s",
                     "tangential velocity of the wall at max y (a sliding lid; the samples stay in place)"));
 
+    p.push_back(object("rigid_bodies", T::ObjectArray,
+                       "rigid bodies coupled two-way with the fluid through Bullet (none: no Bullet world is built)"));
+    p.push_back(leaf("rigid_bodies[].name", T::String, Json(), "", -inf, inf, "name in bodies.csv and messages"));
+    p.push_back(choice("rigid_bodies[].shape", "box", {"box", "sphere", "cylinder", "mesh"},
+                       "primitive, or a mesh file (2D: box and sphere only)"));
+    p.push_back(vec("rigid_bodies[].size", Json::array({0.2, 0.2, 0.2}), "m", "box: edge lengths"));
+    p.push_back(leaf("rigid_bodies[].radius", T::Number, 0.1, "m", 0, 1e4, "sphere and cylinder radius", true));
+    p.push_back(leaf("rigid_bodies[].height", T::Number, 0.2, "m", 0, 1e4, "cylinder height (along its local y)", true));
+    p.push_back(leaf("rigid_bodies[].mesh", T::String, "", "", -inf, inf,
+                     "mesh file (any format assimp reads), relative to the scene file"));
+    p.push_back(leaf("rigid_bodies[].scale", T::Number, 1.0, "", 0, 1e6, "mesh units to metres", true));
+    p.push_back(vec("rigid_bodies[].position", Json::array({0, 0, 0}), "m", "where the shape's local origin is placed"));
+    p.push_back(leaf("rigid_bodies[].rotation", T::Vector, Json::array({0, 0, 0}), "deg", -inf, inf,
+                     "Euler angles [x, y, z], applied x first (2D: [0, 0, z])"));
+    p.push_back(choice("rigid_bodies[].type", "static", {"static", "dynamic", "kinematic", "motor"},
+                       "static; dynamic (Bullet); kinematic (constant velocities); motor (hinge driven at rpm)"));
+    p.push_back(leaf("rigid_bodies[].density", T::Number, 0.0, "kg/m³", 0, 1e6,
+                     "body density (dynamic and motor bodies: give density or mass)"));
+    p.push_back(leaf("rigid_bodies[].mass", T::Number, 0.0, "kg", 0, 1e9, "body mass (kg per metre of depth in 2D)"));
+    p.push_back(leaf("rigid_bodies[].friction", T::Number, 0.5, "", 0, 10, "Coulomb friction in body contacts"));
+    p.push_back(leaf("rigid_bodies[].restitution", T::Number, 0.0, "", 0, 1, "bounciness in body contacts"));
+    p.push_back(vec("rigid_bodies[].velocity", Json::array({0, 0, 0}), "m/s", "initial (dynamic) or constant (kinematic) velocity"));
+    p.push_back(leaf("rigid_bodies[].angular_velocity", T::Vector, Json::array({0, 0, 0}), "rad/s", -inf, inf,
+                     "initial or constant angular velocity, world frame (2D: [0, 0, ω])"));
+    p.push_back(leaf("rigid_bodies[].surface_offset", T::Number, -1.0, "m", -1, 10,
+                     "depth of the boundary samples below the surface (−1: the calibrated 1.2 r; 0 for sheets "
+                     "thinner than 2.4 r)"));
+    p.push_back(object("rigid_bodies[].motor", T::OptionalObject, "type motor: a hinge through the centre of mass"));
+    p.push_back(vec("rigid_bodies[].motor.axis", Json::array({0, 1, 0}), "", "hinge axis, world frame"));
+    p.push_back(leaf("rigid_bodies[].motor.rpm", T::Number, 150.0, "1/min", -1e5, 1e5,
+                     "target angular speed about the axis (right-handed)"));
+    p.push_back(leaf("rigid_bodies[].motor.max_torque", T::Number, 100.0, "N m", 0, 1e9,
+                     "most torque the motor applies", true));
+
     p.push_back(object("effects", T::Object, "the physics the step runs; an effect not named costs nothing"));
     p.push_back(object("effects.gravity", T::OptionalObject, "uniform gravity"));
     p.push_back(vec("effects.gravity.g", Json::array({0, -9.81, 0}), "m/s²", "gravitational acceleration"));
@@ -127,6 +162,10 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(object("outputs", T::Object, "files written per frame"));
     p.push_back(object("outputs.particles", T::OptionalObject, "particles as binary PLY, particles.0001.ply, ..."));
     p.push_back(choice("outputs.particles.format", "ply", {"ply"}, "file format"));
+    p.push_back(object("outputs.bodies", T::OptionalObject,
+                       "rigid bodies: bodies.csv (state and fluid force per frame) and bodies.0001.json (transforms)"));
+    p.push_back(leaf("outputs.bodies.meshes", T::Boolean, false, "", -inf, inf,
+                     "also each body's world-space mesh per frame, <name>.0001.obj"));
     return p;
 }
 

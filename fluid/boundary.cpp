@@ -50,22 +50,43 @@ void registerBoundaryFields(ParticleStore& store) {
     store.add<Real>("volume", Real(0));
 }
 
+namespace {
+
+// ψ_b = 1 / Σ_k W_bk for one boundary particle (the sum includes b: its sorted copy is at distance 0).
+Real boundaryVolume(const Vec3& xb, const CellGrid& grid, const CubicSplineKernel& kernel, int reach) {
+    const Real h = kernel.supportRadius(), h2 = h * h;
+    Real sum = 0;
+    Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
+    const int runs = grid.candidateRuns(xb, h, reach, rb, re);
+    for (int r = 0; r < runs; ++r)
+        for (Index k = rb[r]; k < re[r]; ++k) {
+            const Vec3 d = xb - grid.sortedPosition(k);
+            if (d.squaredNorm() < h2) sum += kernel.W(d);
+        }
+    return sum > Real(0) ? Real(1) / sum : Real(0);
+}
+
+int searchReach(const CellGrid& grid, const CubicSplineKernel& kernel) {
+    return int(std::ceil(double(kernel.supportRadius()) / grid.spec().cellSize - 1e-9));
+}
+
+}  // namespace
+
 void computeBoundaryVolumes(ParticleStore& boundary, const CellGrid& grid, const CubicSplineKernel& kernel) {
     const Vec3* x = boundary.get<Vec3>("x").data();
     Real* volume = boundary.get<Real>("volume").data();
-    const Real h = kernel.supportRadius(), h2 = h * h;
-    const int reach = int(std::ceil(double(h) / grid.spec().cellSize - 1e-9));
-    forEachParticle(boundary.size(), [&](std::size_t b) {
-        const Vec3 xb = x[b];
-        Real sum = 0;  // includes b itself (its sorted copy is at distance 0)
-        Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
-        const int runs = grid.candidateRuns(xb, h, reach, rb, re);
-        for (int r = 0; r < runs; ++r)
-            for (Index k = rb[r]; k < re[r]; ++k) {
-                const Vec3 d = xb - grid.sortedPosition(k);
-                if (d.squaredNorm() < h2) sum += kernel.W(d);
-            }
-        volume[b] = Real(1) / sum;
+    const int reach = searchReach(grid, kernel);
+    forEachParticle(boundary.size(), [&](std::size_t b) { volume[b] = boundaryVolume(x[b], grid, kernel, reach); });
+}
+
+void computeBoundaryVolumes(ParticleStore& boundary, const CellGrid& grid, const CubicSplineKernel& kernel,
+                            const Index* subset, std::size_t count) {
+    const Vec3* x = boundary.get<Vec3>("x").data();
+    Real* volume = boundary.get<Real>("volume").data();
+    const int reach = searchReach(grid, kernel);
+    forEachParticle(count, [&](std::size_t k) {
+        const Index b = subset[k];
+        volume[b] = boundaryVolume(x[b], grid, kernel, reach);
     });
 }
 

@@ -38,5 +38,8 @@ void registerBoundaryFields(ParticleStore& store);
 
 // ψ_b = 1 / Σ_k W_bk over all boundary particles, using `grid` built from the boundary positions.
 void computeBoundaryVolumes(ParticleStore& boundary, const CellGrid& grid, const CubicSplineKernel& kernel);
+// The same for the boundary particles listed in `subset` only (moving bodies and the walls near them).
+void computeBoundaryVolumes(ParticleStore& boundary, const CellGrid& grid, const CubicSplineKernel& kernel,
+                            const Index* subset, std::size_t count);
 
 }  // namespace swirl

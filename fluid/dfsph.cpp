@@ -1,5 +1,6 @@
 #include "fluid/dfsph.h"
 
+#include "fluid/boundary_reactions.h"
 #include "fluid/simulation.h"
 
 #include <algorithm>
@@ -278,6 +279,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
 void DfsphSolver::solveDivergence(Simulation& sim, StepReport& report) {
     const auto& ps = sim.settings().pressure;
     const double dt = sim.dt();
+    divergenceDt_ = dt;
     const double tolerance = ps.maxDivergenceErrorPercent * 0.01;
     double error = 0;
     report.divergenceIterations =
@@ -296,6 +298,28 @@ void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
                                       [&](bool reuse) { return densityPass(sim, dt, reuse); }, error);
     report.densityErrorPercent = error * 100.0;
     report.pressureCapped = error > tolerance;
+}
+
+void DfsphSolver::addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const {
+    const PassData d(sim);
+    const Real* kd = kappa_->data();
+    const Real* kv = kappaV_->data();
+    const bool divergence = sim.settings().pressure.divergenceSolve;
+    const double dt = sim.dt();
+    const double wv = divergence ? divergenceDt_ / dt : 0.0;  // the divergence impulse, as a force over this Δt
+    const double m = sim.particleMass();
+    forEachParticle(sim.fluid().size(), [&](std::size_t i) {
+        const double k = double(kd[i]) + wv * double(kv[i]);
+        if (k == 0.0) return;
+        const Vec3 xi = d.x[i];
+        const Index* nb = d.bn.begin(i);
+        const Real* fb = d.bn.gradFactors(i);
+        for (Index n = 0, c = d.bn.count(i); n < c; ++n) {
+            const Index b = nb[n];
+            const Vec3 grad = fb[n] * (xi - d.xb[b]);  // ∇W_ib
+            reactions.add(i, b, d.xb[b], (m * k * double(d.psi[b])) * grad.cast<double>());
+        }
+    });
 }
 
 }  // namespace swirl

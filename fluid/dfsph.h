@@ -34,6 +34,7 @@
 namespace swirl {
 
 class Simulation;
+class BoundaryReactions;
 struct StepReport;
 
 class DfsphSolver {
@@ -45,6 +46,11 @@ public:
     void solveDivergence(Simulation& sim, StepReport& report);
     // Makes the density after x += Δt v equal ρ0 (Alg. 3).
     void solveDensity(Simulation& sim, StepReport& report);
+
+    // Adds to `reactions` this step's pressure force on every body boundary particle b: the opposite of
+    // the impulse that both solves gave the fluid through b, m (Δt_div κ^v_i + Δt κ_i) ψ_b ∇W_ib, over
+    // Δt. Call after solveDensity, before the positions move (∇W_ib is the solves' own).
+    void addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const;
 
     Field<Real>& factor() { return *alpha_; }
     // Total κ of the last constant-density solve (m²/s²); pressure p = κ ρ² / ρ0.
@@ -71,6 +77,7 @@ private:
     int solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                int maxIterations, double dt, Pass&& pass, double& error);
 
+    double divergenceDt_ = 0;           // Δt the last divergence solve applied its κ over, s
     Field<Real>* alpha_ = nullptr;      // α, m²
     Field<Real>* kappa_ = nullptr;      // κ of the density solve (warm start), m²/s²
     Field<Real>* kappaV_ = nullptr;     // κ of the divergence solve (warm start), m²/s²

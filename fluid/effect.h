@@ -15,7 +15,8 @@ enum class StageHook : unsigned {
     BeforeNeighborhood = 1u << 0,  // move boundaries, emit particles (before the search sees them)
     Accelerations = 1u << 1,       // add non-pressure accelerations to "a"
     VelocityFilter = 1u << 2,      // modify v after v += Δt a, before the density solve (XSPH)
-    AfterStep = 1u << 3,           // after x += Δt v (coupling, counters)
+    AfterPressure = 1u << 4,       // after the density solve, before x += Δt v (coupling forces)
+    AfterStep = 1u << 3,           // after x += Δt v (rigid bodies advance, counters)
 };
 inline StageHook operator|(StageHook a, StageHook b) { return StageHook(unsigned(a) | unsigned(b)); }
 inline bool has(StageHook set, StageHook h) { return (unsigned(set) & unsigned(h)) != 0; }
@@ -32,6 +33,7 @@ public:
     virtual void beforeNeighborhood(Simulation&) {}
     virtual void addAccelerations(Simulation&) {}
     virtual void filterVelocities(Simulation&) {}
+    virtual void afterPressure(Simulation&) {}
     virtual void afterStep(Simulation&) {}
 };
 

@@ -49,9 +49,12 @@ void Simulation::addFluidParticles(const std::vector<Vec3>& x, const std::vector
     }
 }
 
-void Simulation::addBoundaryParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v) {
+std::size_t Simulation::addBoundaryParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v, bool moving) {
     if (initialized_) throw std::logic_error("addBoundaryParticles after initialize");
     const std::size_t n0 = boundary_.size();
+    if (moving && movingBoundaryBegin_ == std::size_t(-1)) movingBoundaryBegin_ = n0;
+    if (!moving && movingBoundaryBegin_ != std::size_t(-1))
+        throw std::logic_error("static boundary particles must be added before moving ones");
     boundary_.resize(n0 + x.size());
     auto& xb = boundary_.get<Vec3>("x");
     auto& vb = boundary_.get<Vec3>("v");
@@ -59,6 +62,13 @@ void Simulation::addBoundaryParticles(const std::vector<Vec3>& x, const std::vec
         xb[n0 + k] = x[k];
         vb[n0 + k] = k < v.size() ? v[k] : Vec3::Zero();
     }
+    return n0;
+}
+
+void Simulation::enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount) {
+    if (bodyOf.size() != boundary_.size()) throw std::logic_error("enableBoundaryReactions: one body id per boundary particle");
+    reactions_ = std::make_unique<BoundaryReactions>();
+    reactions_->configure(std::move(bodyOf), bodyCount);
 }
 
 void Simulation::addEffect(std::unique_ptr<Effect> effect) {
@@ -73,6 +83,7 @@ void Simulation::initialize() {
                                    settings_.supportRadius() * kCellFraction, settings_.dimension);
     boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size());
     computeBoundaryVolumes(boundary_, boundaryGrid_, kernel_);
+    volumeSubset_.reserve(boundary_.size());
 
     // The timer lists stages in pipeline order.
     auto schedule = [&](StageHook hook, std::vector<Scheduled>& list) {
@@ -91,6 +102,7 @@ void Simulation::initialize() {
     stages_.integrateVelocities = timer_.add("integrate velocities");
     schedule(StageHook::VelocityFilter, velocityFilters_);
     stages_.pressure = timer_.add("density solve");
+    schedule(StageHook::AfterPressure, afterPressure_);
     stages_.integratePositions = timer_.add("integrate positions");
     schedule(StageHook::AfterStep, afterStep_);
 
@@ -116,6 +128,7 @@ void Simulation::step(double untilTime) {
     stage(stages_.integrateVelocities, [&] { integrateVelocities(); });
     for (auto& s : velocityFilters_) stage(s.stage, [&] { s.effect->filterVelocities(*this); });
     stage(stages_.pressure, [&] { dfsph_.solveDensity(*this, report_); });
+    for (auto& s : afterPressure_) stage(s.stage, [&] { s.effect->afterPressure(*this); });
     stage(stages_.integratePositions, [&] { integratePositions(); });
     time_ += dt_;
     ++steps_;
@@ -127,8 +140,32 @@ void Simulation::sortParticles() {
     fluid_.permute(sortOrder_);
 }
 
+void Simulation::refreshMovingBoundary() {
+    const std::size_t nb = boundary_.size();
+    const Vec3* xb = boundary_.get<Vec3>("x").data();
+    boundaryGrid_.build(gridSpec_, xb, nb);
+    // ψ changes for the moving samples and for static samples within one support radius of them
+    // (a propeller next to the floor); the rest of the walls keep theirs.
+    Aabb reach;
+    bool any = false;
+    for (std::size_t b = movingBoundaryBegin_; b < nb; ++b) {
+        const Vec3d p = xb[b].cast<double>();
+        if (any) reach.extend(Aabb{p, p}); else reach = Aabb{p, p}, any = true;
+    }
+    volumeSubset_.clear();
+    if (!any) return;
+    reach = reach.expanded(settings_.supportRadius());
+    for (std::size_t b = 0; b < nb; ++b)
+        if (b >= movingBoundaryBegin_ || reach.contains(xb[b].cast<double>())) volumeSubset_.push_back(Index(b));
+    computeBoundaryVolumes(boundary_, boundaryGrid_, kernel_, volumeSubset_.data(), volumeSubset_.size());
+}
+
 void Simulation::updateNeighborhoods() {
     const Real h = kernel_.supportRadius();
+    if (boundaryMoved_) {
+        refreshMovingBoundary();
+        boundaryMoved_ = false;
+    }
     fluidGrid_.build(gridSpec_, x_->data(), fluid_.size());
     // The searches also sum the kernel for the densities (computeDensities combines them).
     findNeighbors(x_->data(), fluid_.size(), fluidGrid_, h, true, &kernel_, fluidNeighbors_, nullptr,
@@ -229,7 +266,8 @@ Diagnostics Simulation::diagnostics() {
 std::size_t Simulation::memoryBytes() const {
     return fluid_.memoryBytes() + boundary_.memoryBytes() + fluidGrid_.memoryBytes() + boundaryGrid_.memoryBytes() +
            fluidNeighbors_.memoryBytes() + boundaryNeighbors_.memoryBytes() +
-           sortOrder_.capacity() * sizeof(Index) + sortKeys_.capacity() * sizeof(std::uint64_t);
+           sortOrder_.capacity() * sizeof(Index) + sortKeys_.capacity() * sizeof(std::uint64_t) +
+           volumeSubset_.capacity() * sizeof(Index) + (reactions_ ? reactions_->memoryBytes() : 0);
 }
 
 }  // namespace swirl

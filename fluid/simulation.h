@@ -3,6 +3,7 @@
 #pragma once
 
 #include "fluid/boundary.h"
+#include "fluid/boundary_reactions.h"
 #include "fluid/dfsph.h"
 #include "fluid/effect.h"
 #include "fluid/kernel.h"
@@ -46,8 +47,11 @@ public:
 
     // Scene assembly, before initialize().
     void addFluidParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v);
-    // Boundary samples with their velocities (m/s; a sliding lid), zero if `v` is empty.
-    void addBoundaryParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v = {});
+    // Boundary samples with their velocities (m/s; a sliding lid), zero if `v` is empty. Returns the index
+    // of the first one. `moving` samples (rigid bodies that the coupling layer re-places every step) come
+    // after all static ones.
+    std::size_t addBoundaryParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v = {},
+                                     bool moving = false);
     void addEffect(std::unique_ptr<Effect> effect);
     // Boundary volumes, effect fields, the pipeline and the first neighbour search.
     void initialize();
@@ -83,6 +87,15 @@ public:
     // (4 bytes a pair), which the search computes anyway for the densities.
     void requestKernelValues() { storeKernelValues_ = true; }
 
+    // The moving boundary particles were re-placed: the next search rebuilds the boundary grid and
+    // recomputes ψ for them and for the static samples within reach of them.
+    void boundaryMoved() { boundaryMoved_ = true; }
+    std::size_t movingBoundaryBegin() const { return movingBoundaryBegin_; }
+    // Per-body sums of the fluid's forces on boundary particles (rigid coupling only; null otherwise).
+    void enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount);
+    BoundaryReactions* boundaryReactions() { return reactions_.get(); }
+    DfsphSolver& pressureSolver() { return dfsph_; }
+
     // Neighbour search (with the kernel sums) and densities for the current positions (also called by
     // tests; computeDensities needs the sums of the last updateNeighborhoods).
     void updateNeighborhoods();
@@ -99,6 +112,7 @@ private:
     void integrateVelocities();
     void integratePositions();
     void sortParticles();
+    void refreshMovingBoundary();
     template <class F>
     void stage(StageTimer::Id id, F&& f) {
         timer_.time(id, f);
@@ -130,7 +144,8 @@ private:
         Effect* effect;
         StageTimer::Id stage;
     };
-    std::vector<Scheduled> beforeNeighborhood_, accelerations_, velocityFilters_, afterStep_;
+    std::vector<Scheduled> beforeNeighborhood_, accelerations_, velocityFilters_, afterPressure_, afterStep_;
+    std::unique_ptr<BoundaryReactions> reactions_;
 
     StageTimer timer_;
     struct {
@@ -141,6 +156,9 @@ private:
 
     Vec3d gravity_{0, 0, 0};
     bool storeKernelValues_ = false;
+    std::size_t movingBoundaryBegin_ = std::size_t(-1);  // boundary particles from here on move
+    bool boundaryMoved_ = false;
+    std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)
     double time_ = 0;
     double dt_ = 0;
     long steps_ = 0;

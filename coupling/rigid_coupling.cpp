@@ -1,0 +1,561 @@
+#include "coupling/rigid_coupling.h"
+
+#include "coupling/surface_sampling.h"
+#include "fluid/boundary.h"
+#include "fluid/simulation.h"
+
+#include <btBulletDynamicsCommon.h>
+#include <BulletCollision/CollisionShapes/btShapeHull.h>
+#include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <unordered_map>
+
+namespace swirl {
+
+namespace {
+
+btVector3 btv(const Vec3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+Vec3d eig(const btVector3& v) { return Vec3d(v.x(), v.y(), v.z()); }
+btMatrix3x3 btm(const Eigen::Matrix3d& m) {
+    return btMatrix3x3(btScalar(m(0, 0)), btScalar(m(0, 1)), btScalar(m(0, 2)), btScalar(m(1, 0)), btScalar(m(1, 1)),
+                       btScalar(m(1, 2)), btScalar(m(2, 0)), btScalar(m(2, 1)), btScalar(m(2, 2)));
+}
+Eigen::Matrix3d eig(const btMatrix3x3& m) {
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r(i, j) = m[i][j];
+    return r;
+}
+
+// Counts the triangles a ray crosses (Bullet calls back once per hit).
+struct HitCounter : btTriangleRaycastCallback {
+    int hits = 0;
+    HitCounter(const btVector3& from, const btVector3& to) : btTriangleRaycastCallback(from, to) {}
+    btScalar reportHit(const btVector3&, btScalar, int, int) override {
+        ++hits;
+        return btScalar(1);  // keep going: all hits, not the closest
+    }
+};
+
+// Uniform hash of points for nearest-distance queries at scene load.
+class PointHash {
+public:
+    void build(const std::vector<Vec3d>& points, double cell) {
+        cell_ = cell;
+        points_ = &points;
+        for (std::size_t k = 0; k < points.size(); ++k) cells_[key(points[k])].push_back(int(k));
+    }
+    bool anyWithin(const Vec3d& p, double radius) const {
+        const int reach = int(std::ceil(radius / cell_));
+        const auto c = cellOf(p);
+        for (int dx = -reach; dx <= reach; ++dx)
+            for (int dy = -reach; dy <= reach; ++dy)
+                for (int dz = -reach; dz <= reach; ++dz) {
+                    auto it = cells_.find(pack(c[0] + dx, c[1] + dy, c[2] + dz));
+                    if (it == cells_.end()) continue;
+                    for (int k : it->second)
+                        if (((*points_)[k] - p).squaredNorm() < radius * radius) return true;
+                }
+        return false;
+    }
+
+private:
+    std::array<long long, 3> cellOf(const Vec3d& p) const {
+        return {(long long)std::floor(p.x() / cell_), (long long)std::floor(p.y() / cell_), (long long)std::floor(p.z() / cell_)};
+    }
+    static long long pack(long long x, long long y, long long z) { return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42); }
+    long long key(const Vec3d& p) const {
+        const auto c = cellOf(p);
+        return pack(c[0], c[1], c[2]);
+    }
+    double cell_ = 1;
+    const std::vector<Vec3d>* points_ = nullptr;
+    std::unordered_map<long long, std::vector<int>> cells_;
+};
+
+const char* motionName(BodyMotion m) {
+    switch (m) {
+        case BodyMotion::Static: return "static";
+        case BodyMotion::Dynamic: return "dynamic";
+        case BodyMotion::Kinematic: return "kinematic";
+        case BodyMotion::Motor: return "motor";
+    }
+    return "?";
+}
+
+}  // namespace
+
+struct RigidCoupling::Body {
+    RigidBodySettings s;
+    TriangleMesh shapeMesh;                                   // shape-local frame, m (for output)
+    Eigen::Matrix3d principal = Eigen::Matrix3d::Identity();  // principal frame → shape-local
+    Vec3d com{0, 0, 0};                                       // centre of mass in shape-local coordinates
+    double volume = 0, mass = 0;
+    Vec3d inertia{0, 0, 0};                                   // principal moments, kg m²
+    std::vector<Vec3d> samples;                               // principal frame, m
+    std::vector<Vec3d> shapeSamples;                          // shape-local frame (overlap test)
+    PointHash sampleHash;
+    double inset = 0;
+    std::size_t first = 0;                                    // first boundary particle
+    // Bullet objects (owned by World).
+    btRigidBody* rigid = nullptr;
+    btBvhTriangleMeshShape* bvh = nullptr;
+    btHingeConstraint* hinge = nullptr;
+    btJointFeedback feedback;
+    // State at the current time, principal frame → world.
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    Vec3d c{0, 0, 0}, v{0, 0, 0}, w{0, 0, 0};
+    // Kinematic bodies: the state at t = 0.
+    Eigen::Matrix3d R0 = Eigen::Matrix3d::Identity();
+    Vec3d c0{0, 0, 0};
+    bool moves() const { return s.motion != BodyMotion::Static; }
+};
+
+struct RigidCoupling::World {
+    btDefaultCollisionConfiguration configuration;
+    btCollisionDispatcher dispatcher{&configuration};
+    btDbvtBroadphase broadphase;
+    btSequentialImpulseConstraintSolver solver;
+    btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &configuration};
+    std::vector<std::unique_ptr<btCollisionShape>> shapes;
+    std::vector<std::unique_ptr<btTriangleMesh>> meshes;
+    std::vector<std::unique_ptr<btDefaultMotionState>> motionStates;
+    std::vector<std::unique_ptr<btRigidBody>> bodies;
+    std::vector<std::unique_ptr<btTypedConstraint>> constraints;
+
+    ~World() {
+        for (auto& c : constraints) world.removeConstraint(c.get());
+        for (auto& b : bodies) world.removeRigidBody(b.get());
+    }
+
+    btRigidBody* add(btCollisionShape* shape, double mass, const btVector3& inertia, const btTransform& t,
+                     double friction, double restitution) {
+        motionStates.push_back(std::make_unique<btDefaultMotionState>(t));
+        btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass), motionStates.back().get(), shape, inertia);
+        info.m_friction = btScalar(friction);
+        info.m_restitution = btScalar(restitution);
+        bodies.push_back(std::make_unique<btRigidBody>(info));
+        world.addRigidBody(bodies.back().get());
+        return bodies.back().get();
+    }
+};
+
+RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySettings> bodies, std::string logPrefix)
+    : settings_(std::move(world)), world_(std::make_unique<World>()) {
+    const int dim = settings_.dimension;
+    const double r = settings_.particleRadius, spacing = 2 * r;
+    World& W = *world_;
+    W.world.setGravity(btv(settings_.gravity));
+    // Bullet's default collision margin (4 cm) is larger than many bodies here; one particle radius is
+    // the resolution the fluid sees anyway.
+    const btScalar margin = btScalar(std::max(0.5 * r, 1e-4));
+
+    for (const RigidBodySettings& spec : bodies) {
+        Body b;
+        b.s = spec;
+        const std::string who = logPrefix + "body '" + spec.name + "'";
+        if (dim == 2 && (spec.shape == BodyShape::Mesh || spec.shape == BodyShape::Cylinder))
+            throw MeshError(who + ": 2D scenes take box and sphere (disc) bodies");
+        b.inset = spec.surfaceInset >= 0 ? spec.surfaceInset : akinciWallOffset(r, dim);
+
+        // Geometry in the shape-local frame, mass properties, samples.
+        btCollisionShape* shape = nullptr;
+        switch (spec.shape) {
+            case BodyShape::Box: {
+                Vec3d h = spec.halfExtents;
+                if (dim == 2) h.z() = 0.5;  // 1 m of depth
+                b.shapeMesh = makeBoxMesh(h);
+                b.volume = 8 * h.x() * h.y() * h.z();
+                b.inertia = Vec3d(h.y() * h.y() + h.z() * h.z(), h.x() * h.x() + h.z() * h.z(), h.x() * h.x() + h.y() * h.y()) / 3.0;
+                const Vec3d in = (h - Vec3d::Constant(b.inset)).cwiseMax(Vec3d::Zero());
+                BoxWall box{Aabb{-in, in}, false};
+                if (dim == 2) box.box.min.z() = box.box.max.z() = 0;
+                for (const Vec3& p : sampleBoxSurface(box, spacing, dim)) b.samples.push_back(p.cast<double>());
+                W.shapes.push_back(std::make_unique<btBoxShape>(btv(h)));
+                break;
+            }
+            case BodyShape::Sphere: {
+                const double R = spec.radius;
+                b.shapeMesh = makeSphereMesh(R, 3);
+                if (dim == 2) {
+                    b.volume = M_PI * R * R;
+                    b.inertia = Vec3d(R * R / 4 + 1.0 / 12, R * R / 4 + 1.0 / 12, R * R / 2);
+                    b.samples = sampleCircleOutline(R, spacing, b.inset);
+                    W.shapes.push_back(std::make_unique<btCylinderShapeZ>(btVector3(btScalar(R), btScalar(R), btScalar(0.5))));
+                } else {
+                    b.volume = 4.0 / 3 * M_PI * R * R * R;
+                    b.inertia = Vec3d::Constant(0.4 * R * R);
+                    b.samples = sampleSphereSurface(R, spacing, b.inset);
+                    W.shapes.push_back(std::make_unique<btSphereShape>(btScalar(R)));
+                }
+                break;
+            }
+            case BodyShape::Cylinder: {
+                const double R = spec.radius, h = spec.halfHeight;
+                b.shapeMesh = makeCylinderMesh(R, h, std::max(24, int(std::ceil(2 * M_PI * R / spacing))));
+                b.volume = M_PI * R * R * 2 * h;
+                const double side = (3 * R * R + 4 * h * h) / 12;
+                b.inertia = Vec3d(side, R * R / 2, side);
+                b.samples = sampleMeshSurface(b.shapeMesh, spacing, b.inset);
+                W.shapes.push_back(std::make_unique<btCylinderShape>(btVector3(btScalar(R), btScalar(h), btScalar(R))));
+                break;
+            }
+            case BodyShape::Mesh: {
+                TriangleMesh m;
+                try {
+                    m = loadMesh(spec.meshFile);
+                } catch (const MeshError& e) {
+                    throw MeshError(who + ": " + e.what());
+                }
+                m.transform(spec.scale, Eigen::Matrix3d::Identity(), Vec3d::Zero());
+                const std::string problem = closednessProblem(m);
+                if (!problem.empty() && spec.motion != BodyMotion::Static)
+                    throw MeshError(who + ": " + spec.meshFile + ": a " + motionName(spec.motion) +
+                                    " body needs a closed mesh (its volume and inertia come from it): " + problem);
+                const MassProperties mp = computeMassProperties(m);
+                if (problem.empty() && mp.volume <= 0)
+                    throw MeshError(who + ": " + spec.meshFile + ": the mesh encloses no volume (are its faces inside out?)");
+                if (problem.empty()) {
+                    b.volume = mp.volume;
+                    b.com = mp.centreOfMass;
+                    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(mp.inertiaPerDensity / mp.volume);
+                    b.inertia = eigen.eigenvalues();
+                    b.principal = eigen.eigenvectors();
+                    if (b.principal.determinant() < 0) b.principal.col(2) *= -1;
+                }
+                b.shapeMesh = m;
+                // An open static mesh (terrain) is a sheet: sample it where it is.
+                b.samples = sampleMeshSurface(m, spacing, problem.empty() ? b.inset : 0.0);
+                for (Vec3d& p : b.samples) p = b.principal.transpose() * (p - b.com);
+                // Triangle mesh for static collisions and the inside test at scene load.
+                W.meshes.push_back(std::make_unique<btTriangleMesh>());
+                for (const auto& t : m.triangles)
+                    W.meshes.back()->addTriangle(btv(m.vertices[t[0]]), btv(m.vertices[t[1]]), btv(m.vertices[t[2]]));
+                W.shapes.push_back(std::make_unique<btBvhTriangleMeshShape>(W.meshes.back().get(), true));
+                b.bvh = static_cast<btBvhTriangleMeshShape*>(W.shapes.back().get());
+                if (spec.motion != BodyMotion::Static) {
+                    // Convex hull of the vertices in the principal frame, simplified for contact.
+                    btConvexHullShape full;
+                    for (const Vec3d& p : m.vertices) full.addPoint(btv(b.principal.transpose() * (p - b.com)), false);
+                    full.recalcLocalAabb();
+                    btShapeHull hull(&full);
+                    hull.buildHull(margin);
+                    auto convex = std::make_unique<btConvexHullShape>();
+                    for (int k = 0; k < hull.numVertices(); ++k) convex->addPoint(hull.getVertexPointer()[k], false);
+                    convex->recalcLocalAabb();
+                    W.shapes.push_back(std::move(convex));
+                }
+                break;
+            }
+        }
+        if (b.samples.empty()) throw MeshError(who + ": the body is too small to sample at particle radius " + std::to_string(r) + " m");
+        shape = W.shapes.back().get();
+        shape->setMargin(std::min(shape->getMargin(), margin));
+
+        if (b.moves()) {
+            if (spec.motion != BodyMotion::Kinematic) {
+                if ((spec.density > 0) == (spec.mass > 0))
+                    throw MeshError(who + ": give either a density or a mass (exactly one) for a " + std::string(motionName(spec.motion)) + " body");
+                b.mass = spec.mass > 0 ? spec.mass : spec.density * b.volume;
+            }
+        }
+        // Shape-local samples for the overlap test.
+        for (const Vec3d& p : b.samples) b.shapeSamples.push_back(b.principal * p + b.com);
+        b.sampleHash.build(b.shapeSamples, spacing);
+
+        // Pose at t = 0: principal frame → world.
+        b.R = spec.rotation * b.principal;
+        b.c = spec.rotation * b.com + spec.position;
+        b.R0 = b.R;
+        b.c0 = b.c;
+        b.v = spec.linearVelocity;
+        b.w = spec.angularVelocity;
+        if (dim == 2) b.v.z() = 0, b.w.x() = b.w.y() = 0;
+        btTransform t;
+        t.setBasis(btm(b.R));
+        t.setOrigin(btv(b.c));
+        if (spec.motion == BodyMotion::Static) {
+            // Static meshes collide as the exact triangle mesh, which lives in the shape-local frame.
+            btTransform ts;
+            ts.setBasis(btm(spec.rotation));
+            ts.setOrigin(btv(spec.position));
+            btCollisionShape* collider = b.bvh ? b.bvh : shape;
+            b.rigid = W.add(collider, 0, btVector3(0, 0, 0), b.bvh ? ts : t, spec.friction, spec.restitution);
+        } else if (spec.motion == BodyMotion::Kinematic) {
+            b.rigid = W.add(shape, 0, btVector3(0, 0, 0), t, spec.friction, spec.restitution);
+            b.rigid->setCollisionFlags(b.rigid->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+            b.rigid->setActivationState(DISABLE_DEACTIVATION);
+        } else {
+            b.rigid = W.add(shape, b.mass, btv(b.mass * b.inertia), t, spec.friction, spec.restitution);
+            b.rigid->setActivationState(DISABLE_DEACTIVATION);  // fluid forces are external: never sleep
+            b.rigid->setLinearVelocity(btv(b.v));
+            b.rigid->setAngularVelocity(btv(b.w));
+            if (dim == 2) {
+                b.rigid->setLinearFactor(btVector3(1, 1, 0));
+                b.rigid->setAngularFactor(btVector3(0, 0, 1));
+            }
+            if (spec.motion == BodyMotion::Motor) {
+                const Vec3d axisWorld = spec.motor.axis.normalized();
+                const Vec3d pivotWorld = spec.motor.pivotAtCentre ? b.c : spec.motor.pivot;
+                const Vec3d pivotLocal = b.R.transpose() * (pivotWorld - b.c);
+                const Vec3d axisLocal = b.R.transpose() * axisWorld;
+                auto hinge = std::make_unique<btHingeConstraint>(*b.rigid, btv(pivotLocal), btv(axisLocal));
+                hinge->setJointFeedback(&b.feedback);
+                hinge->enableFeedback(true);
+                b.hinge = hinge.get();
+                W.world.addConstraint(hinge.get(), true);
+                W.constraints.push_back(std::move(hinge));
+            }
+        }
+        anyMoving_ |= b.moves();
+        bodies_.push_back(std::move(b));
+    }
+
+    // Tank walls and wall blocks as static colliders; tank walls are slabs outside the inner faces.
+    for (const TankWall& wall : settings_.walls) {
+        const Vec3d lo = wall.box.min, hi = wall.box.max;
+        const double thick = std::max(0.1 * (hi - lo).head(dim).maxCoeff(), 10 * r);
+        std::vector<Aabb> blocks;
+        if (!wall.inside) {
+            blocks.push_back(wall.box);
+        } else {
+            for (int a = 0; a < dim; ++a) {
+                Aabb low = wall.box.expanded(thick), high = wall.box.expanded(thick);
+                low.max[a] = lo[a];
+                high.min[a] = hi[a];
+                blocks.push_back(low);
+                if (!(a == 1 && wall.openTop)) blocks.push_back(high);
+            }
+        }
+        for (Aabb blk : blocks) {
+            if (dim == 2) blk.min.z() = -1, blk.max.z() = 1;
+            W.shapes.push_back(std::make_unique<btBoxShape>(btv(0.5 * (blk.max - blk.min))));
+            btTransform t;
+            t.setIdentity();
+            t.setOrigin(btv(0.5 * (blk.max + blk.min)));
+            W.add(W.shapes.back().get(), 0, btVector3(0, 0, 0), t, 0.5, 0);
+        }
+    }
+    force_.assign(bodies_.size(), Vec3d::Zero());
+    moment_.assign(bodies_.size(), Vec3d::Zero());
+    restartAverages();
+    readStates();
+}
+
+RigidCoupling::~RigidCoupling() = default;
+
+void RigidCoupling::restartAverages() {
+    forceImpulse_.assign(bodies_.size(), Vec3d::Zero());
+    torqueImpulse_.assign(bodies_.size(), Vec3d::Zero());
+    motorImpulse_.assign(bodies_.size(), 0.0);
+    averagedTime_ = 0;
+}
+
+bool RigidCoupling::overlapsBody(const Vec3d& p, double margin) const {
+    for (const Body& b : bodies_) {
+        // Into the shape-local frame.
+        const Vec3d q = b.s.rotation.transpose() * (p - b.s.position);
+        const int dim = settings_.dimension;
+        switch (b.s.shape) {
+            case BodyShape::Box: {
+                const Vec3d h = b.s.halfExtents + Vec3d::Constant(margin);
+                if (std::abs(q.x()) < h.x() && std::abs(q.y()) < h.y() && (dim == 2 || std::abs(q.z()) < h.z())) return true;
+                break;
+            }
+            case BodyShape::Sphere: {
+                const double R = b.s.radius + margin;
+                const Vec3d qq = dim == 2 ? Vec3d(q.x(), q.y(), 0) : q;
+                if (qq.squaredNorm() < R * R) return true;
+                break;
+            }
+            case BodyShape::Cylinder: {
+                const double R = b.s.radius + margin;
+                if (std::abs(q.y()) < b.s.halfHeight + margin && q.x() * q.x() + q.z() * q.z() < R * R) return true;
+                break;
+            }
+            case BodyShape::Mesh: {
+                // Near the surface: closer to a sample (which lie `inset` inside) than inset + margin.
+                if (b.sampleHash.anyWithin(q, b.inset + margin)) return true;
+                const Aabb box = b.shapeMesh.bounds();
+                if (!box.contains(q)) break;
+                // Inside: a ray to beyond the bounding box crosses the surface an odd number of times. The
+                // slightly skewed direction avoids rays that run exactly along edges of axis-aligned meshes.
+                const Vec3d dir = Vec3d(1, 0.0123, 0.0071).normalized();
+                const Vec3d to = q + dir * (2 * (box.max - box.min).norm() + 1);
+                HitCounter hits(btv(q), btv(to));
+                b.bvh->performRaycast(&hits, btv(q), btv(to));
+                if (hits.hits % 2 == 1) return true;
+                break;
+            }
+        }
+    }
+    return false;
+}
+
+void RigidCoupling::addBoundaryParticles(Simulation& sim) {
+    std::vector<std::int32_t> bodyOf(sim.boundary().size(), BoundaryReactions::kNoBody);
+    auto addBody = [&](std::size_t k) {
+        Body& b = bodies_[k];
+        std::vector<Vec3> x, v;
+        for (const Vec3d& s : b.samples) {
+            const Vec3d r = b.R * s;
+            x.push_back((b.c + r).cast<Real>());
+            v.push_back((b.v + b.w.cross(r)).cast<Real>());
+        }
+        b.first = sim.addBoundaryParticles(x, v, b.moves());
+        bodyOf.resize(sim.boundary().size(), std::int32_t(k));
+        states_[k].boundaryParticles = b.samples.size();
+    };
+    for (std::size_t k = 0; k < bodies_.size(); ++k)
+        if (!bodies_[k].moves()) addBody(k);
+    for (std::size_t k = 0; k < bodies_.size(); ++k)
+        if (bodies_[k].moves()) addBody(k);
+    sim.enableBoundaryReactions(std::move(bodyOf), int(bodies_.size()));
+}
+
+StageHook RigidCoupling::hooks() const {
+    return StageHook::BeforeNeighborhood | StageHook::AfterPressure | StageHook::AfterStep;
+}
+
+void RigidCoupling::attach(Simulation& sim) {
+    // Bodies fall with the fluid's gravity (set by the gravity effect, which the scene lists first).
+    settings_.gravity = sim.gravity();
+    world_->world.setGravity(btv(settings_.gravity));
+    replaceSamples(sim);
+}
+
+void RigidCoupling::beforeNeighborhood(Simulation& sim) {
+    if (BoundaryReactions* r = sim.boundaryReactions()) r->reset(sim.fluid().size());
+}
+
+void RigidCoupling::afterPressure(Simulation& sim) {
+    BoundaryReactions* reactions = sim.boundaryReactions();
+    if (!reactions) return;
+    sim.pressureSolver().addPressureReactions(sim, *reactions);
+    std::fill(force_.begin(), force_.end(), Vec3d::Zero());
+    std::fill(moment_.begin(), moment_.end(), Vec3d::Zero());
+    reactions->accumulate(force_, moment_);
+    // Torque about the centre of mass where the forces acted (before Bullet moves the body).
+    for (std::size_t k = 0; k < bodies_.size(); ++k) moment_[k] -= bodies_[k].c.cross(force_[k]);
+}
+
+void RigidCoupling::afterStep(Simulation& sim) {
+    const double dt = sim.dt();
+    World& W = *world_;
+    const int n = std::max(1, settings_.substeps);
+    const double h = dt / n;
+    // Forces and torques about the centre of mass at the start of the step; Bullet clears them after
+    // every internal step, so they are applied before each sub-step.
+    for (int sub = 0; sub < n; ++sub) {
+        for (std::size_t k = 0; k < bodies_.size(); ++k) {
+            Body& b = bodies_[k];
+            if (b.s.motion == BodyMotion::Dynamic || b.s.motion == BodyMotion::Motor) {
+                b.rigid->applyCentralForce(btv(force_[k]));
+                b.rigid->applyTorque(btv(moment_[k]));
+            }
+            if (b.hinge) b.hinge->enableAngularMotor(true, btScalar(b.s.motor.rpm * 2 * M_PI / 60), btScalar(b.s.motor.maxTorque * h));
+            if (b.s.motion == BodyMotion::Kinematic) {
+                // Prescribed motion: c(t) = c0 + v t, R(t) = exp([ω] t) R0, set at the end of the sub-step.
+                const double t = time_ + (sub + 1) * h;
+                const double angle = b.s.angularVelocity.norm() * t;
+                Eigen::Matrix3d Rt = b.R0;
+                if (angle > 0) Rt = Eigen::AngleAxisd(angle, b.s.angularVelocity.normalized()).toRotationMatrix() * b.R0;
+                // Bullet derives the kinematic body's contact velocity from the motion-state change.
+                btTransform tr;
+                tr.setBasis(btm(Rt));
+                tr.setOrigin(btv(b.c0 + b.s.linearVelocity * t));
+                b.rigid->getMotionState()->setWorldTransform(tr);
+                b.R = Rt;
+                b.c = b.c0 + b.s.linearVelocity * t;
+            }
+        }
+        W.world.stepSimulation(btScalar(h), 0, btScalar(h));
+        W.world.clearForces();
+    }
+    time_ += dt;
+    readStates();
+    for (std::size_t k = 0; k < bodies_.size(); ++k) {
+        forceImpulse_[k] += force_[k] * dt;
+        torqueImpulse_[k] += moment_[k] * dt;
+        motorImpulse_[k] += states_[k].motorTorque * dt;
+    }
+    averagedTime_ += dt;
+    for (std::size_t k = 0; k < bodies_.size(); ++k) {
+        states_[k].meanFluidForce = forceImpulse_[k] / averagedTime_;
+        states_[k].meanFluidTorque = torqueImpulse_[k] / averagedTime_;
+        states_[k].meanMotorTorque = motorImpulse_[k] / averagedTime_;
+    }
+    replaceSamples(sim);
+}
+
+void RigidCoupling::readStates() {
+    states_.resize(bodies_.size());
+    for (std::size_t k = 0; k < bodies_.size(); ++k) {
+        Body& b = bodies_[k];
+        if (b.s.motion == BodyMotion::Dynamic || b.s.motion == BodyMotion::Motor) {
+            const btTransform& t = b.rigid->getCenterOfMassTransform();
+            b.R = eig(t.getBasis());
+            b.c = eig(t.getOrigin());
+            b.v = eig(b.rigid->getLinearVelocity());
+            b.w = eig(b.rigid->getAngularVelocity());
+        }
+        BodyState& s = states_[k];
+        s.name = b.s.name;
+        s.motion = b.s.motion;
+        s.mass = b.mass;
+        s.volume = b.volume;
+        s.centreOfMass = b.c;
+        const Eigen::Matrix3d shapeR = b.R * b.principal.transpose();
+        s.orientation = Eigen::Quaterniond(shapeR).normalized();
+        s.origin = b.c - shapeR * b.com;
+        s.linearVelocity = b.v;
+        s.angularVelocity = b.w;
+        s.fluidForce = force_[k];
+        s.fluidTorque = moment_[k];
+        if (b.hinge) {
+            const Vec3d axis = b.R * eig(b.hinge->getFrameOffsetA().getBasis().getColumn(2));
+            s.motorTorque = eig(b.feedback.m_appliedTorqueBodyA).dot(axis);
+        }
+    }
+}
+
+void RigidCoupling::replaceSamples(Simulation& sim) {
+    if (!anyMoving_) return;
+    Vec3* x = sim.boundary().get<Vec3>("x").data();
+    Vec3* v = sim.boundary().get<Vec3>("v").data();
+    Vec3* w = sim.boundary().has("omega") ? sim.boundary().get<Vec3>("omega").data() : nullptr;
+    for (Body& b : bodies_) {
+        if (!b.moves()) continue;
+        const Eigen::Matrix<Real, 3, 3> R = b.R.cast<Real>();
+        const Vec3 c = b.c.cast<Real>(), vc = b.v.cast<Real>(), wc = b.w.cast<Real>();
+        const std::size_t first = b.first;
+        forEachParticle(b.samples.size(), [&](std::size_t k) {
+            const Vec3 r = R * b.samples[k].cast<Real>();
+            x[first + k] = c + r;
+            v[first + k] = vc + wc.cross(r);
+            if (w) w[first + k] = wc;
+        });
+    }
+    sim.boundaryMoved();
+}
+
+TriangleMesh RigidCoupling::worldMesh(std::size_t body) const {
+    const Body& b = bodies_[body];
+    TriangleMesh m = b.shapeMesh;
+    const Eigen::Matrix3d shapeR = b.R * b.principal.transpose();
+    const Vec3d origin = b.c - shapeR * b.com;
+    m.transform(1.0, shapeR, origin);
+    return m;
+}
+
+std::size_t RigidCoupling::movingSampleCount() const {
+    std::size_t n = 0;
+    for (const Body& b : bodies_)
+        if (b.moves()) n += b.samples.size();
+    return n;
+}
+
+}  // namespace swirl
