@@ -45,7 +45,7 @@ class PointHash {
 public:
     void build(const std::vector<Vec3d>& points, double cell) {
         cell_ = cell;
-        points_ = &points;
+        points_ = points;
         for (std::size_t k = 0; k < points.size(); ++k) cells_[key(points[k])].push_back(int(k));
     }
     bool anyWithin(const Vec3d& p, double radius) const {
@@ -57,7 +57,7 @@ public:
                     auto it = cells_.find(pack(c[0] + dx, c[1] + dy, c[2] + dz));
                     if (it == cells_.end()) continue;
                     for (int k : it->second)
-                        if (((*points_)[k] - p).squaredNorm() < radius * radius) return true;
+                        if ((points_[k] - p).squaredNorm() < radius * radius) return true;
                 }
         return false;
     }
@@ -72,7 +72,7 @@ private:
         return pack(c[0], c[1], c[2]);
     }
     double cell_ = 1;
-    const std::vector<Vec3d>* points_ = nullptr;
+    std::vector<Vec3d> points_;
     std::unordered_map<long long, std::vector<int>> cells_;
 };
 
@@ -96,7 +96,6 @@ struct RigidCoupling::Body {
     double volume = 0, mass = 0;
     Vec3d inertia{0, 0, 0};                                   // principal moments, kg m²
     std::vector<Vec3d> samples;                               // principal frame, m
-    std::vector<Vec3d> shapeSamples;                          // shape-local frame (overlap test)
     PointHash sampleHash;
     double inset = 0;
     std::size_t first = 0;                                    // first boundary particle
@@ -104,7 +103,8 @@ struct RigidCoupling::Body {
     btRigidBody* rigid = nullptr;
     btBvhTriangleMeshShape* bvh = nullptr;
     btHingeConstraint* hinge = nullptr;
-    btJointFeedback feedback;
+    std::unique_ptr<btJointFeedback> feedback;  // stable address for Bullet
+    Vec3d motorAxisLocal{0, 0, 1};              // hinge axis in the principal frame
     // State at the current time, principal frame → world.
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
     Vec3d c{0, 0, 0}, v{0, 0, 0}, w{0, 0, 0};
@@ -263,8 +263,9 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
             }
         }
         // Shape-local samples for the overlap test.
-        for (const Vec3d& p : b.samples) b.shapeSamples.push_back(b.principal * p + b.com);
-        b.sampleHash.build(b.shapeSamples, spacing);
+        std::vector<Vec3d> shapeSamples;
+        for (const Vec3d& p : b.samples) shapeSamples.push_back(b.principal * p + b.com);
+        b.sampleHash.build(shapeSamples, spacing);
 
         // Pose at t = 0: principal frame → world.
         b.R = spec.rotation * b.principal;
@@ -302,8 +303,10 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 const Vec3d pivotWorld = spec.motor.pivotAtCentre ? b.c : spec.motor.pivot;
                 const Vec3d pivotLocal = b.R.transpose() * (pivotWorld - b.c);
                 const Vec3d axisLocal = b.R.transpose() * axisWorld;
+                b.motorAxisLocal = axisLocal;
                 auto hinge = std::make_unique<btHingeConstraint>(*b.rigid, btv(pivotLocal), btv(axisLocal));
-                hinge->setJointFeedback(&b.feedback);
+                b.feedback = std::make_unique<btJointFeedback>();
+                hinge->setJointFeedback(b.feedback.get());
                 hinge->enableFeedback(true);
                 b.hinge = hinge.get();
                 W.world.addConstraint(hinge.get(), true);
@@ -428,7 +431,31 @@ void RigidCoupling::attach(Simulation& sim) {
 }
 
 void RigidCoupling::beforeNeighborhood(Simulation& sim) {
-    if (BoundaryReactions* r = sim.boundaryReactions()) r->reset(sim.fluid().size());
+    BoundaryReactions* r = sim.boundaryReactions();
+    if (!r) return;
+    r->reset(sim.fluid().size());
+    // How each body responds to the fluid's impulses this step, for the implicit pressure coupling.
+    responses_.resize(bodies_.size());
+    for (std::size_t k = 0; k < bodies_.size(); ++k) {
+        const Body& b = bodies_[k];
+        BodyResponse& out = responses_[k];
+        out = BodyResponse{};
+        out.centre = b.c;
+        if (b.s.motion != BodyMotion::Dynamic && b.s.motion != BodyMotion::Motor) continue;
+        const Eigen::Matrix3d inertiaWorld = b.R * (b.mass * b.inertia).asDiagonal() * b.R.transpose();
+        if (b.s.motion == BodyMotion::Motor) {
+            // The hinge holds the centre and every rotation but the one about its axis.
+            const Vec3d a = b.R * b.motorAxisLocal;
+            out.inverseInertia = a * a.transpose() / a.dot(inertiaWorld * a);
+        } else if (settings_.dimension == 2) {
+            out.inverseMass = 1 / b.mass;
+            out.inverseInertia(2, 2) = 1 / inertiaWorld(2, 2);
+        } else {
+            out.inverseMass = 1 / b.mass;
+            out.inverseInertia = inertiaWorld.inverse();
+        }
+    }
+    r->setResponses(responses_);
 }
 
 void RigidCoupling::afterPressure(Simulation& sim) {
@@ -517,7 +544,7 @@ void RigidCoupling::readStates() {
         s.fluidTorque = moment_[k];
         if (b.hinge) {
             const Vec3d axis = b.R * eig(b.hinge->getFrameOffsetA().getBasis().getColumn(2));
-            s.motorTorque = eig(b.feedback.m_appliedTorqueBodyA).dot(axis);
+            s.motorTorque = eig(b.feedback->m_appliedTorqueBodyA).dot(axis);
         }
     }
 }

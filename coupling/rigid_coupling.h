@@ -25,6 +25,7 @@
 #pragma once
 
 #include "coupling/mesh.h"
+#include "fluid/boundary_reactions.h"
 #include "fluid/effect.h"
 #include "fluid/types.h"
 
@@ -147,6 +148,7 @@ private:
     std::vector<Vec3d> force_, moment_;  // per body, this step (reused); moment_ ends as torque about c
     std::vector<Vec3d> forceImpulse_, torqueImpulse_;  // ∫ F dt, ∫ τ dt since restartAverages()
     std::vector<double> motorImpulse_;
+    std::vector<BodyResponse> responses_;
     double averagedTime_ = 0;
     bool anyMoving_ = false;
     double time_ = 0;

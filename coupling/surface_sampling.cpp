@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <unordered_map>
 
 namespace swirl {
 
@@ -37,8 +38,11 @@ TriangleMesh insetMesh(const TriangleMesh& mesh, double inset) {
     return out;
 }
 
-std::vector<Vec3d> sampleMeshSurface(const TriangleMesh& input, double d, double inset) {
-    const TriangleMesh mesh = insetMesh(input, inset);
+namespace {
+
+// Candidates on vertices, edges (spacing ≤ d) and face interiors (hexagonal lattice of spacing d, d/2
+// clear of the edges), in that order.
+std::vector<Vec3d> meshCandidates(const TriangleMesh& mesh, double d) {
     std::vector<Vec3d> out;
     std::vector<char> used(mesh.vertices.size(), 0);
     for (const auto& t : mesh.triangles)
@@ -86,6 +90,46 @@ std::vector<Vec3d> sampleMeshSurface(const TriangleMesh& input, double d, double
         }
     }
     return out;
+}
+
+// Greedy Poisson-disk thinning: candidates are accepted in order unless an accepted one is closer than
+// `minDistance`. Vertices and edges come first, so sharp features keep their samples; skinny triangles
+// (fans, slivers) no longer oversample the surface.
+std::vector<Vec3d> thin(const std::vector<Vec3d>& candidates, double minDistance) {
+    std::unordered_map<long long, std::vector<int>> cells;
+    auto cellOf = [&](const Vec3d& p, int a) { return (long long)std::floor(p[a] / minDistance); };
+    auto pack = [](long long x, long long y, long long z) {
+        return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42);
+    };
+    std::vector<Vec3d> out;
+    const double r2 = minDistance * minDistance;
+    for (const Vec3d& p : candidates) {
+        const long long cx = cellOf(p, 0), cy = cellOf(p, 1), cz = cellOf(p, 2);
+        bool free = true;
+        for (long long dx = -1; dx <= 1 && free; ++dx)
+            for (long long dy = -1; dy <= 1 && free; ++dy)
+                for (long long dz = -1; dz <= 1 && free; ++dz) {
+                    auto it = cells.find(pack(cx + dx, cy + dy, cz + dz));
+                    if (it == cells.end()) continue;
+                    for (int k : it->second)
+                        if ((out[k] - p).squaredNorm() < r2) {
+                            free = false;
+                            break;
+                        }
+                }
+        if (!free) continue;
+        cells[pack(cx, cy, cz)].push_back(int(out.size()));
+        out.push_back(p);
+    }
+    return out;
+}
+
+}  // namespace
+
+std::vector<Vec3d> sampleMeshSurface(const TriangleMesh& input, double d, double inset) {
+    // Dense candidates (d/2), thinned to a minimum distance of 0.8 d: about as many samples as a
+    // hexagonal lattice of spacing d, whatever the triangulation.
+    return thin(meshCandidates(insetMesh(input, inset), 0.5 * d), 0.8 * d);
 }
 
 std::vector<Vec3d> sampleSphereSurface(double radius, double d, double inset) {

@@ -15,10 +15,20 @@
 #include "fluid/parallel.h"
 #include "fluid/types.h"
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <vector>
 
 namespace swirl {
+
+// How a body's velocity responds to an impulse: Δv = m⁻¹ J, ΔΩ = I⁻¹ (r × J) about `centre`. Zero for
+// static and kinematic bodies. The pressure solve uses it to treat the bodies implicitly (see dfsph.h).
+struct BodyResponse {
+    Vec3d centre{0, 0, 0};                                        // m
+    double inverseMass = 0;                                       // 1/kg
+    Eigen::Matrix3d inverseInertia = Eigen::Matrix3d::Zero();     // 1/(kg m²), world frame
+};
 
 class BoundaryReactions {
 public:
@@ -30,6 +40,15 @@ public:
         bodies_ = bodyCount;
     }
     int bodyCount() const { return bodies_; }
+
+    // Body responses for the implicit pressure coupling, set by the coupling layer each step.
+    void setResponses(const std::vector<BodyResponse>& r) {
+        responses_ = r;
+        responsive_ = false;
+        for (const BodyResponse& b : r) responsive_ |= b.inverseMass > 0 || !b.inverseInertia.isZero();
+    }
+    bool anyResponsive() const { return responsive_; }
+    const std::vector<BodyResponse>& responses() const { return responses_; }
     std::int32_t bodyOf(Index b) const { return bodyOf_[b]; }
     const std::vector<std::int32_t>& bodies() const { return bodyOf_; }
 
@@ -69,6 +88,8 @@ private:
     int bodies_ = 0;
     std::size_t chunks_ = 0;
     std::vector<Vec3d> force_, moment_;  // [chunk][body]
+    std::vector<BodyResponse> responses_;
+    bool responsive_ = false;
 };
 
 }  // namespace swirl

@@ -78,6 +78,64 @@ struct PassData {
 
 }  // namespace
 
+DfsphSolver::DfsphSolver() = default;
+DfsphSolver::~DfsphSolver() = default;
+
+void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
+    BoundaryReactions& bodies = *bodySink_;
+    if (!responseSink_) {
+        responseSink_ = std::make_unique<BoundaryReactions>();
+        responseSink_->configure(bodies.bodies(), bodies.bodyCount());
+    }
+    const int nb = bodies.bodyCount();
+    bodyForce_.assign(nb, Vec3d::Zero());
+    bodyMoment_.assign(nb, Vec3d::Zero());
+    bodyLinear_.resize(nb);
+    bodyAngular_.resize(nb);
+    const PassData d(sim);
+    const double m = sim.particleMass();
+    BoundaryReactions& sink = *responseSink_;
+    sink.reset(sim.fluid().size());
+    forEachParticle(sim.fluid().size(), [&](std::size_t i) {
+        if (p[i] == Real(0)) return;
+        const Index* nbr = d.bn.begin(i);
+        const Real* fb = d.bn.gradFactors(i);
+        for (Index n = 0, c = d.bn.count(i); n < c; ++n) {
+            const Index b = nbr[n];
+            sink.add(i, b, d.xb[b], (m * double(p[i]) * double(d.psi[b] * fb[n])) * (d.x[i] - d.xb[b]).cast<double>());
+        }
+    });
+    sink.accumulate(bodyForce_, bodyMoment_);
+    const auto& resp = bodies.responses();
+    for (int k = 0; k < nb; ++k) {
+        const Vec3d torque = bodyMoment_[k] - resp[k].centre.cross(bodyForce_[k]);
+        bodyLinear_[k] = resp[k].inverseMass * bodyForce_[k];
+        bodyAngular_[k] = resp[k].inverseInertia * torque;
+    }
+}
+
+Real DfsphSolver::bodyResponseDivergence(Simulation& sim, std::size_t i) const {
+    // Σ_b ψ_b (u_k + Ω_k × (x_b − c_k))·∇W_ib over the samples of responsive bodies.
+    const BoundaryReactions& bodies = *bodySink_;
+    const auto& resp = bodies.responses();
+    const auto& bn = sim.boundaryNeighbors();
+    const Vec3* x = sim.fluid().get<Vec3>("x").data();
+    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
+    const Real* psi = sim.boundary().get<Real>("volume").data();
+    const Index* nbr = bn.begin(i);
+    const Real* fb = bn.gradFactors(i);
+    double s = 0;
+    for (Index n = 0, c = bn.count(i); n < c; ++n) {
+        const Index b = nbr[n];
+        const std::int32_t k = bodies.bodyOf(b);
+        if (k == BoundaryReactions::kNoBody) continue;
+        const Vec3d xbd = xb[b].cast<double>();
+        const Vec3d u = bodyLinear_[k] + bodyAngular_[k].cross(xbd - resp[k].centre);
+        s += double(psi[b] * fb[n]) * u.dot((x[i] - xb[b]).cast<double>());
+    }
+    return Real(s);
+}
+
 void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
     alpha_ = &fluid.add<Real>("dfsph.alpha", Real(0));
     kappa_ = &fluid.add<Real>("dfsph.kappa", Real(0));
@@ -228,6 +286,8 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     const Real precond = Real(1.0 / dt2);  // z = α r / Δt² ≈ (Δt² A_ii)⁻¹ r
     const Real dtR = Real(dt);
     auto& red = sim.reducer();
+    bodySink_ = sim.boundaryReactions();
+    const bool implicitBodies = bodySink_ && bodySink_->anyResponsive();
 
     error = pass(false);
     int it = 0;
@@ -244,7 +304,14 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
         while (it < maxIterations) {
             // q = Δt² D M p on the active set; M p is kept, it is the velocity change of this direction.
             forEachParticle(n, [&](std::size_t i) { mp[i] = d.pressureGradient(i, p); });
-            forEachParticle(n, [&](std::size_t i) { q[i] = active[i] ? Real(dt2) * d.divergence(i, mp, nullptr) : Real(0); });
+            if (implicitBodies) {
+                computeBodyResponse(sim, p);
+                forEachParticle(n, [&](std::size_t i) {
+                    q[i] = active[i] ? Real(dt2) * (d.divergence(i, mp, nullptr) + bodyResponseDivergence(sim, i)) : Real(0);
+                });
+            } else {
+                forEachParticle(n, [&](std::size_t i) { q[i] = active[i] ? Real(dt2) * d.divergence(i, mp, nullptr) : Real(0); });
+            }
             const double pq = red.sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); });
             if (!(pq > 0)) break;
             const Real a = Real(rz / pq);

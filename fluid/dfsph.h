@@ -22,6 +22,11 @@
 //     column at Δt = 5 ms needs tens of Jacobi iterations per step and diverges when they are capped.
 //     When the solve is done, particles that the new pressure compressed join the set and the solve
 //     repeats (rarely more than once).
+// Rigid bodies (CG): a dynamic body's velocity responds to the pressure within the solve. For a
+// direction p, the body receives F_k = Σ m p_i ψ_b ∇W_ib and its torque, its samples change velocity by
+// Δt (F_k/M_k + (I_k⁻¹ τ_k) × r_b), and that enters the predicted divergence: A gains J M_b⁻¹ Jᵀ, still
+// symmetric positive semi-definite. Without it a body pressed against a thin fluid film (a box settling
+// on another) is an explicit stiff spring with a huge added mass and is kicked away.
 // κ is kept in pressure units (not an impulse), so the warm start — a share of last step's total κ,
 // applied first to the particles inside the fluid (current density within 1 % of ρ0 or above) — stays
 // correct when Δt changes between steps.
@@ -31,6 +36,9 @@
 #include "fluid/settings.h"
 #include "fluid/types.h"
 
+#include <memory>
+#include <vector>
+
 namespace swirl {
 
 class Simulation;
@@ -39,6 +47,8 @@ struct StepReport;
 
 class DfsphSolver {
 public:
+    DfsphSolver();
+    ~DfsphSolver();
     void attach(ParticleStore& fluid, PressureIteration iteration);
     // α_i from the current neighbourhoods (Alg. 1, line 4 of the paper).
     void computeFactors(Simulation& sim);
@@ -76,6 +86,14 @@ private:
     template <class Pass>
     int solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                int maxIterations, double dt, Pass&& pass, double& error);
+
+    // Implicit rigid bodies (CG only): the velocity change u_k = m_k⁻¹ F_k(p), Ω_k = I_k⁻¹ τ_k(p) that a
+    // pressure direction p gives each body, per unit Δt.
+    void computeBodyResponse(Simulation& sim, const Real* p);
+    Real bodyResponseDivergence(Simulation& sim, std::size_t i) const;
+    BoundaryReactions* bodySink_ = nullptr;  // the coupling's bodies, for the responses (not owned)
+    std::unique_ptr<BoundaryReactions> responseSink_;
+    std::vector<Vec3d> bodyForce_, bodyMoment_, bodyLinear_, bodyAngular_;
 
     double divergenceDt_ = 0;           // Δt the last divergence solve applied its κ over, s
     Field<Real>* alpha_ = nullptr;      // α, m²

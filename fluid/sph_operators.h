@@ -47,6 +47,12 @@ inline Vec3 differenceCurl(const OperatorContext& c, std::size_t i, const Vec3* 
     return s;
 }
 
+// Weight of boundary particle b in the Laplacian at i: ψ_b f_ib |x_ib|² / (|x_ib|² + 0.01 h²).
+inline Real laplacianBoundaryWeight(const OperatorContext& c, std::size_t i, Index b, Real gradFactor, Real eps) {
+    const Real r2 = (c.x[i] - c.xb[b]).squaredNorm();
+    return c.psi[b] * gradFactor * r2 / (r2 + eps);
+}
+
 // SPH Laplacian of a per-particle field (boundary values Ab, or zero if null).
 inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab) {
     const Vec3 xi = c.x[i], Ai = A[i];
@@ -63,11 +69,24 @@ inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, co
     const Real* fb = c.boundaryNeighbors.gradFactors(i);
     for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
         const Index b = nb[n];
-        const Real r2 = (xi - c.xb[b]).squaredNorm();
         const Vec3 Aib = Ab ? Vec3(Ai - Ab[b]) : Ai;
-        s += (c.psi[b] * fb[n] * r2 / (r2 + eps)) * Aib;
+        s += laplacianBoundaryWeight(c, i, b, fb[n], eps) * Aib;
     }
     return Real(2) * s;
+}
+
+// The boundary pair terms of laplacian(): 2 w_ib (A_i − A_b) each, passed to f(b, term) (for the
+// reactions on rigid bodies).
+template <class F>
+inline void forEachLaplacianBoundaryTerm(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab, F&& f) {
+    const Real eps = Real(0.01) * c.h2;
+    const Index* nb = c.boundaryNeighbors.begin(i);
+    const Real* fb = c.boundaryNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
+        const Index b = nb[n];
+        const Vec3 Aib = Ab ? Vec3(A[i] - Ab[b]) : A[i];
+        f(b, Vec3(Real(2) * laplacianBoundaryWeight(c, i, b, fb[n], eps) * Aib));
+    }
 }
 
 }  // namespace swirl

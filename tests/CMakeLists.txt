@@ -12,8 +12,11 @@ add_executable(swirl_tests
   unit/particle_store_test.cpp
   unit/micropolar_test.cpp
   unit/cavity_test.cpp
+  unit/mesh_test.cpp
+  unit/rigid_coupling_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
+target_compile_options(swirl_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
 target_compile_definitions(swirl_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWIRL_BINARY="$<TARGET_FILE:swirl>")
 add_dependencies(swirl_tests swirl)
 include(GoogleTest)

@@ -45,6 +45,9 @@ void Micropolar::addAccelerations(Simulation& sim) {
         vol[i] = m / rho[i];
     });
     const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
+    // Rigid bodies feel the opposite of the linear transfer force (and ν Δv) their particles exert.
+    BoundaryReactions* reactions = sim.boundaryReactions();
+    const double reactionScale = double(m) * double(rho0 * transfer);
 
     forEachParticle(f.size(), [&](std::size_t i) {
         const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wr[i];
@@ -71,12 +74,20 @@ void Micropolar::addAccelerations(Simulation& sim) {
             const Index b = nb[n];
             const Real mb = psi[b] * rho0;
             const Vec3 g = fb[n] * (xi - xb[b]);
-            linear += mb * (wri + wb[b] * invRho0Sq).cross(g);
+            const Vec3 lb = mb * (wri + wb[b] * invRho0Sq).cross(g);
+            linear += lb;
             curl += mb * (vi - vb[b]).cross(g);
+            if (reactions && transfer != Real(0)) reactions->add(i, b, xb[b], reactionScale * lb.cast<double>());
             if (smoothingRate != Real(0)) smooth += (psi[b] * bn.kernelValues(i)[n]) * (wb[b] - wi);
         }
         if (transfer != Real(0)) a[i] -= (rho0 * transfer) * linear;
-        if (nu != Real(0)) a[i] += nu * laplacian(ops, i, v, vb);
+        if (nu != Real(0)) {
+            a[i] += nu * laplacian(ops, i, v, vb);
+            if (reactions)
+                forEachLaplacianBoundaryTerm(ops, i, v, vb, [&](Index b, const Vec3& term) {
+                    reactions->add(i, b, xb[b], -double(m) * double(nu) * term.cast<double>());
+                });
+        }
         Vec3 ang = transfer * ((rho0 / (rho[i] * rho[i])) * curl - Real(2) * wi);
         if (zeta != Real(0)) ang += zeta * laplacian(ops, i, w, wb);
         if (hasTorque) ang += tau / rho[i];

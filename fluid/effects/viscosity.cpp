@@ -12,6 +12,16 @@ void Viscosity::addAccelerations(Simulation& sim) {
     Vec3* a = sim.fluid().get<Vec3>("a").data();
     const Real nu = Real(nu_);
     forEachParticle(sim.fluid().size(), [&](std::size_t i) { a[i] += nu * laplacian(ops, i, v, vb); });
+    // Rigid bodies feel the opposite of the viscous force their particles exert on the fluid.
+    if (BoundaryReactions* reactions = sim.boundaryReactions()) {
+        const double m = sim.particleMass();
+        const Vec3* xb = sim.boundary().get<Vec3>("x").data();
+        forEachParticle(sim.fluid().size(), [&](std::size_t i) {
+            forEachLaplacianBoundaryTerm(ops, i, v, vb, [&](Index b, const Vec3& term) {
+                reactions->add(i, b, xb[b], -m * double(nu) * term.cast<double>());
+            });
+        });
+    }
 }
 
 }  // namespace swirl

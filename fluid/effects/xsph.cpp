@@ -32,6 +32,19 @@ void Xsph::filterVelocities(Simulation& sim) {
         for (Index n = 0, c = bn.count(i); n < c; ++n) s += (psi[nb[n]] * Wb[n]) * (vb[nb[n]] - vi);
         dv[i] = eps * s;
     });
+    // Rigid bodies feel the opposite of the momentum their particles' smoothing gave the fluid, over Δt.
+    if (BoundaryReactions* reactions = sim.boundaryReactions()) {
+        const double scale = -double(m) * double(eps) / sim.dt();
+        const Vec3* xb = sim.boundary().get<Vec3>("x").data();
+        forEachParticle(n, [&](std::size_t i) {
+            const Index* nb = bn.begin(i);
+            const Real* Wb = bn.kernelValues(i);
+            for (Index k = 0, c = bn.count(i); k < c; ++k) {
+                const Index b = nb[k];
+                reactions->add(i, b, xb[b], (scale * double(psi[b] * Wb[k])) * (vb[b] - v[i]).cast<double>());
+            }
+        });
+    }
     forEachParticle(n, [&](std::size_t i) { v[i] += dv[i]; });
 }
 
