@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 using namespace swirl;
 
@@ -259,4 +260,53 @@ TEST(RigidCoupling, DynamicBodyWithoutMassOrDensityIsASceneError) {
         EXPECT_NE(std::string(e.what()).find("rigid_bodies[0]: a dynamic body needs exactly one of density"), std::string::npos)
             << e.what();
     }
+}
+
+namespace {
+
+Json tank3d(double size, double waterDepth, double r) {
+    Json s;
+    s["name"] = "coupling_test_3d";
+    s["simulation"] = {{"dimension", 3}, {"particle_radius", r}, {"time_step", {{"max", 0.004}}}};
+    s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0, 0.0}}, {"max", {size, waterDepth, size}}}});
+    s["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0, 0.0}}, {"max", {size, size, size}}}});
+    s["effects"]["gravity"] = {{"g", {0.0, -g, 0.0}}};
+    s["effects"]["xsph"] = {{"epsilon", 0.1}};
+    return s;
+}
+
+}  // namespace
+
+// 3D: a box held under water feels ρ g V upwards. Measured at r = 0.02 m: +0.1 % for this box (10 r
+// tall); a box only 6 r tall gets −12 % (−3.4 % at r = 0.01 m): when the inset sample layers of opposite
+// faces are closer than the kernel support, they share ψ and push less. Bodies should be ≳ 8 r thick.
+TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce3d) {
+    Json scene = tank3d(0.6, 0.4, 0.02);
+    scene["rigid_bodies"] = Json::array({{{"name", "block"}, {"shape", "box"}, {"position", {0.3, 0.2, 0.3}},
+                                          {"size", {0.24, 0.2, 0.24}}}});
+    BuiltScene s = test::buildFromJson(scene);
+    const Averages a = settle(s, 0, 1.0, 1.5);
+    const double expected = rho0 * g * 0.24 * 0.2 * 0.24;
+    std::printf("measured: 3D vertical force %.2f N, rho g V = %.2f N\n", a.force.y(), expected);
+    EXPECT_NEAR(a.force.y() / expected, 1.0, 0.05);
+}
+
+// 3D, through assimp: a sphere of half the water's density, loaded from an OBJ file, floats with its
+// centre on the water line (by symmetry the submerged half displaces half its volume).
+TEST(RigidCoupling, HalfDensitySphereMeshFloatsHalfSubmerged3d) {
+    const std::string path = (std::filesystem::temp_directory_path() / "swirl_float_sphere.obj").string();
+    writeObj(makeSphereMesh(0.1, 3), path);
+    const double W = 0.6, r = 0.02;
+    Json scene = tank3d(W, 0.3, r);
+    scene["rigid_bodies"] = Json::array({{{"name", "ball"}, {"shape", "mesh"}, {"mesh", path}, {"type", "dynamic"},
+                                          {"density", 500.0}, {"position", {0.3, 0.35, 0.3}}}});
+    BuiltScene s = test::buildFromJson(scene);
+    std::remove(path.c_str());
+    const Averages a = settle(s, 0, 2.0, 3.0);
+    const double V = s.rigid->states()[0].volume;
+    // Water level: fluid volume plus the displaced half sphere, over the tank's floor area.
+    const double level = (s.simulation->fluid().size() * double(s.simulation->particleVolume()) + 0.5 * V) / (W * W);
+    std::printf("measured: sphere centre %.4f m, water level %.4f m (R = 0.1 m)\n", a.position.y(), level);
+    EXPECT_NEAR(a.position.y(), level, 0.1 * 0.2);  // within 10 % of the height (diameter)
+    EXPECT_NEAR(a.force.y(), 500 * V * g, 0.05 * 500 * V * g);
 }
