@@ -138,6 +138,51 @@ TriangleMesh makeCylinderMesh(double radius, double halfHeight, int segments) {
     return m;
 }
 
+TriangleMesh makePropellerMesh(const PropellerSettings& p) {
+    TriangleMesh m = makeCylinderMesh(p.hubRadius, 0.5 * p.hubLength, 32);
+    const double tipRadius = 0.5 * p.diameter;
+    for (int k = 0; k < p.blades; ++k) {
+        const double phi = 2 * M_PI * k / p.blades;
+        const int base = int(m.vertices.size());
+        for (int s = 0; s <= p.stations; ++s) {
+            // The root sits slightly inside the hub so that hub and blade overlap instead of leaving a slit.
+            const double rho = p.hubRadius * 0.95 + (tipRadius - 0.95 * p.hubRadius) * s / p.stations;
+            const double theta = std::atan2(p.pitch, 2 * M_PI * rho);
+            const Vec3d radial(std::cos(phi), 0, -std::sin(phi));
+            const Vec3d tangent = Vec3d::UnitY().cross(radial);  // direction of motion turning about +y
+            const Vec3d chordDir = std::cos(theta) * tangent + std::sin(theta) * Vec3d::UnitY();
+            const Vec3d thickDir = -std::sin(theta) * tangent + std::cos(theta) * Vec3d::UnitY();
+            const Vec3d c = rho * radial;
+            const double hc = 0.5 * p.chord, ht = 0.5 * p.thickness;
+            m.vertices.push_back(c - hc * chordDir - ht * thickDir);
+            m.vertices.push_back(c + hc * chordDir - ht * thickDir);
+            m.vertices.push_back(c + hc * chordDir + ht * thickDir);
+            m.vertices.push_back(c - hc * chordDir + ht * thickDir);
+        }
+        std::vector<std::array<int, 3>> tris;
+        for (int s = 0; s < p.stations; ++s)
+            for (int e = 0; e < 4; ++e) {
+                const int a = base + 4 * s + e, b = base + 4 * s + (e + 1) % 4;
+                const int c = b + 4, d = a + 4;
+                tris.push_back({a, b, c});
+                tris.push_back({a, c, d});
+            }
+        const int root = base, tip = base + 4 * p.stations;
+        tris.push_back({root, root + 2, root + 1});
+        tris.push_back({root, root + 3, root + 2});
+        tris.push_back({tip, tip + 1, tip + 2});
+        tris.push_back({tip, tip + 2, tip + 3});
+        // Orient outwards: the blade's signed volume must be positive.
+        TriangleMesh blade;
+        blade.vertices = m.vertices;
+        blade.triangles = tris;
+        if (computeMassProperties(blade).volume < 0)
+            for (auto& t : tris) std::swap(t[1], t[2]);
+        m.triangles.insert(m.triangles.end(), tris.begin(), tris.end());
+    }
+    return m;
+}
+
 std::string closednessProblem(const TriangleMesh& mesh) {
     // Directed edge counts: in a closed, consistently oriented mesh each directed edge appears once and
     // its reverse once.

@@ -38,6 +38,22 @@ TriangleMesh makeSphereMesh(double radius, int subdivisions = 3);
 // Axis along y.
 TriangleMesh makeCylinderMesh(double radius, double halfHeight, int segments = 48);
 
+// A propeller about the y axis, hub centred at the origin: `blades` twisted blades of rectangular
+// section from the hub to radius diameter/2, with the pitch angle θ(ρ) = atan(P / 2πρ) of a screw of
+// pitch P (m per turn). Turning right-handed about +y, it screws towards +y and pushes water to −y.
+// Every part (hub, each blade) is closed; blades start at the hub surface.
+struct PropellerSettings {
+    int blades = 3;
+    double diameter = 0.3;     // m
+    double pitch = 0.2;        // m per turn
+    double hubRadius = 0.04;   // m
+    double hubLength = 0.06;   // m, along y
+    double chord = 0.08;       // m, blade width
+    double thickness = 0.025;  // m, blade thickness
+    int stations = 12;         // radial subdivisions of each blade
+};
+TriangleMesh makePropellerMesh(const PropellerSettings& p);
+
 // Closed = every edge is shared by exactly two triangles that traverse it in opposite directions.
 // Returns "" when closed, else why not ("12 boundary edges", ...).
 std::string closednessProblem(const TriangleMesh& mesh);

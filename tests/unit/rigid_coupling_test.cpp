@@ -310,3 +310,36 @@ TEST(RigidCoupling, HalfDensitySphereMeshFloatsHalfSubmerged3d) {
     EXPECT_NEAR(a.position.y(), level, 0.1 * 0.2);  // within 10 % of the height (diameter)
     EXPECT_NEAR(a.force.y(), 500 * V * g, 0.05 * 500 * V * g);
 }
+
+// A 3-blade propeller (our generated mesh, through assimp) on a motor at 150 RPM about +y in a tank:
+// the water brakes it (fluid torque against the rotation, the motor supplies it) and, by its pitch, it
+// screws towards +y (thrust +y) while pushing the water down. Regression values at r = 0.015 m, from
+// t = 0.5 s to 1 s: see the printed line; the tolerance is the sign plus ±30 % on magnitudes, because the
+// settled values still change with resolution and the flow is unsteady.
+constexpr double kSettledTorque = 6.65;  // N m, measured 2026-12-13
+constexpr double kSettledThrust = 32.1;  // N, measured 2026-12-13
+TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
+    const std::string path = (std::filesystem::temp_directory_path() / "swirl_test_propeller.obj").string();
+    PropellerSettings ps;
+    ps.diameter = 0.3, ps.pitch = 0.25, ps.chord = 0.08, ps.thickness = 0.03, ps.hubRadius = 0.04;
+    writeObj(makePropellerMesh(ps), path);
+    const double r = 0.015;
+    Json scene = tank3d(0.8, 0.5, r);
+    scene["rigid_bodies"] = Json::array({{{"name", "propeller"}, {"shape", "mesh"}, {"mesh", path}, {"type", "motor"},
+                                          {"density", 1000.0}, {"position", {0.4, 0.25, 0.4}},
+                                          {"surface_offset", 0.0},
+                                          {"motor", {{"axis", {0, 1, 0}}, {"rpm", 150.0}, {"max_torque", 50.0}}}}});
+    BuiltScene s = test::buildFromJson(scene);
+    std::remove(path.c_str());
+    const Averages a = settle(s, 0, 0.5, 1.0);
+    const BodyState& st = s.rigid->states()[0];
+    const double thrust = a.force.y() - rho0 * g * st.volume;  // the fluid force less the buoyancy
+    std::printf("measured: propeller %.2f rad/s (target %.2f), fluid torque %.4f N m, motor %.4f N m, thrust %.4f N\n",
+                st.angularVelocity.y(), 150 * 2 * M_PI / 60, st.meanFluidTorque.y(), st.meanMotorTorque, thrust);
+    EXPECT_NEAR(st.angularVelocity.y(), 150 * 2 * M_PI / 60, 0.05 * 150 * 2 * M_PI / 60);
+    EXPECT_LT(st.meanFluidTorque.y(), 0);
+    EXPECT_GT(thrust, 0);
+    EXPECT_NEAR(-st.meanFluidTorque.y(), kSettledTorque, 0.3 * kSettledTorque);
+    EXPECT_NEAR(thrust, kSettledThrust, 0.3 * kSettledThrust);
+    EXPECT_EQ(s.simulation->diagnostics().nonFinite, 0u);
+}
