@@ -4,6 +4,7 @@
 #include "app/runner.h"
 #include "app/sampling.h"
 #include "app/scene.h"
+#include "coupling/mesh.h"
 
 #include <CLI/CLI.hpp>
 
@@ -136,6 +137,18 @@ int main(int argc, char** argv) {
     sampleCmd->add_option("--lid-speed", sample.lidSpeed, "lid speed, m/s (default 1)");
     sampleCmd->add_option("--reference", sample.referenceDir, "folder with the Ghia tables (default: assets/reference)");
 
+    PropellerSettings prop;
+    std::string propOut;
+    CLI::App* meshCmd = app.add_subcommand("propeller", "write a generated propeller mesh (closed OBJ, hub along y)");
+    meshCmd->add_option("out", propOut, "OBJ file to write")->required();
+    meshCmd->add_option("--blades", prop.blades, "number of blades")->check(CLI::Range(1, 16));
+    meshCmd->add_option("--diameter", prop.diameter, "tip diameter, m")->check(CLI::PositiveNumber);
+    meshCmd->add_option("--pitch", prop.pitch, "advance per turn, m (right-handed about +y)");
+    meshCmd->add_option("--hub-radius", prop.hubRadius, "m")->check(CLI::PositiveNumber);
+    meshCmd->add_option("--hub-length", prop.hubLength, "m")->check(CLI::PositiveNumber);
+    meshCmd->add_option("--chord", prop.chord, "blade width, m")->check(CLI::PositiveNumber);
+    meshCmd->add_option("--thickness", prop.thickness, "blade thickness, m")->check(CLI::PositiveNumber);
+
     bool markdown = false;
     CLI::App* paramsCmd = app.add_subcommand("params", "list every scene parameter with unit, default and range");
     paramsCmd->add_flag("--markdown", markdown, "as a Markdown table");
@@ -148,6 +161,19 @@ int main(int argc, char** argv) {
     if (*runCmd) return runScene(run);
     if (*checkCmd) return checkScene(checkPath, checkOverrides);
     if (*sampleCmd) return sampleCavity(sample);
+    if (*meshCmd) {
+        try {
+            char comment[256];
+            std::snprintf(comment, sizeof comment,
+                          "swirl propeller: %d blades, diameter %g m, pitch %g m, hub r %g m length %g m, chord %g m, thickness %g m",
+                          prop.blades, prop.diameter, prop.pitch, prop.hubRadius, prop.hubLength, prop.chord, prop.thickness);
+            writeObj(makePropellerMesh(prop), propOut, comment);
+        } catch (const std::exception& e) {
+            std::cerr << "error: " << e.what() << "\n";
+            return 4;
+        }
+        return 0;
+    }
     if (*paramsCmd) {
         listParameters(markdown);
         return 0;

@@ -380,8 +380,10 @@ bool RigidCoupling::overlapsBody(const Vec3d& p, double margin) const {
                 break;
             }
             case BodyShape::Mesh: {
-                // Near the surface: closer to a sample (which lie `inset` inside) than inset + margin.
-                if (b.sampleHash.anyWithin(q, b.inset + margin)) return true;
+                // Near the surface: closer to a sample than inset + margin. Samples on the surface itself
+                // (inset 0, thin parts) still keep fluid as far as a calibrated wall layer does.
+                const double layer = std::max(b.inset, akinciWallOffset(settings_.particleRadius, dim));
+                if (b.sampleHash.anyWithin(q, layer + margin)) return true;
                 const Aabb box = b.shapeMesh.bounds();
                 if (!box.contains(q)) break;
                 // Inside: a ray to beyond the bounding box crosses the surface an odd number of times. The

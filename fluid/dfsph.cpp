@@ -96,8 +96,9 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
     const double m = sim.particleMass();
     BoundaryReactions& sink = *responseSink_;
     sink.reset(sim.fluid().size());
+    const std::uint8_t* near = nearBody_->data();
     forEachParticle(sim.fluid().size(), [&](std::size_t i) {
-        if (p[i] == Real(0)) return;
+        if (!near[i] || p[i] == Real(0)) return;
         const Index* nbr = d.bn.begin(i);
         const Real* fb = d.bn.gradFactors(i);
         for (Index n = 0, c = d.bn.count(i); n < c; ++n) {
@@ -116,6 +117,7 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
 
 Real DfsphSolver::bodyResponseDivergence(Simulation& sim, std::size_t i) const {
     // Σ_b ψ_b (u_k + Ω_k × (x_b − c_k))·∇W_ib over the samples of responsive bodies.
+    if (!(*nearBody_)[i]) return Real(0);
     const BoundaryReactions& bodies = *bodySink_;
     const auto& resp = bodies.responses();
     const auto& bn = sim.boundaryNeighbors();
@@ -134,6 +136,10 @@ Real DfsphSolver::bodyResponseDivergence(Simulation& sim, std::size_t i) const {
         s += double(psi[b] * fb[n]) * u.dot((x[i] - xb[b]).cast<double>());
     }
     return Real(s);
+}
+
+void DfsphSolver::enableBodyCoupling(ParticleStore& fluid) {
+    if (!nearBody_) nearBody_ = &fluid.addScratch<std::uint8_t>("dfsph.near_body", std::uint8_t(0));
 }
 
 void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
@@ -287,7 +293,22 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     const Real dtR = Real(dt);
     auto& red = sim.reducer();
     bodySink_ = sim.boundaryReactions();
-    const bool implicitBodies = bodySink_ && bodySink_->anyResponsive();
+    const bool implicitBodies = bodySink_ && bodySink_->anyResponsive() && nearBody_;
+    if (implicitBodies) {
+        // Which particles touch a body that responds (walls and fixed bodies are skipped in the loops).
+        std::uint8_t* near = nearBody_->data();
+        const auto& resp = bodySink_->responses();
+        forEachParticle(n, [&](std::size_t i) {
+            std::uint8_t touches = 0;
+            const Index* nbr = d.bn.begin(i);
+            for (Index k = 0, c = d.bn.count(i); k < c && !touches; ++k) {
+                const std::int32_t body = bodySink_->bodyOf(nbr[k]);
+                touches = body != BoundaryReactions::kNoBody &&
+                          (resp[body].inverseMass > 0 || !resp[body].inverseInertia.isZero());
+            }
+            near[i] = touches;
+        });
+    }
 
     error = pass(false);
     int it = 0;

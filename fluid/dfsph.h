@@ -50,6 +50,8 @@ public:
     DfsphSolver();
     ~DfsphSolver();
     void attach(ParticleStore& fluid, PressureIteration iteration);
+    // Rigid bodies are present: the CG solve treats them implicitly (registers its scratch field).
+    void enableBodyCoupling(ParticleStore& fluid);
     // α_i from the current neighbourhoods (Alg. 1, line 4 of the paper).
     void computeFactors(Simulation& sim);
     // Makes Dρ/Dt ≈ 0 with the current velocities (Alg. 2); uses the previous step's Δt.
@@ -92,6 +94,7 @@ private:
     void computeBodyResponse(Simulation& sim, const Real* p);
     Real bodyResponseDivergence(Simulation& sim, std::size_t i) const;
     BoundaryReactions* bodySink_ = nullptr;  // the coupling's bodies, for the responses (not owned)
+    Field<std::uint8_t>* nearBody_ = nullptr;  // scratch: has a responsive body's sample as neighbour
     std::unique_ptr<BoundaryReactions> responseSink_;
     std::vector<Vec3d> bodyForce_, bodyMoment_, bodyLinear_, bodyAngular_;
 

@@ -69,6 +69,7 @@ void Simulation::enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int b
     if (bodyOf.size() != boundary_.size()) throw std::logic_error("enableBoundaryReactions: one body id per boundary particle");
     reactions_ = std::make_unique<BoundaryReactions>();
     reactions_->configure(std::move(bodyOf), bodyCount);
+    dfsph_.enableBodyCoupling(fluid_);
 }
 
 void Simulation::addEffect(std::unique_ptr<Effect> effect) {
@@ -93,6 +94,7 @@ void Simulation::initialize() {
     for (auto& e : effects_) e->attach(*this);
     schedule(StageHook::BeforeNeighborhood, beforeNeighborhood_);
     stages_.sort = timer_.add("sort");
+    if (movingBoundaryBegin_ != std::size_t(-1)) stages_.boundaryRefresh = timer_.add("boundary refresh");
     stages_.neighborhood = timer_.add("neighborhood search");
     stages_.densities = timer_.add("densities");
     stages_.factors = timer_.add("dfsph factors");
@@ -118,6 +120,11 @@ void Simulation::step(double untilTime) {
     if (!initialized_) throw std::logic_error("step before initialize");
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
     if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
+    if (boundaryMoved_)
+        stage(stages_.boundaryRefresh, [&] {
+            refreshMovingBoundary();
+            boundaryMoved_ = false;
+        });
     stage(stages_.neighborhood, [&] { updateNeighborhoods(); });
     stage(stages_.densities, [&] { computeDensities(); });
     stage(stages_.factors, [&] { dfsph_.computeFactors(*this); });

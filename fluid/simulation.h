@@ -149,7 +149,7 @@ private:
 
     StageTimer timer_;
     struct {
-        StageTimer::Id sort, neighborhood, densities, factors, divergence, timeStep, integrateVelocities,
+        StageTimer::Id sort, boundaryRefresh, neighborhood, densities, factors, divergence, timeStep, integrateVelocities,
             pressure, integratePositions;
     } stages_{};
     ChunkReducer<double> reducer_;
