@@ -128,9 +128,14 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
                      : shape == "cylinder" ? BodyShape::Cylinder : BodyShape::Mesh;
             if (ctx.dimension == 2 && (rb.shape == BodyShape::Cylinder || rb.shape == BodyShape::Mesh))
                 ctx.fail(path + ".shape", "2D scenes take \"box\" and \"sphere\" (a disc) bodies");
-            rb.halfExtents = 0.5 * ctx.vec(b["size"], path + ".size");
-            for (int a = 0; a < ctx.dimension; ++a)
-                if (!(rb.halfExtents[a] > 0)) ctx.fail(path + ".size", "every edge length must be positive");
+            if (rb.shape == BodyShape::Box) {
+                // In 2D the depth is 1 m whatever a third number says (the default has one).
+                const Json& size = b["size"];
+                if (ctx.dimension == 3 && size.size() != 3) ctx.fail(path + ".size", "expected 3 edge lengths in a 3D scene");
+                for (int a = 0; a < ctx.dimension; ++a) rb.halfExtents[a] = 0.5 * size[a].get<double>();
+                for (int a = 0; a < ctx.dimension; ++a)
+                    if (!(rb.halfExtents[a] > 0)) ctx.fail(path + ".size", "every edge length must be positive");
+            }
             rb.radius = b["radius"].get<double>();
             rb.halfHeight = 0.5 * b["height"].get<double>();
             if (rb.shape == BodyShape::Mesh) {

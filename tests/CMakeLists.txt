@@ -31,6 +31,14 @@ add_test(NAME cli.unknown_key_fails COMMAND swirl check ${PROJECT_SOURCE_DIR}/te
 set_tests_properties(cli.unknown_key_fails PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.check_dam_break_2d cli.params cli.run_hydrostatic_2d cli.unknown_key_fails PROPERTIES LABELS cli)
 
+# Rigid bodies from the CLI: a short run must write bodies.csv and the per-frame body files.
+add_test(NAME cli.run_floating_bodies_2d COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/floating_bodies_2d.json
+         --end-time 0.08 --set simulation.particle_radius=0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/bodies_out --quiet)
+add_test(NAME cli.bodies_csv_written COMMAND ${CMAKE_COMMAND} -E cat ${CMAKE_CURRENT_BINARY_DIR}/bodies_out/bodies.csv
+         ${CMAKE_CURRENT_BINARY_DIR}/bodies_out/bodies.0003.json ${CMAKE_CURRENT_BINARY_DIR}/bodies_out/paddle.0003.obj)
+set_tests_properties(cli.run_floating_bodies_2d PROPERTIES FIXTURES_SETUP body_frames LABELS cli)
+set_tests_properties(cli.bodies_csv_written PROPERTIES FIXTURES_REQUIRED body_frames LABELS cli)
+
 # A short cavity run, then `swirl sample` on its last frame against Ghia et al. (1982).
 add_test(NAME cli.run_cavity COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json --end-time 0.5
          --set simulation.particle_radius=0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out --quiet)
