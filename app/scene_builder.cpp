@@ -76,6 +76,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     fs.pressure.maxDivergenceIterations = ps["max_divergence_iterations"].get<int>();
     fs.pressure.warmStartFactor = ps["warm_start"].get<double>();
     fs.pressure.stopOnCompressionOnly = ps["cg_stop_on_compression"].get<bool>();
+    fs.pressure.implicitBodies = ps["implicit_bodies"].get<bool>();
     if (fs.pressure.minIterations > fs.pressure.maxIterations)
         ctx.fail("simulation.pressure.min_iterations", "is larger than max_iterations");
     if (fs.pressure.minDivergenceIterations > fs.pressure.maxDivergenceIterations)

@@ -77,6 +77,9 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.pressure.cg_stop_on_compression", T::Boolean, false, "", -inf, inf,
                      "cg: stop when the mean compression is below tolerance, leaving expansion uncorrected "
                      "(~18 % fewer iterations, less energy-conserving)"));
+    p.push_back(leaf("simulation.pressure.implicit_bodies", T::Boolean, true, "", -inf, inf,
+                     "cg: dynamic rigid bodies respond to the pressure inside the solve (false: explicit coupling, "
+                     "cheaper per iteration; bodies pressed on fluid films can be kicked away)"));
     p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
                      "share of last step's pressure applied before iterating (0 disables the warm start)"));
     p.push_back(object("simulation.domain", T::OptionalObject,

@@ -83,15 +83,9 @@ DfsphSolver::~DfsphSolver() = default;
 
 void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
     BoundaryReactions& bodies = *bodySink_;
-    if (!responseSink_) {
-        responseSink_ = std::make_unique<BoundaryReactions>();
-        responseSink_->configure(bodies.bodies(), bodies.bodyCount());
-    }
     const int nb = bodies.bodyCount();
     bodyForce_.assign(nb, Vec3d::Zero());
     bodyMoment_.assign(nb, Vec3d::Zero());
-    bodyLinear_.resize(nb);
-    bodyAngular_.resize(nb);
     const PassData d(sim);
     const double m = sim.particleMass();
     BoundaryReactions& sink = *responseSink_;
@@ -115,31 +109,34 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
     }
 }
 
-Real DfsphSolver::bodyResponseDivergence(Simulation& sim, std::size_t i) const {
+Real DfsphSolver::bodyResponseDivergence(const void* passData, std::size_t i) const {
     // Σ_b ψ_b (u_k + Ω_k × (x_b − c_k))·∇W_ib over the samples of responsive bodies.
-    if (!(*nearBody_)[i]) return Real(0);
+    const PassData& d = *static_cast<const PassData*>(passData);
     const BoundaryReactions& bodies = *bodySink_;
     const auto& resp = bodies.responses();
-    const auto& bn = sim.boundaryNeighbors();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
-    const Index* nbr = bn.begin(i);
-    const Real* fb = bn.gradFactors(i);
+    const Index* nbr = d.bn.begin(i);
+    const Real* fb = d.bn.gradFactors(i);
     double s = 0;
-    for (Index n = 0, c = bn.count(i); n < c; ++n) {
+    for (Index n = 0, c = d.bn.count(i); n < c; ++n) {
         const Index b = nbr[n];
         const std::int32_t k = bodies.bodyOf(b);
         if (k == BoundaryReactions::kNoBody) continue;
-        const Vec3d xbd = xb[b].cast<double>();
+        const Vec3d xbd = d.xb[b].cast<double>();
         const Vec3d u = bodyLinear_[k] + bodyAngular_[k].cross(xbd - resp[k].centre);
-        s += double(psi[b] * fb[n]) * u.dot((x[i] - xb[b]).cast<double>());
+        s += double(d.psi[b] * fb[n]) * u.dot((d.x[i] - d.xb[b]).cast<double>());
     }
     return Real(s);
 }
 
-void DfsphSolver::enableBodyCoupling(ParticleStore& fluid) {
+void DfsphSolver::enableBodyCoupling(ParticleStore& fluid, const BoundaryReactions& bodies) {
     if (!nearBody_) nearBody_ = &fluid.addScratch<std::uint8_t>("dfsph.near_body", std::uint8_t(0));
+    responseSink_ = std::make_unique<BoundaryReactions>();
+    responseSink_->configure(bodies.bodies(), bodies.bodyCount());
+    const std::size_t nb = std::size_t(bodies.bodyCount());
+    bodyForce_.assign(nb, Vec3d::Zero());
+    bodyMoment_.assign(nb, Vec3d::Zero());
+    bodyLinear_.assign(nb, Vec3d::Zero());
+    bodyAngular_.assign(nb, Vec3d::Zero());
 }
 
 void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
@@ -293,7 +290,8 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     const Real dtR = Real(dt);
     auto& red = sim.reducer();
     bodySink_ = sim.boundaryReactions();
-    const bool implicitBodies = bodySink_ && bodySink_->anyResponsive() && nearBody_;
+    const bool implicitBodies =
+        sim.settings().pressure.implicitBodies && bodySink_ && bodySink_->anyResponsive() && nearBody_;
     if (implicitBodies) {
         // Which particles touch a body that responds (walls and fixed bodies are skipped in the loops).
         std::uint8_t* near = nearBody_->data();
@@ -327,8 +325,15 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             forEachParticle(n, [&](std::size_t i) { mp[i] = d.pressureGradient(i, p); });
             if (implicitBodies) {
                 computeBodyResponse(sim, p);
+                const std::uint8_t* near = nearBody_->data();
                 forEachParticle(n, [&](std::size_t i) {
-                    q[i] = active[i] ? Real(dt2) * (d.divergence(i, mp, nullptr) + bodyResponseDivergence(sim, i)) : Real(0);
+                    if (!active[i]) {
+                        q[i] = 0;
+                        return;
+                    }
+                    Real div = d.divergence(i, mp, nullptr);
+                    if (near[i]) div += bodyResponseDivergence(&d, i);
+                    q[i] = Real(dt2) * div;
                 });
             } else {
                 forEachParticle(n, [&](std::size_t i) { q[i] = active[i] ? Real(dt2) * d.divergence(i, mp, nullptr) : Real(0); });

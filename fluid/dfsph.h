@@ -51,7 +51,7 @@ public:
     ~DfsphSolver();
     void attach(ParticleStore& fluid, PressureIteration iteration);
     // Rigid bodies are present: the CG solve treats them implicitly (registers its scratch field).
-    void enableBodyCoupling(ParticleStore& fluid);
+    void enableBodyCoupling(ParticleStore& fluid, const BoundaryReactions& bodies);
     // α_i from the current neighbourhoods (Alg. 1, line 4 of the paper).
     void computeFactors(Simulation& sim);
     // Makes Dρ/Dt ≈ 0 with the current velocities (Alg. 2); uses the previous step's Δt.
@@ -92,7 +92,8 @@ private:
     // Implicit rigid bodies (CG only): the velocity change u_k = m_k⁻¹ F_k(p), Ω_k = I_k⁻¹ τ_k(p) that a
     // pressure direction p gives each body, per unit Δt.
     void computeBodyResponse(Simulation& sim, const Real* p);
-    Real bodyResponseDivergence(Simulation& sim, std::size_t i) const;
+    // Σ_b ψ_b (u_k + Ω_k × r_b)·∇W_ib at fluid particle i (`passData`: the solve's PassData).
+    Real bodyResponseDivergence(const void* passData, std::size_t i) const;
     BoundaryReactions* bodySink_ = nullptr;  // the coupling's bodies, for the responses (not owned)
     Field<std::uint8_t>* nearBody_ = nullptr;  // scratch: has a responsive body's sample as neighbour
     std::unique_ptr<BoundaryReactions> responseSink_;

@@ -69,7 +69,7 @@ void Simulation::enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int b
     if (bodyOf.size() != boundary_.size()) throw std::logic_error("enableBoundaryReactions: one body id per boundary particle");
     reactions_ = std::make_unique<BoundaryReactions>();
     reactions_->configure(std::move(bodyOf), bodyCount);
-    dfsph_.enableBodyCoupling(fluid_);
+    dfsph_.enableBodyCoupling(fluid_, *reactions_);
 }
 
 void Simulation::addEffect(std::unique_ptr<Effect> effect) {

@@ -4,6 +4,7 @@
 #include "app/file_util.h"
 #include "app/runner.h"
 #include "app/scene.h"
+#include "coupling/rigid_coupling.h"
 
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -47,6 +48,10 @@ int main(int argc, char** argv) {
         std::printf("threads             %d\n", threads);
         std::printf("fluid particles     %zu\n", sim.fluid().size());
         std::printf("boundary particles  %zu\n", sim.boundary().size());
+        if (scene.rigid)
+            for (const BodyState& b : scene.rigid->states())
+                std::printf("  body %-14s %zu samples (%s)\n", b.name.c_str(), b.boundaryParticles,
+                            b.motion == BodyMotion::Static ? "static" : "moving");
         std::printf("steps               %ld (%.3f s simulated, dt %.2e .. %.2e s)\n", stats.steps, sim.time(), stats.minDt, stats.maxDt);
         std::printf("ms per step         %.2f\n", 1000 * wall / steps);
         std::printf("us per particle-step %.3f\n", 1e6 * wall / steps / double(sim.fluid().size()));
