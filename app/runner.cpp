@@ -128,6 +128,29 @@ private:
 
 }  // namespace
 
+// What the user just started, before the first step: memory from the allocated stores plus the neighbour
+// lists the first search will build, and time from the step count at the CFL step of a free fall over the
+// fluid's height, at the per-particle cost measured on the benchmark scenes (docs/performance.md). An
+// order-of-magnitude figure; the progress line's ETA takes over once steps run.
+void printRunEstimate(const Simulation& sim, double endTime) {
+    const int dim = sim.dimension();
+    const double n = double(sim.fluid().size());
+    // ~33 fluid and ~10 boundary neighbours per particle in 3D (11 and 4 in 2D), 8 bytes each (id + ∇W factor).
+    const double pairs = n * (dim == 3 ? 43.0 : 15.0);
+    const double bytes = double(sim.memoryBytes()) + 8.0 * pairs;
+    const auto& x = sim.fluid().get<Vec3>("x");
+    double lo = 1e300, hi = -1e300;
+    for (std::size_t i = 0; i < x.size(); ++i) lo = std::min(lo, double(x[i][1])), hi = std::max(hi, double(x[i][1]));
+    const double speed = std::max(1.0, std::sqrt(2 * 9.81 * std::max(hi - lo, 0.0)));
+    const auto& ts = sim.settings().timeStep;
+    const double dt = std::clamp(ts.cflFactor * 0.4 * sim.settings().spacing() / speed, ts.minStep, ts.maxStep);
+    const double steps = endTime / dt;
+    const double usPerParticleStep = dim == 3 ? 1.2 : 1.5;  // measured, 2 cores, with ~10 pressure iterations
+    const double seconds = steps * n * usPerParticleStep * 1e-6;
+    std::fprintf(stderr, "swirl: estimate: %.0f MB, ~%.0f steps, ~%s on 2 cores (the progress line's ETA refines it)\n",
+                 bytes / 1e6, steps, formatDuration(seconds).c_str());
+}
+
 int runScene(const RunOptions& opt) {
     std::unique_ptr<tbb::global_control> threadLimit;
     if (opt.threads > 0)
@@ -165,6 +188,7 @@ int runScene(const RunOptions& opt) {
         if (scene.removedInsideBodies)
             std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside rigid bodies\n",
                          scene.removedInsideBodies);
+        printRunEstimate(sim, endTime);
     }
 
     const StageTimer::Id writeStage = sim.timer().add("write particles");
