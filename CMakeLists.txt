@@ -58,8 +58,22 @@ add_library(swirl_app
   app/file_util.cpp
   app/runner.cpp
   app/sampling.cpp
+  app/vdb_export.cpp
+  app/preview.cpp
+  app/frame_outputs.cpp
 )
 target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
+# OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the app layer only. Debian's
+# libopenvdb-dev ships no CMake config, so find the library and headers directly.
+find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h)
+find_library(OPENVDB_LIBRARY openvdb)
+find_library(IMATH_LIBRARY NAMES Imath Imath-3_1)  # OpenVDB's half type is Imath's
+find_package(PNG REQUIRED)
+if(NOT OPENVDB_INCLUDE_DIR OR NOT OPENVDB_LIBRARY OR NOT IMATH_LIBRARY)
+  message(FATAL_ERROR "OpenVDB or Imath not found: install libopenvdb-dev and libimath-dev (scripts/setup.sh)")
+endif()
+target_include_directories(swirl_app SYSTEM PUBLIC ${OPENVDB_INCLUDE_DIR})
+target_link_libraries(swirl_app PUBLIC ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} TBB::tbb PRIVATE PNG::PNG)
 add_executable(swirl app/main.cpp)
 target_link_libraries(swirl PRIVATE swirl_app CLI11::CLI11)
 

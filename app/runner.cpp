@@ -1,6 +1,7 @@
 #include "app/runner.h"
 
 #include "app/file_util.h"
+#include "app/frame_outputs.h"
 #include "app/ply_writer.h"
 
 #include <tbb/global_control.h>
@@ -133,12 +134,14 @@ int runScene(const RunOptions& opt) {
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
 
     BuiltScene scene;
+    std::unique_ptr<FrameOutputs> exporters;  // VDB files and previews, when the scene's outputs ask
     std::string outDir;
     try {
         Json resolved = loadScene(opt.scenePath, opt.overrides);
         scene = buildScene(resolved, opt.scenePath);
         outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
-        if (scene.writeParticles || !opt.summaryPath.empty()) ensureWritableDirectory(outDir);
+        exporters = std::make_unique<FrameOutputs>(scene.outputs, *scene.simulation, scene.name, opt.scenePath);
+        if (scene.writeParticles || exporters->any() || !opt.summaryPath.empty()) ensureWritableDirectory(outDir);
         if (!opt.summaryPath.empty()) {
             const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
             if (!parent.empty()) ensureWritableDirectory(parent.string());
@@ -173,6 +176,7 @@ int runScene(const RunOptions& opt) {
     auto writeFrame = [&] {
         ++frame;
         if (scene.writeParticles) sim.timer().time(writeStage, [&] { writeParticleFrame(sim, outDir, frame); });
+        exporters->writeFrame(sim, outDir, frame);  // times itself ("export vdb", "export preview")
     };
     try {
         writeFrame();  // frame 1 is the initial state at t = 0
@@ -197,10 +201,11 @@ int runScene(const RunOptions& opt) {
             progress.update(sim, endTime, frame, frames, wall(), false);
         }
         progress.update(sim, endTime, frame, frames, wall(), true);
+        exporters->finish(outDir);
     } catch (const std::exception& e) {
         progress.finish();
         std::cerr << "error: " << e.what() << "\n";
-        if (frame > 0 && scene.writeParticles)
+        if (frame > 0 && (scene.writeParticles || exporters->any()))
             std::cerr << "swirl: the " << frame - (nan ? 0 : 1) << " frames written so far are kept in " << outDir << "\n";
         exitCode = nan ? 3 : 4;
     }
@@ -227,7 +232,11 @@ int runScene(const RunOptions& opt) {
                      stats.pressureIterationsMax, summary["divergence_iterations"]["avg"].get<double>(),
                      stats.divergenceIterationsMax, summary["density_error_percent"]["avg"].get<double>(),
                      stats.densityErrorMax, peakMemoryBytes() / 1e6, frame,
-                     scene.writeParticles ? outDir.c_str() : "(no outputs requested)");
+                     scene.writeParticles || exporters->any() ? outDir.c_str() : "(no outputs requested)");
+        for (auto& stage : sim.timer().stages())
+            if (stage.name.rfind("export ", 0) == 0 && stage.calls)
+                std::fprintf(stderr, "       %s: %.2f s (%.0f ms per call)\n", stage.name.c_str(), stage.seconds,
+                             1000 * stage.seconds / stage.calls);
         if (stats.pressureCappedSteps)
             std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
                          stats.pressureCappedSteps);

@@ -28,6 +28,7 @@ struct BuiltScene {
     double endTime = 0;  // s
     double fps = 30;     // 1/s
     bool writeParticles = false;
+    Json outputs;  // the resolved `outputs` block: the VDB and preview exporters read their settings here
     std::size_t removedFluidParticles = 0;  // lattice points inside obstacles or outside tanks
 };
 

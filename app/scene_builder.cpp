@@ -146,6 +146,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     out.endTime = sim["end_time"].get<double>();
     out.fps = sim["fps"].get<double>();
     out.writeParticles = scene["outputs"].contains("particles");
+    out.outputs = scene["outputs"];
     out.removedFluidParticles = removed;
     out.simulation = std::make_unique<Simulation>(fs);
     Simulation& s = *out.simulation;

@@ -127,6 +127,46 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(object("outputs", T::Object, "files written per frame"));
     p.push_back(object("outputs.particles", T::OptionalObject, "particles as binary PLY, particles.0001.ply, ..."));
     p.push_back(choice("outputs.particles.format", "ply", {"ply"}, "file format"));
+    // OpenVDB exports and previews (app/vdb_export.h, app/preview.h); SurfaceSettings repeats these defaults.
+    p.push_back(object("outputs.vdb", T::OptionalObject,
+                       "OpenVDB per frame, fluid.0001.vdb: level set `surface`, optional grids and points"));
+    p.push_back(leaf("outputs.vdb.voxel_size", T::Number, 0.0, "m", 0, 10, "surface voxel size (0: the particle radius r)"));
+    p.push_back(leaf("outputs.vdb.radius_scale", T::Number, 2.0, "", 1.5, 10,
+                     "spheres of radius scale·r are unioned (≥ 1.75 closes the lattice gaps), then eroded so a flat "
+                     "face lies r beyond the outer centres"));
+    p.push_back(leaf("outputs.vdb.smoothing_iterations", T::Integer, 1, "", 0, 100,
+                     "mean-curvature smoothing passes on the surface"));
+    p.push_back(leaf("outputs.vdb.half_width", T::Number, 3.0, "voxels", 2, 100, "narrow-band half width of the level set"));
+    p.push_back(leaf("outputs.vdb.velocity", T::Boolean, false, "", -inf, inf,
+                     "add grid `vel` (Vec3, contravariant-relative): trilinear average of particle velocities"));
+    p.push_back(leaf("outputs.vdb.omega", T::Boolean, false, "", -inf, inf,
+                     "add grid `omega`: micropolar angular velocity (needs effects.micropolar)"));
+    p.push_back(leaf("outputs.vdb.density", T::Boolean, false, "", -inf, inf,
+                     "add fog grid `density`: particle mass per voxel over ρ0 (1 = full at rest density)"));
+    p.push_back(leaf("outputs.vdb.field_voxel_size", T::Number, 0.0, "m", 0, 10,
+                     "voxel size of vel, omega and density (0: the particle spacing 2r)"));
+    p.push_back(leaf("outputs.vdb.points", T::Boolean, false, "", -inf, inf,
+                     "add PointDataGrid `points`: P, v, omega, density, pscale (Houdini reads it natively)"));
+    p.push_back(choice("outputs.vdb.mesh", "none", {"none", "ply", "obj"},
+                       "surface mesh per frame (volumeToMesh): fluid_mesh.0001.ply (binary) or .obj"));
+    p.push_back(leaf("outputs.vdb.mesh_adaptivity", T::Number, 0.0, "", 0, 1,
+                     "mesh simplification in flat regions (0: every voxel face)"));
+    p.push_back(object("outputs.preview", T::OptionalObject,
+                       "shaded PNG of the surface per frame, preview.0001.png, and a contact sheet preview_sheet.png"));
+    p.push_back(leaf("outputs.preview.width", T::Integer, 640, "px", 16, 8192, "image width"));
+    p.push_back(leaf("outputs.preview.height", T::Integer, 360, "px", 16, 8192, "image height"));
+    p.push_back(leaf("outputs.preview.frames", T::Boolean, true, "", -inf, inf,
+                     "write a PNG per frame (false: only the contact sheet)"));
+    p.push_back(leaf("outputs.preview.contact_sheet", T::Boolean, true, "", -inf, inf,
+                     "write preview_sheet.png at the end of the run"));
+    p.push_back(leaf("outputs.preview.sheet_columns", T::Integer, 4, "", 1, 64, "contact-sheet tiles per row"));
+    p.push_back(leaf("outputs.preview.sheet_frames", T::Integer, 12, "", 1, 1000,
+                     "most frames on the contact sheet, evenly spaced, first and last included"));
+    p.push_back(object("outputs.preview.camera", T::Object, "pinhole camera"));
+    p.push_back(vec("outputs.preview.camera.position", Json(), "m", "eye position"));
+    p.push_back(vec("outputs.preview.camera.look_at", Json(), "m", "point at the centre of the picture"));
+    p.push_back(vec("outputs.preview.camera.up", Json::array({0, 1, 0}), "", "up direction"));
+    p.push_back(leaf("outputs.preview.camera.fov", T::Number, 45.0, "°", 1, 170, "vertical field of view"));
     return p;
 }
 

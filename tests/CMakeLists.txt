@@ -12,6 +12,7 @@ add_executable(swirl_tests
   unit/particle_store_test.cpp
   unit/micropolar_test.cpp
   unit/cavity_test.cpp
+  unit/vdb_export_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_compile_definitions(swirl_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWIRL_BINARY="$<TARGET_FILE:swirl>")

@@ -1,0 +1,339 @@
+// OpenVDB exports and previews: the surface encloses the particles and the right volume, the files read back
+// with the documented names, classes and transforms, `vel` reproduces a uniform flow, failed writes leave nothing.
+#include "app/preview.h"
+#include "app/vdb_export.h"
+#include "test_util.h"
+
+#include <openvdb/io/File.h>
+#include <openvdb/points/PointCount.h>
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/LevelSetSphere.h>
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+using namespace swirl;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kRadius = 0.01;  // m
+const bool kVdbReady = (openvdb::initialize(), true);  // reading files needs the grid types registered
+
+// Particle arrays a ParticleView points into.
+struct Particles {
+    std::vector<Vec3> x, v, omega;
+    std::vector<Real> density;
+    ParticleView view(bool withOmega = false) const {
+        ParticleView p;
+        p.size = x.size();
+        p.position = x.data();
+        p.velocity = v.data();
+        p.omega = withOmega ? omega.data() : nullptr;
+        p.density = density.data();
+        p.radius = kRadius;
+        p.restDensity = 1000;
+        p.mass = 1000 * std::pow(2 * kRadius, 3);
+        return p;
+    }
+    void add(const Vec3d& pos, const Vec3d& vel = Vec3d::Zero()) {
+        x.push_back(pos.cast<Real>());
+        v.push_back(vel.cast<Real>());
+        omega.push_back(Vec3(Real(0.1 * x.size()), 0, Real(-1)));
+        density.push_back(Real(1000 + x.size() % 7));
+    }
+};
+
+// A resting block: nx·ny·nz particles on the lattice of spacing 2r, the block's faces r beyond the outer centres.
+Particles block(int nx, int ny, int nz, const Vec3d& lo = Vec3d(0.013, -0.021, 0.007)) {
+    Particles p;
+    for (int i = 0; i < nx; ++i)
+        for (int j = 0; j < ny; ++j)
+            for (int k = 0; k < nz; ++k) p.add(lo + kRadius * Vec3d(1 + 2 * i, 1 + 2 * j, 1 + 2 * k));
+    return p;
+}
+
+float phiAt(const openvdb::FloatGrid& g, const Vec3d& x) {
+    return openvdb::tools::BoxSampler::sample(g.tree(), g.transform().worldToIndex(openvdb::Vec3d(x[0], x[1], x[2])));
+}
+
+fs::path freshDir(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("swirl_vdb_test_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+}
+
+}  // namespace
+
+TEST(VdbSurface, EveryParticleCentreIsInsideAndPointsTwoVoxelsBeyondTheOutermostAreOutside) {
+    Particles p = block(10, 8, 6);
+    const Vec3d droplet(0.5, 0.3, 0.2);  // a lone particle far from the block keeps its own sphere
+    p.add(droplet);
+    const SurfaceSettings s;
+    const auto surface = buildSurface(p.view(), s);
+    for (const Vec3& x : p.x) EXPECT_LT(phiAt(*surface, x.cast<double>()), 0.f) << x.transpose();
+
+    // Two voxels beyond the outermost centres along each face normal, over the whole face.
+    const double beyond = 2 * s.voxelSizeFor(kRadius);
+    Vec3d lo = Vec3d::Constant(1e9), hi = Vec3d::Constant(-1e9);
+    for (std::size_t i = 0; i + 1 < p.x.size(); ++i) lo = lo.cwiseMin(p.x[i].cast<double>()), hi = hi.cwiseMax(p.x[i].cast<double>());
+    int tested = 0;
+    for (int axis = 0; axis < 3; ++axis)
+        for (int side = 0; side < 2; ++side)
+            for (const Vec3& x : p.x) {
+                Vec3d q = x.cast<double>();
+                if (q[axis] != (side ? hi[axis] : lo[axis]) || (q - droplet).norm() < 1e-9) continue;
+                q[axis] += side ? beyond : -beyond;
+                EXPECT_GT(phiAt(*surface, q), 0.f) << "axis " << axis << " at " << q.transpose();
+                ++tested;
+            }
+    EXPECT_GT(tested, 2 * (10 * 8 + 8 * 6 + 10 * 6) - 1);
+    for (int axis = 0; axis < 3; ++axis)
+        for (double sign : {-1.0, 1.0}) {
+            Vec3d q = droplet;
+            q[axis] += sign * beyond;
+            EXPECT_GT(phiAt(*surface, q), 0.f) << "droplet, axis " << axis;
+        }
+}
+
+TEST(VdbSurface, RestingBlockEnclosesItsVolumeWithinTenPercent) {
+    // 12 × 10 × 8 particles: a 0.24 × 0.20 × 0.16 m block. The level set's faces sit r beyond the outer centres
+    // (the block's faces) up to the lattice ripples and the rounding of edges by the erosion and smoothing; the
+    // issue allows 10 %.
+    const Particles p = block(12, 10, 8);
+    const auto surface = buildSurface(p.view(), SurfaceSettings{});
+    const double blockVolume = 0.24 * 0.20 * 0.16;
+    const double volume = openvdb::tools::levelSetVolume(*surface);
+    RecordProperty("volume_ratio", std::to_string(volume / blockVolume));
+    EXPECT_NEAR(volume / blockVolume, 1.0, 0.10) << "level-set volume " << volume << " m³ vs block " << blockVolume << " m³";
+}
+
+TEST(VdbSurface, MeshIsClosedOutwardAndEnclosesTheLevelSetVolume) {
+    const Particles p = block(8, 8, 8);
+    const auto surface = buildSurface(p.view(), SurfaceSettings{});
+    const SurfaceMesh m = meshSurface(*surface, 0.0);
+    ASSERT_FALSE(m.points.empty());
+    // Divergence theorem: Σ over faces of (a · (b × c)) / 6 is the enclosed volume, positive for outward
+    // counter-clockwise faces.
+    double v = 0;
+    auto P = [&](unsigned i) { return Vec3d(m.points[i][0], m.points[i][1], m.points[i][2]); };
+    for (auto& t : m.triangles) v += P(t[0]).dot(P(t[1]).cross(P(t[2]))) / 6;
+    for (auto& q : m.quads) v += (P(q[0]).dot(P(q[1]).cross(P(q[2]))) + P(q[0]).dot(P(q[2]).cross(P(q[3])))) / 6;
+    const double ls = openvdb::tools::levelSetVolume(*surface);
+    // The mesh is the linear interpolation of the same zero crossing: within 2 % of the level set's own estimate.
+    EXPECT_NEAR(v / ls, 1.0, 0.02) << "mesh " << v << " m³, level set " << ls << " m³";
+    const std::string ply = encodeMeshPly(m);
+    EXPECT_EQ(ply.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
+    const std::string obj = encodeMeshObj(m);
+    EXPECT_NE(obj.find("\nf "), std::string::npos);
+}
+
+TEST(VdbFields, VelocitySampledAtParticlePositionsMatchesAUniformFlow) {
+    // Jittered lattice moving uniformly: the normalised trilinear average is exact for a constant field, so the
+    // only error is float rounding (relative 1e-6 of |v|; 1e-5 m/s leaves margin).
+    const Vec3d u(0.3, -0.2, 0.1);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> jitter(-0.4 * kRadius, 0.4 * kRadius);
+    Particles p;
+    for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < 9; ++j)
+            for (int k = 0; k < 7; ++k)
+                p.add(2 * kRadius * Vec3d(i, j, k) + Vec3d(jitter(rng), jitter(rng), jitter(rng)) + Vec3d(-0.05, 0.02, 0.3), u);
+    const FieldGrids g = buildFieldGrids(p.view(), 2 * kRadius, true, false, true);
+    ASSERT_TRUE(g.velocity && g.density);
+    EXPECT_FALSE(g.omega);
+    EXPECT_EQ(g.velocity->getVectorType(), openvdb::VEC_CONTRAVARIANT_RELATIVE);
+    for (const Vec3& x : p.x) {
+        const openvdb::Vec3s s = openvdb::tools::BoxSampler::sample(
+            g.velocity->tree(), g.velocity->transform().worldToIndex(openvdb::Vec3d(x[0], x[1], x[2])));
+        EXPECT_NEAR(s[0], u[0], 1e-5);
+        EXPECT_NEAR(s[1], u[1], 1e-5);
+        EXPECT_NEAR(s[2], u[2], 1e-5);
+    }
+    // Trilinear weights sum to one per particle: the density grid integrates to the fluid volume m N / ρ0.
+    double sum = 0;
+    for (auto it = g.density->cbeginValueOn(); it; ++it) sum += *it;
+    const double dx3 = std::pow(2 * kRadius, 3);
+    EXPECT_NEAR(sum * dx3, p.x.size() * p.view().mass / 1000, 1e-4 * p.x.size() * dx3);
+}
+
+TEST(VdbFile, RoundTripHasTheDocumentedGridsClassesVectorTypesTransformAndEveryParticle) {
+    Particles p = block(6, 5, 4);
+    for (std::size_t i = 0; i < p.x.size(); ++i) p.v[i] = Vec3(Real(i), Real(0.5), Real(-1));  // v.x tags the particle
+    VdbSettings s;
+    s.enabled = s.velocity = s.omega = s.density = s.points = true;
+    s.mesh = "ply";
+    const fs::path dir = freshDir("roundtrip");
+    const FrameInfo info{7, 0.2, "round_trip", kRadius};
+    writeVdbFrame(p.view(true), s, info, dir.string());
+    ASSERT_TRUE(fs::exists(dir / "fluid.0007.vdb"));
+    EXPECT_TRUE(fs::exists(dir / "fluid_mesh.0007.ply"));
+    EXPECT_FALSE(fs::exists(dir / "fluid.0007.vdb.tmp"));
+
+    openvdb::io::File file((dir / "fluid.0007.vdb").string());
+    file.open();
+    const auto meta = file.getMetadata();
+    EXPECT_EQ(meta->metaValue<openvdb::Int32>("frame"), 7);
+    EXPECT_DOUBLE_EQ(meta->metaValue<double>("time"), 0.2);
+    EXPECT_EQ(meta->metaValue<std::string>("scene"), "round_trip");
+    EXPECT_DOUBLE_EQ(meta->metaValue<double>("particle_radius"), kRadius);
+    auto grids = file.getGrids();
+    file.close();
+    std::map<std::string, openvdb::GridBase::Ptr> byName;
+    for (auto& g : *grids) byName[g->getName()] = g;
+    ASSERT_EQ(byName.size(), 5u);
+    for (const char* name : {"surface", "vel", "omega", "density", "points"}) ASSERT_TRUE(byName.count(name)) << name;
+
+    auto surface = openvdb::gridPtrCast<openvdb::FloatGrid>(byName["surface"]);
+    ASSERT_TRUE(surface);
+    EXPECT_EQ(surface->getGridClass(), openvdb::GRID_LEVEL_SET);
+    EXPECT_TRUE(surface->transform().isLinear());
+    EXPECT_NEAR(surface->voxelSize()[0], kRadius, 1e-12);  // default: voxel = r, world space in metres
+    EXPECT_NEAR(surface->background(), 3 * kRadius, 1e-7);
+    EXPECT_EQ(surface->metaValue<openvdb::Int32>("frame"), 7);
+    for (const char* name : {"vel", "omega"}) {
+        auto g = openvdb::gridPtrCast<openvdb::Vec3SGrid>(byName[name]);
+        ASSERT_TRUE(g) << name;
+        EXPECT_EQ(g->getVectorType(), openvdb::VEC_CONTRAVARIANT_RELATIVE) << name;
+        EXPECT_NEAR(g->voxelSize()[0], 2 * kRadius, 1e-12) << name;
+    }
+    auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(byName["density"]);
+    ASSERT_TRUE(density);
+    EXPECT_EQ(density->getGridClass(), openvdb::GRID_FOG_VOLUME);
+
+    auto points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(byName["points"]);
+    ASSERT_TRUE(points);
+    EXPECT_EQ(openvdb::points::pointCount(points->tree()), p.x.size());
+    auto leaf = points->tree().cbeginLeaf();
+    ASSERT_TRUE(leaf);
+    const auto& desc = leaf->attributeSet().descriptor();
+    for (const char* a : {"P", "v", "omega", "density", "pscale"}) EXPECT_NE(desc.find(a), openvdb::points::AttributeSet::INVALID_POS) << a;
+    std::vector<int> seen(p.x.size(), 0);
+    // P is 16-bit fixed point within voxels of 4r: error ≤ 4r / 65535 per axis (1e-6 m here; 1e-5 leaves margin).
+    const double posTol = 1e-5;
+    for (; leaf; ++leaf) {
+        openvdb::points::AttributeHandle<openvdb::Vec3f> P(leaf->constAttributeArray("P"));
+        openvdb::points::AttributeHandle<openvdb::Vec3f> V(leaf->constAttributeArray("v"));
+        openvdb::points::AttributeHandle<openvdb::Vec3f> W(leaf->constAttributeArray("omega"));
+        openvdb::points::AttributeHandle<float> D(leaf->constAttributeArray("density"));
+        openvdb::points::AttributeHandle<float> R(leaf->constAttributeArray("pscale"));
+        for (auto idx = leaf->beginIndexOn(); idx; ++idx) {
+            const openvdb::Vec3d world = points->transform().indexToWorld(P.get(*idx) + idx.getCoord().asVec3d());
+            const int i = int(std::lround(V.get(*idx)[0]));
+            ASSERT_GE(i, 0);
+            ASSERT_LT(i, int(p.x.size()));
+            ++seen[i];
+            for (int a = 0; a < 3; ++a) EXPECT_NEAR(world[a], p.x[i][a], posTol);
+            EXPECT_FLOAT_EQ(W.get(*idx)[0], p.omega[i][0]);
+            EXPECT_FLOAT_EQ(D.get(*idx), p.density[i]);
+            EXPECT_FLOAT_EQ(R.get(*idx), float(kRadius));
+        }
+    }
+    for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], 1) << "particle " << i;
+    fs::remove_all(dir);
+}
+
+TEST(VdbFile, FramesAreNamedOneBasedWithFourDigits) {
+    EXPECT_EQ(frameFileName("fluid", 1, "vdb"), "fluid.0001.vdb");
+    EXPECT_EQ(frameFileName("fluid_mesh", 42, "ply"), "fluid_mesh.0042.ply");
+}
+
+TEST(VdbFile, WriteBelowARegularFileFailsWithoutLeavingAFile) {
+    // A directory whose parent is a regular file cannot exist, even for root (chmod would not stop root).
+    const fs::path dir = freshDir("blocked");
+    std::ofstream(dir / "not_a_dir") << "x";
+    const Particles p = block(3, 3, 3);
+    VdbSettings s;
+    s.enabled = true;
+    EXPECT_THROW(writeVdbFrame(p.view(), s, FrameInfo{1, 0, "x", kRadius}, (dir / "not_a_dir" / "out").string()),
+                 std::runtime_error);
+    std::size_t files = 0;
+    for (auto& e : fs::recursive_directory_iterator(dir)) files += e.is_regular_file();
+    EXPECT_EQ(files, 1u);  // only the blocker
+    fs::remove_all(dir);
+}
+
+TEST(VdbCli, AFailedFrameWriteStopsTheRunWithExitFourAndNoPartialFile) {
+    // Frame 2's name is taken by a directory, so its rename fails mid-run (also for root); frame 1 stays whole.
+    const fs::path dir = freshDir("cli");
+    fs::create_directories(dir / "fluid.0002.vdb");
+    const std::string cmd = std::string(SWIRL_BINARY) + " run " + test::sourcePath("assets/scenes/hydrostatic_2d.json") +
+                            " --end-time 0.05 --quiet --set outputs.vdb={} --set simulation.fps=20 --out " + dir.string() +
+                            " 2> " + (dir / "stderr.txt").string();
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 4);
+    std::ifstream err(dir / "stderr.txt");
+    const std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+    EXPECT_NE(message.find("fluid.0002.vdb"), std::string::npos) << message;
+    EXPECT_FALSE(fs::exists(dir / "fluid.0002.vdb.tmp"));
+    ASSERT_TRUE(fs::exists(dir / "fluid.0001.vdb"));
+    openvdb::io::File f((dir / "fluid.0001.vdb").string());
+    EXPECT_NO_THROW(f.open());
+    fs::remove_all(dir);
+}
+
+TEST(VdbCli, AnOutputDirectoryBelowARegularFileFailsBeforeSimulating) {
+    const fs::path dir = freshDir("cli_blocked");
+    std::ofstream(dir / "file") << "x";
+    const std::string cmd = std::string(SWIRL_BINARY) + " run " + test::sourcePath("assets/scenes/hydrostatic_2d.json") +
+                            " --end-time 0.01 --quiet --set outputs.vdb={} --out " + (dir / "file" / "out").string() +
+                            " 2> /dev/null";
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2);
+    fs::remove_all(dir);
+}
+
+TEST(VdbSettings, RegistryDefaultsEqualTheSurfaceSettingsAPreviewUsesWithoutOutputsVdb) {
+    Json scene = Json::parse(R"({
+      "simulation": { "dimension": 2, "particle_radius": 0.01 },
+      "fluid": { "blocks": [ { "min": [0, 0], "max": [0.1, 0.1] } ] },
+      "outputs": { "vdb": {} }
+    })");
+    const VdbSettings s = vdbSettingsFrom(resolveScene(scene, "<test>")["outputs"]);
+    const SurfaceSettings d;
+    EXPECT_EQ(s.surface.voxelSize, d.voxelSize);
+    EXPECT_EQ(s.surface.radiusScale, d.radiusScale);
+    EXPECT_EQ(s.surface.smoothingIterations, d.smoothingIterations);
+    EXPECT_EQ(s.surface.halfWidth, d.halfWidth);
+}
+
+TEST(VdbSettings, OmegaWithoutMicropolarIsASceneErrorNamingThePath) {
+    const std::string cmd = std::string(SWIRL_BINARY) + " run " + test::sourcePath("assets/scenes/hydrostatic_2d.json") +
+                            " --end-time 0 --quiet --set outputs.vdb.omega=true --out " +
+                            (fs::temp_directory_path() / "swirl_vdb_omega").string() + " 2>&1 | grep -q 'outputs.vdb.omega: '";
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+TEST(Preview, RendersTheSurfaceAndMeshesWhereTheCameraLooks) {
+    // A sphere of radius 0.5 m at the origin and a red triangle to its right, seen from z = 3 m.
+    auto sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(0.5f, openvdb::Vec3f(0, 0, 0), 0.02f);
+    TriangleMesh tri;
+    tri.triangles.push_back({Vec3d(0.8, -0.2, 0), Vec3d(1.2, -0.2, 0), Vec3d(1.0, 0.2, 0)});
+    tri.colour = Vec3d(1, 0, 0);
+    PreviewCamera cam;
+    cam.position = Vec3d(0, 0, 3);
+    const Image img = renderPreview(sphere.get(), {tri}, cam, 160, 90);
+    const std::uint8_t* centre = img.pixel(80, 45);
+    EXPECT_GT(centre[2], centre[0] + 40) << "the water is blue";
+    const std::uint8_t* corner = img.pixel(2, 2);
+    EXPECT_LT(std::abs(int(corner[0]) - int(corner[2])), 30) << "background is grey";
+    // The triangle's centroid (1.0, -0.07, 0) projects right of centre: tan(22.5°) · 16/9 spans half the width at z = 0.
+    const int tx = int(80 + 80 * (1.0 / 3.0) / (std::tan(22.5 * M_PI / 180) * 16.0 / 9.0));
+    const int ty = int(45 + 45 * (0.067 / 3.0) / std::tan(22.5 * M_PI / 180));
+    const std::uint8_t* red = img.pixel(tx, ty);
+    EXPECT_GT(red[0], red[2] + 40) << "the mesh is drawn in its colour at " << tx << "," << ty;
+    const std::string png = encodePng(img);
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    const Image sheet = contactSheet({downscale(img, 40), downscale(img, 40), downscale(img, 40)}, 2);
+    EXPECT_EQ(sheet.width, 2 * 40 + 3 * 4);
+}
