@@ -16,7 +16,40 @@ struct FrameOutputs::Impl {
     StageTimer* timer = nullptr;
     // Contact-sheet tiles: every frame at thumbnail size (a few tens of kB each); the sheet picks evenly spaced ones.
     std::vector<Image> thumbnails;
+    std::vector<TriangleMesh> backdrop;  // far walls and floor of the boundary's bounding box
 };
+
+namespace {
+
+// The faces of `box` seen from inside, from the camera: the floor and far walls of a cut-away tank, so the fluid is
+// seen in context without the near walls hiding it. Faces whose plane the camera is behind are left out.
+std::vector<TriangleMesh> cutawayBox(const Aabb& box, const Vec3d& eye) {
+    TriangleMesh floor, walls;
+    floor.colour = Vec3d(0.30, 0.30, 0.31);
+    walls.colour = Vec3d(0.14, 0.145, 0.16);
+    for (int axis = 0; axis < 3; ++axis)
+        for (int side = 0; side < 2; ++side) {
+            const double plane = side ? box.max[axis] : box.min[axis];
+            const bool cameraInside = side ? eye[axis] < plane : eye[axis] > plane;
+            if (!cameraInside) continue;
+            if (axis == 1 && side == 1) continue;  // no lid
+            const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+            if (box.max[u] <= box.min[u] || box.max[v] <= box.min[v]) continue;
+            auto corner = [&](int cu, int cv) {
+                Vec3d c;
+                c[axis] = plane;
+                c[u] = cu ? box.max[u] : box.min[u];
+                c[v] = cv ? box.max[v] : box.min[v];
+                return c;
+            };
+            TriangleMesh& m = axis == 1 ? floor : walls;
+            m.triangles.push_back({corner(0, 0), corner(1, 0), corner(1, 1)});
+            m.triangles.push_back({corner(0, 0), corner(1, 1), corner(0, 1)});
+        }
+    return {floor, walls};
+}
+
+}  // namespace
 
 FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file)
     : impl_(std::make_unique<Impl>()) {
@@ -34,6 +67,12 @@ FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::stri
         impl_->previewStage = sim.timer().add("export preview");
         if ((impl_->preview.camera.lookAt - impl_->preview.camera.position).norm() == 0)
             throw SceneError(file + ": outputs.preview.camera.look_at: must differ from the camera position");
+        const auto& xb = sim.boundary().get<Vec3>("x");
+        if (impl_->preview.backdrop && xb.size() > 0) {
+            Aabb box{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
+            for (std::size_t i = 0; i < xb.size(); ++i) box.extend(Aabb{xb[i].cast<double>(), xb[i].cast<double>()});
+            impl_->backdrop = cutawayBox(box, impl_->preview.camera.position);
+        }
     }
 }
 
@@ -54,7 +93,9 @@ void FrameOutputs::writeFrame(const Simulation& sim, const std::string& dir, int
     if (m.preview.enabled)
         m.timer->time(m.previewStage, [&] {
             if (!surface) surface = buildSurface(view, m.vdb.surface);  // the registry's defaults without outputs.vdb
-            const Image img = renderPreview(surface.get(), bodies, m.preview.camera, m.preview.width, m.preview.height);
+            std::vector<TriangleMesh> meshes = m.backdrop;
+            meshes.insert(meshes.end(), bodies.begin(), bodies.end());
+            const Image img = renderPreview(surface.get(), meshes, m.preview.camera, m.preview.width, m.preview.height);
             if (m.preview.frames)
                 writeFileAtomically((std::filesystem::path(dir) / frameFileName("preview", frame, "png")).string(),
                                     encodePng(img));

@@ -73,6 +73,7 @@ PreviewSettings previewSettingsFrom(const Json& outputs) {
     s.contactSheet = o["contact_sheet"].get<bool>();
     s.sheetColumns = o["sheet_columns"].get<int>();
     s.sheetFrames = o["sheet_frames"].get<int>();
+    s.backdrop = o["backdrop"].get<bool>();
     const Json& c = o["camera"];
     s.camera.position = vec3(c["position"]);
     s.camera.lookAt = vec3(c["look_at"]);

@@ -35,6 +35,7 @@ struct PreviewSettings {
     bool contactSheet = true;  // preview_sheet.png at the end
     int sheetColumns = 4;
     int sheetFrames = 12;
+    bool backdrop = true;      // floor and far walls of the boundary's bounding box
 };
 // Reads the resolved `outputs.preview` block (absent: enabled = false).
 PreviewSettings previewSettingsFrom(const Json& outputs);

@@ -162,6 +162,8 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("outputs.preview.sheet_columns", T::Integer, 4, "", 1, 64, "contact-sheet tiles per row"));
     p.push_back(leaf("outputs.preview.sheet_frames", T::Integer, 12, "", 1, 1000,
                      "most frames on the contact sheet, evenly spaced, first and last included"));
+    p.push_back(leaf("outputs.preview.backdrop", T::Boolean, true, "", -inf, inf,
+                     "draw the floor and far walls of the boundary's bounding box (a cut-away tank)"));
     p.push_back(object("outputs.preview.camera", T::Object, "pinhole camera"));
     p.push_back(vec("outputs.preview.camera.position", Json(), "m", "eye position"));
     p.push_back(vec("outputs.preview.camera.look_at", Json(), "m", "point at the centre of the picture"));

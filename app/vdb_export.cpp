@@ -5,7 +5,9 @@
 #include <openvdb/io/Stream.h>
 #include <openvdb/util/logging.h>
 #include <openvdb/points/PointConversion.h>
+#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/LevelSetFilter.h>
+#include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
 #include <openvdb/tools/PointIndexGrid.h>
@@ -100,9 +102,9 @@ openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSetting
     initOpenVdb();
     const double dx = s.voxelSizeFor(p.radius);
     const double sphereRadius = s.radiusScale * p.radius;
-    // The erosion below moves the surface inward; the band must still be wider than that step.
+    const double erosion = std::max(0.0, (meanLatticeFaceHeight(s.radiusScale) - 1) * p.radius);
+    const float band = float(s.halfWidth * dx);
     auto grid = openvdb::createLevelSet<openvdb::FloatGrid>(dx, s.halfWidth);
-    grid->setName("surface");
     if (p.size > 0) {
         openvdb::tools::ParticlesToLevelSet<openvdb::FloatGrid> raster(*grid);
         // Spheres below 1.5 voxels are dropped by default: keep every particle (a coarse voxel size is the
@@ -110,12 +112,41 @@ openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSetting
         raster.setRmin(0.0);
         raster.rasterizeSpheres(SphereCentres{&p}, sphereRadius);
         raster.finalize(true);
-        openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
-        const double erosion = (meanLatticeFaceHeight(s.radiusScale) - 1) * p.radius;
-        if (erosion > 0) filter.offset(float(erosion));  // φ + d: positive d moves the surface inward
-        for (int k = 0; k < s.smoothingIterations; ++k) filter.meanCurvature();
+        // The rasterised φ is min_i(|x − c_i| − R): a distance outside the union, but inside it |φ| underestimates
+        // the distance to the surface (most in the lattice's gaps), so φ + d alone would reopen the gaps.
+        // Renormalising (|∇φ| = 1 from the zero crossing, three first-order sweeps reach beyond the 0.82-voxel
+        // erosion) makes it a distance; then the erosion is φ + d. Measured on a dam-break frame (34k particles,
+        // docs/performance.md): LevelSetFilter::offset with its default WENO5 scheme made the surface 3× as slow;
+        // levelSetRebuild (mesh, then exact distances) 3–5×, for a resting block's volume 3.3 % under instead of
+        // 6.8 %; WENO5 sweeps here cost 2.5× these for 5.7 %.
+        if (erosion > 0) {
+            openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid);
+            tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
+            tracker.setNormCount(3);
+            tracker.normalize();
+            const float d = float(erosion);
+            openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
+            tbb::parallel_for(leaves.leafRange(), [&](const openvdb::tree::LeafManager<openvdb::FloatTree>::LeafRange& range) {
+                for (auto leaf = range.begin(); leaf; ++leaf)
+                    for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
+                        if (!leaf->isValueOn(i)) continue;
+                        const float phi = leaf->getValue(i) + d;
+                        if (phi >= band) leaf->setValueOff(i, band);  // beyond the requested band now
+                        else if (phi <= -band) leaf->setValueOff(i, -band);
+                        else leaf->setValueOnly(i, phi);
+                    }
+            });
+            openvdb::tools::changeLevelSetBackground(grid->tree(), band);
+        }
+        if (s.smoothingIterations > 0) {
+            openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
+            filter.setSpatialScheme(openvdb::math::FIRST_BIAS);  // one sweep of first-order renormalisation per
+            filter.setNormCount(1);                              // pass: the surface is a render proxy
+            for (int k = 0; k < s.smoothingIterations; ++k) filter.meanCurvature();
+        }
         openvdb::tools::pruneLevelSet(grid->tree());
     }
+    grid->setName("surface");
     grid->setGridClass(openvdb::GRID_LEVEL_SET);
     return grid;
 }

@@ -41,3 +41,6 @@ set_tests_properties(cli.sample_cavity PROPERTIES FIXTURES_REQUIRED cavity_frame
 add_executable(bench_scene bench/bench_scene.cpp)
 target_link_libraries(bench_scene PRIVATE swirl_app)
 target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_vdb_export bench/bench_vdb_export.cpp)
+target_link_libraries(bench_vdb_export PRIVATE swirl_app)

@@ -1,0 +1,200 @@
+// VDB export benchmark: time per frame and file size, per million particles, for the surface alone and for the
+// surface with every grid and the points (the mesh separately). Prints a Markdown table for docs/performance.md.
+//   bench_vdb_export [--particles N] [--frame particles.NNNN.ply --radius R] [--repeats K] [--threads T]
+// Default input: a resting cube of N = 1,000,000 particles (100³, r = 5 mm) with a shear flow, and the same
+// particles with every layer above half height thrown up as spray (random jitter of 20 r), the hard case for
+// the narrow band.
+#include "app/ply_writer.h"
+#include "app/sampling.h"
+#include "app/vdb_export.h"
+
+#include <openvdb/tools/LevelSetFilter.h>
+#include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/ParticlesToLevelSet.h>
+
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <random>
+#include <string>
+
+using namespace swirl;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Input {
+    std::string name;
+    ParticleData data;
+    std::vector<Vec3> omega;
+    double radius;
+    ParticleView view() const {
+        ParticleView p;
+        p.size = data.x.size();
+        p.position = data.x.data();
+        p.velocity = data.v.data();
+        p.omega = omega.data();
+        p.density = data.density.data();
+        p.radius = radius;
+        p.restDensity = 1000;
+        p.mass = 1000 * std::pow(2 * radius, 3);
+        return p;
+    }
+};
+
+Input cube(std::size_t n, bool spray) {
+    Input in;
+    in.radius = 0.005;
+    in.name = spray ? "cube, upper half as spray" : "resting cube";
+    const int side = int(std::round(std::cbrt(double(n))));
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> jitter(-20, 20);
+    for (int i = 0; i < side; ++i)
+        for (int j = 0; j < side; ++j)
+            for (int k = 0; k < side; ++k) {
+                Vec3d x = in.radius * Vec3d(1 + 2 * i, 1 + 2 * j, 1 + 2 * k);
+                if (spray && j > side / 2) x += in.radius * Vec3d(jitter(rng), jitter(rng), jitter(rng));
+                in.data.x.push_back(x.cast<Real>());
+                in.data.v.push_back(Vec3(Real(x[1]), 0, Real(0.1)));
+                in.data.density.push_back(Real(1000));
+                in.omega.push_back(Vec3(0, 0, Real(-1)));
+            }
+    return in;
+}
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+struct Result {
+    double ms;
+    double bytes;
+};
+
+// Median of `repeats` full frame exports (build, encode, atomic write) into `dir`; bytes of the frame's files.
+Result measure(const Input& in, const VdbSettings& s, int repeats, const fs::path& dir) {
+    std::vector<double> t;
+    double bytes = 0;
+    for (int r = 0; r < repeats; ++r) {
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+        const double t0 = now();
+        writeVdbFrame(in.view(), s, FrameInfo{1, 0.0, "bench", in.radius}, dir.string());
+        t.push_back(1000 * (now() - t0));
+        bytes = 0;
+        for (auto& e : fs::directory_iterator(dir)) bytes += double(fs::file_size(e.path()));
+    }
+    std::sort(t.begin(), t.end());
+    return {t[t.size() / 2], bytes};
+}
+
+// Where the surface's time goes (the default settings): rasterising the spheres, renormalising,
+// one smoothing pass; then the whole buildSurface.
+void surfaceBreakdown(const Input& in) {
+    struct Centres {
+        using PosType [[maybe_unused]] = openvdb::Vec3R;  // ParticlesToLevelSet reads it
+        const Input* in;
+        std::size_t size() const { return in->data.x.size(); }
+        void getPos(std::size_t i, openvdb::Vec3R& p) const {
+            const Vec3& x = in->data.x[i];
+            p = openvdb::Vec3R(x[0], x[1], x[2]);
+        }
+    };
+    const SurfaceSettings s;
+    const double r = in.radius;
+    double t0 = now();
+    auto grid = openvdb::createLevelSet<openvdb::FloatGrid>(s.voxelSizeFor(r), s.halfWidth);
+    openvdb::tools::ParticlesToLevelSet<openvdb::FloatGrid> raster(*grid);
+    raster.setRmin(0);
+    raster.rasterizeSpheres(Centres{&in}, s.radiusScale * r);
+    raster.finalize(true);
+    const double tRaster = now() - t0;
+    t0 = now();
+    openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid);
+    tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
+    tracker.setNormCount(3);
+    tracker.normalize();
+    const double tRebuild = now() - t0;
+    t0 = now();
+    openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
+    filter.setSpatialScheme(openvdb::math::FIRST_BIAS);
+    filter.setNormCount(1);
+    filter.meanCurvature();
+    const double tSmooth = now() - t0;
+    t0 = now();
+    const auto g = buildSurface(in.view(), s);
+    std::printf("surface of %s: rasterise %.0f ms, renormalise %.0f ms, smooth %.0f ms; buildSurface %.0f ms, %zu active voxels\n",
+                in.name.c_str(), 1000 * tRaster, 1000 * tRebuild, 1000 * tSmooth, 1000 * (now() - t0),
+                std::size_t(g->activeVoxelCount()));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::size_t n = 1000000;
+    int repeats = 3, threads = 0;
+    std::string framePath;
+    double frameRadius = 0;
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--particles") && i + 1 < argc) n = std::size_t(std::atof(argv[++i]));
+        else if (!std::strcmp(argv[i], "--frame") && i + 1 < argc) framePath = argv[++i];
+        else if (!std::strcmp(argv[i], "--radius") && i + 1 < argc) frameRadius = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::max(1, std::atoi(argv[++i]));
+        else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
+        else {
+            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T]\n", argv[0]);
+            return 2;
+        }
+    }
+    std::unique_ptr<tbb::global_control> limit;
+    if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    std::vector<Input> inputs;
+    if (!framePath.empty()) {
+        if (frameRadius <= 0) {
+            std::fprintf(stderr, "--frame needs --radius (the scene's particle radius, m)\n");
+            return 2;
+        }
+        Input in;
+        in.name = fs::path(framePath).filename().string();
+        in.data = readParticlesPly(framePath);
+        in.omega.assign(in.data.x.size(), Vec3::Zero());
+        in.radius = frameRadius;
+        inputs.push_back(std::move(in));
+    } else {
+        inputs.push_back(cube(n, false));
+        inputs.push_back(cube(n, true));
+    }
+
+    VdbSettings surfaceOnly;
+    surfaceOnly.enabled = true;
+    VdbSettings full = surfaceOnly;
+    full.velocity = full.omega = full.density = full.points = true;
+    VdbSettings mesh = surfaceOnly;
+    mesh.mesh = "ply";
+    const fs::path dir = fs::temp_directory_path() / ("swirl_bench_vdb_" + std::to_string(::getpid()));
+    std::printf("%d threads, median of %d exports per row (build + encode + atomic write to %s)\n\n",
+                threads > 0 ? threads : tbb::info::default_concurrency(), repeats, fs::temp_directory_path().c_str());
+    std::printf("| input | particles | export | ms per frame | MB per frame | ms per M particles | MB per M particles |\n");
+    std::printf("|---|---|---|---|---|---|---|\n");
+    for (const Input& in : inputs) surfaceBreakdown(in);
+    std::printf("\n");
+    for (const Input& in : inputs) {
+        const double millions = in.data.x.size() / 1e6;
+        const std::pair<const char*, const VdbSettings*> rows[] = {
+            {"surface", &surfaceOnly}, {"surface + vel, omega, density + points", &full}, {"surface + PLY mesh", &mesh}};
+        for (auto& [label, s] : rows) {
+            const Result r = measure(in, *s, repeats, dir);
+            std::printf("| %s | %zu | %s | %.0f | %.2f | %.0f | %.2f |\n", in.name.c_str(), in.data.x.size(), label, r.ms,
+                        r.bytes / 1e6, r.ms / millions, r.bytes / 1e6 / millions);
+            std::fflush(stdout);
+        }
+    }
+    fs::remove_all(dir);
+    return 0;
+}
