@@ -9,6 +9,7 @@
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
 #include <openvdb/tools/PointIndexGrid.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -63,6 +64,24 @@ double meanLatticeFaceHeight(double scale) {
     return sum / (n * n);
 }
 
+// Deactivates every voxel more than `voxels` steps from a sign change. The union of spheres puts a dense block's
+// whole interior in the band (min_i |x − c_i| − R never drops below −R, less than the band's half width), which
+// would make the files and every later pass scale with the volume instead of the surface.
+void keepBandAroundInterface(openvdb::FloatGrid& grid, int voxels) {
+    auto mask = openvdb::tools::extractIsosurfaceMask(grid.tree(), 0.f);
+    openvdb::tools::dilateActiveValues(*mask, voxels, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+    const float bg = grid.background();
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
+    tbb::parallel_for(leaves.leafRange(), [&](const openvdb::tree::LeafManager<openvdb::FloatTree>::LeafRange& range) {
+        for (auto leaf = range.begin(); leaf; ++leaf) {
+            const auto* keep = mask->probeConstLeaf(leaf->origin());
+            for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i)
+                if (leaf->isValueOn(i) && !(keep && keep->isValueOn(i))) leaf->setValueOff(i, leaf->getValue(i) < 0 ? -bg : bg);
+        }
+    });
+    openvdb::tools::pruneLevelSet(grid.tree());
+}
+
 }  // namespace
 
 ParticleView viewOf(const Simulation& sim) {
@@ -112,13 +131,14 @@ openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSetting
         raster.setRmin(0.0);
         raster.rasterizeSpheres(SphereCentres{&p}, sphereRadius);
         raster.finalize(true);
+        keepBandAroundInterface(*grid, int(std::ceil(s.halfWidth)));
         // The rasterised φ is min_i(|x − c_i| − R): a distance outside the union, but inside it |φ| underestimates
         // the distance to the surface (most in the lattice's gaps), so φ + d alone would reopen the gaps.
         // Renormalising (|∇φ| = 1 from the zero crossing, three first-order sweeps reach beyond the 0.82-voxel
         // erosion) makes it a distance; then the erosion is φ + d. Measured on a dam-break frame (34k particles,
-        // docs/performance.md): LevelSetFilter::offset with its default WENO5 scheme made the surface 3× as slow;
-        // levelSetRebuild (mesh, then exact distances) 3–5×, for a resting block's volume 3.3 % under instead of
-        // 6.8 %; WENO5 sweeps here cost 2.5× these for 5.7 %.
+        // docs/performance.md): LevelSetFilter::offset with its default WENO5 scheme made the surface 3× as slow,
+        // levelSetRebuild (mesh, then exact distances) 3–5×, WENO5 sweeps here 2.5× the renormalisation time; the
+        // resting block's volume moved by 1–3 % between them.
         if (erosion > 0) {
             openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid);
             tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);

@@ -8,8 +8,6 @@
 #include "app/sampling.h"
 #include "app/vdb_export.h"
 
-#include <openvdb/tools/LevelSetFilter.h>
-#include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
 
 #include <tbb/global_control.h>
@@ -94,8 +92,8 @@ Result measure(const Input& in, const VdbSettings& s, int repeats, const fs::pat
     return {t[t.size() / 2], bytes};
 }
 
-// Where the surface's time goes (the default settings): rasterising the spheres, renormalising,
-// one smoothing pass; then the whole buildSurface.
+// Where the surface's time goes (the default settings): OpenVDB's sphere rasterisation alone, then the whole
+// buildSurface (rasterisation, band trim, renormalisation, erosion, smoothing).
 void surfaceBreakdown(const Input& in) {
     struct Centres {
         using PosType [[maybe_unused]] = openvdb::Vec3R;  // ParticlesToLevelSet reads it
@@ -116,21 +114,9 @@ void surfaceBreakdown(const Input& in) {
     raster.finalize(true);
     const double tRaster = now() - t0;
     t0 = now();
-    openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid);
-    tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
-    tracker.setNormCount(3);
-    tracker.normalize();
-    const double tRebuild = now() - t0;
-    t0 = now();
-    openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
-    filter.setSpatialScheme(openvdb::math::FIRST_BIAS);
-    filter.setNormCount(1);
-    filter.meanCurvature();
-    const double tSmooth = now() - t0;
-    t0 = now();
     const auto g = buildSurface(in.view(), s);
-    std::printf("surface of %s: rasterise %.0f ms, renormalise %.0f ms, smooth %.0f ms; buildSurface %.0f ms, %zu active voxels\n",
-                in.name.c_str(), 1000 * tRaster, 1000 * tRebuild, 1000 * tSmooth, 1000 * (now() - t0),
+    std::printf("surface of %s: buildSurface %.0f ms, of which ParticlesToLevelSet about %.0f ms; %zu active voxels\n",
+                in.name.c_str(), 1000 * (now() - t0), 1000 * tRaster,
                 std::size_t(g->activeVoxelCount()));
 }
 
