@@ -337,3 +337,29 @@ TEST(Preview, RendersTheSurfaceAndMeshesWhereTheCameraLooks) {
     const Image sheet = contactSheet({downscale(img, 40), downscale(img, 40), downscale(img, 40)}, 2);
     EXPECT_EQ(sheet.width, 2 * 40 + 3 * 4);
 }
+
+TEST(VdbFile, TheSameStateGivesTheSameBytesApartFromTheFileUuid) {
+    // Reproducible output: the rasterisation's union (min), the per-leaf gather in sorted particle order and the
+    // point partitioning do not depend on thread scheduling.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-0.05, 0.05);
+    Particles p;
+    for (int i = 0; i < 2000; ++i) p.add(Vec3d(u(rng), u(rng), u(rng)), Vec3d(u(rng), u(rng), u(rng)));
+    VdbSettings s;
+    s.enabled = s.velocity = s.omega = s.density = s.points = true;
+    auto encode = [&] {
+        const ParticleView v = p.view(true);
+        const FieldGrids f = buildFieldGrids(v, 2 * kRadius, true, true, true);
+        return encodeVdb({buildSurface(v, s.surface), f.velocity, f.omega, f.density, buildPointsGrid(v)},
+                         FrameInfo{1, 0, "repro", kRadius});
+    };
+    const std::string a = encode(), b = encode();
+    EXPECT_EQ(a.size(), b.size());
+    // Except the file's UUID: OpenVDB writes a random one, 36 characters after the 21-byte header start.
+    std::vector<std::size_t> diff;
+    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+        if (a[i] != b[i] && (i < 21 || i >= 57)) diff.push_back(i);
+    std::string where;
+    for (std::size_t k = 0; k < std::min<std::size_t>(diff.size(), 50); ++k) where += std::to_string(diff[k]) + " ";
+    EXPECT_TRUE(diff.empty()) << diff.size() << " bytes differ of " << a.size() << ": " << where;
+}
