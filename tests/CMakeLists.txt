@@ -38,6 +38,11 @@ add_test(NAME cli.sample_cavity COMMAND swirl sample ${PROJECT_SOURCE_DIR}/asset
 set_tests_properties(cli.run_cavity PROPERTIES FIXTURES_SETUP cavity_frames LABELS cli)
 set_tests_properties(cli.sample_cavity PROPERTIES FIXTURES_REQUIRED cavity_frames LABELS cli)
 
+# The default demo's outputs (VDB surface, previews, contact sheet) at a coarse resolution, first frame only.
+add_test(NAME cli.run_dam_break_3d_outputs COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json
+         --end-time 0 --set simulation.particle_radius=0.02 --out ${CMAKE_CURRENT_BINARY_DIR}/dam_break_3d_out --quiet)
+set_tests_properties(cli.run_dam_break_3d_outputs PROPERTIES LABELS cli)
+
 add_executable(bench_scene bench/bench_scene.cpp)
 target_link_libraries(bench_scene PRIVATE swirl_app)
 target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
