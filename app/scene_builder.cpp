@@ -242,6 +242,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     out.endTime = sim["end_time"].get<double>();
     out.fps = sim["fps"].get<double>();
     out.writeParticles = scene["outputs"].contains("particles");
+    out.outputs = scene["outputs"];
     out.removedFluidParticles = removed;
     out.removedInsideBodies = insideBodies;
     out.writeBodies = scene["outputs"].contains("bodies");
