@@ -134,7 +134,7 @@ private:
 // lists the first search will build, and time from the step count at the CFL step of a free fall over the
 // fluid's height, at the per-particle cost measured on the benchmark scenes (docs/performance.md). An
 // order-of-magnitude figure; the progress line's ETA takes over once steps run.
-void printRunEstimate(const Simulation& sim, double endTime) {
+void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
     const int dim = sim.dimension();
     const double n = double(sim.fluid().size());
     // ~33 fluid and ~10 boundary neighbours per particle in 3D (11 and 4 in 2D), 8 bytes each (id + ∇W factor).
@@ -143,11 +143,22 @@ void printRunEstimate(const Simulation& sim, double endTime) {
     const auto& x = sim.fluid().get<Vec3>("x");
     double lo = 1e300, hi = -1e300;
     for (std::size_t i = 0; i < x.size(); ++i) lo = std::min(lo, double(x[i][1])), hi = std::max(hi, double(x[i][1]));
-    const double speed = std::max(1.0, std::sqrt(2 * 9.81 * std::max(hi - lo, 0.0)));
+    double speed = std::max(1.0, std::sqrt(2 * 9.81 * std::max(hi - lo, 0.0)));
+    // Bodies move the fluid at their surface speed: a motor's tip speed, a kinematic body's speed.
+    if (rigid)
+        for (std::size_t k = 0; k < rigid->states().size(); ++k) {
+            const BodyState& b = rigid->states()[k];
+            double reach = 0;
+            for (const Vec3d& v : rigid->worldMesh(k).vertices) reach = std::max(reach, (v - b.centreOfMass).norm());
+            const double omega = b.motion == BodyMotion::Motor ? std::abs(rigid->motorSpeed(k)) : b.angularVelocity.norm();
+            speed = std::max(speed, b.linearVelocity.norm() + omega * reach);
+        }
     const auto& ts = sim.settings().timeStep;
     const double dt = std::clamp(ts.cflFactor * 0.4 * sim.settings().spacing() / speed, ts.minStep, ts.maxStep);
     const double steps = endTime / dt;
-    const double usPerParticleStep = dim == 3 ? 1.2 : 1.5;  // measured, 2 cores, with ~10 pressure iterations
+    // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
+    // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbours, more iterations).
+    const double usPerParticleStep = dim == 3 ? 2.0 : 1.5;
     const double seconds = steps * n * usPerParticleStep * 1e-6;
     std::fprintf(stderr, "swirl: estimate: %.0f MB, ~%.0f steps, ~%s on 2 cores (the progress line's ETA refines it)\n",
                  bytes / 1e6, steps, formatDuration(seconds).c_str());
@@ -193,7 +204,7 @@ int runScene(const RunOptions& opt) {
         if (scene.removedInsideBodies)
             std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside rigid bodies\n",
                          scene.removedInsideBodies);
-        printRunEstimate(sim, endTime);
+        printRunEstimate(sim, scene.rigid, endTime);
     }
 
     const StageTimer::Id writeStage = sim.timer().add("write particles");

@@ -580,6 +580,11 @@ TriangleMesh RigidCoupling::worldMesh(std::size_t body) const {
     return m;
 }
 
+double RigidCoupling::motorSpeed(std::size_t body) const {
+    const Body& b = bodies_[body];
+    return b.s.motion == BodyMotion::Motor ? b.s.motor.rpm * 2 * M_PI / 60 : 0.0;
+}
+
 std::size_t RigidCoupling::movingSampleCount() const {
     std::size_t n = 0;
     for (const Body& b : bodies_)

@@ -128,6 +128,8 @@ public:
     void afterStep(Simulation& sim) override;
 
     const std::vector<BodyState>& states() const { return states_; }
+    // A motor's target angular speed, rad/s (0 for other bodies).
+    double motorSpeed(std::size_t body) const;
     // Starts new time averages of the fluid force, torque and motor torque (per frame, or after settling).
     void restartAverages();
     // A body's surface in world coordinates now (for exporters and previews).

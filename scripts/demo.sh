@@ -4,5 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 scripts/build.sh
-./build/swirl run assets/scenes/dam_break_3d.json --out out/dam_break_3d --summary out/dam_break_3d/summary.json "$@"
-echo "demo: frames and summary in out/dam_break_3d/"
+./build/swirl run assets/scenes/propeller.json --out out/propeller --summary out/propeller/summary.json "$@"
+echo "demo: frames (particles, VDB surfaces, previews, bodies.csv) and summary in out/propeller/"
