@@ -162,6 +162,16 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             rb.linearVelocity = ctx.vec(b["velocity"], path + ".velocity");
             rb.angularVelocity = ctx.axial(b["angular_velocity"], path + ".angular_velocity");
             rb.surfaceInset = b["surface_offset"].get<double>();
+            const Json& keyframes = b["path"];
+            if (!keyframes.empty() && type != "kinematic") ctx.fail(path + ".path", "only kinematic bodies follow a path");
+            for (std::size_t k = 0; k < keyframes.size(); ++k) {
+                const std::string kp = path + ".path[" + std::to_string(k) + "]";
+                const double t = keyframes[k]["time"].get<double>();
+                if (!rb.path.empty() && !(t > rb.path.back().first)) ctx.fail(kp + ".time", "keyframe times must increase");
+                rb.path.emplace_back(t, ctx.vec(keyframes[k]["position"], kp + ".position"));
+            }
+            if (!rb.path.empty() && !rb.linearVelocity.isZero())
+                ctx.fail(path + ".velocity", "a kinematic body follows either a path or a velocity, not both");
             if (b.contains("motor")) {
                 if (type != "motor") ctx.fail(path + ".motor", "only bodies of type \"motor\" take a motor block");
                 const Json& m = b["motor"];

@@ -128,6 +128,10 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(vec("rigid_bodies[].velocity", Json::array({0, 0, 0}), "m/s", "initial (dynamic) or constant (kinematic) velocity"));
     p.push_back(leaf("rigid_bodies[].angular_velocity", T::Vector, Json::array({0, 0, 0}), "rad/s", -inf, inf,
                      "initial or constant angular velocity, world frame (2D: [0, 0, ω])"));
+    p.push_back(object("rigid_bodies[].path", T::ObjectArray,
+                       "kinematic: keyframes of the shape's origin, linearly interpolated, held after the last"));
+    p.push_back(leaf("rigid_bodies[].path[].time", T::Number, Json(), "s", 0, 1e6, "keyframe time"));
+    p.push_back(vec("rigid_bodies[].path[].position", Json(), "m", "where the shape's origin is at that time"));
     p.push_back(leaf("rigid_bodies[].surface_offset", T::Number, -1.0, "m", -1, 10,
                      "depth of the boundary samples below the surface (−1: the calibrated 1.2 r; 0 for sheets "
                      "thinner than 2.4 r)"));

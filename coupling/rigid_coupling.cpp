@@ -286,6 +286,9 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
             btCollisionShape* collider = b.bvh ? b.bvh : shape;
             b.rigid = W.add(collider, 0, btVector3(0, 0, 0), b.bvh ? ts : t, spec.friction, spec.restitution);
         } else if (spec.motion == BodyMotion::Kinematic) {
+            placeKinematic(b, 0.0);
+            t.setBasis(btm(b.R));
+            t.setOrigin(btv(b.c));
             b.rigid = W.add(shape, 0, btVector3(0, 0, 0), t, spec.friction, spec.restitution);
             b.rigid->setCollisionFlags(b.rigid->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
             b.rigid->setActivationState(DISABLE_DEACTIVATION);
@@ -487,18 +490,13 @@ void RigidCoupling::afterStep(Simulation& sim) {
             }
             if (b.hinge) b.hinge->enableAngularMotor(true, btScalar(b.s.motor.rpm * 2 * M_PI / 60), btScalar(b.s.motor.maxTorque * h));
             if (b.s.motion == BodyMotion::Kinematic) {
-                // Prescribed motion: c(t) = c0 + v t, R(t) = exp([ω] t) R0, set at the end of the sub-step.
-                const double t = time_ + (sub + 1) * h;
-                const double angle = b.s.angularVelocity.norm() * t;
-                Eigen::Matrix3d Rt = b.R0;
-                if (angle > 0) Rt = Eigen::AngleAxisd(angle, b.s.angularVelocity.normalized()).toRotationMatrix() * b.R0;
-                // Bullet derives the kinematic body's contact velocity from the motion-state change.
+                // Prescribed motion, set at the end of the sub-step; Bullet derives the kinematic body's
+                // contact velocity from the motion-state change.
+                placeKinematic(b, time_ + (sub + 1) * h);
                 btTransform tr;
-                tr.setBasis(btm(Rt));
-                tr.setOrigin(btv(b.c0 + b.s.linearVelocity * t));
+                tr.setBasis(btm(b.R));
+                tr.setOrigin(btv(b.c));
                 b.rigid->getMotionState()->setWorldTransform(tr);
-                b.R = Rt;
-                b.c = b.c0 + b.s.linearVelocity * t;
             }
         }
         W.world.stepSimulation(btScalar(h), 0, btScalar(h));
@@ -518,6 +516,33 @@ void RigidCoupling::afterStep(Simulation& sim) {
         states_[k].meanMotorTorque = motorImpulse_[k] / averagedTime_;
     }
     replaceSamples(sim);
+}
+
+void RigidCoupling::placeKinematic(Body& b, double t) const {
+    // R(t) = exp([ω] t) R0; the shape's origin follows c0 + v t or the keyframed path.
+    const double angle = b.s.angularVelocity.norm() * t;
+    b.R = angle > 0 ? Eigen::Matrix3d(Eigen::AngleAxisd(angle, b.s.angularVelocity.normalized()).toRotationMatrix() * b.R0)
+                    : b.R0;
+    const Eigen::Matrix3d shapeR = b.R * b.principal.transpose();
+    Vec3d origin = b.s.position + b.s.linearVelocity * t, originVelocity = b.s.linearVelocity;
+    const auto& path = b.s.path;
+    if (!path.empty()) {
+        originVelocity.setZero();
+        if (t <= path.front().first) origin = path.front().second;
+        else if (t >= path.back().first) origin = path.back().second;
+        else
+            for (std::size_t k = 1; k < path.size(); ++k)
+                if (t < path[k].first) {
+                    const double span = path[k].first - path[k - 1].first;
+                    originVelocity = (path[k].second - path[k - 1].second) / span;
+                    origin = path[k - 1].second + originVelocity * (t - path[k - 1].first);
+                    break;
+                }
+    }
+    b.c = origin + shapeR * b.com;
+    b.v = originVelocity + b.s.angularVelocity.cross(b.c - origin);
+    b.w = b.s.angularVelocity;
+    if (settings_.dimension == 2) b.v.z() = 0, b.c.z() = 0;
 }
 
 void RigidCoupling::readStates() {

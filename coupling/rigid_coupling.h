@@ -70,6 +70,9 @@ struct RigidBodySettings {
     double restitution = 0;
     Vec3d linearVelocity{0, 0, 0};      // m/s: initial (dynamic), constant (kinematic)
     Vec3d angularVelocity{0, 0, 0};     // rad/s, world frame
+    // Kinematic: keyframes (time s, position of the shape's origin m), linearly interpolated and held at
+    // the ends; replaces `linearVelocity` when given. Times must increase.
+    std::vector<std::pair<double, Vec3d>> path;
     MotorSettings motor;
     double surfaceInset = -1;           // m; < 0: the calibrated Akinci offset (1.2 r; 1.22 r in 2D)
 };
@@ -141,6 +144,7 @@ private:
     struct Body;
     struct World;
     void replaceSamples(Simulation& sim);
+    void placeKinematic(Body& b, double t) const;
     void readStates();
 
     RigidWorldSettings settings_;

@@ -343,3 +343,28 @@ TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
     EXPECT_NEAR(thrust, kSettledThrust, 0.3 * kSettledThrust);
     EXPECT_EQ(s.simulation->diagnostics().nonFinite, 0u);
 }
+
+// A kinematic body follows its keyframed path (linear between keys, held after the last) and moves the
+// fluid it passes through; the samples move with it.
+TEST(RigidCoupling, KinematicBodyFollowsItsPath2d) {
+    Json scene = tank2d(1.0, 0.8, 0.3, 1.0);
+    Json b = box("plough", "kinematic", 0.2, 0.2, 0.06, 0.2);
+    b["path"] = Json::array({{{"time", 0.0}, {"position", {0.2, 0.2}}}, {{"time", 0.4}, {"position", {0.6, 0.2}}}});
+    scene["rigid_bodies"] = Json::array({b});
+    BuiltScene s = test::buildFromJson(scene);
+    Simulation& sim = *s.simulation;
+    while (sim.time() < 0.2 - 1e-9) sim.step(0.2);
+    EXPECT_NEAR(s.rigid->states()[0].centreOfMass.x(), 0.4, 1e-6);
+    EXPECT_NEAR(s.rigid->states()[0].linearVelocity.x(), 1.0, 1e-6);
+    EXPECT_LT(s.rigid->states()[0].meanFluidForce.x(), 0.0);
+    while (sim.time() < 0.6 - 1e-9) sim.step(0.6);
+    EXPECT_NEAR(s.rigid->states()[0].centreOfMass.x(), 0.6, 1e-6);
+    EXPECT_NEAR(s.rigid->states()[0].linearVelocity.norm(), 0.0, 1e-9);
+    // The samples sit where the body is.
+    const auto& xb = sim.boundary().get<Vec3>("x");
+    double meanX = 0;
+    for (std::size_t k = sim.movingBoundaryBegin(); k < xb.size(); ++k) meanX += xb[k].x();
+    meanX /= double(xb.size() - sim.movingBoundaryBegin());
+    EXPECT_NEAR(meanX, 0.6, 1e-4);
+    EXPECT_EQ(sim.diagnostics().nonFinite, 0u);
+}
