@@ -68,6 +68,7 @@ add_library(swirl_app
   app/runner.cpp
   app/sampling.cpp
   app/body_writer.cpp
+  app/cavity_field.cpp
   app/vdb_export.cpp
   app/preview.cpp
   app/frame_outputs.cpp

@@ -1,4 +1,5 @@
 // swirl: fluid–rigid co-simulation, headless. `swirl --help` lists the commands.
+#include "app/cavity_field.h"
 #include "app/file_util.h"
 #include "app/ply_writer.h"
 #include "app/runner.h"
@@ -34,6 +35,7 @@ int checkScene(const std::string& path, const std::vector<std::string>& override
 struct SampleOptions {
     std::string scene, frame, outDir = ".", referenceDir = "assets/reference";
     int reynolds = 0;
+    int grid = 128;
     double lidSpeed = 1.0;
 };
 
@@ -71,6 +73,31 @@ int sampleCavity(const SampleOptions& o) {
         writeFileAtomically(o.outDir + "/centreline_v.csv", vCsv);
         std::cout << "wrote " << o.outDir << "/centreline_u.csv and centreline_v.csv (unit cavity coordinates, "
                   << "velocities over the lid speed)\n";
+
+        // The whole field: grid CSV, picture, vortex centres.
+        const CavityField field = sampleCavityField(data, kernel, lo, size, o.lidSpeed, o.grid);
+        std::string fieldCsv = "x,y,u,v,psi\n";
+        for (int j = 0; j < field.n; ++j)
+            for (int i = 0; i < field.n; ++i) {
+                const Vec3d& u = field.velocity[std::size_t(j) * field.n + i];
+                char line[160];
+                std::snprintf(line, sizeof line, "%.6f,%.6f,%.6g,%.6g,%.6g\n", (i + 0.5) / field.n, (j + 0.5) / field.n,
+                              u.x(), u.y(), field.at(field.streamFunction, i, j));
+                fieldCsv += line;
+            }
+        writeFileAtomically(o.outDir + "/field.csv", fieldCsv);
+        writeFileAtomically(o.outDir + "/velocity.png", encodePng(renderCavityField(field, 512)));
+        Json vortices = Json::array();
+        for (const VortexCentre& v : findVortexCentres(field))
+            vortices.push_back({{"where", v.where}, {"x", v.x}, {"y", v.y}, {"psi", v.psi},
+                                {"sense", v.sense < 0 ? "clockwise" : "counter-clockwise"}});
+        Json vj = {{"units", "unit cavity; psi over lid speed times L"}, {"grid", o.grid}, {"vortices", vortices}};
+        writeFileAtomically(o.outDir + "/vortices.json", vj.dump(2) + "\n");
+        std::printf("%zu vortex centres", vortices.size());
+        if (!vortices.empty())
+            std::printf("; primary at (%.4f, %.4f), psi %.4f", vortices[0]["x"].get<double>(), vortices[0]["y"].get<double>(),
+                        vortices[0]["psi"].get<double>());
+        std::printf(" (field.csv, velocity.png, vortices.json)\n");
         if (o.reynolds > 0) {
             const ReferenceProfile gu = readGhiaProfile(o.referenceDir + "/ghia1982_table1_u_vertical_centerline.csv", o.reynolds);
             const ReferenceProfile gv = readGhiaProfile(o.referenceDir + "/ghia1982_table2_v_horizontal_centerline.csv", o.reynolds);
@@ -136,6 +163,7 @@ int main(int argc, char** argv) {
     sampleCmd->add_option("--reynolds", sample.reynolds, "compare with Ghia et al. at this Re (100, 400 or 1000)");
     sampleCmd->add_option("--lid-speed", sample.lidSpeed, "lid speed, m/s (default 1)");
     sampleCmd->add_option("--reference", sample.referenceDir, "folder with the Ghia tables (default: assets/reference)");
+    sampleCmd->add_option("--grid", sample.grid, "cells per side of the resampled field (default 128)")->check(CLI::Range(8, 2048));
 
     PropellerSettings prop;
     std::string propOut;
