@@ -39,7 +39,7 @@ CavityField sampleCavityField(const ParticleData& p, const CubicSplineKernel& ke
     return f;
 }
 
-std::vector<VortexCentre> findVortexCentres(const CavityField& f) {
+std::vector<VortexCentre> findVortexCentres(const CavityField& f, double minSeparation, double threshold) {
     const int n = f.n, reach = 2;
     double strongest = 0;
     for (double s : f.streamFunction) strongest = std::max(strongest, std::abs(s));
@@ -47,7 +47,7 @@ std::vector<VortexCentre> findVortexCentres(const CavityField& f) {
     for (int j = reach; j < n - reach; ++j)
         for (int i = reach; i < n - reach; ++i) {
             const double c = f.at(f.streamFunction, i, j);
-            if (std::abs(c) < 1e-4 * strongest) continue;
+            if (std::abs(c) < threshold * strongest) continue;
             bool isMin = true, isMax = true;
             for (int dj = -reach; dj <= reach; ++dj)
                 for (int di = -reach; di <= reach; ++di) {
@@ -72,6 +72,15 @@ std::vector<VortexCentre> findVortexCentres(const CavityField& f) {
             out.push_back(v);
         }
     std::sort(out.begin(), out.end(), [](const VortexCentre& a, const VortexCentre& b) { return std::abs(a.psi) > std::abs(b.psi); });
+    // Sampling noise at the particle scale leaves shallow secondary extrema inside one vortex core: keep
+    // the strongest of those within `minSeparation` of each other.
+    std::vector<VortexCentre> kept;
+    for (const VortexCentre& v : out) {
+        bool near = false;
+        for (const VortexCentre& k : kept) near |= std::hypot(v.x - k.x, v.y - k.y) < minSeparation;
+        if (!near) kept.push_back(v);
+    }
+    out = std::move(kept);
     for (std::size_t k = 0; k < out.size(); ++k) {
         VortexCentre& v = out[k];
         if (k == 0) v.where = "primary";

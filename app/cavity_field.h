@@ -33,9 +33,12 @@ struct VortexCentre {
     const char* where = "";  // "primary", "top-left", "bottom-left", "bottom-right", "top-right", "interior"
 };
 
-// Strict local extrema of ψ over a 5 × 5 window, at least |ψ| ≥ 1e-4 of the strongest, refined to
-// sub-cell position by a quadratic fit, strongest first.
-std::vector<VortexCentre> findVortexCentres(const CavityField& f);
+// Strict local extrema of ψ over a 5 × 5 window with |ψ| ≥ `threshold` × the strongest |ψ|, refined to
+// sub-cell position by a quadratic fit, strongest first; of extrema closer than `minSeparation` (unit
+// cavity) only the strongest is kept (a corner vortex is ≳ 0.1 L across). The default threshold, 0.2 %,
+// sits above the sampling noise of a 50 × 50-particle cavity (measured: spurious extrema up to 0.17 %
+// next to the walls); Ghia's Re = 1000 corner vortices are 0.2–1.5 % of the primary, Re = 100's 0.001 %.
+std::vector<VortexCentre> findVortexCentres(const CavityField& f, double minSeparation = 0.08, double threshold = 2e-3);
 
 // Speed (colour) with streamlines (iso-lines of ψ, 20 levels on each side of zero, finer near zero so the
 // weak corner vortices show), `pixels` square.

@@ -36,6 +36,7 @@ struct SampleOptions {
     std::string scene, frame, outDir = ".", referenceDir = "assets/reference";
     int reynolds = 0;
     int grid = 128;
+    double vortexThreshold = 2e-3;
     double lidSpeed = 1.0;
 };
 
@@ -88,7 +89,7 @@ int sampleCavity(const SampleOptions& o) {
         writeFileAtomically(o.outDir + "/field.csv", fieldCsv);
         writeFileAtomically(o.outDir + "/velocity.png", encodePng(renderCavityField(field, 512)));
         Json vortices = Json::array();
-        for (const VortexCentre& v : findVortexCentres(field))
+        for (const VortexCentre& v : findVortexCentres(field, 0.08, o.vortexThreshold))
             vortices.push_back({{"where", v.where}, {"x", v.x}, {"y", v.y}, {"psi", v.psi},
                                 {"sense", v.sense < 0 ? "clockwise" : "counter-clockwise"}});
         Json vj = {{"units", "unit cavity; psi over lid speed times L"}, {"grid", o.grid}, {"vortices", vortices}};
@@ -163,6 +164,8 @@ int main(int argc, char** argv) {
     sampleCmd->add_option("--reynolds", sample.reynolds, "compare with Ghia et al. at this Re (100, 400 or 1000)");
     sampleCmd->add_option("--lid-speed", sample.lidSpeed, "lid speed, m/s (default 1)");
     sampleCmd->add_option("--reference", sample.referenceDir, "folder with the Ghia tables (default: assets/reference)");
+    sampleCmd->add_option("--vortex-threshold", sample.vortexThreshold,
+                          "weakest vortex reported, as a share of the strongest |psi| (default 0.002)");
     sampleCmd->add_option("--grid", sample.grid, "cells per side of the resampled field (default 128)")->check(CLI::Range(8, 2048));
 
     PropellerSettings prop;
