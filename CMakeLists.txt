@@ -38,6 +38,7 @@ add_library(fluid
   fluid/effects/micropolar.cpp
   fluid/effects/vorticity_confinement.cpp
   fluid/effects/viscosity.cpp
+  fluid/effects/emitter.cpp
 )
 target_include_directories(fluid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fluid PUBLIC Eigen3::Eigen TBB::tbb)

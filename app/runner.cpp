@@ -47,6 +47,9 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     s["fluid_particles"] = sim.fluid().size();
     s["boundary_particles"] = sim.boundary().size();
     s["removed_fluid_particles"] = scene.removedFluidParticles;
+    s["removed_inside_bodies"] = scene.removedInsideBodies;
+    s["emitted_particles"] = sim.emittedParticles();  // by emitters during the run
+    s["sunk_particles"] = sim.removedParticles();     // removed by sinks during the run
     s["threads"] = threads;
     s["steps"] = st.steps;
     s["frames_written"] = framesWritten;
@@ -301,6 +304,9 @@ int runScene(const RunOptions& opt) {
             std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
                          stats.pressureCappedSteps);
         if (d.outsideDomain) std::fprintf(stderr, "       %zu particles ended outside the domain\n", d.outsideDomain);
+        if (sim.emittedParticles() || sim.removedParticles())
+            std::fprintf(stderr, "       %zu particles emitted, %zu removed by sinks\n", sim.emittedParticles(),
+                         sim.removedParticles());
     }
     return exitCode;
 }

@@ -4,6 +4,7 @@
 
 #include "coupling/rigid_coupling.h"
 #include "fluid/boundary.h"
+#include "fluid/effects/emitter.h"
 #include "fluid/effects/gravity.h"
 #include "fluid/effects/micropolar.h"
 #include "fluid/effects/viscosity.h"
@@ -286,7 +287,24 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             s.addEffect(std::make_unique<Viscosity>(it.value()["nu"].get<double>()));
         else if (it.key() == "vorticity_confinement")
             s.addEffect(std::make_unique<VorticityConfinement>(it.value()["epsilon"].get<double>()));
-        else if (it.key() == "micropolar") {
+        else if (it.key() == "emitter") {
+            const Json& e = it.value();
+            EmitterSettings es;
+            es.centre = ctx.vec(e["centre"], path + ".centre");
+            es.direction = ctx.vec(e["direction"], path + ".direction");
+            if (!(es.direction.norm() > 0)) ctx.fail(path + ".direction", "the direction must not be zero");
+            const Json& hs = e["half_size"];
+            es.halfExtents = Vec3d(hs[0].get<double>(), hs.size() > 1 ? hs[1].get<double>() : 0.0, 0);
+            if (!(es.halfExtents.x() >= r) || (ctx.dimension == 3 && !(es.halfExtents.y() >= r)))
+                ctx.fail(path + ".half_size", "the inflow must be at least one particle (2r) wide");
+            es.speed = e["speed"].get<double>();
+            es.startTime = e["start"].get<double>();
+            es.endTime = e["end"].get<double>();
+            if (!(es.endTime > es.startTime)) ctx.fail(path + ".end", "must be later than start");
+            s.addEffect(std::make_unique<Emitter>(es, sim["end_time"].get<double>()));
+        } else if (it.key() == "sink") {
+            s.addEffect(std::make_unique<Sink>(ctx.box(it.value(), path)));
+        } else if (it.key() == "micropolar") {
             const Json& mp = it.value();
             MicropolarSettings ms;
             ms.transferCoefficient = mp["transfer"].get<double>();

@@ -166,6 +166,19 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("effects.vorticity_confinement.epsilon", T::Number, 0.1, "m/s", 0, 1e3,
                      "confinement strength ε (paper Fig. 2: 0.1)"));
 
+    p.push_back(object("effects.emitter", T::OptionalObject,
+                       "inflow: layers of particles enter through a rectangle (2D: a segment) at a given speed"));
+    p.push_back(vec("effects.emitter.centre", Json(), "m", "centre of the inflow rectangle"));
+    p.push_back(vec("effects.emitter.direction", Json::array({1, 0, 0}), "", "flow direction (normal of the rectangle)"));
+    p.push_back(vec("effects.emitter.half_size", Json::array({0.1, 0.1}), "m",
+                    "half extents along the rectangle's two in-plane axes (2D: the first only)"));
+    p.push_back(leaf("effects.emitter.speed", T::Number, 1.0, "m/s", 0, 1e3, "inflow speed U", true));
+    p.push_back(leaf("effects.emitter.start", T::Number, 0.0, "s", 0, 1e6, "emission starts"));
+    p.push_back(leaf("effects.emitter.end", T::Number, 1e6, "s", 0, 1e6, "emission stops"));
+    p.push_back(object("effects.sink", T::OptionalObject, "outflow: particles entering this box are removed and counted"));
+    p.push_back(vec("effects.sink.min", Json(), "m", "lower corner"));
+    p.push_back(vec("effects.sink.max", Json(), "m", "upper corner"));
+
     p.push_back(object("outputs", T::Object, "files written per frame"));
     p.push_back(object("outputs.particles", T::OptionalObject, "particles as binary PLY, particles.0001.ply, ..."));
     p.push_back(choice("outputs.particles.format", "ply", {"ply"}, "file format"));

@@ -149,6 +149,9 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
     const double r = settings_.particleRadius, spacing = 2 * r;
     World& W = *world_;
     W.world.setGravity(btv(settings_.gravity));
+    // A light propeller on a hinge under large fluid torques across its axis: Bullet's default 10 solver
+    // iterations let the hinge open by degrees (measured: |Ω × axis| up to 8 rad/s); 50 hold it.
+    W.world.getSolverInfo().m_numIterations = 10;
     // Bullet's default collision margin (4 cm) is larger than many bodies here; one particle radius is
     // the resolution the fluid sees anyway.
     const btScalar margin = btScalar(std::max(0.5 * r, 1e-4));
@@ -449,9 +452,12 @@ void RigidCoupling::beforeNeighborhood(Simulation& sim) {
         if (b.s.motion != BodyMotion::Dynamic && b.s.motion != BodyMotion::Motor) continue;
         const Eigen::Matrix3d inertiaWorld = b.R * (b.mass * b.inertia).asDiagonal() * b.R.transpose();
         if (b.s.motion == BodyMotion::Motor) {
-            // The hinge holds the centre and every rotation but the one about its axis.
-            const Vec3d a = b.R * b.motorAxisLocal;
-            out.inverseInertia = a * a.transpose() / a.dot(inertiaWorld * a);
+            // The hinge holds the centre and every rotation but the one about its axis, and the motor holds
+            // that one at its speed while the torque is below its limit: to the pressure solve the body is
+            // velocity-driven (as kinematic). Giving it its free inertia about the axis let the solve expect
+            // the blades to yield, under-pressured them, and let water into them (measured: the propeller
+            // jammed and turned backwards).
+            continue;
         } else if (settings_.dimension == 2) {
             out.inverseMass = 1 / b.mass;
             out.inverseInertia(2, 2) = 1 / inertiaWorld(2, 2);

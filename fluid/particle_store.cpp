@@ -9,6 +9,22 @@ void ParticleStore::resize(std::size_t n) {
     for (auto& [name, field] : fields_) field->resize(n);
 }
 
+void ParticleStore::reserve(std::size_t n) {
+    for (auto& [name, field] : fields_) field->reserve(n);
+}
+
+void ParticleStore::removeFlagged(const std::uint8_t* remove, std::vector<Index>& order) {
+    order.clear();
+    for (std::size_t i = 0; i < size_; ++i)
+        if (!remove[i]) order.push_back(Index(i));
+    const std::size_t kept = order.size();
+    if (kept == size_) return;
+    for (std::size_t i = 0; i < size_; ++i)
+        if (remove[i]) order.push_back(Index(i));
+    permute(order);
+    resize(kept);
+}
+
 void ParticleStore::permute(const std::vector<Index>& order) {
     if (order.size() != size_) throw std::logic_error("ParticleStore::permute: order has the wrong size");
     std::size_t maxBytes = 0;

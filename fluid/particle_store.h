@@ -41,6 +41,7 @@ public:
     bool persistent() const { return persistent_; }
     virtual const std::type_info& type() const = 0;
     virtual void resize(std::size_t n) = 0;
+    virtual void reserve(std::size_t n) = 0;
     virtual std::size_t elementBytes() const = 0;
     virtual std::size_t capacityBytes() const = 0;
     // Gathers data[order[k]] into position k, using `scratch` (at least n · elementBytes()).
@@ -68,6 +69,7 @@ public:
 
     const std::type_info& type() const override { return typeid(T); }
     void resize(std::size_t n) override { values_.resize(n, init_); }
+    void reserve(std::size_t n) override { values_.reserve(n); }
     std::size_t elementBytes() const override { return sizeof(T); }
     std::size_t capacityBytes() const override { return values_.capacity() * sizeof(T); }
     void permute(const Index* order, std::size_t n, unsigned char* scratch) override;
@@ -80,7 +82,11 @@ private:
 class ParticleStore {
 public:
     std::size_t size() const { return size_; }
+    // New particles take each field's initial value. Within the reserved capacity, no field reallocates.
     void resize(std::size_t n);
+    void reserve(std::size_t n);
+    // Removes the particles with remove[i] != 0, keeping the order of the others; `order` is reused scratch.
+    void removeFlagged(const std::uint8_t* remove, std::vector<Index>& order);
 
     // Registers a field that travels with its particle (re-ordered by permute). Adding an existing field
     // of the same type returns it; a different type is a programming error.

@@ -65,6 +65,22 @@ std::size_t Simulation::addBoundaryParticles(const std::vector<Vec3>& x, const s
     return n0;
 }
 
+void Simulation::emitFluidParticles(const Vec3* x, const Vec3* v, std::size_t n) {
+    const std::size_t n0 = fluid_.size();
+    fluid_.resize(n0 + n);
+    for (std::size_t k = 0; k < n; ++k) {
+        (*x_)[n0 + k] = x[k];
+        (*v_)[n0 + k] = v[k];
+    }
+    emitted_ += n;
+}
+
+void Simulation::removeFluidParticles(const std::uint8_t* remove) {
+    const std::size_t n0 = fluid_.size();
+    fluid_.removeFlagged(remove, sortOrder_);
+    removed_ += n0 - fluid_.size();
+}
+
 void Simulation::enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount) {
     if (bodyOf.size() != boundary_.size()) throw std::logic_error("enableBoundaryReactions: one body id per boundary particle");
     reactions_ = std::make_unique<BoundaryReactions>();

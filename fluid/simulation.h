@@ -87,6 +87,15 @@ public:
     // (4 bytes a pair), which the search computes anyway for the densities.
     void requestKernelValues() { storeKernelValues_ = true; }
 
+    // Emitters and sinks (BeforeNeighborhood stage only: the neighbour lists are rebuilt right after).
+    // New particles get x, v and every other field's initial value (density ρ0, no pressure, ω = 0).
+    void emitFluidParticles(const Vec3* x, const Vec3* v, std::size_t n);
+    // Removes the fluid particles flagged in `remove` (one flag per particle).
+    void removeFluidParticles(const std::uint8_t* remove);
+    void reserveFluidParticles(std::size_t n) { fluid_.reserve(n); }
+    std::size_t emittedParticles() const { return emitted_; }
+    std::size_t removedParticles() const { return removed_; }
+
     // The moving boundary particles were re-placed: the next search rebuilds the boundary grid and
     // recomputes ψ for them and for the static samples within reach of them.
     void boundaryMoved() { boundaryMoved_ = true; }
@@ -159,6 +168,7 @@ private:
     std::size_t movingBoundaryBegin_ = std::size_t(-1);  // boundary particles from here on move
     bool boundaryMoved_ = false;
     std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)
+    std::size_t emitted_ = 0, removed_ = 0;
     double time_ = 0;
     double dt_ = 0;
     long steps_ = 0;

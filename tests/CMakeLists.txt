@@ -14,6 +14,7 @@ add_executable(swirl_tests
   unit/cavity_test.cpp
   unit/mesh_test.cpp
   unit/cavity_field_test.cpp
+  unit/emitter_test.cpp
   unit/rigid_coupling_test.cpp
   unit/vdb_export_test.cpp
 )
