@@ -33,6 +33,7 @@ add_library(fluid
   fluid/boundary.cpp
   fluid/dfsph.cpp
   fluid/simulation.cpp
+  fluid/step_guard.cpp
   fluid/effects/gravity.cpp
   fluid/effects/xsph.cpp
   fluid/effects/micropolar.cpp

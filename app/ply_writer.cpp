@@ -71,6 +71,38 @@ std::string encodeParticlesPly(const Simulation& sim) {
     return bytes;
 }
 
+std::string encodeParticleSubsetPly(const Simulation& sim, const std::vector<std::size_t>& indices,
+                                   std::size_t offenderCount, const std::string& comment) {
+    auto columns = particleColumns(sim);
+    // Floats like the other columns, so every PLY reader (and readParticlesPly) takes the file; particle
+    // indices are exact up to 2^24 (16.7 million particles).
+    columns.push_back({"index", [&](std::size_t i) { return float(i); }});
+    std::string header = "ply\nformat binary_little_endian 1.0\ncomment swirl diagnostic\n";
+    for (std::size_t p = 0; p < comment.size();) {
+        const std::size_t e = std::min(comment.find('\n', p), comment.size());
+        header += "comment " + comment.substr(p, e - p) + "\n";
+        p = e + 1;
+    }
+    header += "element vertex " + std::to_string(indices.size()) + "\n";
+    for (auto& c : columns) header += std::string("property float ") + c.name + "\n";
+    header += "property float offender\nend_header\n";
+    std::string bytes = header;
+    const std::size_t stride = (columns.size() + 1) * sizeof(float);
+    bytes.resize(header.size() + indices.size() * stride);
+    char* out = bytes.data() + header.size();
+    for (std::size_t k = 0; k < indices.size(); ++k) {
+        char* p = out + k * stride;
+        for (auto& c : columns) {
+            const float f = c.value(indices[k]);
+            std::memcpy(p, &f, sizeof f);
+            p += sizeof f;
+        }
+        const float flag = k < offenderCount ? 1.0f : 0.0f;  // 1: offending particle, 0: a neighbour of one
+        std::memcpy(p, &flag, sizeof flag);
+    }
+    return bytes;
+}
+
 std::string writeParticleFrame(const Simulation& sim, const std::string& dir, int frame) {
     char name[64];
     std::snprintf(name, sizeof name, "particles.%04d.ply", frame);

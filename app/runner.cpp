@@ -6,6 +6,7 @@
 #include "app/frame_outputs.h"
 #include "app/ply_writer.h"
 #include "coupling/rigid_coupling.h"
+#include "fluid/step_guard.h"
 
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -153,6 +154,52 @@ void printRunEstimate(const Simulation& sim, double endTime) {
                  bytes / 1e6, steps, formatDuration(seconds).c_str());
 }
 
+// The stop message of a guard: what, where, when, and what to try.
+static std::string describeViolation(const GuardViolation& g, const Simulation& sim) {
+    char where[320];
+    std::snprintf(where, sizeof where,
+                  "%s at step %ld, t = %.6g s: fluid particle %zu at (%.6g, %.6g, %.6g) m, v = (%.4g, %.4g, %.4g) m/s: ",
+                  guardKindName(g.kind), g.step, g.time, g.particle, g.position[0], g.position[1], g.position[2],
+                  g.velocity[0], g.velocity[1], g.velocity[2]);
+    std::string hint;
+    const auto& ts = sim.settings().timeStep;
+    switch (g.kind) {
+        case GuardKind::NonFinite: hint = "try a smaller simulation.time_step.max or cfl"; break;
+        case GuardKind::LeftDomain:
+            hint = "fluid leaked through a wall of a closed tank or out of simulation.domain; try a smaller "
+                   "simulation.time_step.max or cfl, or a larger simulation.domain";
+            break;
+        case GuardKind::DensityBlowUp:
+            hint = "the pressure solve diverged; try a smaller simulation.time_step.max or cfl, or a larger "
+                   "simulation.pressure.max_iterations";
+            break;
+        case GuardKind::TimeStepCollapse:
+            hint = "the fluid moves too fast for simulation.time_step.min = " + std::to_string(ts.minStep) +
+                   " s; lower it, or find what accelerates the fluid";
+            break;
+        case GuardKind::None: break;
+    }
+    return std::string(where) + g.quantity + "; " + hint;
+}
+
+// diagnostic.ply: the offending particles (offender = 1) and their neighbours, written atomically; a failure
+// to write it is reported but does not replace the guard's message or exit code.
+static void writeDiagnostic(const Simulation& sim, const GuardViolation& g, const std::string& outDir) {
+    try {
+        ensureWritableDirectory(outDir);
+        const std::vector<std::size_t> particles = withNeighbours(sim, g.offenders);
+        char comment[256];
+        std::snprintf(comment, sizeof comment, "%s at step %ld, t = %.9g s, particle %zu", guardKindName(g.kind), g.step,
+                      g.time, g.particle);
+        const std::string path = (std::filesystem::path(outDir) / "diagnostic.ply").string();
+        writeFileAtomically(path, encodeParticleSubsetPly(sim, particles, g.offenders.size(), comment));
+        std::cerr << "swirl: wrote " << path << ": " << g.offenders.size() << " offending particles (offender = 1) and "
+                  << particles.size() - g.offenders.size() << " neighbours\n";
+    } catch (const std::exception& e) {
+        std::cerr << "swirl: could not write the diagnostic file: " << e.what() << "\n";
+    }
+}
+
 int runScene(const RunOptions& opt) {
     std::unique_ptr<tbb::global_control> threadLimit;
     if (opt.threads > 0)
@@ -210,6 +257,11 @@ int runScene(const RunOptions& opt) {
     int frame = 0;
     int exitCode = 0;
     bool nan = false;
+    // Run-time guards (fluid/step_guard.h): a leak is an error only where the fluid has no way out.
+    StepGuardSettings guardSettings;
+    guardSettings.closedDomain = scene.closedDomain;
+    StepGuard guard(guardSettings);
+    GuardViolation violation;
     auto writeFrame = [&] {
         ++frame;
         if (scene.writeParticles) sim.timer().time(writeStage, [&] { writeParticleFrame(sim, outDir, frame); });
@@ -237,6 +289,17 @@ int runScene(const RunOptions& opt) {
                 sim.step(target);
                 const StepReport& r = sim.lastStep();
                 stats.add(r);
+                violation = guard.check(sim);
+                if (violation) {
+                    nan = violation.kind == GuardKind::NonFinite;
+                    throw std::runtime_error(describeViolation(violation, sim));
+                }
+                if (guard.firstLeftThisStep() && !opt.quiet) {
+                    const Vec3d p = sim.fluid().get<Vec3>("x")[guard.firstLeaver()].cast<double>();
+                    std::fprintf(stderr, "\nswirl: note: step %ld, t = %.6g s: fluid particle %zu left the open domain at "
+                                 "(%.4g, %.4g, %.4g) m; outflow is counted, not an error\n",
+                                 sim.stepCount(), sim.time(), guard.firstLeaver(), p[0], p[1], p[2]);
+                }
                 if (!std::isfinite(r.densityErrorPercent) || !std::isfinite(r.divergenceErrorPercent) ||
                     !std::isfinite(r.maxSpeed)) {
                     nan = true;
@@ -254,14 +317,21 @@ int runScene(const RunOptions& opt) {
     } catch (const std::exception& e) {
         progress.finish();
         std::cerr << "error: " << e.what() << "\n";
+        if (violation) writeDiagnostic(sim, violation, outDir);
         if (frame > 0 && (scene.writeParticles || scene.writeBodies || exporters->any()))
-            std::cerr << "swirl: the " << frame - (nan ? 0 : 1) << " frames written so far are kept in " << outDir << "\n";
-        exitCode = nan ? 3 : 4;
+            std::cerr << "swirl: the " << frame - ((nan || violation) ? 0 : 1) << " frames written so far are kept in " << outDir << "\n";
+        exitCode = nan ? 3 : violation ? 5 : 4;
     }
     progress.finish();
     const double wallSeconds = wall();
     const Diagnostics d = sim.diagnostics();
-    const Json summary = makeSummary(scene, stats, d, wallSeconds, frame, threads, nan || d.nonFinite > 0);
+    Json summary = makeSummary(scene, stats, d, wallSeconds, frame, threads, nan || d.nonFinite > 0);
+    summary["particles_outside_domain_max"] = guard.outsideMax();
+    summary["max_compression_percent"] = guard.maxCompressionPercent();
+    summary["guard_stop"] = violation ? Json{{"kind", guardKindName(violation.kind)}, {"step", violation.step},
+                                             {"time", violation.time}, {"particle", violation.particle},
+                                             {"quantity", violation.quantity}}
+                                      : Json();
     if (!opt.summaryPath.empty()) {
         try {
             writeFileAtomically(opt.summaryPath, summary.dump(2) + "\n");
@@ -289,7 +359,9 @@ int runScene(const RunOptions& opt) {
         if (stats.pressureCappedSteps)
             std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
                          stats.pressureCappedSteps);
-        if (d.outsideDomain) std::fprintf(stderr, "       %zu particles ended outside the domain\n", d.outsideDomain);
+        if (d.outsideDomain || guard.outsideMax())
+            std::fprintf(stderr, "       %zu particles ended outside the domain (at most %zu during the run)\n",
+                         d.outsideDomain, guard.outsideMax());
     }
     return exitCode;
 }

@@ -36,6 +36,9 @@ struct BuiltScene {
     RigidCoupling* rigid = nullptr;         // owned by the simulation; null without rigid bodies
     bool writeBodies = false;               // bodies.csv and bodies.0001.json
     bool writeBodyMeshes = false;           // <name>.0001.obj
+    // The fluid has no way out: it starts inside closed tanks, or the scene gives simulation.domain. Fluid
+    // outside the domain is then a leak, which stops the run (fluid/step_guard.h); otherwise it is outflow.
+    bool closedDomain = false;
 };
 
 // Builds the simulation a resolved scene describes. Inconsistent scenes (a 3-vector in a 2D scene, a

@@ -144,6 +144,13 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
                 if (mesh.empty()) ctx.fail(path + ".mesh", "a \"mesh\" body needs a mesh file");
                 const std::filesystem::path mp(mesh);
                 rb.meshFile = (mp.is_absolute() ? mp : sceneDir / mp).lexically_normal().string();
+                // Named here, with the JSON path; the loader's own errors (unreadable, no triangles) follow below.
+                std::error_code ec;
+                const auto status = std::filesystem::status(rb.meshFile, ec);
+                if (!std::filesystem::exists(status))
+                    ctx.fail(path + ".mesh", "mesh file " + rb.meshFile + " not found (paths are relative to the scene file)");
+                if (!std::filesystem::is_regular_file(status))
+                    ctx.fail(path + ".mesh", rb.meshFile + " is not a regular file; expected a mesh file");
             } else if (!b["mesh"].get<std::string>().empty()) {
                 ctx.fail(path + ".mesh", "only bodies with shape \"mesh\" take a mesh file (this one is a " + shape + ")");
             }
@@ -176,7 +183,16 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         try {
             rigid = std::make_unique<RigidCoupling>(ws, specs);
         } catch (const MeshError& e) {
-            throw SceneError(file + ": rigid_bodies: " + e.what());
+            // The coupling names the body ("body 'NAME': ..."); give its JSON path too.
+            std::string what = e.what(), where = "rigid_bodies";
+            for (std::size_t i = 0; i < specs.size(); ++i) {
+                const std::string who = "body '" + specs[i].name + "': ";
+                if (what.rfind(who, 0) == 0) {
+                    where = "rigid_bodies[" + std::to_string(i) + "]" + (specs[i].shape == BodyShape::Mesh ? ".mesh" : "");
+                    break;
+                }
+            }
+            throw SceneError(file + ": " + where + ": " + what);
         }
     }
 
@@ -229,9 +245,26 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body; nothing to simulate");
 
     // Domain: given, or everything the scene contains plus 4r.
+    bool closedDomain = true;
     if (sim.contains("domain")) {
         fs.domain = ctx.box(sim["domain"], "simulation.domain");
+        for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
+            const std::string path = "fluid.blocks[" + std::to_string(bi) + "]";
+            const Aabb blk = ctx.box(blocks[bi], path);
+            Aabb inDomain = fs.domain;
+            if (ctx.dimension == 2) inDomain.min[2] = -1, inDomain.max[2] = 1;
+            if (!inDomain.contains(blk.min) || !inDomain.contains(blk.max))
+                ctx.fail(path, "the block must lie inside simulation.domain (the region the fluid must stay in)");
+        }
     } else {
+        // Closed when every block lies inside a tank with a lid: the fluid then cannot leave but through a wall.
+        for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
+            const Aabb blk = ctx.box(blocks[bi], "fluid.blocks[" + std::to_string(bi) + "]");
+            bool enclosed = false;
+            for (const Wall& w : walls)
+                enclosed |= w.inside && !w.openTop && w.box.contains(blk.min) && w.box.contains(blk.max);
+            closedDomain &= enclosed;
+        }
         for (const Wall& w : walls) bounds.extend(w.box);
         fs.domain = bounds.expanded(4 * r);
     }
@@ -244,6 +277,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     out.writeParticles = scene["outputs"].contains("particles");
     out.outputs = scene["outputs"];
     out.removedFluidParticles = removed;
+    out.closedDomain = closedDomain;
     out.removedInsideBodies = insideBodies;
     out.writeBodies = scene["outputs"].contains("bodies");
     out.writeBodyMeshes = out.writeBodies && scene["outputs"]["bodies"]["meshes"].get<bool>();

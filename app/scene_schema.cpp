@@ -83,7 +83,8 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
                      "share of last step's pressure applied before iterating (0 disables the warm start)"));
     p.push_back(object("simulation.domain", T::OptionalObject,
-                       "region the fluid must stay in (default: the boundaries and fluid blocks, plus 4r)"));
+                       "region the fluid must stay in: leaving it stops the run (default: the boundaries and fluid blocks, plus 4r; "
+                       "fluid leaving it is then an error only when every block starts in a closed tank)"));
     p.push_back(vec("simulation.domain.min", Json(), "m", "lower corner"));
     p.push_back(vec("simulation.domain.max", Json(), "m", "upper corner"));
 

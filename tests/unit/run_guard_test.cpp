@@ -1,0 +1,134 @@
+// Run-time guards (fluid/step_guard.h) on a small built scene with injected faults, and from the CLI on a
+// scene engineered to blow up: the run must stop with the guard's message, diagnostic.ply and the frames
+// written before.
+#include "app/ply_writer.h"
+#include "app/sampling.h"
+#include "cli_process.h"
+#include "fluid/step_guard.h"
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+namespace fs = std::filesystem;
+using namespace swirl;
+
+namespace {
+
+// 81 particles in a closed 2D tank (tests/data/bad/valid_small_2d.json), not stepped.
+BuiltScene smallTank(const std::vector<std::string>& overrides = {}) {
+    return test::buildShipped("tests/data/bad/valid_small_2d.json", overrides);
+}
+
+}  // namespace
+
+TEST(StepGuard, AQuietSceneRaisesNothing) {
+    BuiltScene s = smallTank();
+    EXPECT_TRUE(s.closedDomain);
+    StepGuard guard;
+    for (int k = 0; k < 5; ++k) {
+        s.simulation->step();
+        EXPECT_FALSE(guard.check(*s.simulation)) << "step " << k;
+    }
+    EXPECT_EQ(guard.outsideMax(), 0u);
+}
+
+TEST(StepGuard, NamesTheFirstParticleWithANonFiniteVelocity) {
+    BuiltScene s = smallTank();
+    s.simulation->fluid().get<Vec3>("v")[7][1] = std::numeric_limits<Real>::quiet_NaN();
+    s.simulation->fluid().get<Vec3>("v")[20][0] = std::numeric_limits<Real>::infinity();
+    StepGuard guard;
+    const GuardViolation g = guard.check(*s.simulation);
+    ASSERT_EQ(g.kind, GuardKind::NonFinite);
+    EXPECT_EQ(g.particle, 7u);
+    EXPECT_EQ(g.offenders, (std::vector<std::size_t>{7, 20}));
+    EXPECT_NE(g.quantity.find("velocity is not finite (2 particles)"), std::string::npos) << g.quantity;
+}
+
+TEST(StepGuard, ALeakFromAClosedTankStopsAndOutflowFromAnOpenOneIsCounted) {
+    BuiltScene s = smallTank();
+    const Aabb dom = s.simulation->settings().domain;
+    s.simulation->fluid().get<Vec3>("x")[3] = Vec3(Real(dom.max[0] + 0.1), 0.1f, 0);
+    StepGuard closed;
+    const GuardViolation g = closed.check(*s.simulation);
+    ASSERT_EQ(g.kind, GuardKind::LeftDomain);  // 1 of 81 particles is above the 0.1 % share
+    EXPECT_EQ(g.particle, 3u);
+    EXPECT_NE(g.quantity.find("1 of 81 fluid particles are outside the domain"), std::string::npos) << g.quantity;
+
+    StepGuardSettings open;
+    open.closedDomain = false;
+    StepGuard counting(open);
+    EXPECT_FALSE(counting.check(*s.simulation));
+    EXPECT_TRUE(counting.firstLeftThisStep());
+    EXPECT_EQ(counting.firstLeaver(), 3u);
+    EXPECT_EQ(counting.outsideNow(), 1u);
+    EXPECT_FALSE(counting.check(*s.simulation));
+    EXPECT_FALSE(counting.firstLeftThisStep());  // the note is printed once
+    EXPECT_EQ(counting.outsideMax(), 1u);
+}
+
+TEST(StepGuard, AnOpenTopTankIsAnOpenDomain) {
+    EXPECT_FALSE(smallTank({"boundaries[0].open_top=true"}).closedDomain);
+}
+
+TEST(StepGuard, DensityBlowUpMustPersistBeforeItStops) {
+    BuiltScene s = smallTank();
+    s.simulation->fluid().get<Real>("density")[5] = Real(2 * s.simulation->settings().restDensity);  // +100 %
+    StepGuard guard;
+    for (int k = 1; k < guard.settings().compressionSteps; ++k) EXPECT_FALSE(guard.check(*s.simulation)) << k;
+    const GuardViolation g = guard.check(*s.simulation);
+    ASSERT_EQ(g.kind, GuardKind::DensityBlowUp);
+    EXPECT_EQ(g.particle, 5u);
+    EXPECT_NE(g.quantity.find("(ρ − ρ0)/ρ0 = 100.0 %"), std::string::npos) << g.quantity;
+}
+
+TEST(StepGuard, ATimeStepPinnedAtItsMinimumStopsAfterManySteps) {
+    BuiltScene s = smallTank();
+    // CFL step 0.4 · 2r / |v| = 0.4 · 0.04 / 1e4 = 1.6 µs, below the default minimum of 10 µs.
+    s.simulation->fluid().get<Vec3>("v")[11] = Vec3(1e4f, 0, 0);
+    StepGuard guard;
+    for (int k = 1; k < guard.settings().minStepSteps; ++k) ASSERT_FALSE(guard.check(*s.simulation)) << k;
+    const GuardViolation g = guard.check(*s.simulation);
+    ASSERT_EQ(g.kind, GuardKind::TimeStepCollapse);
+    EXPECT_EQ(g.particle, 11u);
+}
+
+TEST(StepGuard, TheDiagnosticListsOffendersFirstThenTheirNeighboursOnce) {
+    BuiltScene s = smallTank();
+    s.simulation->step();  // the neighbour lists come from the step's search
+    const std::vector<std::size_t> p = withNeighbours(*s.simulation, {40, 41});
+    ASSERT_GT(p.size(), 2u);
+    EXPECT_EQ(p[0], 40u);
+    EXPECT_EQ(p[1], 41u);
+    std::vector<std::size_t> sorted = p;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "a particle is listed twice";
+}
+
+TEST(RunGuardCli, AnEngineeredBlowUpStopsWithTheGuardsMessageADiagnosticAndTheEarlierFrames) {
+    const fs::path work = fs::temp_directory_path() / "swirl_guard_blow_up";
+    fs::remove_all(work);
+    fs::create_directories(work);
+    const fs::path out = work / "out";
+    const test::ProcessResult r = test::runSwirl(
+        {"run", test::sourcePath("tests/data/guards/blow_up_min_step.json"), "--out", out.string(), "--quiet"},
+        work / "output.txt");
+    // Exit 5: a guard stopped the run (3 is kept for NaN/Inf).
+    EXPECT_EQ(r.exitCode, 5) << r.output;
+    EXPECT_NE(r.output.find("error: "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(" at step "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(", t = "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(" s: fluid particle "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("wrote " + (out / "diagnostic.ply").string()), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("frames written so far are kept in"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("fluid left the closed domain at step 6"), std::string::npos) << r.output;  // a leak first
+
+    const ParticleData d = readParticlesPly((out / "diagnostic.ply").string());
+    EXPECT_GT(d.x.size(), 0u);
+    // The frames before the stop are complete files.
+    ASSERT_TRUE(fs::exists(out / "particles.0001.ply"));
+    EXPECT_EQ(readParticlesPly((out / "particles.0001.ply").string()).x.size(), 300u);  // 15 × 20 lattice
+    for (const std::string& name : test::listDirectory(out)) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+    if (!HasFailure()) fs::remove_all(work);
+}
