@@ -25,6 +25,17 @@ add_dependencies(swirl_tests swirl)
 include(GoogleTest)
 gtest_discover_tests(swirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# Stress suite (tests/stress): the short runs (label stress_short) are in the default run; the full runs
+# (label stress_validation) are left out by scripts/test.sh's -LE validation. ctest -L stress runs both.
+# One label each: gtest_discover_tests splits a list given to PROPERTIES.
+add_executable(swirl_stress_tests stress/stress_test.cpp)
+target_link_libraries(swirl_stress_tests PRIVATE swirl_app GTest::gtest_main)
+target_include_directories(swirl_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+target_compile_options(swirl_stress_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+target_compile_definitions(swirl_stress_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressShort.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_short)
+gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressFull.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_validation)
+
 # The CLI as a user runs it: bad scenes must fail with a clear message and a non-zero exit.
 add_test(NAME cli.check_dam_break_2d COMMAND swirl check ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_2d.json)
 add_test(NAME cli.params COMMAND swirl params)

@@ -32,7 +32,10 @@ struct BadInput {
     std::vector<std::string> outputsKept = {};  // what may be in the output directory afterwards
 };
 
-// `F(name, path, expected)`: the message line "…/bad/NAME.json: PATH: EXPECTED".
+// gtest prints the parameter into the ctest name: the case, not the struct's bytes.
+void PrintTo(const BadInput& c, std::ostream* os) { *os << c.name; }
+
+// `at(file, path, expected)`: the message line "…/bad/NAME.json: PATH: EXPECTED".
 std::string at(const std::string& file, const std::string& path, const std::string& expected) {
     return "bad/" + file + ".json: " + path + ": " + expected;
 }
