@@ -174,7 +174,9 @@ static std::string describeViolation(const GuardViolation& g, const Simulation& 
                    "simulation.pressure.max_iterations";
             break;
         case GuardKind::TimeStepCollapse:
-            hint = "the fluid moves too fast for simulation.time_step.min = " + std::to_string(ts.minStep) +
+            char minStep[32];
+            std::snprintf(minStep, sizeof minStep, "%g", ts.minStep);
+            hint = std::string("the fluid moves too fast for simulation.time_step.min = ") + minStep +
                    " s; lower it, or find what accelerates the fluid";
             break;
         case GuardKind::None: break;
@@ -296,8 +298,9 @@ int runScene(const RunOptions& opt) {
                 }
                 if (guard.firstLeftThisStep() && !opt.quiet) {
                     const Vec3d p = sim.fluid().get<Vec3>("x")[guard.firstLeaver()].cast<double>();
-                    std::fprintf(stderr, "\nswirl: note: step %ld, t = %.6g s: fluid particle %zu left the open domain at "
+                    std::fprintf(stderr, "%sswirl: note: step %ld, t = %.6g s: fluid particle %zu left the open domain at "
                                  "(%.4g, %.4g, %.4g) m; outflow is counted, not an error\n",
+                                 isatty(STDERR_FILENO) ? "\n" : "",  // below the progress line
                                  sim.stepCount(), sim.time(), guard.firstLeaver(), p[0], p[1], p[2]);
                 }
                 if (!std::isfinite(r.densityErrorPercent) || !std::isfinite(r.divergenceErrorPercent) ||

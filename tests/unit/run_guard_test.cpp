@@ -132,3 +132,29 @@ TEST(RunGuardCli, AnEngineeredBlowUpStopsWithTheGuardsMessageADiagnosticAndTheEa
     for (const std::string& name : test::listDirectory(out)) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
     if (!HasFailure()) fs::remove_all(work);
 }
+
+TEST(RunGuardCli, AFastFreeBlockCountsItsOutflowAndStopsWhenTheTimeStepIsPinnedAtItsMinimum) {
+    const fs::path work = fs::temp_directory_path() / "swirl_guard_time_step";
+    fs::remove_all(work);
+    fs::create_directories(work);
+    const fs::path out = work / "out";
+    const test::ProcessResult r = test::runSwirl(
+        {"run", test::sourcePath("tests/data/guards/time_step_pinned.json"), "--out", out.string()}, work / "output.txt");
+    EXPECT_EQ(r.exitCode, 5) << r.output;
+    // Outflow from an open domain is a note, not an error.
+    EXPECT_NE(r.output.find("swirl: note: step 1, t = 0.001 s: fluid particle "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("left the open domain"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("error: time step collapsed to its minimum at step 50, t = 0.0495 s: fluid particle "),
+              std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("speed |v| = 100 m/s asks for a CFL step of 8e-05 s, below the minimum 0.001 s, for 50 "
+                            "steps in a row; the fluid moves too fast for simulation.time_step.min = 0.001 s"),
+              std::string::npos) << r.output;
+    const ParticleData d = readParticlesPly((out / "diagnostic.ply").string());
+    EXPECT_GE(d.x.size(), 1u);
+    for (int f = 1; f <= 5; ++f) {
+        char name[32];
+        std::snprintf(name, sizeof name, "particles.%04d.ply", f);
+        EXPECT_TRUE(fs::exists(out / name)) << name;
+    }
+    if (!HasFailure()) fs::remove_all(work);
+}
