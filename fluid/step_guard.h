@@ -21,8 +21,9 @@ struct StepGuardSettings {
     // amount is broken. In scenes of fewer than 1000 particles a single leaked particle stops the run.
     double maxLeakFraction = 0.001;
     // Per-particle compression (ρ − ρ0)/ρ0 of the last neighbour search. A converged DFSPH step keeps the
-    // mean below 0.01 % and single particles below a few %; 50 % means neighbours at ~80 % of the
-    // lattice spacing, which only an exploding solve produces. Must persist for this many steps in a row,
+    // mean below 0.01 %; the worst single particle reached 9–24 % on the shipped dam breaks, floating bodies
+    // and propeller and 21 % under a 10 ρ0 disc landing in the stress suite. 50 % means neighbours at ~80 %
+    // of the lattice spacing, which only an exploding solve produces (78 % in the r = 5 mm pool explosion). Must persist for this many steps in a row,
     // so one violent impact step is not mistaken for a blow-up.
     double maxCompressionPercent = 50.0;
     int compressionSteps = 10;
