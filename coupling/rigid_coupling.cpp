@@ -149,9 +149,6 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
     const double r = settings_.particleRadius, spacing = 2 * r;
     World& W = *world_;
     W.world.setGravity(btv(settings_.gravity));
-    // A light propeller on a hinge under large fluid torques across its axis: Bullet's default 10 solver
-    // iterations let the hinge open by degrees (measured: |Ω × axis| up to 8 rad/s); 50 hold it.
-    W.world.getSolverInfo().m_numIterations = 10;
     // Bullet's default collision margin (4 cm) is larger than many bodies here; one particle radius is
     // the resolution the fluid sees anyway.
     const btScalar margin = btScalar(std::max(0.5 * r, 1e-4));
