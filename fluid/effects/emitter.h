@@ -4,7 +4,9 @@
 // in-plane axes, through which water enters at speed U. Each step the last emitted layer has moved
 // U Δt further; whenever it is 2r downstream of the rectangle, a new layer of particles on the 2r lattice
 // is placed behind it (at the distance the flow has covered past 2r), so the inflow keeps the rest
-// spacing and the volume rate U · area exactly, whatever the time step.
+// spacing and the volume rate U · area exactly, whatever the time step. Particles in the first 2r past
+// the rectangle are held at U (an inflow piston), so the water ahead cannot push new layers back. A layer that would land within
+// r of existing fluid (the water ahead piled up, or a splash) waits for the next step instead.
 //
 // Sink: particles whose centre enters an axis-aligned box are removed (and counted) after the step.
 // Both keep the particle store's capacity reserved up front (at most the particles the emitter can add
@@ -36,9 +38,11 @@ public:
     std::size_t layerSize() const { return layer_.size(); }
 
 private:
+    bool blocked(const Simulation& sim, const Vec3d& offset) const;
     EmitterSettings s_;
     double reserveUntil_;
     std::vector<Vec3d> layer_;     // lattice offsets in the rectangle's plane
+    Vec3d axisA_{0, 1, 0}, axisB_{0, 0, 1};  // the rectangle's in-plane axes
     double travelled_ = 0;         // distance the last layer has moved since it was emitted, m
     double spacing_ = 0;
     std::vector<Vec3> x_, v_;      // reused buffers of one layer

@@ -1,5 +1,6 @@
 // Open flows: an emitter adds water at the volume rate U · area on the 2r lattice, a sink removes what
-// enters its box, and the particle count balances exactly.
+// enters its box, and the particle count balances exactly. The inflow runs along the floor (a jet falling
+// from a height splashes back over the emitter, which then waits rather than overlap the splash).
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -11,10 +12,10 @@ TEST(Emitter, InflowRateIsSpeedTimesAreaAndSinkCountsBalance2d) {
     Json scene;
     scene["name"] = "emitter_test";
     scene["simulation"] = {{"dimension", 2}, {"particle_radius", r}, {"end_time", 1.0}};
-    scene["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {0.2, 0.1}}}});
+    scene["fluid"]["blocks"] = Json::array({{{"min", {1.0, 0.0}}, {"max", {1.2, 0.1}}}});
     scene["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0}}, {"max", {2.0, 1.0}}}});
     scene["effects"]["gravity"] = {{"g", {0.0, -9.81}}};
-    scene["effects"]["emitter"] = {{"centre", {0.1, 0.3}}, {"direction", {1.0, 0.0}}, {"half_size", {halfWidth, 0.0}}, {"speed", U}};
+    scene["effects"]["emitter"] = {{"centre", {0.1, 0.06}}, {"direction", {1.0, 0.0}}, {"half_size", {halfWidth, 0.0}}, {"speed", U}};
     scene["effects"]["sink"] = {{"min", {1.7, -0.1}}, {"max", {2.1, 1.1}}};
     BuiltScene s = test::buildFromJson(scene);
     Simulation& sim = *s.simulation;

@@ -316,8 +316,8 @@ TEST(RigidCoupling, HalfDensitySphereMeshFloatsHalfSubmerged3d) {
 // screws towards +y (thrust +y) while pushing the water down. Regression values at r = 0.015 m, from
 // t = 0.5 s to 1 s: see the printed line; the tolerance is the sign plus ±30 % on magnitudes, because the
 // settled values still change with resolution and the flow is unsteady.
-constexpr double kSettledTorque = 6.65;  // N m, measured 2026-12-13
-constexpr double kSettledThrust = 32.1;  // N, measured 2026-12-13
+constexpr double kSettledTorque = 6.89;  // N m, measured 2026-12-13
+constexpr double kSettledThrust = 25.9;  // N, measured 2026-12-13 (motor velocity-driven in the solve)
 TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
     const std::string path = (std::filesystem::temp_directory_path() / "swirl_test_propeller.obj").string();
     PropellerSettings ps;
