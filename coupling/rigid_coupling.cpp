@@ -11,6 +11,8 @@
 #include <Eigen/Eigenvalues>
 
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <unordered_map>
 
 namespace swirl {
@@ -153,8 +155,10 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
     // the resolution the fluid sees anyway.
     const btScalar margin = btScalar(std::max(0.5 * r, 1e-4));
 
+    std::map<std::tuple<std::string, double, double>, std::size_t> staticMeshes;  // → first body using it
     for (const RigidBodySettings& spec : bodies) {
         Body b;
+        btCollisionShape* cachedShape = nullptr;
         b.s = spec;
         const std::string who = logPrefix + "body '" + spec.name + "'";
         if (dim == 2 && (spec.shape == BodyShape::Mesh || spec.shape == BodyShape::Cylinder))
@@ -204,6 +208,22 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 break;
             }
             case BodyShape::Mesh: {
+                // The same static mesh at the same scale and inset (three dragons) is sampled once.
+                const auto key = std::make_tuple(spec.meshFile, spec.scale, b.inset);
+                if (spec.motion == BodyMotion::Static) {
+                    auto hit = staticMeshes.find(key);
+                    if (hit != staticMeshes.end()) {
+                        const Body& same = bodies_[hit->second];
+                        b.volume = same.volume, b.com = same.com, b.inertia = same.inertia, b.principal = same.principal;
+                        b.shapeMesh = same.shapeMesh;
+                        b.samples = same.samples;
+                        b.sampleHash = same.sampleHash;
+                        b.bvh = same.bvh;
+                        cachedShape = same.bvh;
+                        break;
+                    }
+                    staticMeshes[key] = bodies_.size();
+                }
                 TriangleMesh m;
                 try {
                     m = loadMesh(spec.meshFile);
@@ -252,7 +272,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
             }
         }
         if (b.samples.empty()) throw MeshError(who + ": the body is too small to sample at particle radius " + std::to_string(r) + " m");
-        shape = W.shapes.back().get();
+        shape = cachedShape ? cachedShape : W.shapes.back().get();
         shape->setMargin(std::min(shape->getMargin(), margin));
 
         if (b.moves()) {
@@ -263,9 +283,11 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
             }
         }
         // Shape-local samples for the overlap test.
-        std::vector<Vec3d> shapeSamples;
-        for (const Vec3d& p : b.samples) shapeSamples.push_back(b.principal * p + b.com);
-        b.sampleHash.build(shapeSamples, spacing);
+        if (!cachedShape) {
+            std::vector<Vec3d> shapeSamples;
+            for (const Vec3d& p : b.samples) shapeSamples.push_back(b.principal * p + b.com);
+            b.sampleHash.build(shapeSamples, spacing);
+        }
 
         // Pose at t = 0: principal frame → world.
         b.R = spec.rotation * b.principal;

@@ -15,6 +15,7 @@ add_executable(swirl_tests
   unit/mesh_test.cpp
   unit/cavity_field_test.cpp
   unit/emitter_test.cpp
+  unit/shipped_scenes_test.cpp
   unit/rigid_coupling_test.cpp
   unit/vdb_export_test.cpp
   unit/bad_input_test.cpp
