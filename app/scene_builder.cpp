@@ -127,9 +127,16 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             if (!names.insert(rb.name).second) ctx.fail(path + ".name", "two bodies are named '" + rb.name + "'");
             const std::string shape = b["shape"].get<std::string>();
             rb.shape = shape == "box" ? BodyShape::Box : shape == "sphere" ? BodyShape::Sphere
-                     : shape == "cylinder" ? BodyShape::Cylinder : BodyShape::Mesh;
+                     : shape == "cylinder" ? BodyShape::Cylinder : shape == "plane" ? BodyShape::Plane : BodyShape::Mesh;
             if (ctx.dimension == 2 && (rb.shape == BodyShape::Cylinder || rb.shape == BodyShape::Mesh))
-                ctx.fail(path + ".shape", "2D scenes take \"box\" and \"sphere\" (a disc) bodies");
+                ctx.fail(path + ".shape", "2D scenes take \"box\", \"sphere\" (a disc) and \"plane\" (a segment) bodies");
+            if (rb.shape == BodyShape::Plane) {
+                const Json& size = b["size"];
+                rb.halfExtents = Vec3d(0.5 * size[0].get<double>(), 0, size.size() > 2 ? 0.5 * size[2].get<double>() : 0.5);
+                if (!(rb.halfExtents.x() > 0) || !(rb.halfExtents.z() > 0)) ctx.fail(path + ".size", "a plane needs a positive size in x and z");
+                const std::string t = b["type"].get<std::string>();
+                if (t == "dynamic" || t == "motor") ctx.fail(path + ".type", "a plane has no volume: it can be static or kinematic only");
+            }
             if (rb.shape == BodyShape::Box) {
                 // In 2D the depth is 1 m whatever a third number says (the default has one).
                 const Json& size = b["size"];

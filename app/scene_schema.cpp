@@ -108,8 +108,8 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(object("rigid_bodies", T::ObjectArray,
                        "rigid bodies coupled two-way with the fluid through Bullet (none: no Bullet world is built)"));
     p.push_back(leaf("rigid_bodies[].name", T::String, Json(), "", -inf, inf, "name in bodies.csv and messages"));
-    p.push_back(choice("rigid_bodies[].shape", "box", {"box", "sphere", "cylinder", "mesh"},
-                       "primitive, or a mesh file (2D: box and sphere only)"));
+    p.push_back(choice("rigid_bodies[].shape", "box", {"box", "sphere", "cylinder", "plane", "mesh"},
+                       "primitive, or a mesh file (2D: box, sphere, plane); a plane is a sheet in local xz sized by size x, z"));
     p.push_back(vec("rigid_bodies[].size", Json::array({0.2, 0.2, 0.2}), "m", "box: edge lengths (2D: [w, h]; the depth is 1 m)"));
     p.push_back(leaf("rigid_bodies[].radius", T::Number, 0.1, "m", 0, 1e4, "sphere and cylinder radius", true));
     p.push_back(leaf("rigid_bodies[].height", T::Number, 0.2, "m", 0, 1e4, "cylinder height (along its local y)", true));

@@ -162,7 +162,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
         b.s = spec;
         const std::string who = logPrefix + "body '" + spec.name + "'";
         if (dim == 2 && (spec.shape == BodyShape::Mesh || spec.shape == BodyShape::Cylinder))
-            throw MeshError(who + ": 2D scenes take box and sphere (disc) bodies");
+            throw MeshError(who + ": 2D scenes take box, sphere (disc) and plane (segment) bodies");
         b.inset = spec.surfaceInset >= 0 ? spec.surfaceInset : akinciWallOffset(r, dim);
 
         // Geometry in the shape-local frame, mass properties, samples.
@@ -195,6 +195,24 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                     b.samples = sampleSphereSurface(R, spacing, b.inset);
                     W.shapes.push_back(std::make_unique<btSphereShape>(btScalar(R)));
                 }
+                break;
+            }
+            case BodyShape::Plane: {
+                if (spec.motion == BodyMotion::Dynamic || spec.motion == BodyMotion::Motor)
+                    throw MeshError(who + ": a plane has no volume: it can be static or kinematic only");
+                const double hx = spec.halfExtents.x(), hz = dim == 2 ? 0.5 : spec.halfExtents.z();
+                TriangleMesh sheet;
+                sheet.vertices = {{-hx, 0, -hz}, {hx, 0, -hz}, {hx, 0, hz}, {-hx, 0, hz}};
+                sheet.triangles = {{0, 2, 1}, {0, 3, 2}};  // facing +y
+                b.shapeMesh = sheet;
+                b.inset = 0;
+                if (dim == 2) {
+                    const int n = std::max(1, int(std::ceil(2 * hx / spacing - 1e-9)));
+                    for (int k = 0; k <= n; ++k) b.samples.emplace_back(-hx + 2 * hx * k / n, 0, 0);
+                } else {
+                    b.samples = sampleMeshSurface(sheet, spacing, 0.0);
+                }
+                W.shapes.push_back(std::make_unique<btBoxShape>(btVector3(btScalar(hx), btScalar(0.5 * r), btScalar(hz))));
                 break;
             }
             case BodyShape::Cylinder: {
@@ -397,6 +415,14 @@ bool RigidCoupling::overlapsBody(const Vec3d& p, double margin) const {
                 const double R = b.s.radius + margin;
                 const Vec3d qq = dim == 2 ? Vec3d(q.x(), q.y(), 0) : q;
                 if (qq.squaredNorm() < R * R) return true;
+                break;
+            }
+            case BodyShape::Plane: {
+                // A sheet: keep fluid as far from it as from a calibrated wall layer.
+                const double layer = akinciWallOffset(settings_.particleRadius, dim) + margin;
+                if (std::abs(q.x()) < b.s.halfExtents.x() + margin && std::abs(q.y()) < layer &&
+                    (dim == 2 || std::abs(q.z()) < b.s.halfExtents.z() + margin))
+                    return true;
                 break;
             }
             case BodyShape::Cylinder: {

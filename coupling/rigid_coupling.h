@@ -37,7 +37,9 @@ namespace swirl {
 
 class Simulation;
 
-enum class BodyShape { Box, Sphere, Cylinder, Mesh };
+// Plane: a finite sheet in the shape's local xz plane (2D: a segment along x), size from halfExtents x
+// and z; it has no volume, so it is static or kinematic, and its samples lie on it.
+enum class BodyShape { Box, Sphere, Cylinder, Plane, Mesh };
 enum class BodyMotion {
     Static,     // fixed; the fluid's force on it is still measured
     Dynamic,    // moved by Bullet under gravity, fluid forces and contacts

@@ -71,7 +71,7 @@ std::vector<BadInput> cases() {
         {"vector3_in_2d", {at("vector3_in_2d", "fluid.blocks[0].min", "a 2D scene lives in the z = 0 plane")}},
         {"vector2_in_3d", {at("vector2_in_3d", "fluid.blocks[0].max", "expected 3 numbers in a 3D scene, got 2")}},
         {"rotation_2d_about_x", {at("rotation_2d_about_x", "rigid_bodies[0].rotation", "a 2D scene rotates about z only")}},
-        {"cylinder_in_2d", {at("cylinder_in_2d", "rigid_bodies[0].shape", "2D scenes take \"box\" and \"sphere\"")}},
+        {"cylinder_in_2d", {at("cylinder_in_2d", "rigid_bodies[0].shape", "2D scenes take \"box\", \"sphere\" (a disc) and \"plane\"")}},
         {"duplicate_body_names", {at("duplicate_body_names", "rigid_bodies[1].name", "two bodies are named 'box'")}},
         {"motor_on_static_body", {at("motor_on_static_body", "rigid_bodies[0].motor", "only bodies of type \"motor\" take a motor block")}},
         {"lid_on_open_tank", {at("lid_on_open_tank", "boundaries[0].lid_velocity", "only a closed tank (inside: true, open_top: false) has a lid")}},

@@ -368,3 +368,17 @@ TEST(RigidCoupling, KinematicBodyFollowsItsPath2d) {
     EXPECT_NEAR(meanX, 0.6, 1e-4);
     EXPECT_EQ(sim.diagnostics().nonFinite, 0u);
 }
+
+// A static plane (a sheet, here a shelf across the tank) carries the water resting on it: the fluid's
+// vertical force on it is the weight of the water above it (the water column on the shelf only).
+TEST(RigidCoupling, StaticPlaneCarriesTheWaterAboveIt2d) {
+    Json scene = tank2d(1.0, 1.0, 0.0, 1.0);
+    scene["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.3}}, {"max", {1.0, 0.5}}}});
+    scene["rigid_bodies"] = Json::array({{{"name", "shelf"}, {"shape", "plane"}, {"size", {1.2, 0.0}}, {"position", {0.5, 0.29}}}});
+    BuiltScene s = test::buildFromJson(scene);
+    const Averages a = settle(s, 0, 1.0, 1.5);
+    const double weight = fluidArea(*s.simulation) * rho0 * g;
+    std::printf("measured: shelf force %.2f N/m, water weight %.2f N/m\n", a.force.y(), weight);
+    EXPECT_NEAR(-a.force.y() / weight, 1.0, 0.05);  // pushed down
+    EXPECT_EQ(s.simulation->diagnostics().outsideDomain, 0u);
+}
