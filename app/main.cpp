@@ -37,6 +37,7 @@ struct SampleOptions {
     int reynolds = 0;
     int grid = 128;
     double vortexThreshold = 2e-3;
+    std::vector<std::string> overrides;  // the --set values the frame was run with (particle radius, ...)
     double lidSpeed = 1.0;
 };
 
@@ -44,7 +45,7 @@ struct SampleOptions {
 // errors against Ghia et al. (1982) when a Reynolds number is given.
 int sampleCavity(const SampleOptions& o) {
     try {
-        const Json scene = loadScene(o.scene);
+        const Json scene = loadScene(o.scene, o.overrides);
         if (scene["boundaries"].empty()) throw SceneError(o.scene + ": boundaries: sample needs the cavity's box");
         const Json& box = scene["boundaries"][0];
         const Vec3d lo(box["min"][0].get<double>(), box["min"][1].get<double>(), 0);
@@ -164,6 +165,9 @@ int main(int argc, char** argv) {
     sampleCmd->add_option("--reynolds", sample.reynolds, "compare with Ghia et al. at this Re (100, 400 or 1000)");
     sampleCmd->add_option("--lid-speed", sample.lidSpeed, "lid speed, m/s (default 1)");
     sampleCmd->add_option("--reference", sample.referenceDir, "folder with the Ghia tables (default: assets/reference)");
+    sampleCmd->add_option("--set", sample.overrides,
+                          "the overrides the frame was run with, e.g. simulation.particle_radius=0.01 (the kernel "
+                          "must match the frame's particles)");
     sampleCmd->add_option("--vortex-threshold", sample.vortexThreshold,
                           "weakest vortex reported, as a share of the strongest |psi| (default 0.002)");
     sampleCmd->add_option("--grid", sample.grid, "cells per side of the resampled field (default 128)")->check(CLI::Range(8, 2048));

@@ -60,7 +60,7 @@ set_tests_properties(cli.bodies_csv_written PROPERTIES FIXTURES_REQUIRED body_fr
 add_test(NAME cli.run_cavity COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json --end-time 0.5
          --set simulation.particle_radius=0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out --quiet)
 add_test(NAME cli.sample_cavity COMMAND swirl sample ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json
-         ${CMAKE_CURRENT_BINARY_DIR}/cavity_out/particles.0002.ply --reynolds 100
+         ${CMAKE_CURRENT_BINARY_DIR}/cavity_out/particles.0002.ply --reynolds 100 --set simulation.particle_radius=0.01
          --reference ${PROJECT_SOURCE_DIR}/assets/reference --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out)
 set_tests_properties(cli.run_cavity PROPERTIES FIXTURES_SETUP cavity_frames LABELS cli)
 set_tests_properties(cli.sample_cavity PROPERTIES FIXTURES_REQUIRED cavity_frames LABELS cli)
