@@ -10,22 +10,6 @@ namespace swirl {
 
 namespace {
 
-std::string frameName(const std::string& stem, int frame, const std::string& ext) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, ".%04d", frame);
-    return stem + buf + ext;
-}
-
-const char* motionName(BodyMotion m) {
-    switch (m) {
-        case BodyMotion::Static: return "static";
-        case BodyMotion::Dynamic: return "dynamic";
-        case BodyMotion::Kinematic: return "kinematic";
-        case BodyMotion::Motor: return "motor";
-    }
-    return "?";
-}
-
 Json vec(const Vec3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
 }  // namespace
@@ -44,7 +28,7 @@ void BodyWriter::writeFrame(RigidCoupling& rigid, int frame, double time) {
     for (std::size_t k = 0; k < states.size(); ++k) {
         const BodyState& s = states[k];
         const Eigen::Quaterniond& q = s.orientation;
-        rows << frame << ',' << time << ',' << s.name << ',' << motionName(s.motion);
+        rows << frame << ',' << time << ',' << s.name << ',' << bodyMotionName(s.motion);
         for (const Vec3d* v : {&s.centreOfMass, &s.origin}) rows << ',' << v->x() << ',' << v->y() << ',' << v->z();
         rows << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z();
         for (const Vec3d* v : {&s.linearVelocity, &s.angularVelocity, &s.meanFluidForce, &s.meanFluidTorque})
@@ -57,7 +41,7 @@ void BodyWriter::writeFrame(RigidCoupling& rigid, int frame, double time) {
         b["centre_of_mass"] = vec(s.centreOfMass);
         list.push_back(b);
         if (meshes_) {
-            const std::string path = dir_ + "/" + frameName(s.name, frame, ".obj");
+            const std::string path = dir_ + "/" + frameFileName(s.name, frame, "obj");
             const std::string tmp = path + ".tmp";
             writeObj(rigid.worldMesh(k), tmp, s.name + " at t = " + std::to_string(time) + " s");
             if (std::rename(tmp.c_str(), path.c_str()) != 0) {
@@ -68,7 +52,7 @@ void BodyWriter::writeFrame(RigidCoupling& rigid, int frame, double time) {
     }
     frameJson["bodies"] = list;
     csv_ += rows.str();
-    writeFileAtomically(dir_ + "/" + frameName("bodies", frame, ".json"), frameJson.dump(2) + "\n");
+    writeFileAtomically(dir_ + "/" + frameFileName("bodies", frame, "json"), frameJson.dump(2) + "\n");
     writeFileAtomically(dir_ + "/bodies.csv", csv_);
     rigid.restartAverages();
 }

@@ -51,4 +51,10 @@ std::size_t peakMemoryBytes() {
     return 0;
 }
 
+std::string frameFileName(const std::string& stem, int frame, const std::string& extension) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, ".%04d.", frame);
+    return stem + buf + extension;
+}
+
 }  // namespace swirl

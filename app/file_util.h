@@ -11,6 +11,9 @@ namespace swirl {
 // the system's reason.
 void writeFileAtomically(const std::string& path, const std::string& bytes);
 
+// Per-frame file names: stem.NNNN.extension (1-based frame, 4 digits: Houdini $F4, Blender sequences).
+std::string frameFileName(const std::string& stem, int frame, const std::string& extension);
+
 // Creates `dir` (and parents) and checks that files can be created in it.
 void ensureWritableDirectory(const std::string& dir);
 

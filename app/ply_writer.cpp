@@ -104,9 +104,7 @@ std::string encodeParticleSubsetPly(const Simulation& sim, const std::vector<std
 }
 
 std::string writeParticleFrame(const Simulation& sim, const std::string& dir, int frame) {
-    char name[64];
-    std::snprintf(name, sizeof name, "particles.%04d.ply", frame);
-    const std::string path = dir + "/" + name;
+    const std::string path = dir + "/" + frameFileName("particles", frame, "ply");
     writeFileAtomically(path, encodeParticlesPly(sim));
     return path;
 }

@@ -390,12 +390,6 @@ std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {
     return os.str();
 }
 
-std::string frameFileName(const std::string& stem, int frame, const std::string& extension) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, ".%04d.", frame);
-    return stem + buf + extension;
-}
-
 openvdb::FloatGrid::Ptr writeVdbFrame(const ParticleView& p, const VdbSettings& s, const FrameInfo& info,
                                       const std::string& dir) {
     auto surface = buildSurface(p, s.surface);

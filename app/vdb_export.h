@@ -94,8 +94,6 @@ struct FrameInfo {
 // The .vdb file's bytes for these grids, with the frame's metadata on the file.
 std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info);
 
-// fluid.NNNN.vdb / fluid_mesh.NNNN.ply (1-based frame, 4 digits: Houdini $F4, Blender sequences).
-std::string frameFileName(const std::string& stem, int frame, const std::string& extension);
 
 // Builds and atomically writes this frame's files into `dir`; returns the surface (the preview reuses it).
 // A failed write throws std::runtime_error naming the file; no partial file is left.

@@ -42,43 +42,9 @@ struct HitCounter : btTriangleRaycastCallback {
     }
 };
 
-// Uniform hash of points for nearest-distance queries at scene load.
-class PointHash {
-public:
-    void build(const std::vector<Vec3d>& points, double cell) {
-        cell_ = cell;
-        points_ = points;
-        for (std::size_t k = 0; k < points.size(); ++k) cells_[key(points[k])].push_back(int(k));
-    }
-    bool anyWithin(const Vec3d& p, double radius) const {
-        const int reach = int(std::ceil(radius / cell_));
-        const auto c = cellOf(p);
-        for (int dx = -reach; dx <= reach; ++dx)
-            for (int dy = -reach; dy <= reach; ++dy)
-                for (int dz = -reach; dz <= reach; ++dz) {
-                    auto it = cells_.find(pack(c[0] + dx, c[1] + dy, c[2] + dz));
-                    if (it == cells_.end()) continue;
-                    for (int k : it->second)
-                        if ((points_[k] - p).squaredNorm() < radius * radius) return true;
-                }
-        return false;
-    }
+}  // namespace
 
-private:
-    std::array<long long, 3> cellOf(const Vec3d& p) const {
-        return {(long long)std::floor(p.x() / cell_), (long long)std::floor(p.y() / cell_), (long long)std::floor(p.z() / cell_)};
-    }
-    static long long pack(long long x, long long y, long long z) { return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42); }
-    long long key(const Vec3d& p) const {
-        const auto c = cellOf(p);
-        return pack(c[0], c[1], c[2]);
-    }
-    double cell_ = 1;
-    std::vector<Vec3d> points_;
-    std::unordered_map<long long, std::vector<int>> cells_;
-};
-
-const char* motionName(BodyMotion m) {
+const char* bodyMotionName(BodyMotion m) {
     switch (m) {
         case BodyMotion::Static: return "static";
         case BodyMotion::Dynamic: return "dynamic";
@@ -87,8 +53,6 @@ const char* motionName(BodyMotion m) {
     }
     return "?";
 }
-
-}  // namespace
 
 struct RigidCoupling::Body {
     RigidBodySettings s;
@@ -251,7 +215,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 m.transform(spec.scale, Eigen::Matrix3d::Identity(), Vec3d::Zero());
                 const std::string problem = closednessProblem(m);
                 if (!problem.empty() && spec.motion != BodyMotion::Static)
-                    throw MeshError(who + ": " + spec.meshFile + ": a " + motionName(spec.motion) +
+                    throw MeshError(who + ": " + spec.meshFile + ": a " + bodyMotionName(spec.motion) +
                                     " body needs a closed mesh (its volume and inertia come from it): " + problem);
                 const MassProperties mp = computeMassProperties(m);
                 if (problem.empty() && mp.volume <= 0)
@@ -296,7 +260,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
         if (b.moves()) {
             if (spec.motion != BodyMotion::Kinematic) {
                 if ((spec.density > 0) == (spec.mass > 0))
-                    throw MeshError(who + ": give either a density or a mass (exactly one) for a " + std::string(motionName(spec.motion)) + " body");
+                    throw MeshError(who + ": give either a density or a mass (exactly one) for a " + std::string(bodyMotionName(spec.motion)) + " body");
                 b.mass = spec.mass > 0 ? spec.mass : spec.density * b.volume;
             }
         }
@@ -304,7 +268,8 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
         if (!cachedShape) {
             std::vector<Vec3d> shapeSamples;
             for (const Vec3d& p : b.samples) shapeSamples.push_back(b.principal * p + b.com);
-            b.sampleHash.build(shapeSamples, spacing);
+            b.sampleHash = PointHash(spacing);
+            for (const Vec3d& p : shapeSamples) b.sampleHash.insert(p);
         }
 
         // Pose at t = 0: principal frame → world.

@@ -47,6 +47,9 @@ enum class BodyMotion {
     Motor,      // dynamic, on a hinge to the world, driven towards a target angular speed
 };
 
+// "static", "dynamic", "kinematic", "motor": as in scenes and bodies.csv.
+const char* bodyMotionName(BodyMotion m);
+
 struct MotorSettings {
     Vec3d axis{0, 1, 0};         // hinge axis in world coordinates at t = 0 (normalised)
     double rpm = 150;            // target angular speed about the axis, 1/min (right-handed)

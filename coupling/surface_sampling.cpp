@@ -9,6 +9,37 @@
 
 namespace swirl {
 
+namespace {
+
+long long packCell(long long x, long long y, long long z) {
+    return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42);
+}
+
+}  // namespace
+
+void PointHash::insert(const Vec3d& p) {
+    const long long key = packCell((long long)std::floor(p.x() / cell_), (long long)std::floor(p.y() / cell_),
+                                   (long long)std::floor(p.z() / cell_));
+    cells_[key].push_back(int(points_.size()));
+    points_.push_back(p);
+}
+
+bool PointHash::anyWithin(const Vec3d& p, double radius) const {
+    const long long reach = (long long)std::ceil(radius / cell_);
+    const long long cx = (long long)std::floor(p.x() / cell_), cy = (long long)std::floor(p.y() / cell_),
+                    cz = (long long)std::floor(p.z() / cell_);
+    const double r2 = radius * radius;
+    for (long long dx = -reach; dx <= reach; ++dx)
+        for (long long dy = -reach; dy <= reach; ++dy)
+            for (long long dz = -reach; dz <= reach; ++dz) {
+                auto it = cells_.find(packCell(cx + dx, cy + dy, cz + dz));
+                if (it == cells_.end()) continue;
+                for (int k : it->second)
+                    if ((points_[k] - p).squaredNorm() < r2) return true;
+            }
+    return false;
+}
+
 TriangleMesh insetMesh(const TriangleMesh& mesh, double inset) {
     if (inset == 0) return mesh;
     // Unit normals of the faces around each vertex.
@@ -96,31 +127,13 @@ std::vector<Vec3d> meshCandidates(const TriangleMesh& mesh, double d) {
 // `minDistance`. Vertices and edges come first, so sharp features keep their samples; skinny triangles
 // (fans, slivers) no longer oversample the surface.
 std::vector<Vec3d> thin(const std::vector<Vec3d>& candidates, double minDistance) {
-    std::unordered_map<long long, std::vector<int>> cells;
-    auto cellOf = [&](const Vec3d& p, int a) { return (long long)std::floor(p[a] / minDistance); };
-    auto pack = [](long long x, long long y, long long z) {
-        return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42);
-    };
+    PointHash accepted(minDistance);
     std::vector<Vec3d> out;
-    const double r2 = minDistance * minDistance;
-    for (const Vec3d& p : candidates) {
-        const long long cx = cellOf(p, 0), cy = cellOf(p, 1), cz = cellOf(p, 2);
-        bool free = true;
-        for (long long dx = -1; dx <= 1 && free; ++dx)
-            for (long long dy = -1; dy <= 1 && free; ++dy)
-                for (long long dz = -1; dz <= 1 && free; ++dz) {
-                    auto it = cells.find(pack(cx + dx, cy + dy, cz + dz));
-                    if (it == cells.end()) continue;
-                    for (int k : it->second)
-                        if ((out[k] - p).squaredNorm() < r2) {
-                            free = false;
-                            break;
-                        }
-                }
-        if (!free) continue;
-        cells[pack(cx, cy, cz)].push_back(int(out.size()));
-        out.push_back(p);
-    }
+    for (const Vec3d& p : candidates)
+        if (!accepted.anyWithin(p, minDistance)) {
+            accepted.insert(p);
+            out.push_back(p);
+        }
     return out;
 }
 

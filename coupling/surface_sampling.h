@@ -11,9 +11,24 @@
 
 #include "coupling/mesh.h"
 
+#include <unordered_map>
 #include <vector>
 
 namespace swirl {
+
+// Points in a uniform hash of cubic cells, for "is any point within r?" queries while sampling and at
+// scene load (not in a step: the cells are an unordered_map of vectors).
+class PointHash {
+public:
+    explicit PointHash(double cell = 1) : cell_(cell) {}
+    void insert(const Vec3d& p);
+    bool anyWithin(const Vec3d& p, double radius) const;
+
+private:
+    double cell_;
+    std::vector<Vec3d> points_;
+    std::unordered_map<long long, std::vector<int>> cells_;
+};
 
 // Samples of a closed triangle mesh's surface, moved `inset` (m) inwards, at spacing ≤ `spacing` (m).
 std::vector<Vec3d> sampleMeshSurface(const TriangleMesh& mesh, double spacing, double inset);

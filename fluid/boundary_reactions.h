@@ -28,6 +28,7 @@ struct BodyResponse {
     Vec3d centre{0, 0, 0};                                        // m
     double inverseMass = 0;                                       // 1/kg
     Eigen::Matrix3d inverseInertia = Eigen::Matrix3d::Zero();     // 1/(kg m²), world frame
+    bool responds() const { return inverseMass > 0 || !inverseInertia.isZero(); }
 };
 
 class BoundaryReactions {
@@ -45,7 +46,7 @@ public:
     void setResponses(const std::vector<BodyResponse>& r) {
         responses_ = r;
         responsive_ = false;
-        for (const BodyResponse& b : r) responsive_ |= b.inverseMass > 0 || !b.inverseInertia.isZero();
+        for (const BodyResponse& b : r) responsive_ |= b.responds();
     }
     bool anyResponsive() const { return responsive_; }
     const std::vector<BodyResponse>& responses() const { return responses_; }

@@ -301,8 +301,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             const Index* nbr = d.bn.begin(i);
             for (Index k = 0, c = d.bn.count(i); k < c && !touches; ++k) {
                 const std::int32_t body = bodySink_->bodyOf(nbr[k]);
-                touches = body != BoundaryReactions::kNoBody &&
-                          (resp[body].inverseMass > 0 || !resp[body].inverseInertia.isZero());
+                touches = body != BoundaryReactions::kNoBody && resp[body].responds();
             }
             near[i] = touches;
         });

@@ -21,6 +21,10 @@ void Xsph::filterVelocities(Simulation& sim) {
     const Real eps = Real(epsilon_);
     Vec3* dv = dv_->data();
     const std::size_t n = sim.fluid().size();
+    // Rigid bodies feel the opposite of the momentum their particles' smoothing gave the fluid, over Δt.
+    BoundaryReactions* reactions = sim.boundaryReactions();
+    const double reactionScale = -double(m) * double(eps) / sim.dt();
+    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
     forEachParticle(n, [&](std::size_t i) {
         const Vec3 vi = v[i];
         Vec3 s = Vec3::Zero();
@@ -29,22 +33,14 @@ void Xsph::filterVelocities(Simulation& sim) {
         for (Index n = 0, c = fn.count(i); n < c; ++n) s += (m / rho[nj[n]] * Wj[n]) * (v[nj[n]] - vi);
         const Index* nb = bn.begin(i);
         const Real* Wb = bn.kernelValues(i);
-        for (Index n = 0, c = bn.count(i); n < c; ++n) s += (psi[nb[n]] * Wb[n]) * (vb[nb[n]] - vi);
+        for (Index n = 0, c = bn.count(i); n < c; ++n) {
+            const Index b = nb[n];
+            const Real w = psi[b] * Wb[n];
+            s += w * (vb[b] - vi);
+            if (reactions) reactions->add(i, b, xb[b], (reactionScale * double(w)) * (vb[b] - vi).cast<double>());
+        }
         dv[i] = eps * s;
     });
-    // Rigid bodies feel the opposite of the momentum their particles' smoothing gave the fluid, over Δt.
-    if (BoundaryReactions* reactions = sim.boundaryReactions()) {
-        const double scale = -double(m) * double(eps) / sim.dt();
-        const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-        forEachParticle(n, [&](std::size_t i) {
-            const Index* nb = bn.begin(i);
-            const Real* Wb = bn.kernelValues(i);
-            for (Index k = 0, c = bn.count(i); k < c; ++k) {
-                const Index b = nb[k];
-                reactions->add(i, b, xb[b], (scale * double(psi[b] * Wb[k])) * (vb[b] - v[i]).cast<double>());
-            }
-        });
-    }
     forEachParticle(n, [&](std::size_t i) { v[i] += dv[i]; });
 }
 

@@ -1,6 +1,7 @@
 // OpenVDB exports and previews: the surface encloses the particles and the right volume, the files read back
 // with the documented names, classes and transforms, `vel` reproduces a uniform flow, failed writes leave nothing.
 #include "app/preview.h"
+#include "app/file_util.h"
 #include "app/vdb_export.h"
 #include "test_util.h"
 
