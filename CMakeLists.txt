@@ -12,12 +12,27 @@ endif()
 option(SWIRL_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
 option(SWIRL_DOUBLE "Store particle fields in double precision" OFF)
 option(SWIRL_BUILD_TESTS "Build the tests and benchmarks" ON)
+# Sanitizer builds (scripts/sanitize.sh): "address,undefined" or "thread", applied to every target.
+set(SWIRL_SANITIZE "" CACHE STRING "sanitizers to build with, e.g. address,undefined or thread")
+# The scene-parser fuzz target (scripts/fuzz.sh): needs clang; instruments every target for coverage.
+option(SWIRL_FUZZ "Build the libFuzzer target tests/fuzz/scene_fuzz (clang only)" OFF)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # Math functions never report through errno here; without it sqrt and friends vectorise.
 add_compile_options(-fno-math-errno)
 if(SWIRL_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(SWIRL_SANITIZE)
+  # UB is an error, not a log line: a test that triggers it fails.
+  add_compile_options(-fsanitize=${SWIRL_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${SWIRL_SANITIZE})
+endif()
+if(SWIRL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SWIRL_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh does)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -20,8 +20,10 @@ add_executable(swirl_tests
   unit/vdb_export_test.cpp
   unit/bad_input_test.cpp
   unit/run_guard_test.cpp
+  unit/fuzz_regression_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
+target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
 target_compile_options(swirl_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
 target_compile_definitions(swirl_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWIRL_BINARY="$<TARGET_FILE:swirl>")
 add_dependencies(swirl_tests swirl)
@@ -76,3 +78,12 @@ target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURC
 
 add_executable(bench_vdb_export bench/bench_vdb_export.cpp)
 target_link_libraries(bench_vdb_export PRIVATE swirl_app)
+
+# libFuzzer target for the scene front end (scripts/fuzz.sh builds it with clang and runs it for a bounded time).
+if(SWIRL_FUZZ)
+  add_executable(scene_fuzz fuzz/scene_fuzz.cpp)
+  target_link_libraries(scene_fuzz PRIVATE swirl_app)
+  target_compile_options(scene_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_options(scene_fuzz PRIVATE -fsanitize=fuzzer)
+  target_compile_definitions(scene_fuzz PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
