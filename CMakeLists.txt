@@ -83,6 +83,7 @@ add_library(swirl_app
   app/ply_writer.cpp
   app/file_util.cpp
   app/runner.cpp
+  app/run_limits.cpp
   app/sampling.cpp
   app/body_writer.cpp
   app/cavity_field.cpp

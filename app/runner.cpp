@@ -1,5 +1,7 @@
 #include "app/runner.h"
 
+#include "app/run_limits.h"
+
 #include "app/body_writer.h"
 
 #include "app/file_util.h"
@@ -135,8 +137,8 @@ private:
 }  // namespace
 
 // What the user just started, before the first step: memory from the allocated stores plus the neighbour
-// lists the first search will build, and time from the step count at the CFL step of a free fall over the
-// fluid's height, at the per-particle cost measured on the benchmark scenes (docs/performance.md). An
+// lists the first search will build, and time from the step count at the CFL step of the scene's speed
+// scale (app/run_limits.h), at the per-particle cost measured on the benchmark scenes (docs/performance.md). An
 // order-of-magnitude figure; the progress line's ETA takes over once steps run.
 void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
     const int dim = sim.dimension();
@@ -144,20 +146,14 @@ void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double 
     // ~33 fluid and ~10 boundary neighbours per particle in 3D (11 and 4 in 2D), 8 bytes each (id + ∇W factor).
     const double pairs = n * (dim == 3 ? 43.0 : 15.0);
     const double bytes = double(sim.memoryBytes()) + 8.0 * pairs;
-    const auto& x = sim.fluid().get<Vec3>("x");
-    double lo = 1e300, hi = -1e300;
-    for (std::size_t i = 0; i < x.size(); ++i) lo = std::min(lo, double(x[i][1])), hi = std::max(hi, double(x[i][1]));
-    double speed = std::max(1.0, std::sqrt(2 * 9.81 * std::max(hi - lo, 0.0)));
-    // Bodies move the fluid at their surface speed: a motor's tip speed, a kinematic body's speed.
-    if (rigid)
-        for (std::size_t k = 0; k < rigid->states().size(); ++k) {
-            const BodyState& b = rigid->states()[k];
-            double reach = 0;
-            for (const Vec3d& v : rigid->worldMesh(k).vertices) reach = std::max(reach, (v - b.centreOfMass).norm());
-            const double omega = b.motion == BodyMotion::Motor ? std::abs(rigid->motorSpeed(k)) : b.angularVelocity.norm();
-            speed = std::max(speed, b.linearVelocity.norm() + omega * reach);
-        }
+    const double speed = sceneSpeedScale(sim, rigid);
     const auto& ts = sim.settings().timeStep;
+    if (ts.maxStep > longestStableStep(sim))
+        std::fprintf(stderr,
+                     "swirl: warning: simulation.time_step.max = %g s is long for r = %g m under gravity: fluid columns "
+                     "gained energy or exploded above about 0.2 sqrt(r/g) = %.2g s in our measurements (README, Status); "
+                     "consider --set simulation.time_step.max=%.2g\n",
+                     ts.maxStep, sim.settings().particleRadius, longestStableStep(sim), longestStableStep(sim));
     const double dt = std::clamp(ts.cflFactor * 0.4 * sim.settings().spacing() / speed, ts.minStep, ts.maxStep);
     const double steps = endTime / dt;
     // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
@@ -186,6 +182,11 @@ static std::string describeViolation(const GuardViolation& g, const Simulation& 
         case GuardKind::DensityBlowUp:
             hint = "the pressure solve diverged; try a smaller simulation.time_step.max or cfl, or a larger "
                    "simulation.pressure.max_iterations";
+            break;
+        case GuardKind::SpeedBlowUp:
+            hint = "the fluid is running away (5x the fastest speed gravity, lids, emitters and bodies can drive); "
+                   "try a smaller simulation.time_step.max or cfl; with micropolar, a smaller effects.micropolar.transfer "
+                   "or a larger inertia (README, Status: the micropolar model has a growing mode)";
             break;
         case GuardKind::TimeStepCollapse:
             char minStep[32];
@@ -276,6 +277,7 @@ int runScene(const RunOptions& opt) {
     // Run-time guards (fluid/step_guard.h): a leak is an error only where the fluid has no way out.
     StepGuardSettings guardSettings;
     guardSettings.closedDomain = scene.closedDomain;
+    guardSettings.maxSpeed = blowUpSpeed(sceneSpeedScale(sim, scene.rigid));
     StepGuard guard(guardSettings);
     GuardViolation violation;
     auto writeFrame = [&] {

@@ -279,6 +279,14 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
         b.c0 = b.c;
         b.v = spec.linearVelocity;
         b.w = spec.angularVelocity;
+        if (spec.motion == BodyMotion::Motor && b.w.isZero()) {
+            // A motor starts at its target speed (its hinge motor would impose it in the first Bullet step
+            // anyway): the samples carry their real velocity from the first step on, and the CFL step sees
+            // the blade tips (a 1500 RPM paddle turned 0.8 rad in a first step sized for fluid at rest).
+            b.w = spec.motor.axis.normalized() * (spec.motor.rpm * 2 * M_PI / 60);
+            const Vec3d pivot = spec.motor.pivotAtCentre ? b.c : spec.motor.pivot;
+            b.v += b.w.cross(b.c - pivot);
+        }
         if (dim == 2) b.v.z() = 0, b.w.x() = b.w.y() = 0;
         btTransform t;
         t.setBasis(btm(b.R));
@@ -477,6 +485,18 @@ void RigidCoupling::beforeNeighborhood(Simulation& sim) {
         }
     }
     r->setResponses(responses_);
+
+    // Velocity-driven bodies (motors, kinematic paths) move their samples whatever the fluid does: the CFL
+    // step must follow their fastest point (a blade tip). Dynamic bodies move with the fluid's forces and
+    // enter through the fluid's speeds (including them cost a heavy disc's landing its stability: measured).
+    double driven = 0;
+    for (const Body& b : bodies_) {
+        if (b.s.motion != BodyMotion::Motor && b.s.motion != BodyMotion::Kinematic) continue;
+        double reach = 0;
+        for (const Vec3d& p : b.samples) reach = std::max(reach, p.norm());
+        driven = std::max(driven, b.v.norm() + b.w.norm() * reach);
+    }
+    sim.setDrivenBoundarySpeed(driven);
 }
 
 void RigidCoupling::afterPressure(Simulation& sim) {

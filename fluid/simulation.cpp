@@ -124,8 +124,13 @@ void Simulation::initialize() {
     stages_.integratePositions = timer_.add("integrate positions");
     schedule(StageHook::AfterStep, afterStep_);
 
+    // Static samples keep their velocity (a lid): their fastest is taken once.
+    const auto& vb = boundary_.get<Vec3>("v");
+    const std::size_t staticEnd = std::min(movingBoundaryBegin_, boundary_.size());
+    for (std::size_t b = 0; b < staticEnd; ++b) staticBoundarySpeed2_ = std::max(staticBoundarySpeed2_, double(vb[b].squaredNorm()));
     dt_ = settings_.timeStep.maxStep;
-    const double vmax = diagnostics().maxSpeed;
+    const double fluidSpeed = diagnostics().maxSpeed;
+    const double vmax = std::sqrt(std::max({fluidSpeed * fluidSpeed, staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_}));
     if (vmax > 0)
         dt_ = std::clamp(settings_.timeStep.cflFactor * 0.4 * settings_.spacing() / vmax, settings_.timeStep.minStep,
                          settings_.timeStep.maxStep);
@@ -213,8 +218,11 @@ void Simulation::computeTimeStep(double untilTime) {
     const double vmax2 = reducer_.max(fluid_.size(), 0.0, [&](std::size_t i) {
         return double((v[i] + dtPrev * a[i]).squaredNorm());
     });
+    // Walls and velocity-driven bodies move the fluid at their own speed: the step must follow the fastest
+    // such boundary sample too (a lid, a blade tip), or a blade sweeps through particle spacings in one step.
+    const double bmax2 = std::max(staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_);
     const auto& ts = settings_.timeStep;
-    const double vmax = std::sqrt(vmax2);
+    const double vmax = std::sqrt(std::max(vmax2, bmax2));
     double dt = vmax > 0 ? ts.cflFactor * 0.4 * settings_.spacing() / vmax : ts.maxStep;
     dt = std::clamp(dt, ts.minStep, ts.maxStep);
     // Land exactly on the next frame time without leaving a sliver of a step behind.

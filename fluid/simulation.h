@@ -99,6 +99,9 @@ public:
     // The moving boundary particles were re-placed: the next search rebuilds the boundary grid and
     // recomputes ψ for them and for the static samples within reach of them.
     void boundaryMoved() { boundaryMoved_ = true; }
+    // m/s: the fastest moving boundary sample whose velocity is imposed (a motor's blade tip, a kinematic
+    // body), set by the coupling before each step so that the CFL step follows it.
+    void setDrivenBoundarySpeed(double speed) { drivenBoundarySpeed_ = speed; }
     std::size_t movingBoundaryBegin() const { return movingBoundaryBegin_; }
     // Per-body sums of the fluid's forces on boundary particles (rigid coupling only; null otherwise).
     void enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount);
@@ -167,6 +170,8 @@ private:
     bool storeKernelValues_ = false;
     std::size_t movingBoundaryBegin_ = std::size_t(-1);  // boundary particles from here on move
     bool boundaryMoved_ = false;
+    double staticBoundarySpeed2_ = 0;  // m²/s², the fastest static sample (a lid), for the CFL step
+    double drivenBoundarySpeed_ = 0;   // m/s, see setDrivenBoundarySpeed
     std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)
     std::size_t emitted_ = 0, removed_ = 0;
     double time_ = 0;

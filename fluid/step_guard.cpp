@@ -14,6 +14,7 @@ const char* guardKindName(GuardKind kind) {
         case GuardKind::NonFinite: return "NaN/Inf";
         case GuardKind::LeftDomain: return "fluid left the closed domain";
         case GuardKind::DensityBlowUp: return "density blow-up";
+        case GuardKind::SpeedBlowUp: return "speed blow-up";
         case GuardKind::TimeStepCollapse: return "time step collapsed to its minimum";
     }
     return "?";
@@ -119,6 +120,20 @@ GuardViolation StepGuard::check(const Simulation& sim) {
                             "in a row",
                             speed, cflStep, ts.minStep, pinnedSteps_),
                         {fastest});
+
+        fastSteps_ = settings_.maxSpeed > 0 && speed > settings_.maxSpeed ? fastSteps_ + 1 : 0;
+        if (fastSteps_ >= settings_.speedSteps) {
+            std::vector<std::size_t> offenders{fastest};
+            const double limit2 = settings_.maxSpeed * settings_.maxSpeed;
+            for (std::size_t i = 0; i < n && offenders.size() < settings_.maxOffenders; ++i)
+                if (i != fastest && double(v[i].cast<double>().squaredNorm()) > limit2) offenders.push_back(i);
+            return name(GuardKind::SpeedBlowUp, fastest,
+                        fmt("speed |v| = %.4g m/s, above the limit of %.4g m/s for %g "
+                            "steps in a row",
+                            speed, settings_.maxSpeed, fastSteps_) +
+                            " (" + std::to_string(offenders.size()) + " particles above)",
+                        offenders);
+        }
     }
     return g;
 }

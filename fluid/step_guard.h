@@ -31,11 +31,16 @@ struct StepGuardSettings {
     // crosses more than the CFL distance per step and the time step cannot follow it. Not applied when
     // Δt_min = Δt_max (a fixed step the user chose).
     int minStepSteps = 50;
+    // Speed blow-up: the fastest fluid particle above maxSpeed (m/s) for speedSteps steps in a row. 0: off.
+    // The app sets it from the speeds the scene can produce (app/run_limits.h): an instability (an unstable
+    // ν_t/Θ, a solver that diverged) drives particles far beyond them long before anything is NaN.
+    double maxSpeed = 0;
+    int speedSteps = 10;
     // Most offending particles listed in a violation (the diagnostic file adds their neighbours).
     std::size_t maxOffenders = 1000;
 };
 
-enum class GuardKind { None, NonFinite, LeftDomain, DensityBlowUp, TimeStepCollapse };
+enum class GuardKind { None, NonFinite, LeftDomain, DensityBlowUp, TimeStepCollapse, SpeedBlowUp };
 
 struct GuardViolation {
     GuardKind kind = GuardKind::None;
@@ -68,7 +73,7 @@ public:
 
 private:
     StepGuardSettings settings_;
-    int compressedSteps_ = 0, pinnedSteps_ = 0;
+    int compressedSteps_ = 0, pinnedSteps_ = 0, fastSteps_ = 0;
     std::size_t outsideNow_ = 0, outsideMax_ = 0, firstLeaver_ = 0;
     bool firstLeft_ = false;
     double maxCompressionSeen_ = 0;

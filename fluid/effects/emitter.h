@@ -36,6 +36,7 @@ public:
     void attach(Simulation& sim) override;
     void beforeNeighborhood(Simulation& sim) override;
     std::size_t layerSize() const { return layer_.size(); }
+    const EmitterSettings& settings() const { return s_; }
 
 private:
     bool blocked(const Simulation& sim, const Vec3d& offset) const;
