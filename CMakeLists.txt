@@ -74,8 +74,11 @@ add_library(swirl_app
   app/vdb_export.cpp
   app/preview.cpp
   app/frame_outputs.cpp
+  app/checkpoint.cpp
 )
 target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
+# Checkpoints record the version that wrote them (a resume with another version is refused).
+target_compile_definitions(swirl_app PRIVATE SWIRL_VERSION="${PROJECT_VERSION}")
 # OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the app layer only. Debian's
 # libopenvdb-dev ships no CMake config, so find the library and headers directly.
 find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h)

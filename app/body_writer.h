@@ -15,6 +15,8 @@ public:
     BodyWriter(std::string outDir, bool meshes) : dir_(std::move(outDir)), meshes_(meshes) {}
     // Writes frame `frame` (1-based) at time t (s) and restarts the coupling's frame averages.
     void writeFrame(RigidCoupling& rigid, int frame, double time);
+    // bodies.csv as written so far (header and rows), for checkpoints: a resumed run appends to it.
+    std::string& csv() { return csv_; }
 
 private:
     std::string dir_;

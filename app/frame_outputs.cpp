@@ -19,6 +19,8 @@ struct FrameOutputs::Impl {
     std::vector<PreviewMesh> backdrop;  // far walls and floor of the boundary's bounding box
 };
 
+std::vector<Image>& FrameOutputs::thumbnails() { return impl_->thumbnails; }
+
 namespace {
 
 // The faces of `box` seen from inside, from the camera: the floor and far walls of a cut-away tank, so the fluid is

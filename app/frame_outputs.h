@@ -5,6 +5,7 @@
 #pragma once
 
 #include "app/scene_schema.h"
+#include "app/image.h"
 #include "app/preview_mesh.h"
 #include "fluid/simulation.h"
 
@@ -27,6 +28,9 @@ public:
     void writeFrame(const Simulation& sim, const std::string& dir, int frame, const std::vector<PreviewMesh>& bodies = {});
     // Writes the contact sheet (preview_sheet.png) when asked for.
     void finish(const std::string& dir);
+    // The contact sheet's tiles so far (one per previewed frame), for checkpoints: a resumed run's sheet then
+    // shows the frames before the interruption too.
+    std::vector<Image>& thumbnails();
 
 private:
     struct Impl;

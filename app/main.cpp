@@ -150,6 +150,21 @@ int main(int argc, char** argv) {
     runCmd->add_option("--threads", run.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
     runCmd->add_option("--summary", run.summaryPath, "write a JSON summary of the run here");
     runCmd->add_flag("--quiet", run.quiet, "print errors only");
+    runCmd->add_option("--checkpoint-every", run.checkpointEvery,
+                       "write a checkpoint every N steps into the output directory, keeping the last two (default: the "
+                       "scene's outputs.checkpoint_every; SIGINT/SIGTERM always write one)")
+        ->check(CLI::NonNegativeNumber);
+
+    ResumeOptions resume;
+    CLI::App* resumeCmd = app.add_subcommand(
+        "resume", "continue an interrupted run from its checkpoint to its end time, appending to its outputs");
+    resumeCmd->add_option("checkpoint", resume.path, "the run's output directory (its newest checkpoint) or a checkpoint file")
+        ->required();
+    resumeCmd->add_option("--scene", resume.scenePath, "the scene file, if it moved since the run started");
+    resumeCmd->add_option("--threads", resume.threads,
+                          "worker threads (default: the checkpoint's; another count is not bit-identical)")
+        ->check(CLI::PositiveNumber);
+    resumeCmd->add_flag("--quiet", resume.quiet, "print errors only");
 
     std::string checkPath;
     std::vector<std::string> checkOverrides;
@@ -194,6 +209,7 @@ int main(int argc, char** argv) {
         return app.exit(e);
     }
     if (*runCmd) return runScene(run);
+    if (*resumeCmd) return resumeRun(resume);
     if (*checkCmd) return checkScene(checkPath, checkOverrides);
     if (*sampleCmd) return sampleCavity(sample);
     if (*meshCmd) {

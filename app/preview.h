@@ -3,6 +3,7 @@
 #pragma once
 
 #include "app/scene_schema.h"
+#include "app/image.h"
 #include "app/preview_mesh.h"
 
 #include <openvdb/openvdb.h>
@@ -12,13 +13,6 @@
 #include <vector>
 
 namespace swirl {
-
-struct Image {
-    int width = 0, height = 0;
-    std::vector<std::uint8_t> rgb;  // row-major from the top row, 3 bytes per pixel, sRGB
-    std::uint8_t* pixel(int x, int y) { return rgb.data() + 3 * (std::size_t(y) * width + x); }
-    const std::uint8_t* pixel(int x, int y) const { return rgb.data() + 3 * (std::size_t(y) * width + x); }
-};
 
 struct PreviewCamera {
     Vec3d position{0, 0, 3};  // m

@@ -1,6 +1,7 @@
 #include "app/runner.h"
 
 #include "app/body_writer.h"
+#include "app/checkpoint.h"
 
 #include "app/file_util.h"
 #include "app/frame_outputs.h"
@@ -12,6 +13,8 @@
 #include <tbb/info.h>
 
 #include <chrono>
+#include <csignal>
+#include <signal.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -216,35 +219,138 @@ static void writeDiagnostic(const Simulation& sim, const GuardViolation& g, cons
     }
 }
 
+namespace {
+
+// The signal that asked the run to stop (0: none). Set by the handler, read between steps.
+volatile std::sig_atomic_t g_stopSignal = 0;
+extern "C" void onStopSignal(int signal) { g_stopSignal = signal; }
+
+// SIGINT and SIGTERM stop the run after the current step, with a checkpoint, for as long as the run lasts.
+// SA_RESETHAND: a second Ctrl-C while the checkpoint is written kills the process at once.
+struct StopSignals {
+    struct sigaction oldInt {}, oldTerm {};
+    StopSignals() {
+        g_stopSignal = 0;
+        struct sigaction sa {};
+        sa.sa_handler = onStopSignal;
+        sigemptyset(&sa.sa_mask);
+        sa.sa_flags = SA_RESETHAND;
+        sigaction(SIGINT, &sa, &oldInt);
+        sigaction(SIGTERM, &sa, &oldTerm);
+    }
+    ~StopSignals() {
+        sigaction(SIGINT, &oldInt, nullptr);
+        sigaction(SIGTERM, &oldTerm, nullptr);
+    }
+};
+
+// A run ready to step: the scene, where it writes, and how it was started (recorded in its checkpoints).
+struct RunSession {
+    RunOptions opt;
+    Json resolved;
+    BuiltScene scene;
+    std::unique_ptr<FrameOutputs> exporters;
+    std::string outDir;
+    int threads = 1;
+    double endTime = 0;
+    long checkpointEvery = 0;
+    Json record;  // RunProgress::run
+};
+
+std::string absolutePath(const std::string& p) {
+    return p.empty() ? p : std::filesystem::absolute(p).lexically_normal().string();
+}
+
+int executeRun(RunSession& rs, const CheckpointFile* resume);
+
+}  // namespace
+
 int runScene(const RunOptions& opt) {
     std::unique_ptr<tbb::global_control> threadLimit;
     if (opt.threads > 0)
         threadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
-    const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
-
-    BuiltScene scene;
-    std::vector<PreviewMesh> bodyMeshes;
-    std::unique_ptr<FrameOutputs> exporters;  // VDB files and previews, when the scene's outputs ask
-    std::string outDir;
+    RunSession rs;
+    rs.opt = opt;
+    rs.threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
     try {
-        Json resolved = loadScene(opt.scenePath, opt.overrides);
-        scene = buildScene(resolved, opt.scenePath);
-        outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
-        exporters = std::make_unique<FrameOutputs>(scene.outputs, *scene.simulation, scene.name, opt.scenePath);
-        if (scene.writeParticles || scene.writeBodies || exporters->any() || !opt.summaryPath.empty()) ensureWritableDirectory(outDir);
+        rs.resolved = loadScene(opt.scenePath, opt.overrides);
+        rs.scene = buildScene(rs.resolved, opt.scenePath);
+        rs.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
+        rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, opt.scenePath);
+        if (rs.scene.writeParticles || rs.scene.writeBodies || rs.exporters->any() || !opt.summaryPath.empty())
+            ensureWritableDirectory(rs.outDir);
         if (!opt.summaryPath.empty()) {
             const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
             if (!parent.empty()) ensureWritableDirectory(parent.string());
         }
-    } catch (const SceneError& e) {
-        std::cerr << "error: " << e.what() << "\n";
-        return 2;
     } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";
         return 2;
     }
+    rs.endTime = opt.endTime >= 0 ? opt.endTime : rs.scene.endTime;
+    rs.checkpointEvery = opt.checkpointEvery >= 0 ? opt.checkpointEvery : rs.scene.checkpointEvery;
+    rs.record = {{"scene", absolutePath(opt.scenePath)},
+                 {"overrides", opt.overrides},
+                 {"end_time", rs.endTime},
+                 {"summary", absolutePath(opt.summaryPath)},
+                 {"checkpoint_every", rs.checkpointEvery}};
+    return executeRun(rs, nullptr);
+}
+
+int resumeRun(const ResumeOptions& opt) {
+    CheckpointFile file;
+    RunSession rs;
+    try {
+        file = readCheckpoint(findCheckpoint(opt.path));
+        const Json& rec = file.progress.run;
+        if (!rec.contains("scene") || !rec.contains("overrides") || !rec.contains("end_time"))
+            throw CheckpointError(file.path + ": the checkpoint's run record is incomplete");
+        rs.opt.scenePath = opt.scenePath.empty() ? rec["scene"].get<std::string>() : opt.scenePath;
+        rs.opt.overrides = rec["overrides"].get<std::vector<std::string>>();
+        rs.opt.summaryPath = rec.value("summary", std::string());
+        rs.opt.quiet = opt.quiet;
+        rs.endTime = rec["end_time"].get<double>();
+        rs.checkpointEvery = rec.value("checkpoint_every", 0L);
+        rs.record = rec;
+        rs.record["scene"] = absolutePath(rs.opt.scenePath);
+        rs.resolved = loadScene(rs.opt.scenePath, rs.opt.overrides);
+        if (sceneHash(rs.resolved) != file.header.sceneHash)
+            throw CheckpointError(file.path + ": written for another scene: " + rs.opt.scenePath +
+                                  " (with the recorded --set overrides) does not resolve to the scene the checkpoint was "
+                                  "written with (it or a file it names changed, or it is another scene)");
+    } catch (const std::exception& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        return 2;
+    }
+    rs.threads = opt.threads > 0 ? opt.threads : file.header.threads;
+    if (rs.threads != file.header.threads && !opt.quiet)
+        std::fprintf(stderr, "swirl: note: the checkpoint was written with %d threads, resuming with %d: the result is "
+                     "not guaranteed bit-identical to an uninterrupted run\n", file.header.threads, rs.threads);
+    tbb::global_control threadLimit(tbb::global_control::max_allowed_parallelism, std::size_t(rs.threads));
+    try {
+        rs.scene = buildScene(rs.resolved, rs.opt.scenePath);
+        restoreSimulation(file, *rs.scene.simulation);
+        rs.outDir = std::filesystem::path(file.path).parent_path().string();
+        if (rs.outDir.empty()) rs.outDir = ".";
+        rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, rs.opt.scenePath);
+    } catch (const std::exception& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        return 2;
+    }
+    return executeRun(rs, &file);
+}
+
+namespace {
+
+int executeRun(RunSession& rs, const CheckpointFile* resume) {
+    const RunOptions& opt = rs.opt;
+    BuiltScene& scene = rs.scene;
+    std::unique_ptr<FrameOutputs>& exporters = rs.exporters;
+    const std::string& outDir = rs.outDir;
+    const int threads = rs.threads;
+    std::vector<PreviewMesh> bodyMeshes;
     Simulation& sim = *scene.simulation;
-    const double endTime = opt.endTime >= 0 ? opt.endTime : scene.endTime;
+    const double endTime = rs.endTime;
     const int frames = 1 + int(std::floor(endTime * scene.fps + 1e-9));
     if (!opt.quiet) {
         std::fprintf(stderr, "swirl: %s: %zu fluid particles, %zu boundary particles, %dD, r = %g m, %d threads\n",
@@ -269,7 +375,8 @@ int runScene(const RunOptions& opt) {
     RunStatistics stats;
     Progress progress(opt.quiet);
     const auto t0 = std::chrono::steady_clock::now();
-    auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    double wallBefore = 0;  // wall time of the run before its checkpoint, s
+    auto wall = [&] { return wallBefore + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
     int frame = 0;
     int exitCode = 0;
     bool nan = false;
@@ -278,6 +385,56 @@ int runScene(const RunOptions& opt) {
     guardSettings.closedDomain = scene.closedDomain;
     StepGuard guard(guardSettings);
     GuardViolation violation;
+    if (resume) {
+        const RunProgress& p = resume->progress;
+        frame = p.frame;
+        stats = p.stats;
+        try {
+            guard.restoreState(p.guard);
+        } catch (const std::invalid_argument& e) {
+            std::cerr << "error: " << resume->path << ": " << e.what() << "\n";
+            return 2;
+        }
+        wallBefore = p.wallSeconds;
+        sim.timer().restore(p.timers);
+        if (bodyWriter) bodyWriter->csv() = p.bodiesCsv;
+        exporters->thumbnails() = p.thumbnails;
+        if (!opt.quiet)
+            std::fprintf(stderr, "swirl: resuming from %s: step %ld, t = %.6g s, %d frames written\n", resume->path.c_str(),
+                         sim.stepCount(), sim.time(), frame);
+    }
+    const std::uint64_t hash = sceneHash(rs.resolved);
+    StageTimer::Id checkpointStage{};
+    bool checkpointTimed = false;
+    double checkpointSeconds = 0;
+    std::size_t checkpointBytes = 0;
+    int checkpoints = 0;
+    // Writes a checkpoint of the state after the last step (and its frame, if one was due); returns its path.
+    auto writeCheckpoint = [&] {
+        if (!checkpointTimed) checkpointStage = sim.timer().add("write checkpoint"), checkpointTimed = true;
+        std::string path;
+        const auto c0 = std::chrono::steady_clock::now();
+        sim.timer().time(checkpointStage, [&] {
+            RunProgress p;
+            p.run = rs.record;
+            p.frame = frame;
+            p.stats = stats;
+            p.guard = guard.saveState();
+            p.wallSeconds = wall();
+            p.timers = sim.timer().stages();
+            if (bodyWriter) p.bodiesCsv = bodyWriter->csv();
+            p.thumbnails = exporters->thumbnails();
+            CheckpointHeader h;
+            h.sceneHash = hash;
+            h.threads = threads;
+            const std::string bytes = encodeCheckpoint(h, p, sim);
+            checkpointBytes = bytes.size();
+            path = writeCheckpointFile(outDir, sim.stepCount(), bytes);
+        });
+        checkpointSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+        ++checkpoints;
+        return path;
+    };
     auto writeFrame = [&] {
         ++frame;
         if (scene.writeParticles) sim.timer().time(writeStage, [&] { writeParticleFrame(sim, outDir, frame); });
@@ -295,13 +452,16 @@ int runScene(const RunOptions& opt) {
         }
         exporters->writeFrame(sim, outDir, frame, bodyMeshes);  // times itself ("export vdb", "export preview")
     };
+    StopSignals stopSignals;
+    int stopSignal = 0;
+    std::string checkpointPath;
     try {
-        writeFrame();  // frame 1 is the initial state at t = 0
+        if (!resume) writeFrame();  // frame 1 is the initial state at t = 0
         while (sim.time() < endTime - 1e-9) {
             // Steps land exactly on frame times; the run may end between two frames (--end-time).
             const double frameTime = frame / scene.fps;
             const double target = std::min(frameTime, endTime);
-            while (sim.time() < target - 1e-9) {
+            if (sim.time() < target - 1e-9) {
                 sim.step(target);
                 const StepReport& r = sim.lastStep();
                 stats.add(r);
@@ -324,19 +484,38 @@ int runScene(const RunOptions& opt) {
                                              std::to_string(sim.stepCount()) + ", t = " + std::to_string(sim.time()) +
                                              " s; try a smaller simulation.time_step.max or cfl");
                 }
-                progress.update(sim, endTime, frame, frames, wall(), false);
             }
             if (sim.time() >= frameTime - 1e-9) writeFrame();
             progress.update(sim, endTime, frame, frames, wall(), false);
+            // Between steps, after the frame a step completed: the state a checkpoint can resume exactly.
+            if (g_stopSignal) {
+                stopSignal = g_stopSignal;
+                break;
+            }
+            if (rs.checkpointEvery > 0 && sim.stepCount() % rs.checkpointEvery == 0 && sim.time() < endTime - 1e-9)
+                checkpointPath = writeCheckpoint();
         }
-        progress.update(sim, endTime, frame, frames, wall(), true);
-        exporters->finish(outDir);
+        if (stopSignal) {
+            progress.finish();
+            checkpointPath = writeCheckpoint();
+            exitCode = stopSignal == SIGINT ? kExitInterrupted : kExitTerminated;
+            std::fprintf(stderr,
+                         "swirl: %s at step %ld, t = %.6g s: wrote checkpoint %s (%.1f MB in %.2f s); the %d frames written "
+                         "so far are kept in %s\n       continue with: swirl resume %s\n",
+                         stopSignal == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)", sim.stepCount(), sim.time(),
+                         checkpointPath.c_str(), checkpointBytes / 1e6, checkpointSeconds, frame, outDir.c_str(), outDir.c_str());
+        } else {
+            progress.update(sim, endTime, frame, frames, wall(), true);
+            exporters->finish(outDir);
+        }
     } catch (const std::exception& e) {
         progress.finish();
         std::cerr << "error: " << e.what() << "\n";
         if (violation) writeDiagnostic(sim, violation, outDir);
         if (frame > 0 && (scene.writeParticles || scene.writeBodies || exporters->any()))
             std::cerr << "swirl: the " << frame - ((nan || violation) ? 0 : 1) << " frames written so far are kept in " << outDir << "\n";
+        if (!checkpointPath.empty())
+            std::cerr << "swirl: the last checkpoint is " << checkpointPath << " (swirl resume " << outDir << ")\n";
         exitCode = nan ? 3 : violation ? 5 : 4;
     }
     progress.finish();
@@ -349,6 +528,10 @@ int runScene(const RunOptions& opt) {
                                              {"time", violation.time}, {"particle", violation.particle},
                                              {"quantity", violation.quantity}}
                                       : Json();
+    if (stopSignal) {
+        summary["stopped_by_signal"] = stopSignal == SIGINT ? "SIGINT" : "SIGTERM";
+        summary["checkpoint"] = checkpointPath;
+    }
     if (!opt.summaryPath.empty()) {
         try {
             writeFileAtomically(opt.summaryPath, summary.dump(2) + "\n");
@@ -373,6 +556,9 @@ int runScene(const RunOptions& opt) {
             if (stage.name.rfind("export ", 0) == 0 && stage.calls)
                 std::fprintf(stderr, "       %s: %.2f s (%.0f ms per call)\n", stage.name.c_str(), stage.seconds,
                              1000 * stage.seconds / stage.calls);
+        if (checkpoints && !stopSignal)
+            std::fprintf(stderr, "       %d checkpoints (%.1f MB, last written in %.2f s), the last: %s\n", checkpoints,
+                         checkpointBytes / 1e6, checkpointSeconds, checkpointPath.c_str());
         if (stats.pressureCappedSteps)
             std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
                          stats.pressureCappedSteps);
@@ -385,5 +571,7 @@ int runScene(const RunOptions& opt) {
     }
     return exitCode;
 }
+
+}  // namespace
 
 }  // namespace swirl

@@ -16,7 +16,21 @@ struct RunOptions {
     int threads = 0;                     // 0: all cores
     std::string summaryPath;             // JSON summary, optional
     bool quiet = false;
+    long checkpointEvery = -1;           // steps between checkpoints; 0: none; < 0: the scene's outputs.checkpoint_every
 };
+
+// `swirl resume`: continues a run from a checkpoint to the end the run was started with.
+struct ResumeOptions {
+    std::string path;       // a run's output directory (its newest checkpoint) or a checkpoint file
+    std::string scenePath;  // the scene file, if it moved since the run started (default: the recorded path)
+    int threads = 0;        // 0: the count the checkpoint was written with (bit-identical continuation)
+    bool quiet = false;
+};
+
+// Exit codes of a run stopped by a signal after writing its checkpoint: 128 + signal number, as a shell
+// reports a process killed by it.
+constexpr int kExitInterrupted = 130;  // SIGINT
+constexpr int kExitTerminated = 143;   // SIGTERM
 
 // Statistics over a run, filled step by step.
 struct RunStatistics {
@@ -37,5 +51,7 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& stats, const Diag
 
 // Runs the scene; returns the process exit code (0 on success) and prints what went wrong otherwise.
 int runScene(const RunOptions& options);
+// Resumes a run; the exit codes of runScene, and 2 (nothing written) for an unusable checkpoint.
+int resumeRun(const ResumeOptions& options);
 
 }  // namespace swirl

@@ -36,6 +36,7 @@ struct BuiltScene {
     RigidCoupling* rigid = nullptr;         // owned by the simulation; null without rigid bodies
     bool writeBodies = false;               // bodies.csv and bodies.0001.json
     bool writeBodyMeshes = false;           // <name>.0001.obj
+    long checkpointEvery = 0;               // steps between checkpoints (outputs.checkpoint_every; 0: none)
     // The fluid has no way out: it starts inside closed tanks, or the scene gives simulation.domain. Fluid
     // outside the domain is then a leak, which stops the run (fluid/step_guard.h); otherwise it is outflow.
     bool closedDomain = false;

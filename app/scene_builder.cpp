@@ -299,6 +299,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     out.removedInsideBodies = insideBodies;
     out.writeBodies = scene["outputs"].contains("bodies");
     out.writeBodyMeshes = out.writeBodies && scene["outputs"]["bodies"]["meshes"].get<bool>();
+    out.checkpointEvery = scene["outputs"]["checkpoint_every"].get<long>();
     out.simulation = std::make_unique<Simulation>(fs);
     Simulation& s = *out.simulation;
     s.addFluidParticles(x, v);

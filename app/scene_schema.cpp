@@ -181,6 +181,9 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(vec("effects.sink.max", Json(), "m", "upper corner"));
 
     p.push_back(object("outputs", T::Object, "files written per frame"));
+    p.push_back(leaf("outputs.checkpoint_every", T::Integer, 0, "steps", 0, 1e9,
+                     "write a checkpoint every N steps into the output directory, keeping the last two (0: only when "
+                     "SIGINT/SIGTERM stops the run); swirl run --checkpoint-every overrides it"));
     p.push_back(object("outputs.particles", T::OptionalObject, "particles as binary PLY, particles.0001.ply, ..."));
     p.push_back(choice("outputs.particles.format", "ply", {"ply"}, "file format"));
     p.push_back(object("outputs.bodies", T::OptionalObject,

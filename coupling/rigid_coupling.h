@@ -134,6 +134,11 @@ public:
     void beforeNeighborhood(Simulation& sim) override;
     void afterPressure(Simulation& sim) override;
     void afterStep(Simulation& sim) override;
+    // Checkpoints: the coupling's clock and force averages, and per moving body its pose and velocities as
+    // Bullet holds them (world and interpolation transforms and velocities, the motion state, the hinge's
+    // feedback), and Bullet's contact manifolds with their warm-start impulses (docs/checkpoints.md).
+    std::vector<double> saveState() const override;
+    void restoreState(const std::vector<double>& state) override;
 
     const std::vector<BodyState>& states() const { return states_; }
     // A motor's target angular speed, rad/s (0 for other bodies).

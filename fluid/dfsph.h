@@ -65,6 +65,9 @@ public:
     void addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const;
 
     Field<Real>& factor() { return *alpha_; }
+    // Δt the last divergence solve applied its κ over (s): the pressure reactions scale by it (checkpoints).
+    double divergenceStep() const { return divergenceDt_; }
+    void setDivergenceStep(double dt) { divergenceDt_ = dt; }
     // Total κ of the last constant-density solve (m²/s²); pressure p = κ ρ² / ρ0.
     Field<Real>& densityStiffness() { return *kappa_; }
 

@@ -4,7 +4,9 @@
 // constructed, so it registers no field and runs no loop.
 #pragma once
 
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace swirl {
 
@@ -35,6 +37,16 @@ public:
     virtual void filterVelocities(Simulation&) {}
     virtual void afterPressure(Simulation&) {}
     virtual void afterStep(Simulation&) {}
+
+    // State that lives outside the particle fields and that the next step reads (an emitter's distance
+    // travelled, a rigid body's pose), for checkpoints: a flat list of numbers that restoreState takes back
+    // after attach(), on the same scene, so that the run continues bit for bit. Effects without such state
+    // keep the defaults. (Doubles hold every value exactly: doubles, floats and counts below 2^53.)
+    virtual std::vector<double> saveState() const { return {}; }
+    // Throws std::invalid_argument when `state` does not have the shape saveState gives.
+    virtual void restoreState(const std::vector<double>& state) {
+        if (!state.empty()) throw std::invalid_argument(name() + ": unexpected saved state");
+    }
 };
 
 }  // namespace swirl

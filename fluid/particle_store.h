@@ -46,6 +46,9 @@ public:
     virtual std::size_t capacityBytes() const = 0;
     // Gathers data[order[k]] into position k, using `scratch` (at least n · elementBytes()).
     virtual void permute(const Index* order, std::size_t n, unsigned char* scratch) = 0;
+    // The values as bytes (size() · elementBytes()), for checkpoints: copied out and back verbatim.
+    virtual const void* rawData() const = 0;
+    virtual void* rawData() = 0;
 
 private:
     std::string name_;
@@ -73,6 +76,8 @@ public:
     std::size_t elementBytes() const override { return sizeof(T); }
     std::size_t capacityBytes() const override { return values_.capacity() * sizeof(T); }
     void permute(const Index* order, std::size_t n, unsigned char* scratch) override;
+    const void* rawData() const override { return values_.data(); }
+    void* rawData() override { return values_.data(); }
 
 private:
     std::vector<T> values_;
@@ -101,6 +106,12 @@ public:
     }
 
     bool has(const std::string& name) const { return fields_.count(name) != 0; }
+    // Any field by name, untyped (checkpoints); null if not registered.
+    FieldBase* find(const std::string& name) {
+        auto it = fields_.find(name);
+        return it == fields_.end() ? nullptr : it->second.get();
+    }
+    const FieldBase* find(const std::string& name) const { return const_cast<ParticleStore*>(this)->find(name); }
 
     template <class T>
     Field<T>& get(const std::string& name) {

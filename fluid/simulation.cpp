@@ -286,6 +286,33 @@ Diagnostics Simulation::diagnostics() {
     return d;
 }
 
+SimulationState Simulation::saveState() const {
+    SimulationState s;
+    s.time = time_;
+    s.dt = dt_;
+    s.steps = steps_;
+    s.emitted = emitted_;
+    s.removed = removed_;
+    s.boundaryMoved = boundaryMoved_;
+    s.divergenceDt = dfsph_.divergenceStep();
+    s.lastStep = report_;
+    return s;
+}
+
+void Simulation::restoreState(const SimulationState& s) {
+    if (!initialized_) throw std::logic_error("restoreState before initialize");
+    time_ = s.time;
+    dt_ = s.dt;
+    steps_ = s.steps;
+    emitted_ = s.emitted;
+    removed_ = s.removed;
+    boundaryMoved_ = s.boundaryMoved;
+    dfsph_.setDivergenceStep(s.divergenceDt);
+    report_ = s.lastStep;
+    // ψ came back with the boundary fields; the grid is a function of the positions alone.
+    boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size());
+}
+
 std::size_t Simulation::memoryBytes() const {
     return fluid_.memoryBytes() + boundary_.memoryBytes() + fluidGrid_.memoryBytes() + boundaryGrid_.memoryBytes() +
            fluidNeighbors_.memoryBytes() + boundaryNeighbors_.memoryBytes() +

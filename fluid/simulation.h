@@ -40,6 +40,19 @@ struct Diagnostics {
     double maxDensityErrorPercent = 0;  // max over particles of (ρ − ρ0)/ρ0
 };
 
+// What the next step reads besides the particle fields and the effects' own state (Effect::saveState),
+// for checkpoints: restoring it after initialize(), with the persistent fields of both stores copied back,
+// continues the run bit for bit (the sort cadence follows `steps`, the CFL estimate the last Δt).
+struct SimulationState {
+    double time = 0;                       // s
+    double dt = 0;                         // Δt of the last step, s
+    long steps = 0;
+    std::size_t emitted = 0, removed = 0;  // emitter and sink counters
+    bool boundaryMoved = false;            // the moving samples were re-placed after the last search
+    double divergenceDt = 0;               // Δt the last divergence solve applied its κ over, s
+    StepReport lastStep;
+};
+
 class Simulation {
 public:
     explicit Simulation(const FluidSettings& settings);
@@ -115,6 +128,12 @@ public:
 
     Diagnostics diagnostics();
     std::size_t memoryBytes() const;
+
+    // Checkpoints. restoreState goes after initialize() and after the persistent fields of fluid() and
+    // boundary() were copied back (fluid().resize first when the count changed); it rebuilds the boundary
+    // grid for the restored positions. The neighbour lists need nothing: every step searches anew.
+    SimulationState saveState() const;
+    void restoreState(const SimulationState& state);
 
 private:
     void computeTimeStep(double untilTime);

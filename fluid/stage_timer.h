@@ -38,6 +38,14 @@ public:
         for (auto& st : stages_) s += st.seconds;
         return s;
     }
+    // Takes back the totals of an earlier part of the run (checkpoints), matching stages by name.
+    void restore(const std::vector<Stage>& saved) {
+        for (const Stage& st : saved) {
+            const Id id = add(st.name);
+            stages_[id].seconds = st.seconds;
+            stages_[id].calls = st.calls;
+        }
+    }
     void reset() {
         for (auto& st : stages_) st.seconds = 0, st.calls = 0;
     }

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <string>
 #include <unordered_set>
 
 namespace swirl {
@@ -135,6 +137,22 @@ std::vector<std::size_t> withNeighbours(const Simulation& sim, const std::vector
             if (std::size_t(*j) < sim.fluid().size() && seen.insert(std::size_t(*j)).second) out.push_back(std::size_t(*j));
     }
     return out;
+}
+
+std::vector<double> StepGuard::saveState() const {
+    return {double(compressedSteps_), double(pinnedSteps_), double(outsideNow_), double(outsideMax_),
+            double(firstLeaver_), firstLeft_ ? 1.0 : 0.0, maxCompressionSeen_};
+}
+
+void StepGuard::restoreState(const std::vector<double>& s) {
+    if (s.size() != 7) throw std::invalid_argument("step guard: saved state has " + std::to_string(s.size()) + " values, expected 7");
+    compressedSteps_ = int(s[0]);
+    pinnedSteps_ = int(s[1]);
+    outsideNow_ = std::size_t(s[2]);
+    outsideMax_ = std::size_t(s[3]);
+    firstLeaver_ = std::size_t(s[4]);
+    firstLeft_ = s[5] != 0;
+    maxCompressionSeen_ = s[6];
 }
 
 }  // namespace swirl

@@ -66,6 +66,10 @@ public:
 
     const StepGuardSettings& settings() const { return settings_; }
 
+    // The counters of the checks so far (steps in a row compressed or pinned, the maxima), for checkpoints.
+    std::vector<double> saveState() const;
+    void restoreState(const std::vector<double>& state);  // throws std::invalid_argument on a wrong size
+
 private:
     StepGuardSettings settings_;
     int compressedSteps_ = 0, pinnedSteps_ = 0;

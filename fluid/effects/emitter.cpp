@@ -2,6 +2,9 @@
 
 #include "fluid/simulation.h"
 
+#include <stdexcept>
+#include <string>
+
 #include <cmath>
 
 namespace swirl {
@@ -50,6 +53,11 @@ bool Emitter::blocked(const Simulation& sim, const Vec3d& offset) const {
             if ((d - p).squaredNorm() < r * r) return true;
     }
     return false;
+}
+
+void Emitter::restoreState(const std::vector<double>& state) {
+    if (state.size() != 1) throw std::invalid_argument("emitter: saved state has " + std::to_string(state.size()) + " values, expected 1");
+    travelled_ = state[0];
 }
 
 void Emitter::beforeNeighborhood(Simulation& sim) {

@@ -36,6 +36,8 @@ public:
     void attach(Simulation& sim) override;
     void beforeNeighborhood(Simulation& sim) override;
     std::size_t layerSize() const { return layer_.size(); }
+    std::vector<double> saveState() const override { return {travelled_}; }
+    void restoreState(const std::vector<double>& state) override;
 
 private:
     bool blocked(const Simulation& sim, const Vec3d& offset) const;

@@ -4,10 +4,13 @@
 #include "cli_process.h"
 #include "test_util.h"
 
+#include "app/checkpoint.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 
 namespace fs = std::filesystem;
 using namespace swirl;
@@ -158,3 +161,132 @@ TEST(BadInputSuite, HasAtLeastTwentyCasesAndEveryBadSceneFileIsUsed) {
 }
 
 }  // namespace
+
+// Bad checkpoints: `swirl resume` refuses a checkpoint of another scene, of another format or swirl version,
+// a truncated, corrupt or foreign file, with exit 2 and a message naming the file, and writes nothing.
+namespace {
+
+struct CheckpointCase {
+    fs::path work, out, scene;
+    std::vector<std::string> overrides = {"simulation.particle_radius=0.008"};
+};
+
+// A short finished run with a checkpoint every 5 steps (the last two are kept).
+CheckpointCase makeCheckpointedRun(const std::string& name, bool copyScene = false) {
+    CheckpointCase c;
+    c.work = fs::temp_directory_path() / ("swirl_bad_checkpoint_" + name);
+    fs::remove_all(c.work);
+    fs::create_directories(c.work);
+    c.out = c.work / "out";
+    c.scene = test::sourcePath("assets/scenes/dam_break_2d.json");
+    if (copyScene) {
+        fs::copy_file(c.scene, c.work / "scene.json");
+        c.scene = c.work / "scene.json";
+    }
+    std::vector<std::string> args = {"run", c.scene.string(), "--end-time", "0.1", "--checkpoint-every", "5",
+                                     "--threads", "1", "--quiet", "--out", c.out.string()};
+    for (const std::string& o : c.overrides) args.insert(args.end(), {"--set", o});
+    const test::ProcessResult r = test::runSwirl(args, c.work / "run.txt");
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    return c;
+}
+
+// name → size and modification time of everything in `dir`.
+std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> snapshot(const fs::path& dir) {
+    std::map<std::string, std::pair<std::uintmax_t, fs::file_time_type>> s;
+    for (auto& e : fs::directory_iterator(dir)) s[e.path().filename().string()] = {fs::file_size(e.path()), fs::last_write_time(e.path())};
+    return s;
+}
+
+void expectRefused(const CheckpointCase& c, const std::vector<std::string>& args, const std::string& fragment) {
+    const auto before = snapshot(c.out);
+    const test::ProcessResult r = test::runSwirl(args, c.work / "resume.txt");
+    EXPECT_EQ(r.signal, 0) << r.output;
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find(fragment), std::string::npos) << "expected the message to contain\n  " << fragment << "\ngot:\n" << r.output;
+    EXPECT_EQ(snapshot(c.out), before) << "resume wrote into " << c.out << " although it refused the checkpoint";
+}
+
+// A checkpoint of the case's scene at step 1, with a header of our choosing.
+fs::path writeCheckpointWith(const CheckpointCase& c, const CheckpointHeader& h) {
+    const Json resolved = loadScene(c.scene.string(), c.overrides);
+    BuiltScene s = buildScene(resolved, c.scene.string());
+    s.simulation->step();
+    RunProgress p;
+    p.run = {{"scene", c.scene.string()}, {"overrides", c.overrides}, {"end_time", 0.1}, {"summary", ""}, {"checkpoint_every", 5}};
+    p.frame = 1;
+    const fs::path path = c.out / "checkpoint.999999999.swck";
+    std::ofstream(path, std::ios::binary) << encodeCheckpoint(h, p, *s.simulation);
+    return path;
+}
+
+}  // namespace
+
+TEST(BadCheckpoint, FromAnotherSceneIsRefused) {
+    const CheckpointCase c = makeCheckpointedRun("another_scene");
+    expectRefused(c, {"resume", c.out.string(), "--scene", test::sourcePath("assets/scenes/hydrostatic_2d.json")},
+                  "written for another scene");
+    if (!::testing::Test::HasFailure()) fs::remove_all(c.work);
+}
+
+TEST(BadCheckpoint, SceneFileChangedSinceIsRefused) {
+    const CheckpointCase c = makeCheckpointedRun("scene_changed", true);
+    Json scene = readSceneFile(c.scene.string());
+    scene["fluid"]["density"] = 998.0;
+    std::ofstream(c.scene) << scene.dump(2);
+    expectRefused(c, {"resume", c.out.string()}, "written for another scene");
+    if (!::testing::Test::HasFailure()) fs::remove_all(c.work);
+}
+
+TEST(BadCheckpoint, FromAnotherSwirlVersionIsRefused) {
+    CheckpointCase c = makeCheckpointedRun("another_version");
+    CheckpointHeader h;
+    h.version = "0.0.0-other";
+    h.sceneHash = sceneHash(loadScene(c.scene.string(), c.overrides));
+    h.threads = 1;
+    const fs::path file = writeCheckpointWith(c, h);
+    expectRefused(c, {"resume", file.string()}, file.string() + ": checkpoint written by swirl 0.0.0-other, this is swirl");
+    if (!::testing::Test::HasFailure()) fs::remove_all(c.work);
+}
+
+TEST(BadCheckpoint, FromAnotherFormatVersionIsRefused) {
+    CheckpointCase c = makeCheckpointedRun("another_format");
+    CheckpointHeader h;
+    h.format = kCheckpointFormat + 1;
+    h.sceneHash = sceneHash(loadScene(c.scene.string(), c.overrides));
+    const fs::path file = writeCheckpointWith(c, h);
+    // The newest checkpoint of the directory is the one resume picks.
+    expectRefused(c, {"resume", c.out.string()},
+                  file.string() + ": checkpoint format " + std::to_string(kCheckpointFormat + 1) + ", this swirl");
+    if (!::testing::Test::HasFailure()) fs::remove_all(c.work);
+}
+
+TEST(BadCheckpoint, TruncatedFileIsRefused) {
+    const CheckpointCase c = makeCheckpointedRun("truncated");
+    const fs::path file = findCheckpoint(c.out.string());
+    fs::resize_file(file, fs::file_size(file) / 2);
+    expectRefused(c, {"resume", c.out.string()}, file.string() + ": truncated or damaged checkpoint");
+    if (!::testing::Test::HasFailure()) fs::remove_all(c.work);
+}
+
+TEST(BadCheckpoint, CorruptFileIsRefused) {
+    const CheckpointCase c = makeCheckpointedRun("corrupt");
+    const fs::path file = findCheckpoint(c.out.string());
+    {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        const std::streamoff at = std::streamoff(fs::file_size(file) / 2);
+        f.seekg(at);
+        const char byte = char(f.get());
+        f.seekp(at);
+        f.put(char(byte ^ 0x5a));
+    }
+    expectRefused(c, {"resume", file.string()}, file.string() + ": corrupt checkpoint (checksum mismatch)");
+    if (!::testing::Test::HasFailure()) fs::remove_all(c.work);
+}
+
+TEST(BadCheckpoint, ForeignFileIsRefused) {
+    const CheckpointCase c = makeCheckpointedRun("foreign");
+    expectRefused(c, {"resume", (c.out / "particles.0001.ply").string()}, "particles.0001.ply: not a swirl checkpoint");
+    expectRefused(c, {"resume", c.work.string()}, c.work.string() + ": no checkpoint.*.swck in this directory");
+    if (!::testing::Test::HasFailure()) fs::remove_all(c.work);
+}

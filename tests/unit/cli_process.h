@@ -23,8 +23,9 @@ struct ProcessResult {
     std::string output;  // stdout + stderr
 };
 
-inline ProcessResult runSwirl(const std::vector<std::string>& args, const std::filesystem::path& logFile,
-                              long fileSizeLimitBytes = -1) {
+// Starts the swirl binary with stdout and stderr going to `logFile`; returns its process id.
+inline pid_t startSwirl(const std::vector<std::string>& args, const std::filesystem::path& logFile,
+                        long fileSizeLimitBytes = -1) {
     const pid_t pid = fork();
     if (pid == 0) {
         const int fd = ::open(logFile.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -46,6 +47,11 @@ inline ProcessResult runSwirl(const std::vector<std::string>& args, const std::f
         execv(binary.c_str(), argv.data());
         _exit(127);
     }
+    return pid;
+}
+
+// Waits for a process of startSwirl and collects its exit status and output.
+inline ProcessResult waitSwirl(pid_t pid, const std::filesystem::path& logFile) {
     ProcessResult r;
     int status = 0;
     waitpid(pid, &status, 0);
@@ -56,6 +62,11 @@ inline ProcessResult runSwirl(const std::vector<std::string>& args, const std::f
     ss << in.rdbuf();
     r.output = ss.str();
     return r;
+}
+
+inline ProcessResult runSwirl(const std::vector<std::string>& args, const std::filesystem::path& logFile,
+                              long fileSizeLimitBytes = -1) {
+    return waitSwirl(startSwirl(args, logFile, fileSizeLimitBytes), logFile);
 }
 
 // The names in `dir` (not recursive), sorted; empty if it does not exist.
