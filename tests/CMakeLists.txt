@@ -21,6 +21,8 @@ add_executable(swirl_tests
   unit/bad_input_test.cpp
   unit/run_guard_test.cpp
   unit/fuzz_regression_test.cpp
+  unit/checkpoint_test.cpp
+  unit/interrupt_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)

@@ -37,6 +37,8 @@ public:
     void beforeNeighborhood(Simulation& sim) override;
     std::size_t layerSize() const { return layer_.size(); }
     const EmitterSettings& settings() const { return s_; }
+    std::vector<double> saveState() const override { return {travelled_}; }
+    void restoreState(const std::vector<double>& state) override;
 
 private:
     bool blocked(const Simulation& sim, const Vec3d& offset) const;
