@@ -74,6 +74,7 @@ add_library(swirl_app
   app/vdb_export.cpp
   app/preview.cpp
   app/frame_outputs.cpp
+  app/study.cpp
 )
 target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
 # OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the app layer only. Debian's

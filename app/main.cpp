@@ -5,6 +5,7 @@
 #include "app/runner.h"
 #include "app/sampling.h"
 #include "app/scene.h"
+#include "app/study.h"
 #include "coupling/mesh.h"
 
 #include <CLI/CLI.hpp>
@@ -184,6 +185,19 @@ int main(int argc, char** argv) {
     meshCmd->add_option("--chord", prop.chord, "blade width, m")->check(CLI::PositiveNumber);
     meshCmd->add_option("--thickness", prop.thickness, "blade thickness, m")->check(CLI::PositiveNumber);
 
+    StudyOptions study;
+    CLI::App* studyCmd = app.add_subcommand("study", "studies the tool runs on its own scenes");
+    studyCmd->require_subcommand(1);
+    CLI::App* accuracyCmd = studyCmd->add_subcommand(
+        "accuracy", "what accuracy costs in time: sweeps of tolerances, radius, CFL, micropolar and XSPH against "
+                    "reference solutions (CSV, Markdown, gnuplot plots)");
+    accuracyCmd->add_option("--out", study.outDir, "output directory (default: docs/accuracy)");
+    accuracyCmd->add_flag("--quick", study.quick, "two points per knob at tiny sizes (under a minute; not for reading)");
+    accuracyCmd->add_option("--threads", study.threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
+    accuracyCmd->add_option("--source", study.sourceDir, "folder holding assets/scenes and assets/reference (default: .)");
+    bool noPlot = false;
+    accuracyCmd->add_flag("--no-plot", noPlot, "do not run gnuplot (the script and its data are still written)");
+
     bool markdown = false;
     CLI::App* paramsCmd = app.add_subcommand("params", "list every scene parameter with unit, default and range");
     paramsCmd->add_flag("--markdown", markdown, "as a Markdown table");
@@ -208,6 +222,12 @@ int main(int argc, char** argv) {
             return 4;
         }
         return 0;
+    }
+    if (*accuracyCmd) {
+        study.plot = !noPlot;
+        study.command = "swirl study accuracy --out " + study.outDir + (study.quick ? " --quick" : "") +
+                        (study.threads > 0 ? " --threads " + std::to_string(study.threads) : "");
+        return runAccuracyStudy(study);
     }
     if (*paramsCmd) {
         listParameters(markdown);

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Installs what swirl needs from Debian 12 packages. Idempotent: quick when everything is present.
+# Optional: --with-plots adds gnuplot-nox, which `swirl study accuracy` runs to draw its PNG plots (the study
+# and the tests work without it: the study then writes the gnuplot script and its data only).
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
@@ -9,6 +11,12 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev libpng-dev
 )
+for arg in "$@"; do
+  case "$arg" in
+    --with-plots) packages+=(gnuplot-nox) ;;
+    *) echo "setup: unknown option $arg (known: --with-plots)" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

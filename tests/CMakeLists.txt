@@ -20,6 +20,7 @@ add_executable(swirl_tests
   unit/vdb_export_test.cpp
   unit/bad_input_test.cpp
   unit/run_guard_test.cpp
+  unit/study_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_compile_options(swirl_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
