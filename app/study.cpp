@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <time.h>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -193,12 +194,19 @@ struct RunResult {
     std::size_t particles = 0;
     double radius = 0;
     double simSeconds = 0, wallSeconds = 0;
+    double cpuSeconds = 0;  // CPU time of all threads in the step: less sensitive than wall time to other jobs
     long steps = 0;
     double pressureIterations = 0, divergenceIterations = 0;  // per step
     long cappedSteps = 0;
     std::map<std::string, double> measures;
     std::vector<double> profile;  // dam break: Z at the reference times; cavity: u on the vertical centre line
 };
+
+double processCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 // Interpolates a time series (t ascending) at time `t`, NaN outside.
 double interpolate(const std::vector<double>& ts, const std::vector<double>& ys, double t) {
@@ -259,6 +267,19 @@ RunResult runOne(const StudyContext& ctx, const BenchSpec& bench, const Json& sc
     auto maxCoordinate = [&](int axis) {
         return sim.reducer().max(sim.fluid().size(), -1e300, [&](std::size_t i) { return double(x[i][axis]); });
     };
+    // The surge front: the rightmost particle that is part of the flow, not spray. Spray is what the
+    // divergence solve leaves alone: fewer fluid + boundary neighbours than a free-surface particle has
+    // (7 in 2D, 20 in 3D; fluid/settings.h). A single particle thrown ahead would otherwise be "the front".
+    const int minNeighbours = sim.dimension() == 2 ? sim.settings().pressure.minNeighborsDivergence2d
+                                                   : sim.settings().pressure.minNeighborsDivergence3d;
+    auto surgeFront = [&]() {
+        const NeighborList& nf = sim.fluidNeighbors();
+        const NeighborList& nb = sim.boundaryNeighbors();
+        const double front = sim.reducer().max(sim.fluid().size(), -1e300, [&](std::size_t i) {
+            return int(nf.count(i) + nb.count(i)) >= minNeighbours ? double(x[i][0]) : -1e300;
+        });
+        return front > -1e299 ? front : maxCoordinate(0);
+    };
     // The lattice fills [0, H] (dam break: [0, L] in x); the outermost centres sit r inside.
     const double L = maxCoordinate(0) + r, H = maxCoordinate(1) + r;
     const double rho0 = sim.restDensity();
@@ -270,12 +291,14 @@ RunResult runOne(const StudyContext& ctx, const BenchSpec& bench, const Json& sc
     }
     long pIt = 0, dIt = 0, compressedSteps = 0;
     double densitySum = 0, densityMax = 0;
-    double wall = 0;
+    double wall = 0, cpu = 0;
     const double end = bench.endTime;
     while (sim.time() < end) {
         const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = processCpuSeconds();
         sim.step(end);
         wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        cpu += processCpuSeconds() - c0;
         ++out.steps;
         const StepReport& rep = sim.lastStep();
         pIt += rep.pressureIterations;
@@ -312,11 +335,12 @@ RunResult runOne(const StudyContext& ctx, const BenchSpec& bench, const Json& sc
         }
         if (bench.which == Bench::DamBreak) {
             frontT.push_back(sim.time());
-            frontZ.push_back((maxCoordinate(0) + r) / L);
+            frontZ.push_back((surgeFront() + r) / L);
         }
     }
     out.simSeconds = sim.time();
     out.wallSeconds = wall;
+    out.cpuSeconds = cpu;
     out.pressureIterations = out.steps ? double(pIt) / out.steps : 0;
     out.divergenceIterations = out.steps ? double(dIt) / out.steps : 0;
     if (!out.ok) return out;
@@ -456,6 +480,17 @@ std::vector<PlotSpec> plotSpecs() {
     };
 }
 
+// A scene with every number as a double, so that "cfl": 1 and "cfl": 1.0 are the same key.
+Json numbersAsDoubles(const Json& j) {
+    if (j.is_number()) return Json(j.get<double>());
+    if (j.is_array() || j.is_object()) {
+        Json out = j;
+        for (auto it = out.begin(); it != out.end(); ++it) *it = numbersAsDoubles(*it);
+        return out;
+    }
+    return j;
+}
+
 bool gnuplotAvailable() { return std::system("gnuplot --version >/dev/null 2>&1") == 0; }
 
 }  // namespace
@@ -524,7 +559,7 @@ int runAccuracyStudy(const StudyOptions& opt) {
                     std::cerr << "error: " << e.what() << "\n";
                     return 2;
                 }
-                const std::string key = std::string(bench.id) + "|" + scene.dump();
+                const std::string key = std::string(bench.id) + "|" + numbersAsDoubles(scene).dump();
                 const auto hit = cache.find(key);
                 if (hit != cache.end()) {
                     row.result = hit->second;
@@ -583,7 +618,7 @@ int runAccuracyStudy(const StudyOptions& opt) {
         // CSV per knob.
         for (const Knob& k : knobList) {
             std::string csv = "scene,value,particle_radius_m,particles,wall_s_per_simulated_s,wall_s,simulated_s,steps,"
-                              "pressure_iterations_per_step,divergence_iterations_per_step,pressure_capped_steps";
+                              "pressure_iterations_per_step,divergence_iterations_per_step,pressure_capped_steps,cpu_s_per_simulated_s";
             for (const std::string& m : measureColumns()) csv += "," + m;
             csv += ",status\n";
             for (const Row& row : rows) {
@@ -593,7 +628,8 @@ int runAccuracyStudy(const StudyOptions& opt) {
                        std::to_string(r.particles) + "," + number(r.simSeconds > 0 ? r.wallSeconds / r.simSeconds : kNaN) +
                        "," + number(r.wallSeconds) + "," + number(r.simSeconds) + "," + std::to_string(r.steps) + "," +
                        number(r.pressureIterations) + "," + number(r.divergenceIterations) + "," +
-                       std::to_string(r.cappedSteps);
+                       std::to_string(r.cappedSteps) + "," +
+                       number(r.simSeconds > 0 ? r.cpuSeconds / r.simSeconds : kNaN);
                 for (const std::string& m : measureColumns()) {
                     const auto it = r.measures.find(m);
                     csv += "," + (it == r.measures.end() ? std::string() : number(it->second));
@@ -619,7 +655,8 @@ int runAccuracyStudy(const StudyOptions& opt) {
         md << "| study wall time | " << wallText << " |\n";
         md << "| compiler | " << "GCC " << __VERSION__ << " |\n\n";
         md << "Wall time per simulated second is the time inside `Simulation::step` only (measures and I/O are "
-              "outside it). The machine may be shared with other jobs (see the load average): timings are upper "
+              "outside it); CPU s / sim s is the process CPU time (all threads) over the same steps, which other "
+              "jobs on the machine disturb less than the wall time. The machine may be shared with other jobs (see the load average): timings are upper "
               "bounds with ±20 % noise; compare rows of one table, which ran minutes apart, with that in mind. "
               "A value equal to the scene's default reuses that run (same scene, threads and binary give the same "
               "result).\n\n";
@@ -628,7 +665,8 @@ int runAccuracyStudy(const StudyOptions& opt) {
             const char* measures = "";
             switch (b.which) {
                 case Bench::DamBreak:
-                    measures = "front x/L (front = rightmost centre + r) against the experiment of Koshizuka & Oka (1996, "
+                    measures = "front x/L (front = rightmost particle that is not spray, i.e. has ≥ 7 fluid + boundary "
+                               "neighbours, + r) against the experiment of Koshizuka & Oka (1996, "
                                "assets/reference), RMS and max over their measured times";
                     break;
                 case Bench::Column:
@@ -667,17 +705,18 @@ int runAccuracyStudy(const StudyOptions& opt) {
                         if (row.knob == &k && row.bench->which == kb.bench && row.result.measures.count(m) &&
                             std::find(used.begin(), used.end(), m) == used.end())
                             used.push_back(m);
-                md << "**" << b.title << "**\n\n| value | particles | wall s / sim s | steps | p iter / step | "
-                      "div iter / step";
+                md << "**" << b.title << "**\n\n| value | particles | wall s / sim s | CPU s / sim s | steps | "
+                      "p iter / step | div iter / step";
                 for (const std::string& m : used) md << " | " << measureHeader(m);
-                md << " |\n|---|---|---|---|---|---";
+                md << " |\n|---|---|---|---|---|---|---";
                 for (std::size_t i = 0; i < used.size(); ++i) md << "|---";
                 md << "|\n";
                 for (const Row& row : rows) {
                     if (row.knob != &k || row.bench->which != kb.bench) continue;
                     const RunResult& r = row.result;
                     md << "| " << row.point.label << " | " << r.particles << " | "
-                       << number(r.simSeconds > 0 ? r.wallSeconds / r.simSeconds : kNaN) << " | " << r.steps << " | "
+                       << number(r.simSeconds > 0 ? r.wallSeconds / r.simSeconds : kNaN) << " | "
+                       << number(r.simSeconds > 0 ? r.cpuSeconds / r.simSeconds : kNaN) << " | " << r.steps << " | "
                        << number(r.pressureIterations) << (r.cappedSteps ? " (" + std::to_string(r.cappedSteps) + " capped)" : "")
                        << " | " << number(r.divergenceIterations);
                     if (!r.ok) {

@@ -59,3 +59,21 @@ TEST(DamBreak, StaysInTankWithoutNaNOrEnergyGainIn3D) {
     const Aabb tank{{-0.8, 0, -0.3}, {0.8, 1.0, 0.3}};
     expectStableDamBreak(runDamBreak("assets/scenes/dam_break_3d.json", {"simulation.particle_radius=0.02"}, 0.8, tank));
 }
+
+// The shipped scene at its own resolution (r = 2 mm: a column 73 particles deep), through the first 0.1 s of
+// the collapse. With Δt_max = 5 ms it blew up in its first steps (E = 3.3 E0 at t = 0.033 s, found by
+// `swirl study accuracy`); the scene caps the step at 2 ms. Energy can only fall (dissipation), so 1 %
+// above E0 is a blow-up, not noise.
+TEST(DamBreak, ShippedResolutionCollapsesWithoutEnergyGainIn2D) {
+    BuiltScene s = test::buildShipped("assets/scenes/dam_break_2d.json");
+    Simulation& sim = *s.simulation;
+    const double e0 = sim.diagnostics().kineticEnergy + sim.diagnostics().potentialEnergy;
+    double worst = 0;
+    while (sim.time() < 0.1) {
+        sim.step(0.1);
+        const Diagnostics d = sim.diagnostics();
+        worst = std::max(worst, (d.kineticEnergy + d.potentialEnergy) / e0);
+    }
+    std::printf("  max E/E0 = %.5f over %ld steps\n", worst, sim.stepCount());
+    EXPECT_LT(worst, 1.01);
+}
