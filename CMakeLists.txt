@@ -91,6 +91,7 @@ add_library(swirl_app
   app/preview.cpp
   app/frame_outputs.cpp
   app/checkpoint.cpp
+  app/study.cpp
 )
 target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
 # Checkpoints record the version that wrote them (a resume with another version is refused).
