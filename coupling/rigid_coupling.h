@@ -142,13 +142,16 @@ public:
     void restartAverages();
     // A body's surface in world coordinates now (for exporters and previews).
     TriangleMesh worldMesh(std::size_t body) const;
-    // Time spent re-placing samples (s, accumulated) and sample count of moving bodies, for benchmarks.
+    // Sample count of the moving bodies, for benchmarks.
     std::size_t movingSampleCount() const;
+
+    // Re-places the moving bodies' samples where Bullet has them, x = c + R s, v = v_c + Ω × r, and marks the
+    // boundary moved (afterStep does this after the Bullet step). Public for benchmarks.
+    void replaceSamples(Simulation& sim);
 
 private:
     struct Body;
     struct World;
-    void replaceSamples(Simulation& sim);
     void placeKinematic(Body& b, double t) const;
     void readStates();
 

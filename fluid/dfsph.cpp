@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace swirl {
 
@@ -174,6 +175,17 @@ void DfsphSolver::computeFactors(Simulation& sim) {
         // An isolated particle has no gradient to push along: it gets no pressure.
         alpha[i] = denom > Real(1e-9) * d.V * d.V ? Real(1) / denom : Real(0);
     });
+}
+
+void DfsphSolver::applySystem(Simulation& sim, const Real* p, Real* q, double dt) {
+    if (!mp_) throw std::logic_error("DfsphSolver::applySystem needs the CG iteration");
+    const PassData d(sim);
+    const std::size_t n = sim.fluid().size();
+    Vec3* mp = mp_->data();
+    const std::uint8_t* active = active_->data();
+    const Real dt2 = Real(dt * dt);
+    forEachParticle(n, [&](std::size_t i) { mp[i] = d.pressureGradient(i, p); });
+    forEachParticle(n, [&](std::size_t i) { q[i] = active[i] ? dt2 * d.divergence(i, mp, nullptr) : Real(0); });
 }
 
 void DfsphSolver::applyPressure(Simulation& sim, const Real* k, double dtD) {

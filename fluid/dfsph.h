@@ -32,6 +32,7 @@
 // correct when Δt changes between steps.
 #pragma once
 
+#include "fluid/parallel.h"
 #include "fluid/particle_store.h"
 #include "fluid/settings.h"
 #include "fluid/types.h"
@@ -63,6 +64,12 @@ public:
     // the impulse that both solves gave the fluid through b, m (Δt_div κ^v_i + Δt κ_i) ψ_b ∇W_ib, over
     // Δt. Call after solveDensity, before the positions move (∇W_ib is the solves' own).
     void addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const;
+
+    // The two neighbour passes of one CG iteration of either solve, q = Δt² D M p on the active set of the
+    // last solve (M p goes to the solver's scratch), exactly as solveDensity/solveDivergence run them
+    // without implicit bodies. For benchmarks and tests: the solves themselves need no caller for it.
+    // Requires the CG iteration and a solve before it (the active set and scratch fields are its own).
+    void applySystem(Simulation& sim, const Real* p, Real* q, double dt);
 
     Field<Real>& factor() { return *alpha_; }
     // Total κ of the last constant-density solve (m²/s²); pressure p = κ ρ² / ρ0.
@@ -110,6 +117,17 @@ private:
     // particles must carry pressure too (with b = 0, "stay as you are"), or the pressure field has holes
     // that the rest of the fluid squeezes; free-surface particles, several % below ρ0, stay out (κ = 0).
     static constexpr double kActiveMargin = 0.01;
+    // Two sums in one pass (the CG's |r| and r·z), each combined in chunk order like ChunkReducer<double>'s,
+    // so fusing them changes no bit of the result.
+    struct SumPair {
+        double first = 0, second = 0;
+        SumPair& operator+=(const SumPair& o) {
+            first += o.first;
+            second += o.second;
+            return *this;
+        }
+    };
+    ChunkReducer<SumPair> pairReducer_;
     // CG only (registered when the scene chooses it):
     Field<Real>* direction_ = nullptr;  // scratch: search direction p
     Field<Real>* product_ = nullptr;    // scratch: Δt² A p

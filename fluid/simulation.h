@@ -99,6 +99,9 @@ public:
     // The moving boundary particles were re-placed: the next search rebuilds the boundary grid and
     // recomputes ψ for them and for the static samples within reach of them.
     void boundaryMoved() { boundaryMoved_ = true; }
+    // What the next search does first after boundaryMoved(): the boundary grid and ψ of the moving samples
+    // and the walls within h of them. Public for benchmarks; step() calls it as its own stage.
+    void refreshMovingBoundary();
     std::size_t movingBoundaryBegin() const { return movingBoundaryBegin_; }
     // Per-body sums of the fluid's forces on boundary particles (rigid coupling only; null otherwise).
     void enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount);
@@ -121,7 +124,6 @@ private:
     void integrateVelocities();
     void integratePositions();
     void sortParticles();
-    void refreshMovingBoundary();
     template <class F>
     void stage(StageTimer::Id id, F&& f) {
         timer_.time(id, f);

@@ -76,3 +76,20 @@ target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURC
 
 add_executable(bench_vdb_export bench/bench_vdb_export.cpp)
 target_link_libraries(bench_vdb_export PRIVATE swirl_app)
+
+# Per-stage micro-benchmarks (Google Benchmark, when installed). Not tests: nothing here is in ctest.
+if(benchmark_FOUND)
+  add_executable(bench_stages bench/bench_stages.cpp)
+  target_link_libraries(bench_stages PRIVATE swirl_app benchmark::benchmark)
+  target_compile_options(bench_stages PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+  target_compile_definitions(bench_stages PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
+# `cmake --build build --target bench`: the whole suite (scripts/bench.sh), minutes on the 2-core machine.
+add_custom_target(bench
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/bench.sh ${PROJECT_BINARY_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL VERBATIM)
+add_dependencies(bench bench_scene bench_vdb_export swirl)
+if(benchmark_FOUND)
+  add_dependencies(bench bench_stages)
+endif()

@@ -1,6 +1,9 @@
 // Scene-level benchmark: runs a scene (default: the 118k dam break) and prints ms per step, the
-// per-stage split, solver iterations, particle counts and peak memory per particle.
-//   bench_scene [SCENE] [--threads N] [--end-time T] [--set path=value ...]
+// per-stage split, solver iterations, particle counts, the fluid fields allocated and peak memory per particle.
+//   bench_scene [SCENE] [--threads N] [--end-time T] [--steps K] [--skip-steps S] [--set path=value ...]
+// --steps K stops after K steps (whatever the end time); --skip-steps S runs S steps first and times only
+// the rest (the first steps of a resting block settle the lattice and need more iterations). The last line,
+// `row: ...`, is one tab-separated record for scripts (scripts/bench_scaling.sh).
 #include "app/file_util.h"
 #include "app/runner.h"
 #include "app/scene.h"
@@ -10,6 +13,8 @@
 #include <tbb/info.h>
 
 #include <chrono>
+#include <cstdint>
+#include <fstream>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -17,15 +22,28 @@
 
 using namespace swirl;
 
+namespace {
+// The first three fields of /proc/loadavg (1, 5, 15 min): the machine is shared, every figure goes with it.
+std::string loadAverage() {
+    std::ifstream in("/proc/loadavg");
+    std::string a, b, c;
+    in >> a >> b >> c;
+    return a + " " + b + " " + c;
+}
+}  // namespace
+
 int main(int argc, char** argv) {
     std::string scenePath = std::string(SWIRL_SOURCE_DIR) + "/assets/scenes/bench/dam_break_118k.json";
     int threads = 0;
     double endTime = -1;
+    long maxSteps = -1, skipSteps = 0;
     std::vector<std::string> overrides;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--end-time") && i + 1 < argc) endTime = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--set") && i + 1 < argc) overrides.push_back(argv[++i]);
+        else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) maxSteps = std::atol(argv[++i]);
+        else if (!std::strcmp(argv[i], "--skip-steps") && i + 1 < argc) skipSteps = std::atol(argv[++i]);
         else scenePath = argv[i];
     }
     std::unique_ptr<tbb::global_control> limit;
@@ -36,9 +54,12 @@ int main(int argc, char** argv) {
         BuiltScene scene = buildScene(loadScene(scenePath, overrides), scenePath);
         Simulation& sim = *scene.simulation;
         const double end = endTime >= 0 ? endTime : scene.endTime;
+        const std::string loadBefore = loadAverage();
+        for (long k = 0; k < skipSteps && sim.time() < end - 1e-12; ++k) sim.step(end);
+        sim.timer().reset();
         RunStatistics stats;
         const auto t0 = std::chrono::steady_clock::now();
-        while (sim.time() < end - 1e-12) {
+        while (sim.time() < end - 1e-12 && (maxSteps < 0 || stats.steps < maxSteps)) {
             sim.step(end);
             stats.add(sim.lastStep());
         }
@@ -64,11 +85,37 @@ int main(int argc, char** argv) {
                     double(sim.memoryBytes()) / sim.fluid().size());
         std::printf("peak memory (RSS)   %.1f MB (%.0f B per fluid particle)\n", peakMemoryBytes() / 1e6,
                     double(peakMemoryBytes()) / sim.fluid().size());
+        // FNV-1a over the bytes of x and v: equal checksums = bit-identical runs (A/B of an optimisation).
+        std::uint64_t hash = 1469598103934665603ull;
+        for (const char* f : {"x", "v"}) {
+            const auto& field = sim.fluid().get<Vec3>(f);
+            const auto* bytes = reinterpret_cast<const unsigned char*>(field.data());
+            for (std::size_t k = 0; k < sim.fluid().size() * sizeof(Vec3); ++k) hash = (hash ^ bytes[k]) * 1099511628211ull;
+        }
+        std::printf("state checksum      %016llx (x, v after the last step)\n", (unsigned long long)hash);
+        std::printf("load average        %s (before) / %s (after)\n", loadBefore.c_str(), loadAverage().c_str());
+        std::printf("fluid fields        %zu B per particle:", sim.fluid().memoryBytes() / std::max<std::size_t>(1, sim.fluid().size()));
+        for (const std::string& f : sim.fluid().fieldNames()) std::printf(" %s", f.c_str());
+        std::printf("\nneighbour pairs     %.1f fluid, %.1f boundary per fluid particle\n",
+                    double(sim.fluidNeighbors().totalPairs()) / double(sim.fluid().size()),
+                    double(sim.boundaryNeighbors().totalPairs()) / double(sim.fluid().size()));
         std::printf("\n%-26s %10s %10s %7s\n", "stage", "ms/step", "total s", "share");
         const double total = sim.timer().total();
         for (auto& st : sim.timer().stages())
             std::printf("%-26s %10.2f %10.3f %6.1f%%\n", st.name.c_str(), 1000 * st.seconds / steps, st.seconds,
                         total > 0 ? 100 * st.seconds / total : 0.0);
+        // fluid, boundary, threads, steps, ms/step, µs per particle-step, density iterations, density solve ms,
+        // ns per particle and density iteration (solve time over iterations + 1: the warm start and the first error pass are one neighbour pass each, an iteration two),
+        // simulation bytes per particle, peak RSS bytes per particle
+        double densityMs = 0;
+        for (auto& st : sim.timer().stages())
+            if (st.name == "density solve") densityMs = 1000 * st.seconds / steps;
+        const double iters = stats.pressureIterationsSum / steps;
+        std::printf("\nrow:\t%zu\t%zu\t%d\t%ld\t%.2f\t%.3f\t%.2f\t%.2f\t%.1f\t%.0f\t%.0f\t%s\n", sim.fluid().size(),
+                    sim.boundary().size(), threads, stats.steps, 1000 * wall / steps, 1e6 * wall / steps / double(sim.fluid().size()),
+                    iters, densityMs, 1e6 * densityMs / (iters + 1.0) / double(sim.fluid().size()),
+                    double(sim.memoryBytes()) / sim.fluid().size(), double(peakMemoryBytes()) / sim.fluid().size(),
+                    loadAverage().c_str());
     } catch (const std::exception& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return 2;

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Scaling of the step with the particle count and the threads: the 1 m³ dam break of
+# assets/scenes/bench/dam_break_118k.json at radii from ~10k to ~1M fluid particles, 1 and 2 threads, one
+# process per run (so peak RSS is that run's). Skips the first steps (the resting lattice settles) and times
+# the next ones. Prints a Markdown table for docs/performance.md.
+#   scripts/bench_scaling.sh [BUILD_DIR] [RADII...]      (default radii: 0.02325 0.01577 0.01 0.00667 0.005)
+# Minutes on the 2-core machine; the machine is shared, so every row carries the load average it ran under.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build="${1:-build}"
+shift || true
+radii=("$@")
+[ ${#radii[@]} -gt 0 ] || radii=(0.02325 0.01577 0.01 0.00667 0.005)
+bin="$build/tests/bench_scene"
+scene=assets/scenes/bench/dam_break_118k.json
+[ -x "$bin" ] || { echo "bench_scaling.sh: $bin not built (cmake --build $build --target bench_scene)" >&2; exit 1; }
+
+echo "| r (m) | fluid | boundary | threads | steps | ms/step | µs per particle-step | density iters | ns per particle and density iteration | speed-up | simulation B/particle | peak RSS B/particle | load avg |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+for r in "${radii[@]}"; do
+  # More steps for the small scenes (cheap), fewer for the large ones (the timed part stays ~10–40 s).
+  steps=$(awk -v r="$r" 'BEGIN { n = 1 / (8 * r * r * r); s = int(4e6 / n); if (s < 8) s = 8; if (s > 40) s = 40; print s }')
+  t1=""
+  for threads in 1 2; do
+    row=$("$bin" "$scene" --threads "$threads" --skip-steps 3 --steps "$steps" --set simulation.particle_radius="$r" \
+          | awk -F'\t' '$1 == "row:"')
+    IFS=$'\t' read -r _ fluid boundary th st ms us iters dms nsIter simB rssB load <<<"$row"
+    if [ "$threads" = 1 ]; then t1=$ms; speed="—"; else speed=$(awk -v a="$t1" -v b="$ms" 'BEGIN { printf "%.2f×", a / b }'); fi
+    echo "| $r | $fluid | $boundary | $th | $st | $ms | $us | $iters | $nsIter | $speed | $simB | $rssB | $load |"
+  done
+done

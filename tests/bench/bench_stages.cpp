@@ -1,0 +1,244 @@
+// Micro-benchmarks of the step's stages (Google Benchmark), each on a dam break that has run long enough to
+// be moving (the bench scene, 0.3 s in: the block has hit the floor and runs along it), with 1 and 2 threads. Every benchmark reports items_per_second =
+// fluid particles processed, and `per_particle` = seconds per fluid particle (the inverse).
+//   bench_stages [--radius R] [--warmup-time T] [google-benchmark flags, e.g. --benchmark_filter=Density]
+// R: particle radius of the scenes (default 0.01 m: 125,000 fluid particles). Stages:
+//   NeighborSearch      Simulation::updateNeighborhoods (grid build, both searches, kernel sums)
+//   Densities           Simulation::computeDensities (from the sums the search took)
+//   DfsphFactor         DfsphSolver::computeFactors (α)
+//   DensityIteration    DfsphSolver::applySystem after solveDensity: the two neighbour passes of one CG
+//                       iteration on the density solve's active set (q = Δt² D M p)
+//   DivergenceIteration the same on the divergence solve's active set
+//   Micropolar          Micropolar::addAccelerations (transfer terms + ω-XSPH rate; one neighbour loop)
+//   Xsph                Xsph::filterVelocities
+//   BodyReplacement     RigidCoupling::replaceSamples + Simulation::refreshMovingBoundary (propeller bench)
+//   VdbSurface          buildSurface (OpenVDB level set) of the moving dam break
+//   Triad               STREAM triad a = b + s c over 3 × 64 MiB of doubles (the machine's memory bandwidth;
+//                       bytes_per_second counts 24 B per element, as STREAM does, not the write-allocate)
+#include "app/scene.h"
+#include "app/vdb_export.h"
+#include "coupling/rigid_coupling.h"
+#include "fluid/effects/micropolar.h"
+#include "fluid/effects/xsph.h"
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+using namespace swirl;
+
+namespace {
+
+double gRadius = 0.01;
+double gWarmupTime = 0.3;  // s simulated before measuring
+
+std::string scenePath(const std::string& name) { return std::string(SWIRL_SOURCE_DIR) + "/assets/scenes/" + name; }
+
+// Scenes are built once per process (lazily, only those a filter asks for) and stepped past the start.
+BuiltScene& scene(const std::string& key) {
+    static std::map<std::string, BuiltScene> scenes;
+    auto it = scenes.find(key);
+    if (it != scenes.end()) return it->second;
+    std::vector<std::string> sets{"simulation.particle_radius=" + std::to_string(gRadius), "outputs={}"};
+    std::string file = "bench/dam_break_118k.json";
+    if (key == "xsph") sets.push_back("effects.xsph.epsilon=0.002");
+    if (key == "micropolar") file = "bench/dam_break_118k_micropolar.json";
+    if (key == "propeller") {
+        file = "bench/propeller_bench.json";
+        sets = {"outputs={}"};
+    }
+    BuiltScene s = buildScene(loadScene(scenePath(file), sets), scenePath(file));
+    const double until = key == "propeller" ? 0.1 : gWarmupTime;
+    while (s.simulation->time() < until - 1e-12) s.simulation->step(until);
+    return scenes.emplace(key, std::move(s)).first->second;
+}
+
+template <class E>
+E* findEffect(Simulation& sim) {
+    for (auto& e : sim.effects())
+        if (auto* p = dynamic_cast<E*>(e.get())) return p;
+    return nullptr;
+}
+
+void perParticle(benchmark::State& state, std::size_t n) {
+    state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(n));
+    state.counters["particles"] = double(n);
+    state.counters["per_particle"] =
+        benchmark::Counter(double(state.iterations()) * double(n), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// Threads from the benchmark's argument; the limit is TBB's global one, so every parallel_for in the stage obeys it.
+std::unique_ptr<tbb::global_control> threads(const benchmark::State& state) {
+    return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(state.range(0)));
+}
+
+void NeighborSearch(benchmark::State& state) {
+    Simulation& sim = *scene("plain").simulation;
+    auto limit = threads(state);
+    for (auto _ : state) sim.updateNeighborhoods();
+    perParticle(state, sim.fluid().size());
+    state.counters["fluid_pairs_per_particle"] = double(sim.fluidNeighbors().totalPairs()) / double(sim.fluid().size());
+    state.counters["boundary_pairs_per_particle"] =
+        double(sim.boundaryNeighbors().totalPairs()) / double(sim.fluid().size());
+}
+
+void Densities(benchmark::State& state) {
+    Simulation& sim = *scene("plain").simulation;
+    auto limit = threads(state);
+    sim.updateNeighborhoods();
+    for (auto _ : state) sim.computeDensities();
+    perParticle(state, sim.fluid().size());
+}
+
+void DfsphFactor(benchmark::State& state) {
+    Simulation& sim = *scene("plain").simulation;
+    auto limit = threads(state);
+    sim.updateNeighborhoods();
+    sim.computeDensities();
+    for (auto _ : state) sim.pressureSolver().computeFactors(sim);
+    perParticle(state, sim.fluid().size());
+}
+
+// One CG iteration's neighbour passes on the active set that `solve` leaves; the direction is the density
+// solve's κ (non-zero inside the fluid, zero at the free surface, like a CG direction).
+template <bool Divergence>
+void SolverIteration(benchmark::State& state) {
+    Simulation& sim = *scene("plain").simulation;
+    auto limit = threads(state);
+    sim.updateNeighborhoods();
+    sim.computeDensities();
+    DfsphSolver& solver = sim.pressureSolver();
+    solver.computeFactors(sim);
+    StepReport report;
+    if (Divergence) solver.solveDivergence(sim, report);
+    else solver.solveDensity(sim, report);
+    std::vector<Real> p(solver.densityStiffness().data(), solver.densityStiffness().data() + sim.fluid().size());
+    std::vector<Real> q(p.size());
+    for (auto _ : state) {
+        solver.applySystem(sim, p.data(), q.data(), sim.dt());
+        benchmark::DoNotOptimize(q.data());
+    }
+    perParticle(state, sim.fluid().size());
+    state.counters["solve_iterations"] = Divergence ? report.divergenceIterations : report.pressureIterations;
+}
+
+void DensityIteration(benchmark::State& state) { SolverIteration<false>(state); }
+void DivergenceIteration(benchmark::State& state) { SolverIteration<true>(state); }
+
+void MicropolarTerms(benchmark::State& state) {
+    Simulation& sim = *scene("micropolar").simulation;
+    auto limit = threads(state);
+    Micropolar* mp = findEffect<Micropolar>(sim);
+    if (!mp) return state.SkipWithError("the micropolar bench scene has no micropolar effect");
+    sim.updateNeighborhoods();
+    sim.computeDensities();
+    // addAccelerations accumulates into a; the step zeroes it in integrateVelocities.
+    auto& a = sim.fluid().get<Vec3>("a");
+    for (auto _ : state) {
+        mp->addAccelerations(sim);
+        state.PauseTiming();
+        for (std::size_t i = 0; i < sim.fluid().size(); ++i) a[i].setZero();
+        state.ResumeTiming();
+    }
+    perParticle(state, sim.fluid().size());
+}
+
+void XsphFilter(benchmark::State& state) {
+    Simulation& sim = *scene("xsph").simulation;
+    auto limit = threads(state);
+    Xsph* x = findEffect<Xsph>(sim);
+    if (!x) return state.SkipWithError("the xsph scene has no xsph effect");
+    sim.updateNeighborhoods();
+    sim.computeDensities();
+    for (auto _ : state) x->filterVelocities(sim);  // smooths v a little more each time; the cost does not change
+    perParticle(state, sim.fluid().size());
+}
+
+void BodyReplacement(benchmark::State& state) {
+    BuiltScene& s = scene("propeller");
+    Simulation& sim = *s.simulation;
+    auto limit = threads(state);
+    if (!s.rigid) return state.SkipWithError("the propeller bench has no rigid bodies");
+    for (auto _ : state) {
+        s.rigid->replaceSamples(sim);
+        sim.refreshMovingBoundary();
+    }
+    perParticle(state, sim.fluid().size());
+    state.counters["moving_samples"] = double(s.rigid->movingSampleCount());
+    state.counters["boundary_samples"] = double(sim.boundary().size());
+}
+
+void VdbSurface(benchmark::State& state) {
+    Simulation& sim = *scene("plain").simulation;
+    auto limit = threads(state);
+    static bool initialised = (openvdb::initialize(), true);
+    (void)initialised;
+    const ParticleView view = viewOf(sim);
+    for (auto _ : state) {
+        auto grid = buildSurface(view, SurfaceSettings{});
+        state.counters["active_voxels"] = double(grid->activeVoxelCount());
+    }
+    perParticle(state, sim.fluid().size());
+}
+
+void Triad(benchmark::State& state) {
+    const std::size_t n = std::size_t(1) << 23;  // 64 MiB per array: far beyond the last-level cache
+    auto limit = threads(state);
+    const std::size_t parts = std::size_t(state.range(0));
+    std::unique_ptr<double[]> a(new double[n]), b(new double[n]), c(new double[n]);
+    // First touch by the thread that uses the part later.
+    auto blocks = [&](auto&& f) {
+        tbb::parallel_for(std::size_t(0), parts, [&](std::size_t k) { f(k * n / parts, (k + 1) * n / parts); },
+                          tbb::static_partitioner());
+    };
+    blocks([&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) a[i] = 0, b[i] = 1, c[i] = 2;
+    });
+    const double s = 3;
+    for (auto _ : state) {
+        blocks([&](std::size_t lo, std::size_t hi) {
+            double* __restrict ap = a.get();
+            const double* __restrict bp = b.get();
+            const double* __restrict cp = c.get();
+            for (std::size_t i = lo; i < hi; ++i) ap[i] = bp[i] + s * cp[i];
+        });
+        benchmark::ClobberMemory();
+    }
+    state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(3 * sizeof(double) * n));
+}
+
+}  // namespace
+
+BENCHMARK(NeighborSearch)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(Densities)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(DfsphFactor)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(DensityIteration)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(DivergenceIteration)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(MicropolarTerms)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(XsphFilter)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BodyReplacement)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(VdbSurface)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+BENCHMARK(Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+int main(int argc, char** argv) {
+    // Our own flags first; the rest goes to Google Benchmark.
+    std::vector<char*> rest{argv[0]};
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--radius") && i + 1 < argc) gRadius = std::atof(argv[++i]);
+        else if (!std::strcmp(argv[i], "--warmup-time") && i + 1 < argc) gWarmupTime = std::atof(argv[++i]);
+        else rest.push_back(argv[i]);
+    }
+    int n = int(rest.size());
+    benchmark::Initialize(&n, rest.data());
+    if (benchmark::ReportUnrecognizedArguments(n, rest.data())) return 1;
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
