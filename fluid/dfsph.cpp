@@ -43,6 +43,35 @@ struct PassData {
             const Index j = nj[n];
             a += ((ki + k[j]) * fj[n]) * (xi - x[j]);
         }
+        return pressureGradientBoundary(i, k, a);
+    }
+
+    // pressureGradient of i0 and i1 together. Each particle's sum runs in its own list order, so the results
+    // are bit-identical to two calls; but the two chains of dependent FMAs are independent and overlap, where
+    // one particle's chain alone waits on the FMA latency every pair (docs/performance.md, "physical floor").
+    void pressureGradient2(std::size_t i0, std::size_t i1, const Real* k, Vec3& out0, Vec3& out1) const {
+        const Vec3 x0 = x[i0], x1 = x[i1];
+        const Real k0 = k[i0], k1 = k[i1];
+        const Index *nj0 = fn.begin(i0), *nj1 = fn.begin(i1);
+        const Real *fj0 = fn.gradFactors(i0), *fj1 = fn.gradFactors(i1);
+        const Index c0 = fn.count(i0), c1 = fn.count(i1);
+        Vec3 a0 = Vec3::Zero(), a1 = Vec3::Zero();
+        Index n = 0;
+        for (const Index c = std::min(c0, c1); n < c; ++n) {
+            const Index j0 = nj0[n], j1 = nj1[n];
+            a0 += ((k0 + k[j0]) * fj0[n]) * (x0 - x[j0]);
+            a1 += ((k1 + k[j1]) * fj1[n]) * (x1 - x[j1]);
+        }
+        for (Index m = n; m < c0; ++m) a0 += ((k0 + k[nj0[m]]) * fj0[m]) * (x0 - x[nj0[m]]);
+        for (Index m = n; m < c1; ++m) a1 += ((k1 + k[nj1[m]]) * fj1[m]) * (x1 - x[nj1[m]]);
+        out0 = pressureGradientBoundary(i0, k, a0);
+        out1 = pressureGradientBoundary(i1, k, a1);
+    }
+
+    // V times the fluid sum `a`, plus κ_i Σ_b ψ_b ∇W_ib.
+    Vec3 pressureGradientBoundary(std::size_t i, const Real* k, Vec3 a) const {
+        const Vec3 xi = x[i];
+        const Real ki = k[i];
         a *= V;
         if (ki != Real(0)) {
             const Index* nb = bn.begin(i);
@@ -65,6 +94,32 @@ struct PassData {
             const Index j = nj[n];
             s += fj[n] * (ui - u[j]).dot(xi - x[j]);
         }
+        return divergenceBoundary(i, u, boundaryU, s);
+    }
+
+    // divergence of i0 and i1 together, bit-identical to two calls (see pressureGradient2).
+    void divergence2(std::size_t i0, std::size_t i1, const Vec3* u, const Vec3* boundaryU, Real& out0,
+                     Real& out1) const {
+        const Vec3 x0 = x[i0], u0 = u[i0], x1 = x[i1], u1 = u[i1];
+        const Index *nj0 = fn.begin(i0), *nj1 = fn.begin(i1);
+        const Real *fj0 = fn.gradFactors(i0), *fj1 = fn.gradFactors(i1);
+        const Index c0 = fn.count(i0), c1 = fn.count(i1);
+        Real s0 = 0, s1 = 0;
+        Index n = 0;
+        for (const Index c = std::min(c0, c1); n < c; ++n) {
+            const Index j0 = nj0[n], j1 = nj1[n];
+            s0 += fj0[n] * (u0 - u[j0]).dot(x0 - x[j0]);
+            s1 += fj1[n] * (u1 - u[j1]).dot(x1 - x[j1]);
+        }
+        for (Index m = n; m < c0; ++m) s0 += fj0[m] * (u0 - u[nj0[m]]).dot(x0 - x[nj0[m]]);
+        for (Index m = n; m < c1; ++m) s1 += fj1[m] * (u1 - u[nj1[m]]).dot(x1 - x[nj1[m]]);
+        out0 = divergenceBoundary(i0, u, boundaryU, s0);
+        out1 = divergenceBoundary(i1, u, boundaryU, s1);
+    }
+
+    // V times the fluid sum `s`, plus the boundary sum.
+    Real divergenceBoundary(std::size_t i, const Vec3* u, const Vec3* boundaryU, Real s) const {
+        const Vec3 xi = x[i], ui = u[i];
         s *= V;
         const Index* nb = bn.begin(i);
         const Real* fb = bn.gradFactors(i);
@@ -76,6 +131,35 @@ struct PassData {
         return s;
     }
 };
+
+// mp = M p over all particles, two at a time (bit-identical to one at a time, faster: see pressureGradient2).
+void multiplyPressureGradient(const PassData& d, std::size_t n, const Real* p, Vec3* mp) {
+    forEachChunk(n, [&](std::size_t b, std::size_t e) {
+        std::size_t i = b;
+        for (; i + 1 < e; i += 2) d.pressureGradient2(i, i + 1, p, mp[i], mp[i + 1]);
+        if (i < e) mp[i] = d.pressureGradient(i, p);
+    });
+}
+
+// q = Δt² D mp on the active set (0 elsewhere), pairs of active particles two at a time.
+void multiplyDivergence(const PassData& d, std::size_t n, const Vec3* mp, const std::uint8_t* active, Real dt2,
+                        Real* q) {
+    forEachChunk(n, [&](std::size_t b, std::size_t e) {
+        std::size_t i = b;
+        for (; i + 1 < e; i += 2) {
+            if (active[i] && active[i + 1]) {
+                Real s0, s1;
+                d.divergence2(i, i + 1, mp, nullptr, s0, s1);
+                q[i] = dt2 * s0;
+                q[i + 1] = dt2 * s1;
+            } else {
+                q[i] = active[i] ? dt2 * d.divergence(i, mp, nullptr) : Real(0);
+                q[i + 1] = active[i + 1] ? dt2 * d.divergence(i + 1, mp, nullptr) : Real(0);
+            }
+        }
+        if (i < e) q[i] = active[i] ? dt2 * d.divergence(i, mp, nullptr) : Real(0);
+    });
+}
 
 }  // namespace
 
@@ -184,8 +268,8 @@ void DfsphSolver::applySystem(Simulation& sim, const Real* p, Real* q, double dt
     Vec3* mp = mp_->data();
     const std::uint8_t* active = active_->data();
     const Real dt2 = Real(dt * dt);
-    forEachParticle(n, [&](std::size_t i) { mp[i] = d.pressureGradient(i, p); });
-    forEachParticle(n, [&](std::size_t i) { q[i] = active[i] ? dt2 * d.divergence(i, mp, nullptr) : Real(0); });
+    multiplyPressureGradient(d, n, p, mp);
+    multiplyDivergence(d, n, mp, active, dt2, q);
 }
 
 void DfsphSolver::applyPressure(Simulation& sim, const Real* k, double dtD) {
@@ -333,23 +417,27 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
         if (!(rz > 0)) break;
         while (it < maxIterations) {
             // q = Δt² D M p on the active set; M p is kept, it is the velocity change of this direction.
-            forEachParticle(n, [&](std::size_t i) { mp[i] = d.pressureGradient(i, p); });
+            // r·z is summed in the sweep that updates r (one sweep fewer; the same sums in the same chunk
+            // order, so the same bits).
+            multiplyPressureGradient(d, n, p, mp);
+            double pq = 0;
             if (implicitBodies) {
                 computeBodyResponse(sim, p);
                 const std::uint8_t* near = nearBody_->data();
-                forEachParticle(n, [&](std::size_t i) {
+                pq = red.sum(n, [&](std::size_t i) {
                     if (!active[i]) {
                         q[i] = 0;
-                        return;
+                        return double(p[i]) * double(q[i]);
                     }
                     Real div = d.divergence(i, mp, nullptr);
                     if (near[i]) div += bodyResponseDivergence(&d, i);
                     q[i] = Real(dt2) * div;
+                    return double(p[i]) * double(q[i]);
                 });
             } else {
-                forEachParticle(n, [&](std::size_t i) { q[i] = active[i] ? Real(dt2) * d.divergence(i, mp, nullptr) : Real(0); });
+                multiplyDivergence(d, n, mp, active, Real(dt2), q);
+                pq = red.sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); });
             }
-            const double pq = red.sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); });
             if (!(pq > 0)) break;
             const Real a = Real(rz / pq);
             // The residual is the remaining predicted error of each active particle (the prediction is
@@ -358,16 +446,20 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             // the iterations on the bench scene but lets a confined swirl gain 13 % energy instead of 1.6 %
             // (tests/unit/micropolar_test.cpp, measured).
             const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
-            const double resid = red.sum(n, [&](std::size_t i) {
+            const SumPair sums = pairReducer_.sum(n, [&](std::size_t i) {
                 d.v[i] -= (dtR * a) * mp[i];
-                if (!active[i]) return 0.0;
-                xk[i] += a * p[i];
-                r[i] -= a * q[i];
-                return double(compressionOnly ? std::max(Real(0), r[i]) : std::abs(r[i]));
+                if (active[i]) {
+                    xk[i] += a * p[i];
+                    r[i] -= a * q[i];
+                }
+                const double ri = double(r[i]);  // 0 outside the active set
+                return SumPair{active[i] ? double(compressionOnly ? std::max(Real(0), r[i]) : std::abs(r[i])) : 0.0,
+                               ri * alpha[i] * precond * ri};
             });
+            const double resid = sums.first;
             ++it;
             if (resid / double(n) <= tolerance && it >= minIterations) break;
-            const double rzNew = red.sum(n, [&](std::size_t i) { return double(r[i]) * alpha[i] * precond * double(r[i]); });
+            const double rzNew = sums.second;
             const Real beta = Real(rzNew / rz);
             rz = rzNew;
             forEachParticle(n, [&](std::size_t i) {

@@ -4,6 +4,10 @@
 # process per run (so peak RSS is that run's). Skips the first steps (the resting lattice settles) and times
 # the next ones. Prints a Markdown table for docs/performance.md.
 #   scripts/bench_scaling.sh [BUILD_DIR] [RADII...]      (default radii: 0.02325 0.01577 0.01 0.00667 0.005)
+# ITERATIONS=K (default 6): every step does exactly K density and 1 divergence CG iterations (min = max), so
+# that every size does the same work per particle; the converged solve needs more iterations the deeper the
+# column is in particles, which is the solver's convergence, not the cost of a pass. ITERATIONS=adaptive keeps
+# the scene's tolerances.
 # Minutes on the 2-core machine; the machine is shared, so every row carries the load average it ran under.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,19 +17,25 @@ radii=("$@")
 [ ${#radii[@]} -gt 0 ] || radii=(0.02325 0.01577 0.01 0.00667 0.005)
 bin="$build/tests/bench_scene"
 scene=assets/scenes/bench/dam_break_118k.json
+iterations="${ITERATIONS:-6}"
+fixed=()
+if [ "$iterations" != adaptive ]; then
+  fixed=(--set simulation.pressure.min_iterations="$iterations" --set simulation.pressure.max_iterations="$iterations"
+         --set simulation.pressure.min_divergence_iterations=1 --set simulation.pressure.max_divergence_iterations=1)
+fi
 [ -x "$bin" ] || { echo "bench_scaling.sh: $bin not built (cmake --build $build --target bench_scene)" >&2; exit 1; }
 
-echo "| r (m) | fluid | boundary | threads | steps | ms/step | µs per particle-step | density iters | ns per particle and density iteration | speed-up | simulation B/particle | peak RSS B/particle | load avg |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| r (m) | fluid | boundary | threads | steps | ms/step | µs per particle-step | CPU µs per particle-step | density iters | ns per particle and density iteration | speed-up | simulation B/particle | peak RSS B/particle | load avg |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for r in "${radii[@]}"; do
   # More steps for the small scenes (cheap), fewer for the large ones (the timed part stays ~10–40 s).
   steps=$(awk -v r="$r" 'BEGIN { n = 1 / (8 * r * r * r); s = int(4e6 / n); if (s < 8) s = 8; if (s > 40) s = 40; print s }')
   t1=""
   for threads in 1 2; do
-    row=$("$bin" "$scene" --threads "$threads" --skip-steps 3 --steps "$steps" --set simulation.particle_radius="$r" \
+    row=$("$bin" "$scene" --threads "$threads" --skip-steps 3 --steps "$steps" --set simulation.particle_radius="$r" "${fixed[@]}" \
           | awk -F'\t' '$1 == "row:"')
-    IFS=$'\t' read -r _ fluid boundary th st ms us iters dms nsIter simB rssB load <<<"$row"
+    IFS=$'\t' read -r _ fluid boundary th st ms us iters dms nsIter simB rssB load cpuUs <<<"$row"
     if [ "$threads" = 1 ]; then t1=$ms; speed="—"; else speed=$(awk -v a="$t1" -v b="$ms" 'BEGIN { printf "%.2f×", a / b }'); fi
-    echo "| $r | $fluid | $boundary | $th | $st | $ms | $us | $iters | $nsIter | $speed | $simB | $rssB | $load |"
+    echo "| $r | $fluid | $boundary | $th | $st | $ms | $us | $cpuUs | $iters | $nsIter | $speed | $simB | $rssB | $load |"
   done
 done

@@ -13,6 +13,7 @@
 #include <tbb/info.h>
 
 #include <chrono>
+#include <sys/resource.h>
 #include <cstdint>
 #include <fstream>
 #include <cstdio>
@@ -24,6 +25,13 @@ using namespace swirl;
 
 namespace {
 // The first three fields of /proc/loadavg (1, 5, 15 min): the machine is shared, every figure goes with it.
+// User + system CPU seconds of this process so far: with the machine shared, wall time includes the time
+// the scheduler gave other jobs; CPU time does not (it still includes their effect on caches and memory).
+double cpuSeconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 std::string loadAverage() {
     std::ifstream in("/proc/loadavg");
     std::string a, b, c;
@@ -58,12 +66,14 @@ int main(int argc, char** argv) {
         for (long k = 0; k < skipSteps && sim.time() < end - 1e-12; ++k) sim.step(end);
         sim.timer().reset();
         RunStatistics stats;
+        const double cpu0 = cpuSeconds();
         const auto t0 = std::chrono::steady_clock::now();
         while (sim.time() < end - 1e-12 && (maxSteps < 0 || stats.steps < maxSteps)) {
             sim.step(end);
             stats.add(sim.lastStep());
         }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double cpu = cpuSeconds() - cpu0;
         const double steps = double(std::max(1L, stats.steps));
         std::printf("scene               %s\n", scenePath.c_str());
         std::printf("threads             %d\n", threads);
@@ -76,6 +86,8 @@ int main(int argc, char** argv) {
         std::printf("steps               %ld (%.3f s simulated, dt %.2e .. %.2e s)\n", stats.steps, sim.time(), stats.minDt, stats.maxDt);
         std::printf("ms per step         %.2f\n", 1000 * wall / steps);
         std::printf("us per particle-step %.3f\n", 1e6 * wall / steps / double(sim.fluid().size()));
+        std::printf("cpu us per particle-step %.3f (CPU time of all threads; %.2f cores busy on average)\n",
+                    1e6 * cpu / steps / double(sim.fluid().size()), wall > 0 ? cpu / wall : 0.0);
         std::printf("pressure iterations %.2f avg, %d max (%ld steps capped)\n", stats.pressureIterationsSum / steps,
                     stats.pressureIterationsMax, stats.pressureCappedSteps);
         std::printf("divergence iters    %.2f avg, %d max\n", stats.divergenceIterationsSum / steps, stats.divergenceIterationsMax);
@@ -106,16 +118,16 @@ int main(int argc, char** argv) {
                         total > 0 ? 100 * st.seconds / total : 0.0);
         // fluid, boundary, threads, steps, ms/step, µs per particle-step, density iterations, density solve ms,
         // ns per particle and density iteration (solve time over iterations + 1: the warm start and the first error pass are one neighbour pass each, an iteration two),
-        // simulation bytes per particle, peak RSS bytes per particle
+        // simulation bytes per particle, peak RSS bytes per particle, load average, CPU µs per particle-step
         double densityMs = 0;
         for (auto& st : sim.timer().stages())
             if (st.name == "density solve") densityMs = 1000 * st.seconds / steps;
         const double iters = stats.pressureIterationsSum / steps;
-        std::printf("\nrow:\t%zu\t%zu\t%d\t%ld\t%.2f\t%.3f\t%.2f\t%.2f\t%.1f\t%.0f\t%.0f\t%s\n", sim.fluid().size(),
+        std::printf("\nrow:\t%zu\t%zu\t%d\t%ld\t%.2f\t%.3f\t%.2f\t%.2f\t%.1f\t%.0f\t%.0f\t%s\t%.3f\n", sim.fluid().size(),
                     sim.boundary().size(), threads, stats.steps, 1000 * wall / steps, 1e6 * wall / steps / double(sim.fluid().size()),
                     iters, densityMs, 1e6 * densityMs / (iters + 1.0) / double(sim.fluid().size()),
                     double(sim.memoryBytes()) / sim.fluid().size(), double(peakMemoryBytes()) / sim.fluid().size(),
-                    loadAverage().c_str());
+                    loadAverage().c_str(), 1e6 * cpu / steps / double(sim.fluid().size()));
     } catch (const std::exception& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return 2;
