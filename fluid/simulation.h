@@ -115,6 +115,9 @@ public:
     // m/s: the fastest moving boundary sample whose velocity is imposed (a motor's blade tip, a kinematic
     // body), set by the coupling before each step so that the CFL step follows it.
     void setDrivenBoundarySpeed(double speed) { drivenBoundarySpeed_ = speed; }
+    // What the next search does first after boundaryMoved(): the boundary grid and ψ of the moving samples
+    // and the walls within h of them. Public for benchmarks; step() calls it as its own stage.
+    void refreshMovingBoundary();
     std::size_t movingBoundaryBegin() const { return movingBoundaryBegin_; }
     // Per-body sums of the fluid's forces on boundary particles (rigid coupling only; null otherwise).
     void enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount);
@@ -143,7 +146,6 @@ private:
     void integrateVelocities();
     void integratePositions();
     void sortParticles();
-    void refreshMovingBoundary();
     template <class F>
     void stage(StageTimer::Id id, F&& f) {
         timer_.time(id, f);
