@@ -6,19 +6,29 @@
 
 namespace swirl {
 
+Json parseSceneText(const std::string& text, const std::string& file) {
+    try {
+        return Json::parse(text);
+    } catch (const Json::parse_error& e) {
+        // nlohmann's message names the line and column ("... at line 3, column 5: ...").
+        std::string what = e.what();
+        const auto pos = what.find("parse error");
+        throw SceneError(file + ": malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+    } catch (const Json::out_of_range& e) {
+        // A number beyond the range of a double ("1e999"): found by the scene fuzzer (tests/fuzz).
+        std::string what = e.what();
+        const auto pos = what.find("number overflow");
+        throw SceneError(file + ": malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)) +
+                         " (numbers must lie within ±1.8e308)");
+    }
+}
+
 Json readSceneFile(const std::string& path) {
     std::ifstream in(path);
     if (!in) throw SceneError(path + ": cannot open the scene file (does it exist, and is it readable?)");
     std::stringstream buffer;
     buffer << in.rdbuf();
-    try {
-        return Json::parse(buffer.str());
-    } catch (const Json::parse_error& e) {
-        // nlohmann's message names the line and column ("... at line 3, column 5: ...").
-        std::string what = e.what();
-        const auto pos = what.find("parse error");
-        throw SceneError(path + ": malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
-    }
+    return parseSceneText(buffer.str(), path);
 }
 
 void applyOverride(Json& scene, const std::string& assignment, const std::string& file) {
@@ -31,6 +41,8 @@ void applyOverride(Json& scene, const std::string& assignment, const std::string
         value = Json::parse(text);
     } catch (const Json::parse_error&) {
         value = text;  // a bare word is a string: --set outputs.particles.format=ply
+    } catch (const Json::out_of_range&) {
+        throw SceneError(file + ": --set '" + assignment + "': the number is beyond the range of a double");
     }
     Json* node = &scene;
     std::size_t i = 0;

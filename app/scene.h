@@ -16,6 +16,8 @@ class RigidCoupling;
 // Reads and parses a scene file; a missing file or malformed JSON throws SceneError naming the file
 // (and line/column for syntax errors).
 Json readSceneFile(const std::string& path);
+// The same for scene text already in memory; `file` names it in messages.
+Json parseSceneText(const std::string& text, const std::string& file);
 
 // Applies "--set path=value" overrides to the raw scene before validation. `path` uses dots and [i]
 // ("simulation.end_time", "fluid.blocks[0].max"); `value` is JSON, or a plain string if it is not.

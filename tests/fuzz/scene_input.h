@@ -28,15 +28,9 @@ inline double geometryExtentInRadii(const Json& j, double r) {
 // `capSize` false builds whatever resolves (the regression test replays small, known files).
 inline SceneInputResult runSceneInput(const std::string& text, const std::string& file = "fuzz.json",
                                       bool capSize = true) {
-    Json raw;
-    try {
-        raw = Json::parse(text);
-    } catch (const Json::parse_error&) {
-        return SceneInputResult::Rejected;  // readSceneFile turns this into a SceneError with line/column
-    }
     Json resolved;
     try {
-        resolved = resolveScene(raw, file);
+        resolved = resolveScene(parseSceneText(text, file), file);
     } catch (const SceneError&) {
         return SceneInputResult::Rejected;
     }

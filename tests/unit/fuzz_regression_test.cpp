@@ -46,8 +46,11 @@ std::vector<std::string> replay(const std::string& dir, fuzz::SceneInputResult e
 
 }  // namespace
 
-TEST(FuzzRegression, FoundInputsAreBuiltOrRejectedWithASceneError) {
-    replay("tests/fuzz/regressions", fuzz::SceneInputResult::Rejected);  // or built: no throw is the contract
+TEST(FuzzRegression, FoundInputsAreRejectedWithASceneError) {
+    // Every finding so far is a bad scene: it must be rejected with a SceneError, not escape as another exception.
+    std::string notRejected;
+    for (const std::string& f : replay("tests/fuzz/regressions", fuzz::SceneInputResult::Rejected)) notRejected += f + " ";
+    EXPECT_EQ(notRejected, "");
 }
 
 TEST(FuzzRegression, BadInputSuiteIsRejectedWithASceneError) {
