@@ -40,6 +40,8 @@ add_library(fluid
   fluid/effects/vorticity_confinement.cpp
   fluid/effects/viscosity.cpp
   fluid/effects/emitter.cpp
+  fluid/effects/no_slip_walls.cpp
+  fluid/wall_ghosts.cpp
 )
 target_include_directories(fluid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fluid PUBLIC Eigen3::Eigen TBB::tbb)

@@ -7,10 +7,12 @@
 #include "fluid/effects/emitter.h"
 #include "fluid/effects/gravity.h"
 #include "fluid/effects/micropolar.h"
+#include "fluid/effects/no_slip_walls.h"
 #include "fluid/effects/viscosity.h"
 #include "fluid/effects/vorticity_confinement.h"
 #include "fluid/effects/xsph.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -47,6 +49,81 @@ struct Context {
         return a;
     }
 };
+
+struct Wall {
+    Aabb box;
+    bool inside, openTop;
+    Vec3d lidVelocity;
+};
+
+struct SampledWall {
+    std::size_t first, count;  // boundary sample indices
+    Aabb sampleBox;            // the box the samples lie on
+};
+
+// effects.no_slip_walls: the faces of one tank as mirror planes, and the flags of the Akinci samples on
+// those faces (the ghosts take their place in the viscous terms).
+std::unique_ptr<NoSlipWalls> makeNoSlipWalls(const Context& ctx, const Json& e, const std::string& path,
+                                             const std::vector<Wall>& walls, const std::vector<SampledWall>& sampled,
+                                             const ParticleStore& boundary) {
+    const std::size_t k = std::size_t(e["boundary"].get<int>());
+    if (walls.empty())
+        ctx.fail(path + ".boundary", "no-slip walls are the faces of a box tank, and the scene has no boundaries");
+    if (k >= walls.size())
+        ctx.fail(path + ".boundary", "no boundaries[" + std::to_string(k) + "]: the scene has " +
+                                         std::to_string(walls.size()) + " boundaries");
+    const Wall& box = walls[k];
+    const std::string boxPath = "boundaries[" + std::to_string(k) + "]";
+    if (!box.inside)
+        ctx.fail(path + ".boundary", boxPath + " is an obstacle (inside: false); no-slip walls need the tank the fluid is in");
+    static const char* names[6] = {"left", "right", "bottom", "top", "back", "front"};
+    struct Face {
+        int side;  // index into names: axis = side / 2, max face if side is odd
+        Vec3d velocity;
+        std::string path;
+    };
+    std::vector<Face> faces;
+    if (e["walls"].empty()) {
+        for (int f = 0; f < 2 * ctx.dimension; ++f)
+            if (!(f == 3 && box.openTop)) faces.push_back({f, f == 3 ? box.lidVelocity : Vec3d::Zero(), path});
+    } else {
+        for (std::size_t i = 0; i < e["walls"].size(); ++i) {
+            const Json& w = e["walls"][i];
+            const std::string wp = path + ".walls[" + std::to_string(i) + "]";
+            const std::string side = w["side"].get<std::string>();
+            const int f = int(std::find(names, names + 6, side) - names);
+            if (f / 2 >= ctx.dimension) ctx.fail(wp + ".side", "a 2D scene has left, right, bottom and top walls; got \"" + side + "\"");
+            for (const Face& other : faces)
+                if (other.side == f) ctx.fail(wp + ".side", "the " + side + " wall is named twice (also " + other.path + ")");
+            if (f == 3 && box.openTop) ctx.fail(wp + ".side", boxPath + " has an open top: there is no top wall");
+            const Vec3d v = ctx.vec(w["velocity"], wp + ".velocity");
+            if (v[f / 2] != 0)
+                ctx.fail(wp + ".velocity", "a wall moves along its face: the " + std::string(1, "xyz"[f / 2]) +
+                                               " component of the " + side + " wall's velocity must be 0, got " + w["velocity"].dump());
+            if (f == 3 && v != box.lidVelocity)
+                ctx.fail(wp + ".velocity", "the top wall is " + boxPath + "'s lid: its velocity must equal " + boxPath +
+                                               ".lid_velocity (the lid samples and the ghosts must agree)");
+            if (f != 3 && !v.isZero())
+                ctx.fail(wp + ".velocity", "only the lid (top) moves: the wall samples of the other faces are at rest");
+            faces.push_back({f, v, wp});
+        }
+    }
+    NoSlipWallSettings ns;
+    ns.replacedSamples.assign(boundary.size(), 0);
+    const Vec3* xb = boundary.get<Vec3>("x").data();
+    const SampledWall& sw = sampled[k];
+    for (const Face& f : faces) {
+        const int axis = f.side / 2;
+        const bool maxFace = f.side % 2 == 1;
+        ns.walls.push_back({axis, maxFace ? box.box.max[axis] : box.box.min[axis], maxFace ? -1 : 1, f.velocity});
+        const double plane = maxFace ? sw.sampleBox.max[axis] : sw.sampleBox.min[axis];
+        // The samples of this face lie on its plane (the sampler puts them there, up to float rounding).
+        const double tol = 1e-6 * std::max(1.0, std::abs(plane));
+        for (std::size_t b = sw.first; b < sw.first + sw.count; ++b)
+            if (std::abs(double(xb[b][axis]) - plane) <= tol) ns.replacedSamples[b] = 1;
+    }
+    return std::make_unique<NoSlipWalls>(std::move(ns));
+}
 
 }  // namespace
 
@@ -86,11 +163,6 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     const double r = fs.particleRadius, spacing = fs.spacing();
 
     // Tanks and obstacles.
-    struct Wall {
-        Aabb box;
-        bool inside, openTop;
-        Vec3d lidVelocity;
-    };
     std::vector<Wall> walls;
     for (std::size_t i = 0; i < scene["boundaries"].size(); ++i) {
         const Json& b = scene["boundaries"][i];
@@ -304,6 +376,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     s.addFluidParticles(x, v);
 
     const double offset = akinciWallOffset(r, ctx.dimension);
+    std::vector<SampledWall> sampled;
     for (const Wall& w : walls) {
         // Samples sit `offset` beyond the surface on the solid side: outward for a tank, inward for an obstacle.
         BoxWall bw{w.inside ? w.box.expanded(offset) : w.box.expanded(-offset), w.openTop && w.inside};
@@ -313,7 +386,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         std::vector<Vec3> velocities(samples.size(), Vec3::Zero());
         for (std::size_t k = 0; k < samples.size(); ++k)
             if (samples[k][1] >= Real(bw.box.max[1] - 1e-6)) velocities[k] = w.lidVelocity.cast<Real>();
-        s.addBoundaryParticles(samples, velocities);
+        sampled.push_back({s.addBoundaryParticles(samples, velocities), samples.size(), bw.box});
     }
     if (rigid) rigid->addBoundaryParticles(s);
 
@@ -345,6 +418,8 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             s.addEffect(std::make_unique<Emitter>(es, sim["end_time"].get<double>()));
         } else if (it.key() == "sink") {
             s.addEffect(std::make_unique<Sink>(ctx.box(it.value(), path)));
+        } else if (it.key() == "no_slip_walls") {
+            s.addEffect(makeNoSlipWalls(ctx, it.value(), path, walls, sampled, s.boundary()));
         } else if (it.key() == "micropolar") {
             const Json& mp = it.value();
             MicropolarSettings ms;

@@ -166,6 +166,21 @@ std::vector<ParamSpec> buildRegistry() {
                        "vorticity confinement (Macklin & Müller 2013), the paper's VCSPH comparator"));
     p.push_back(leaf("effects.vorticity_confinement.epsilon", T::Number, 0.1, "m/s", 0, 1e3,
                      "confinement strength ε (paper Fig. 2: 0.1)"));
+    p.push_back(object("effects.no_slip_walls", T::OptionalObject,
+                       "no-slip walls by ghost particles (Cummins & Rudman 1999; paper Section 6): fluid particles "
+                       "within the support radius of a wall are mirrored across it with v = 2 v_wall − v_i and take "
+                       "the wall samples' place in the viscous and micropolar terms (pressure keeps the samples)"));
+    p.push_back(leaf("effects.no_slip_walls.boundary", T::Integer, 0, "", 0, 1e6,
+                     "index in boundaries[] of the tank (a box with inside: true) whose faces are the walls"));
+    p.push_back(object("effects.no_slip_walls.walls", T::ObjectArray,
+                       "the no-slip faces (empty: every face of the box but an open top; the top then moves "
+                       "with the box's lid_velocity)"));
+    ParamSpec side = choice("effects.no_slip_walls.walls[].side", "", {"left", "right", "bottom", "top", "back", "front"},
+                            "face of the box: left/right (min/max x), bottom/top (min/max y), back/front (min/max z, 3D)");
+    side.defaultValue = Json();  // required
+    p.push_back(side);
+    p.push_back(vec("effects.no_slip_walls.walls[].velocity", Json::array({0, 0, 0}), "m/s",
+                    "wall velocity, tangential to the face (the top must equal the box's lid_velocity)"));
 
     p.push_back(object("effects.emitter", T::OptionalObject,
                        "inflow: layers of particles enter through a rectangle (2D: a segment) at a given speed"));

@@ -17,6 +17,7 @@ enum class StageHook : unsigned {
     VelocityFilter = 1u << 2,      // modify v after v += Δt a, before the density solve (XSPH)
     AfterPressure = 1u << 4,       // after the density solve, before x += Δt v (coupling forces)
     AfterStep = 1u << 3,           // after x += Δt v (rigid bodies advance, counters)
+    AfterNeighborhood = 1u << 5,   // after the neighbour search, before the densities (wall ghosts)
 };
 inline StageHook operator|(StageHook a, StageHook b) { return StageHook(unsigned(a) | unsigned(b)); }
 inline bool has(StageHook set, StageHook h) { return (unsigned(set) & unsigned(h)) != 0; }
@@ -31,6 +32,7 @@ public:
     virtual void attach(Simulation&) {}
 
     virtual void beforeNeighborhood(Simulation&) {}
+    virtual void afterNeighborhood(Simulation&) {}
     virtual void addAccelerations(Simulation&) {}
     virtual void filterVelocities(Simulation&) {}
     virtual void afterPressure(Simulation&) {}

@@ -112,6 +112,7 @@ void Simulation::initialize() {
     stages_.sort = timer_.add("sort");
     if (movingBoundaryBegin_ != std::size_t(-1)) stages_.boundaryRefresh = timer_.add("boundary refresh");
     stages_.neighborhood = timer_.add("neighborhood search");
+    schedule(StageHook::AfterNeighborhood, afterNeighborhood_);
     stages_.densities = timer_.add("densities");
     stages_.factors = timer_.add("dfsph factors");
     if (settings_.pressure.divergenceSolve) stages_.divergence = timer_.add("divergence solve");
@@ -142,6 +143,7 @@ void Simulation::step(double untilTime) {
             boundaryMoved_ = false;
         });
     stage(stages_.neighborhood, [&] { updateNeighborhoods(); });
+    for (auto& s : afterNeighborhood_) stage(s.stage, [&] { s.effect->afterNeighborhood(*this); });
     stage(stages_.densities, [&] { computeDensities(); });
     stage(stages_.factors, [&] { dfsph_.computeFactors(*this); });
     if (settings_.pressure.divergenceSolve)
@@ -257,7 +259,8 @@ OperatorContext Simulation::operators() const {
                            boundary_.get<Vec3>("x").data(),
                            boundary_.get<Real>("volume").data(),
                            restDensity(),
-                           h * h};
+                           h * h,
+                           wallGhosts_};
 }
 
 Diagnostics Simulation::diagnostics() {

@@ -104,6 +104,10 @@ public:
     void enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount);
     BoundaryReactions* boundaryReactions() { return reactions_.get(); }
     DfsphSolver& pressureSolver() { return dfsph_; }
+    // No-slip wall ghosts (set by effects.no_slip_walls in attach; null otherwise): the viscous operators
+    // include them (OperatorContext::ghosts).
+    void setWallGhosts(const WallGhosts* ghosts) { wallGhosts_ = ghosts; }
+    const WallGhosts* wallGhosts() const { return wallGhosts_; }
 
     // Neighbour search (with the kernel sums) and densities for the current positions (also called by
     // tests; computeDensities needs the sums of the last updateNeighborhoods).
@@ -153,8 +157,9 @@ private:
         Effect* effect;
         StageTimer::Id stage;
     };
-    std::vector<Scheduled> beforeNeighborhood_, accelerations_, velocityFilters_, afterPressure_, afterStep_;
+    std::vector<Scheduled> beforeNeighborhood_, afterNeighborhood_, accelerations_, velocityFilters_, afterPressure_, afterStep_;
     std::unique_ptr<BoundaryReactions> reactions_;
+    const WallGhosts* wallGhosts_ = nullptr;
 
     StageTimer timer_;
     struct {

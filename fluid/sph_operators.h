@@ -10,6 +10,7 @@
 
 #include "fluid/neighborhood.h"
 #include "fluid/types.h"
+#include "fluid/wall_ghosts.h"
 
 namespace swirl {
 
@@ -24,7 +25,17 @@ struct OperatorContext {
     const Real* psi;     // boundary volumes
     Real rho0;
     Real h2;             // support radius squared (for the 0.01 h² regulariser)
+    // No-slip wall ghosts (effects.no_slip_walls), or null. When set, they enter the Laplacian with the
+    // mass and density of their source and the wall samples they replace leave it (fluid/wall_ghosts.h).
+    const WallGhosts* ghosts = nullptr;
 };
+
+// How a field is mirrored onto the ghosts: like the velocity (2 v_w − v) or like the microrotation.
+enum class GhostMirror { Velocity, Microrotation };
+
+inline Vec3 ghostValue(const WallGhosts& g, Index k, const Vec3& source, GhostMirror m) {
+    return m == GhostMirror::Velocity ? g.velocity(k, source) : g.microrotation(k, source);
+}
 
 // Difference curl of a per-particle field A (boundary values Ab, or zero if null), ≈ ∇×A at i. Uses the
 // rest density for the boundary's density.
@@ -53,8 +64,10 @@ inline Real laplacianBoundaryWeight(const OperatorContext& c, std::size_t i, Ind
     return c.psi[b] * gradFactor * r2 / (r2 + eps);
 }
 
-// SPH Laplacian of a per-particle field (boundary values Ab, or zero if null).
-inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab) {
+// SPH Laplacian of a per-particle field (boundary values Ab, or zero if null; ghost values mirrored as
+// `mirror` says).
+inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab,
+                      GhostMirror mirror = GhostMirror::Velocity) {
     const Vec3 xi = c.x[i], Ai = A[i];
     const Real eps = Real(0.01) * c.h2;
     Vec3 s = Vec3::Zero();
@@ -69,8 +82,22 @@ inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, co
     const Real* fb = c.boundaryNeighbors.gradFactors(i);
     for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
         const Index b = nb[n];
+        if (c.ghosts && c.ghosts->replacesSample(b)) continue;
         const Vec3 Aib = Ab ? Vec3(Ai - Ab[b]) : Ai;
         s += laplacianBoundaryWeight(c, i, b, fb[n], eps) * Aib;
+    }
+    if (c.ghosts) {
+        const WallGhosts& g = *c.ghosts;
+        const NeighborList& gn = g.neighbors();
+        const Index* ng = gn.begin(i);
+        const Real* fg = gn.gradFactors(i);
+        const Vec3* xg = g.positions();
+        const Index* src = g.sources();
+        for (Index n = 0, cnt = gn.count(i); n < cnt; ++n) {
+            const Index k = ng[n], j = src[k];
+            const Real r2 = (xi - xg[k]).squaredNorm();
+            s += (c.mass / c.rho[j] * fg[n] * r2 / (r2 + eps)) * (Ai - ghostValue(g, k, A[j], mirror));
+        }
     }
     return Real(2) * s;
 }
@@ -84,6 +111,7 @@ inline void forEachLaplacianBoundaryTerm(const OperatorContext& c, std::size_t i
     const Real* fb = c.boundaryNeighbors.gradFactors(i);
     for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
         const Index b = nb[n];
+        if (c.ghosts && c.ghosts->replacesSample(b)) continue;
         const Vec3 Aib = Ab ? Vec3(A[i] - Ab[b]) : A[i];
         f(b, Vec3(Real(2) * laplacianBoundaryWeight(c, i, b, fb[n], eps) * Aib));
     }

@@ -14,6 +14,7 @@ add_executable(swirl_tests
   unit/cavity_test.cpp
   unit/mesh_test.cpp
   unit/cavity_field_test.cpp
+  unit/no_slip_walls_test.cpp
   unit/emitter_test.cpp
   unit/shipped_scenes_test.cpp
   unit/rigid_coupling_test.cpp
@@ -76,3 +77,7 @@ target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURC
 
 add_executable(bench_vdb_export bench/bench_vdb_export.cpp)
 target_link_libraries(bench_vdb_export PRIVATE swirl_app)
+
+# The long lid-driven cavity validation (docs/cavity.md): about an hour on 2 cores; left out of the default run.
+add_test(NAME validation.cavity COMMAND ${PROJECT_SOURCE_DIR}/scripts/validate_cavity.sh ${CMAKE_CURRENT_BINARY_DIR}/validate_cavity)
+set_tests_properties(validation.cavity PROPERTIES LABELS validation TIMEOUT 14400 ENVIRONMENT "SWIRL=$<TARGET_FILE:swirl>")

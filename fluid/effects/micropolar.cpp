@@ -37,6 +37,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
     const bool hasTorque = !s_.torque.isZero();
     const OperatorContext ops = sim.operators();
     const Real invRho0Sq = Real(1) / (rho0 * rho0);
+    const WallGhosts* ghosts = sim.wallGhosts();
 
     Vec3* wr = omegaOverRho2_->data();
     Real* vol = volume_->data();
@@ -73,12 +74,30 @@ void Micropolar::addAccelerations(Simulation& sim) {
         for (Index n = 0, c = bn.count(i); n < c; ++n) {
             const Index b = nb[n];
             const Real mb = psi[b] * rho0;
+            if (smoothingRate != Real(0)) smooth += (psi[b] * bn.kernelValues(i)[n]) * (wb[b] - wi);
+            if (ghosts && ghosts->replacesSample(b)) continue;  // the wall's ghosts stand in for it
             const Vec3 g = fb[n] * (xi - xb[b]);
             const Vec3 lb = mb * (wri + wb[b] * invRho0Sq).cross(g);
             linear += lb;
             curl += mb * (vi - vb[b]).cross(g);
             if (reactions && transfer != Real(0)) reactions->add(i, b, xb[b], reactionScale * lb.cast<double>());
-            if (smoothingRate != Real(0)) smooth += (psi[b] * bn.kernelValues(i)[n]) * (wb[b] - wi);
+        }
+        if (ghosts) {
+            // Mirrored fluid particles (mass m, their source's density): ω/ρ² mirrored like ω.
+            const NeighborList& gn = ghosts->neighbors();
+            const Index* ng = gn.begin(i);
+            const Real* fg = gn.gradFactors(i);
+            const Vec3* xg = ghosts->positions();
+            const Index* src = ghosts->sources();
+            Vec3 gl = Vec3::Zero(), gc = Vec3::Zero();
+            for (Index n = 0, c = gn.count(i); n < c; ++n) {
+                const Index k = ng[n], j = src[k];
+                const Vec3 g = fg[n] * (xi - xg[k]);
+                gl += (wri + ghosts->microrotation(k, wr[j])).cross(g);
+                gc += (vi - ghosts->velocity(k, v[j])).cross(g);
+            }
+            linear += m * gl;
+            curl += m * gc;
         }
         if (transfer != Real(0)) a[i] -= (rho0 * transfer) * linear;
         if (nu != Real(0)) {
@@ -89,7 +108,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
                 });
         }
         Vec3 ang = transfer * ((rho0 / (rho[i] * rho[i])) * curl - Real(2) * wi);
-        if (zeta != Real(0)) ang += zeta * laplacian(ops, i, w, wb);
+        if (zeta != Real(0)) ang += zeta * laplacian(ops, i, w, wb, GhostMirror::Microrotation);
         if (hasTorque) ang += tau / rho[i];
         alpha[i] = invTheta * ang + smoothingRate * smooth;
     });
