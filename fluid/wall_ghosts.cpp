@@ -66,11 +66,16 @@ void WallGhosts::rebuild(const Vec3* x, std::size_t n, const CubicSplineKernel& 
         Index c = 0;
         for (std::size_t i = b; i < e; ++i) {
             unsigned near = 0;
+            bool inside = true;
             for (std::size_t w = 0; w < nw; ++w) {
                 const MirrorWall& wall = walls_[w];
                 const double d = wall.side * (double(x[i][wall.axis]) - wall.position);
-                if (d > 0 && d < h) near |= 1u << w;  // a particle past the plane is left to the pressure
+                inside &= d > 0;
+                if (d < h) near |= 1u << w;
             }
+            // A particle past any wall plane gets no ghost: its mirror would lie in the fluid, and one that
+            // escaped through a corner would otherwise be dragged along the lid's plane for ever.
+            if (!inside) near = 0;
             nearMask_[i] = std::uint8_t(near);
             c += Index(ghostsOf(near));
         }

@@ -25,6 +25,9 @@
 //   ω_g = ω_i: the wall is not a no-spin wall, the shear layer's spin continues across it. The rule is
 //   first order in the distance to the wall; composed for corner ghosts.
 //
+// A particle past any of the wall planes (between a wall and its Akinci samples, or escaped through a
+// corner) gets no ghost.
+//
 // The buffers only grow: once the ghost count has reached its peak a step does not allocate.
 #pragma once
 

@@ -21,7 +21,8 @@ CASES=(
   "100 0.01 akinci viscous 30"     "100 0.01 ghosts viscous 30"
   "100 0.01 akinci micropolar 30"  "100 0.01 ghosts micropolar 30"
   "100 0.01 ghosts micropolar05 30"
-  "100 0.005 ghosts viscous 20"
+  "100 0.005 akinci viscous 20"    "100 0.005 ghosts viscous 20"
+  "100 0.0045 akinci viscous 20"   "100 0.0045 ghosts viscous 20"
   "1000 0.01 akinci viscous 60"    "1000 0.01 ghosts viscous 60"
   "1000 0.01 ghosts micropolar05 60"
   "10000 0.01 ghosts csph 60"      "10000 0.01 ghosts vcsph 60"     "10000 0.01 ghosts mpsph 60"
@@ -65,7 +66,12 @@ for name in sorted(os.listdir(out)):
         u, w = e["u_vertical_centreline"], e["v_horizontal_centreline"]
         return f"{u['l2']:.3f} / {u['max']:.3f} | {w['l2']:.3f} / {w['max']:.3f}"
     prim = f"({v[0]['x']:.3f}, {v[0]['y']:.3f}) {v[0]['psi']:.4f}" if v else "–"
-    others = "; ".join(f"{x['where']} ({x['x']:.2f}, {x['y']:.2f}) {x['psi']:+.1e}" for x in v[1:]) or "none"
+    # Counter-rotating (ψ > 0) extrema first: those are the corner vortices Ghia and the paper expect.
+    ccw = [x for x in v[1:] if x["psi"] > 0][:5]
+    more = len(v) - 1 - len(ccw)
+    others = "; ".join(f"{x['where']} ({x['x']:.2f}, {x['y']:.2f}) {x['psi']:+.1e}" for x in ccw) or "none"
+    if more > 0:
+        others += f" (+{more} more, of either sense)"
     rows.append(f"| {name} | {err('sample')} | {err('sample_prev')} | {prim} | {others} |")
 table = ("| case | u L2 / max | v L2 / max | 5 s earlier: u | v | primary (x, y) ψ | other vortices |\n"
          "|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n")

@@ -41,10 +41,13 @@ std::vector<Ghost> bruteForceGhosts(const std::vector<Vec3>& x, const std::vecto
     std::vector<Ghost> out;
     for (std::size_t i = 0; i < x.size(); ++i) {
         std::vector<int> near;
+        bool inside = true;
         for (std::size_t w = 0; w < walls.size(); ++w) {
             const double d = walls[w].side * (double(x[i][walls[w].axis]) - walls[w].position);
+            inside &= d > 0;
             if (d > 0 && d < h) near.push_back(int(w));
         }
+        if (!inside) continue;  // past a wall plane: no ghosts
         for (unsigned s = 1; s < (1u << near.size()); ++s) {
             Vec3d p = x[i].cast<double>(), sum = Vec3d::Zero();
             int k = 0, axes = 0;
@@ -75,7 +78,9 @@ void expectGhostsMatchBruteForce(int dimension, std::size_t n, unsigned seed) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     std::vector<Vec3> x(n), v(n);
     for (std::size_t i = 0; i < n; ++i) {
-        x[i] = Vec3(Real(u(rng)), Real(u(rng)), dimension == 3 ? Real(u(rng)) : Real(0));
+        // Every 50th particle lies up to h/2 beyond the right wall (escaped through a corner).
+        const double xi = i % 50 == 0 ? 1.0 + 0.5 * h * u(rng) : u(rng);
+        x[i] = Vec3(Real(xi), Real(u(rng)), dimension == 3 ? Real(u(rng)) : Real(0));
         v[i] = Vec3(Real(u(rng) - 0.5), Real(u(rng) - 0.5), dimension == 3 ? Real(u(rng) - 0.5) : Real(0));
     }
     Aabb box{Vec3d(0, 0, dimension == 3 ? 0 : -h), Vec3d(1, 1, dimension == 3 ? 1 : h)};
@@ -102,6 +107,16 @@ void expectGhostsMatchBruteForce(int dimension, std::size_t n, unsigned seed) {
         corners += mirrored > 1;
     }
     EXPECT_GT(corners, n / 20);  // the case covers corners (and 3D edges and vertices)
+
+    // ω_g = (I − 2 n nᵀ) ω per mirror: the components along the mirrored axes flip (wall_ghosts.h note).
+    const Vec3 w(0.5f, -1.0f, 2.0f);
+    for (std::size_t k = 0; k < g.size(); ++k) {
+        const Vec3 xs = x[g.sources()[k]], xg = g.positions()[k];
+        Vec3 expectedW = w;
+        for (int a = 0; a < 3; ++a)
+            if (std::abs(xg[a] - xs[a]) > Real(1e-6)) expectedW[a] = -w[a];
+        EXPECT_EQ(g.microrotation(Index(k), w), expectedW) << "ghost " << k;
+    }
 
     // The neighbour lists hold exactly the ghosts within h of each fluid particle.
     const NeighborList& nl = g.neighbors();
