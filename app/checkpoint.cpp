@@ -72,7 +72,8 @@ public:
         const std::uint64_t n = u64();
         if (n > (b_.size() - at_) / sizeof(double)) bytes(b_.size());  // throws: truncated
         std::vector<double> v(n);
-        std::memcpy(v.data(), bytes(n * sizeof(double)), n * sizeof(double));
+        const char* src = bytes(n * sizeof(double));
+        if (n) std::memcpy(v.data(), src, n * sizeof(double));  // an empty vector's data() may be null (UBSan)
         return v;
     }
     std::size_t at() const { return at_; }
@@ -118,7 +119,8 @@ void readStore(Reader& r, ParticleStore& store, const char* which, bool resizabl
         if (!f || !f->persistent() || f->elementBytes() != elem)
             throw CheckpointError(path + ": " + which + " field '" + name + "' of the checkpoint is not in the scene: it was "
                                   "written for another scene");
-        std::memcpy(f->rawData(), r.bytes(n * elem), n * elem);
+        const char* src = r.bytes(n * elem);
+        if (n) std::memcpy(f->rawData(), src, n * elem);  // an empty field's storage may be null (UBSan)
     }
 }
 
