@@ -64,6 +64,7 @@ struct RigidCoupling::Body {
     double volume = 0, mass = 0;
     Vec3d inertia{0, 0, 0};                                   // principal moments, kg m²
     std::vector<Vec3d> samples;                               // principal frame, m
+    double reach = -1;  // m, the farthest sample from the centre of mass (velocity-driven bodies; set on first use)
     PointHash sampleHash;
     double inset = 0;
     std::size_t first = 0;                                    // first boundary particle
@@ -492,11 +493,13 @@ void RigidCoupling::beforeNeighborhood(Simulation& sim) {
     // step must follow their fastest point (a blade tip). Dynamic bodies move with the fluid's forces and
     // enter through the fluid's speeds (including them cost a heavy disc's landing its stability: measured).
     double driven = 0;
-    for (const Body& b : bodies_) {
+    for (Body& b : bodies_) {
         if (b.s.motion != BodyMotion::Motor && b.s.motion != BodyMotion::Kinematic) continue;
-        double reach = 0;
-        for (const Vec3d& p : b.samples) reach = std::max(reach, p.norm());
-        driven = std::max(driven, b.v.norm() + b.w.norm() * reach);
+        if (b.reach < 0) {  // the samples are fixed in the body: measured once, not every step
+            b.reach = 0;
+            for (const Vec3d& p : b.samples) b.reach = std::max(b.reach, p.norm());
+        }
+        driven = std::max(driven, b.v.norm() + b.w.norm() * b.reach);
     }
     sim.setDrivenBoundarySpeed(driven);
 }
