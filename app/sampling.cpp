@@ -56,25 +56,35 @@ ReferenceProfile readGhiaProfile(const std::string& csvPath, int re) {
     return p;
 }
 
-ProfileError compareCentreline(const ParticleData& p, const CubicSplineKernel& kernel, const ReferenceProfile& ref,
-                               bool vertical, const Vec3d& origin, double size, double lidSpeed) {
+std::vector<double> sampleCentreline(const ParticleData& p, const CubicSplineKernel& kernel,
+                                     const ReferenceProfile& ref, bool vertical, const Vec3d& origin, double size,
+                                     double lidSpeed) {
     std::vector<Vec3d> points;
     for (double s : ref.position)
         points.push_back(origin + size * (vertical ? Vec3d(0.5, s, 0) : Vec3d(s, 0.5, 0)));
-    const std::vector<Vec3d> v = sampleVelocity(p, kernel, points);
+    std::vector<double> values;
+    for (const Vec3d& v : sampleVelocity(p, kernel, points)) values.push_back((vertical ? v[0] : v[1]) / lidSpeed);
+    return values;
+}
+
+ProfileError profileError(std::vector<double> sampled, const ReferenceProfile& ref) {
     ProfileError e;
     std::size_t n = 0;
-    for (std::size_t k = 0; k < points.size(); ++k) {
-        const double value = (vertical ? v[k][0] : v[k][1]) / lidSpeed;
-        e.sampled.push_back(value);
+    for (std::size_t k = 0; k < sampled.size() && k < ref.value.size(); ++k) {
         // The end points lie on the walls, where the reference is the wall velocity itself.
-        if (k == 0 || k + 1 == points.size()) continue;
-        const double d = value - ref.value[k];
+        if (k == 0 || k + 1 == sampled.size()) continue;
+        const double d = sampled[k] - ref.value[k];
         e.l2 += d * d;
         e.max = std::max(e.max, std::abs(d));
         ++n;
     }
     e.l2 = n ? std::sqrt(e.l2 / double(n)) : 0.0;
+    e.sampled = std::move(sampled);
     return e;
+}
+
+ProfileError compareCentreline(const ParticleData& p, const CubicSplineKernel& kernel, const ReferenceProfile& ref,
+                               bool vertical, const Vec3d& origin, double size, double lidSpeed) {
+    return profileError(sampleCentreline(p, kernel, ref, vertical, origin, size, lidSpeed), ref);
 }
 }  // namespace swirl

@@ -42,4 +42,12 @@ struct ProfileError {
 ProfileError compareCentreline(const ParticleData& p, const CubicSplineKernel& kernel, const ReferenceProfile& ref,
                                bool vertical, const Vec3d& origin, double size, double lidSpeed);
 
+// The same in two parts, for time averages of a flow that is steady only on average (SPH particle noise):
+// the centre-line component over the lid speed at the reference's positions, and the error of a
+// (possibly averaged) profile against the reference (end points on the walls excluded).
+std::vector<double> sampleCentreline(const ParticleData& p, const CubicSplineKernel& kernel,
+                                     const ReferenceProfile& ref, bool vertical, const Vec3d& origin, double size,
+                                     double lidSpeed);
+ProfileError profileError(std::vector<double> sampled, const ReferenceProfile& ref);
+
 }  // namespace swirl

@@ -58,7 +58,7 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.time_step.max", T::Number, 5e-3, "s", 0, 1, "largest allowed time step", true));
     p.push_back(object("simulation.pressure", T::Object, "DFSPH pressure solver (Bender & Koschier 2017)"));
     p.push_back(choice("simulation.pressure.iteration", "cg", {"cg", "jacobi"},
-                       "how each DFSPH solve iterates: preconditioned conjugate gradients, or the paper's Jacobi"));
+                       "how each DFSPH solve iterates: preconditioned conjugate gradients (fast in deep columns; its pressure may go negative), or the paper's Jacobi (pressure ≥ 0: use it for boxes full of fluid driven by a lid)"));
     p.push_back(leaf("simulation.pressure.max_density_error_percent", T::Number, 0.01, "%", 0, 100,
                      "tolerance of the constant-density solve: mean (ρ − ρ0)/ρ0", true));
     p.push_back(leaf("simulation.pressure.max_divergence_error_percent", T::Number, 0.1, "%", 0, 100,

@@ -4,35 +4,66 @@
 
 #include "app/sampling.h"
 
+#include <cstdio>
 #include <gtest/gtest.h>
 
 using namespace swirl;
 
-// The short version of the validation run (docs/cavity.md): 2,500 particles (r = 1 cm), 10 s, when the
-// Re = 100 flow is close to steady, with the shipped scene's Cummins–Rudman no-slip ghosts. Measured: u along
-// x = 0.5 L2 0.033 / max 0.071, v along y = 0.5 L2 0.030 / max 0.063 of the lid speed (the Akinci wall
-// samples alone gave 0.061 / 0.109 for u: their friction acts 1.22 r outside the wall and over a kernel
-// support, which thickens the boundary layer). The bounds are the measured values plus a third, to catch
-// regressions of the flow pattern and of the wall treatment (a wall-sample-only run fails the u bounds).
-TEST(LidDrivenCavity, Re100CentrelinesFollowGhia) {
-    BuiltScene s = test::buildShipped("assets/scenes/cavity_2d.json", {"simulation.particle_radius=0.01"});
+namespace {
+
+struct CentrelineErrors {
+    ProfileError u, v;
+};
+
+// The short version of the validation run (docs/cavity.md): 2,500 particles (r = 1 cm), the shipped scene
+// with or without its Cummins–Rudman no-slip ghosts. The profiles are the time average of 9 snapshots over
+// t = 8–10 s, when the Re = 100 flow is close to steady: at 50 particles across, one snapshot's profile
+// carries particle noise of a few percent of the lid speed (measured with the ghosts: snapshot u L2 between
+// 0.034 and 0.062 over t = 8–20 s), so a snapshot test would depend on rounding (build flags, threads).
+CentrelineErrors cavityRe100(bool ghosts) {
+    Json scene = loadScene(test::sourcePath("assets/scenes/cavity_2d.json"), {"simulation.particle_radius=0.01"});
+    if (!ghosts) scene["effects"].erase("no_slip_walls");
+    BuiltScene s = test::buildFromJson(scene);
     Simulation& sim = *s.simulation;
-    while (sim.time() < 10.0) sim.step(10.0);
-    sim.updateNeighborhoods();
-    sim.computeDensities();
     const std::string ref = test::sourcePath("assets/reference/");
-    const ParticleData data = particleData(sim);
-    const ProfileError u = compareCentreline(data, sim.kernel(),
-                                             readGhiaProfile(ref + "ghia1982_table1_u_vertical_centerline.csv", 100),
-                                             true, Vec3d::Zero(), 1.0, 1.0);
-    const ProfileError v = compareCentreline(data, sim.kernel(),
-                                             readGhiaProfile(ref + "ghia1982_table2_v_horizontal_centerline.csv", 100),
-                                             false, Vec3d::Zero(), 1.0, 1.0);
-    std::printf("  u(x=0.5): L2 %.4f max %.4f;  v(y=0.5): L2 %.4f max %.4f\n", u.l2, u.max, v.l2, v.max);
-    EXPECT_LT(u.l2, 0.045);
-    EXPECT_LT(u.max, 0.095);
-    EXPECT_LT(v.l2, 0.04);
-    EXPECT_LT(v.max, 0.085);
-    // The primary vortex turns clockwise: u < 0 below the centre, v > 0 left of it, v < 0 right of it.
-    EXPECT_LT(u.sampled[8], 0);
+    const ReferenceProfile uRef = readGhiaProfile(ref + "ghia1982_table1_u_vertical_centerline.csv", 100);
+    const ReferenceProfile vRef = readGhiaProfile(ref + "ghia1982_table2_v_horizontal_centerline.csv", 100);
+    std::vector<double> uSum(uRef.position.size()), vSum(vRef.position.size());
+    const int snapshots = 9;
+    for (int k = 0; k < snapshots; ++k) {
+        const double t = 8.0 + 0.25 * k;
+        while (sim.time() < t) sim.step(t);
+        sim.updateNeighborhoods();
+        sim.computeDensities();
+        const ParticleData data = particleData(sim);
+        const auto us = sampleCentreline(data, sim.kernel(), uRef, true, Vec3d::Zero(), 1.0, 1.0);
+        const auto vs = sampleCentreline(data, sim.kernel(), vRef, false, Vec3d::Zero(), 1.0, 1.0);
+        for (std::size_t q = 0; q < us.size(); ++q) uSum[q] += us[q] / snapshots;
+        for (std::size_t q = 0; q < vs.size(); ++q) vSum[q] += vs[q] / snapshots;
+    }
+    CentrelineErrors e{profileError(uSum, uRef), profileError(vSum, vRef)};
+    std::printf("  %s: u(x=0.5) L2 %.4f max %.4f;  v(y=0.5) L2 %.4f max %.4f\n", ghosts ? "ghosts" : "wall samples",
+                e.u.l2, e.u.max, e.v.l2, e.v.max);
+    return e;
+}
+
+}  // namespace
+
+// Measured with the ghosts (time averages, two builds: -O3 and -O2): u L2 0.040–0.043 / max 0.068,
+// v L2 0.039 / max 0.083–0.085 of the lid speed; the Akinci wall samples alone u L2 0.074–0.083 / max
+// 0.127–0.148, outside the u bounds. The
+// bounds are the larger figures plus a third, to catch regressions of the flow pattern and of the wall
+// treatment.
+TEST(LidDrivenCavity, Re100CentrelinesFollowGhia) {
+    const CentrelineErrors g = cavityRe100(true);
+    EXPECT_LT(g.u.l2, 0.057);
+    EXPECT_LT(g.u.max, 0.091);
+    EXPECT_LT(g.v.l2, 0.052);
+    EXPECT_LT(g.v.max, 0.113);
+    // The primary vortex turns clockwise: u < 0 below the centre.
+    EXPECT_LT(g.u.sampled[8], 0);
+    // The purpose of the ghosts: the wall samples' friction acts 1.22 r outside the wall and over a kernel
+    // support, which thickens the boundary layers and slows the vortex.
+    const CentrelineErrors w = cavityRe100(false);
+    EXPECT_LT(g.u.l2, w.u.l2);
 }

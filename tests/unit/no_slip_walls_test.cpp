@@ -167,7 +167,13 @@ ProfileFit shallowChannelProfile(bool ghosts) {
         {"simulation", {{"dimension", 2}, {"particle_radius", r}, {"end_time", 1.0}, {"fps", 10},
                         // Δt ≤ 0.2 (2r)²/ν. At 0.4 (2r)²/ν the explicit viscosity is marginal here: measured
                         // 0.4–0.8 m/s spurious speeds at the channel's ends with either wall treatment.
-                        {"time_step", {{"max", 5e-4}}}}},
+                        {"time_step", {{"max", 5e-4}}},
+                        // The paper's Jacobi solve, whose pressure is never negative. The CG solve corrects
+                        // expansion too, with negative pressures, and in this closed shear flow that pulls
+                        // particles together (the tensile instability): measured bursts of 10⁵ Pa and 0.4–1.9
+                        // m/s in a 0.1 m/s flow from the lid's corners, and a profile error that swung
+                        // between 0.038 and 0.17 U with the build flags and Δt (Jacobi: 0.017–0.019 U).
+                        {"pressure", {{"iteration", "jacobi"}}}}},
         {"fluid", {{"density", 1000}, {"blocks", {{{"min", {0, 0}}, {"max", {L, H}}}}}}},
         {"boundaries", {{{"shape", "box"}, {"min", {0, 0}}, {"max", {L, H}}, {"lid_velocity", {U, 0}}}}},
         {"effects", effects}};
@@ -199,14 +205,15 @@ ProfileFit shallowChannelProfile(bool ghosts) {
 
 }  // namespace
 
-// Measured (20 particles across H, Δt = 0.5 ms): ghosts L2 0.038 U, max 0.052 U; the wall samples alone
-// L2 0.048 U, max 0.079 U. The bounds are the ghosts' figures plus a third (the profile is resolved by a
-// kernel support of 4 particles; a broken mirror, e.g. ghosts with v_g = v_i or without the wall velocity,
-// leaves u(H) far from U and fails them by a wide margin).
+// Measured (20 particles across H, Δt = 0.5 ms and 0.25 ms, -O3 and -O2 builds): ghosts L2 0.017–0.019 U,
+// max 0.031–0.039 U; the wall samples alone L2 0.029–0.032 U, max 0.078–0.083 U. The bounds are the
+// ghosts' largest figures plus a third (the profile is resolved by a kernel support of 4 particles; a broken
+// mirror, e.g. ghosts with v_g = v_i or without the wall velocity, leaves u(H) far from U and fails them by a
+// wide margin).
 TEST(NoSlipWalls, ShallowLidDrivenChannelFollowsCouettePoiseuilleProfile) {
     const ProfileFit ghosts = shallowChannelProfile(true);
-    EXPECT_LT(ghosts.l2, 0.05);
-    EXPECT_LT(ghosts.max, 0.07);
+    EXPECT_LT(ghosts.l2, 0.026);
+    EXPECT_LT(ghosts.max, 0.052);
     // The purpose of the ghosts: a closer no-slip profile than the wall samples' friction alone.
     const ProfileFit samples = shallowChannelProfile(false);
     EXPECT_LT(ghosts.l2, samples.l2);
