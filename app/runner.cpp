@@ -157,7 +157,14 @@ void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double 
                      "gained energy or exploded above about 0.2 sqrt(r/g) = %.2g s in our measurements (README, Status); "
                      "consider --set simulation.time_step.max=%.2g\n",
                      ts.maxStep, sim.settings().particleRadius, longestStableStep(sim), longestStableStep(sim));
-    const double dt = std::clamp(ts.cflFactor * 0.4 * sim.settings().spacing() / speed, ts.minStep, ts.maxStep);
+    if (sim.diffusionStepLimit() < ts.minStep)
+        std::fprintf(stderr,
+                     "swirl: warning: the viscosity needs time steps of at most %.3g s (simulation.time_step.viscous "
+                     "(2r)^2 / nu) but simulation.time_step.min = %g s: steps at the minimum may be unstable; lower "
+                     "the viscosity, raise the particle radius or lower simulation.time_step.min\n",
+                     sim.diffusionStepLimit(), ts.minStep);
+    const double dtMax = std::max(ts.minStep, std::min(ts.maxStep, sim.diffusionStepLimit()));
+    const double dt = std::clamp(ts.cflFactor * 0.4 * sim.settings().spacing() / speed, ts.minStep, dtMax);
     const double steps = endTime / dt;
     // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
     // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbours, more iterations).

@@ -140,6 +140,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     fs.timeStep.cflFactor = ts["cfl"].get<double>();
     fs.timeStep.minStep = ts["min"].get<double>();
     fs.timeStep.maxStep = ts["max"].get<double>();
+    fs.timeStep.viscousFactor = ts["viscous"].get<double>();
     if (fs.timeStep.minStep > fs.timeStep.maxStep)
         ctx.fail("simulation.time_step", "min (" + ts["min"].dump() + " s) is larger than max (" + ts["max"].dump() + " s)");
     const Json& ps = sim["pressure"];

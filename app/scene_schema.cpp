@@ -56,6 +56,8 @@ std::vector<ParamSpec> buildRegistry() {
                      "CFL factor λ: Δt = λ · 0.4 · 2r / max|v|", true));
     p.push_back(leaf("simulation.time_step.min", T::Number, 1e-5, "s", 0, 1, "smallest allowed time step", true));
     p.push_back(leaf("simulation.time_step.max", T::Number, 5e-3, "s", 0, 1, "largest allowed time step", true));
+    p.push_back(leaf("simulation.time_step.viscous", T::Number, 0.25, "", 0, 0.38,
+                     "C_ν: with viscosity (or micropolar ν, ζ) Δt ≤ C_ν (2r)²/ν; the explicit SPH Laplacian is unstable above 0.38 in 2D, 0.34 in 3D", true));
     p.push_back(object("simulation.pressure", T::Object, "DFSPH pressure solver (Bender & Koschier 2017)"));
     p.push_back(choice("simulation.pressure.iteration", "cg", {"cg", "jacobi"},
                        "how each DFSPH solve iterates: preconditioned conjugate gradients (fast in deep columns; its pressure may go negative), or the paper's Jacobi (pressure ≥ 0: use it for boxes full of fluid driven by a lid)"));

@@ -30,6 +30,9 @@ public:
     // The name of the effect's timed stage, e.g. "xsph".
     virtual std::string name() const = 0;
     virtual StageHook hooks() const = 0;
+    // The largest diffusivity (m²/s) the effect integrates explicitly (ν of ν Δv, ζ/Θ of ζ Δω/Θ), which
+    // bounds the time step (TimeStepSettings::viscousFactor); 0 for effects without diffusion.
+    virtual double diffusivity() const { return 0.0; }
     // Called once before the first step: register fields, size buffers.
     virtual void attach(Simulation&) {}
 

@@ -10,6 +10,10 @@ struct TimeStepSettings {
     double cflFactor = 1.0;  // λ, 1: Δt = λ · 0.4 · 2r / max|v|
     double minStep = 1e-5;   // Δt_min, s
     double maxStep = 5e-3;   // Δt_max, s
+    // C_ν, 1: explicit diffusion (ν Δv, ζ Δω/Θ) keeps Δt ≤ C_ν (2r)²/D, D the largest diffusivity an effect
+    // applies. The SPH Laplacian on a lattice is stable up to 0.38 in 2D and 0.34 in 3D (its largest
+    // eigenvalue); a Stokes channel was measured stable at 0.3, overshooting at 0.38, exploding at 0.45.
+    double viscousFactor = 0.25;
 };
 
 enum class PressureIteration { Jacobi, ConjugateGradient };

@@ -129,12 +129,17 @@ void Simulation::initialize() {
     const auto& vb = boundary_.get<Vec3>("v");
     const std::size_t staticEnd = std::min(movingBoundaryBegin_, boundary_.size());
     for (std::size_t b = 0; b < staticEnd; ++b) staticBoundarySpeed2_ = std::max(staticBoundarySpeed2_, double(vb[b].squaredNorm()));
-    dt_ = settings_.timeStep.maxStep;
+    double diffusivity = 0;
+    for (const auto& e : effects_) diffusivity = std::max(diffusivity, e->diffusivity());
+    const double d = settings_.spacing();
+    diffusionStep_ = diffusivity > 0 ? settings_.timeStep.viscousFactor * d * d / diffusivity
+                                     : std::numeric_limits<double>::infinity();
+    dt_ = std::min(settings_.timeStep.maxStep, diffusionStep_);
     const double fluidSpeed = diagnostics().maxSpeed;
     const double vmax = std::sqrt(std::max({fluidSpeed * fluidSpeed, staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_}));
     if (vmax > 0)
         dt_ = std::clamp(settings_.timeStep.cflFactor * 0.4 * settings_.spacing() / vmax, settings_.timeStep.minStep,
-                         settings_.timeStep.maxStep);
+                         std::max(settings_.timeStep.minStep, std::min(settings_.timeStep.maxStep, diffusionStep_)));
     initialized_ = true;
 }
 
@@ -226,7 +231,7 @@ void Simulation::computeTimeStep(double untilTime) {
     const auto& ts = settings_.timeStep;
     const double vmax = std::sqrt(std::max(vmax2, bmax2));
     double dt = vmax > 0 ? ts.cflFactor * 0.4 * settings_.spacing() / vmax : ts.maxStep;
-    dt = std::clamp(dt, ts.minStep, ts.maxStep);
+    dt = std::clamp(dt, ts.minStep, std::max(ts.minStep, std::min(ts.maxStep, diffusionStep_)));
     // Land exactly on the next frame time without leaving a sliver of a step behind.
     const double remaining = untilTime - time_;
     if (remaining > 0) {

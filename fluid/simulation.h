@@ -87,6 +87,9 @@ public:
     Real restDensity() const { return Real(settings_.restDensity); }
     double time() const { return time_; }
     double dt() const { return dt_; }
+    // The longest step the explicit diffusion of the named effects allows, C_ν (2r)²/D (s); infinity when no
+    // effect diffuses. Δt_max and this together cap the CFL step.
+    double diffusionStepLimit() const { return diffusionStep_; }
     long stepCount() const { return steps_; }
     const StepReport& lastStep() const { return report_; }
     StageTimer& timer() { return timer_; }
@@ -198,6 +201,7 @@ private:
     bool boundaryMoved_ = false;
     double staticBoundarySpeed2_ = 0;  // m²/s², the fastest static sample (a lid), for the CFL step
     double drivenBoundarySpeed_ = 0;   // m/s, see setDrivenBoundarySpeed
+    double diffusionStep_ = 0;         // s, the explicit-diffusion limit C_ν (2r)²/D (∞ without diffusion)
     std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)
     std::size_t emitted_ = 0, removed_ = 0;
     double time_ = 0;

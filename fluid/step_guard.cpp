@@ -41,8 +41,15 @@ GuardViolation StepGuard::check(const Simulation& sim) {
 
     // One pass: the first non-finite particle, the particles outside, the most compressed and the fastest.
     std::vector<std::size_t> nonFinite, outside, compressed;
-    std::size_t densest = 0, fastest = 0;
-    double maxRho = -1, maxSpeed2 = -1;
+    std::size_t densest = 0, fastest = 0, fastestConnected = 0;
+    double maxRho = -1, maxSpeed2 = -1, maxConnectedSpeed2 = -1;
+    // A particle with no neighbour at all is spray in ballistic flight: it exerts no force, so however fast it
+    // was thrown it cannot feed an instability, and the speed guard leaves it out (the CFL step still follows
+    // it). Measured: single particles squeezed out of a lid's corner or from under a sinking box at 9–36 m/s
+    // stopped two shipped scenes whose fluid stayed well inside the limit.
+    const NeighborList& fnl = sim.fluidNeighbors();
+    const NeighborList& bnl = sim.boundaryNeighbors();
+    const bool listsCurrent = fnl.particleCount() == n && bnl.particleCount() == n;
     for (std::size_t i = 0; i < n; ++i) {
         if (!x[i].allFinite() || !v[i].allFinite()) {
             if (nonFinite.size() < settings_.maxOffenders) nonFinite.push_back(i);
@@ -56,6 +63,8 @@ GuardViolation StepGuard::check(const Simulation& sim) {
         if (double(rho[i]) > compressionLimit && compressed.size() < settings_.maxOffenders) compressed.push_back(i);
         const double s2 = v[i].cast<double>().squaredNorm();
         if (s2 > maxSpeed2) maxSpeed2 = s2, fastest = i;
+        if (s2 > maxConnectedSpeed2 && (!listsCurrent || fnl.count(i) + bnl.count(i) > 0))
+            maxConnectedSpeed2 = s2, fastestConnected = i;
     }
 
     GuardViolation g;
@@ -123,16 +132,17 @@ GuardViolation StepGuard::check(const Simulation& sim) {
                             speed, cflStep, ts.minStep, pinnedSteps_),
                         {fastest});
 
-        fastSteps_ = settings_.maxSpeed > 0 && speed > settings_.maxSpeed ? fastSteps_ + 1 : 0;
+        const double connectedSpeed = std::sqrt(std::max(0.0, maxConnectedSpeed2));
+        fastSteps_ = settings_.maxSpeed > 0 && connectedSpeed > settings_.maxSpeed ? fastSteps_ + 1 : 0;
         if (fastSteps_ >= settings_.speedSteps) {
-            std::vector<std::size_t> offenders{fastest};
+            std::vector<std::size_t> offenders{fastestConnected};
             const double limit2 = settings_.maxSpeed * settings_.maxSpeed;
             for (std::size_t i = 0; i < n && offenders.size() < settings_.maxOffenders; ++i)
-                if (i != fastest && double(v[i].cast<double>().squaredNorm()) > limit2) offenders.push_back(i);
-            return name(GuardKind::SpeedBlowUp, fastest,
+                if (i != fastestConnected && double(v[i].cast<double>().squaredNorm()) > limit2) offenders.push_back(i);
+            return name(GuardKind::SpeedBlowUp, fastestConnected,
                         fmt("speed |v| = %.4g m/s, above the limit of %.4g m/s for %g "
                             "steps in a row",
-                            speed, settings_.maxSpeed, fastSteps_) +
+                            connectedSpeed, settings_.maxSpeed, fastSteps_) +
                             " (" + std::to_string(offenders.size()) + " particles above)",
                         offenders);
         }

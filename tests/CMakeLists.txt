@@ -25,6 +25,7 @@ add_executable(swirl_tests
   unit/checkpoint_test.cpp
   unit/interrupt_test.cpp
   unit/study_test.cpp
+  unit/time_step_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)

@@ -8,8 +8,7 @@ namespace swirl {
 void Micropolar::attach(Simulation& sim) {
     omega_ = &sim.fluid().add<Vec3>("micropolar.omega", Vec3::Zero());
     alpha_ = &sim.fluid().addScratch<Vec3>("micropolar.alpha", Vec3::Zero());
-    omegaOverRho2_ = &sim.fluid().addScratch<Vec3>("micropolar.omega_over_rho2", Vec3::Zero());
-    volume_ = &sim.fluid().addScratch<Real>("micropolar.volume", Real(0));
+    inverseDensity_ = &sim.fluid().addScratch<Real>("micropolar.inverse_density", Real(0));
     // Angular velocity of boundary particles: zero for static walls, set by the coupling layer for bodies.
     sim.boundary().add<Vec3>("omega", Vec3::Zero());
     if (s_.omegaSmoothing != 0) sim.requestKernelValues();
@@ -39,36 +38,47 @@ void Micropolar::addAccelerations(Simulation& sim) {
     const Real invRho0Sq = Real(1) / (rho0 * rho0);
     const WallGhosts* ghosts = sim.wallGhosts();
 
-    Vec3* wr = omegaOverRho2_->data();
-    Real* vol = volume_->data();
-    forEachParticle(f.size(), [&](std::size_t i) {
-        wr[i] = w[i] / (rho[i] * rho[i]);
-        vol[i] = m / rho[i];
-    });
+    // 1/ρ per particle, so that the pair loop neither divides nor loads more than ω_j and 1/ρ_j for the
+    // ω_j/ρ_j² of the curl and the m/ρ_j of the ω-XSPH sum (16 bytes per neighbour instead of 28).
+    Real* invRho = inverseDensity_->data();
+    forEachParticle(f.size(), [&](std::size_t i) { invRho[i] = Real(1) / rho[i]; });
     const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
     // Rigid bodies feel the opposite of the linear transfer force (and ν Δv) their particles exert.
     BoundaryReactions* reactions = sim.boundaryReactions();
     const double reactionScale = double(m) * double(rho0 * transfer);
 
     forEachParticle(f.size(), [&](std::size_t i) {
-        const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wr[i];
+        const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wi * (invRho[i] * invRho[i]);
         Vec3 linear = Vec3::Zero();  // Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij  (m_j = m: applied after the loop)
         Vec3 curl = Vec3::Zero();    // Σ m_j (v_i − v_j) × ∇W_ij
         Vec3 smooth = Vec3::Zero();  // Σ (m_j/ρ_j)(ω_j − ω_i) W_ij
         const Index* nj = fn.begin(i);
         const Real* fj = fn.gradFactors(i);
-        for (Index n = 0, c = fn.count(i); n < c; ++n) {
-            const Index j = nj[n];
-            const Vec3 g = fj[n] * (xi - x[j]);
-            linear += (wri + wr[j]).cross(g);
-            curl += (vi - v[j]).cross(g);
-        }
+        const Index count = fn.count(i);
         if (smoothingRate != Real(0)) {
+            // The ω-XSPH sum in the same pass: j is loaded once for the three sums.
             const Real* Wj = fn.kernelValues(i);
-            for (Index n = 0, c = fn.count(i); n < c; ++n) smooth += (vol[nj[n]] * Wj[n]) * (w[nj[n]] - wi);
+            for (Index n = 0; n < count; ++n) {
+                const Index j = nj[n];
+                const Vec3 g = fj[n] * (xi - x[j]);
+                const Vec3 wj = w[j];
+                const Real ij = invRho[j];
+                linear += (wri + (ij * ij) * wj).cross(g);
+                curl += (vi - v[j]).cross(g);
+                smooth += (ij * Wj[n]) * (wj - wi);  // m_j/ρ_j = m/ρ_j: m applied after the loop
+            }
+        } else {
+            for (Index n = 0; n < count; ++n) {
+                const Index j = nj[n];
+                const Vec3 g = fj[n] * (xi - x[j]);
+                const Real ij = invRho[j];
+                linear += (wri + (ij * ij) * w[j]).cross(g);
+                curl += (vi - v[j]).cross(g);
+            }
         }
         linear *= m;
         curl *= m;
+        smooth *= m;
         const Index* nb = bn.begin(i);
         const Real* fb = bn.gradFactors(i);
         for (Index n = 0, c = bn.count(i); n < c; ++n) {
@@ -93,7 +103,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
             for (Index n = 0, c = gn.count(i); n < c; ++n) {
                 const Index k = ng[n], j = src[k];
                 const Vec3 g = fg[n] * (xi - xg[k]);
-                gl += (wri + ghosts->microrotation(k, wr[j])).cross(g);
+                gl += (wri + ghosts->microrotation(k, w[j] * (invRho[j] * invRho[j]))).cross(g);
                 gc += (vi - ghosts->velocity(k, v[j])).cross(g);
             }
             linear += m * gl;

@@ -36,6 +36,8 @@
 #pragma once
 
 #include "fluid/effect.h"
+
+#include <algorithm>
 #include "fluid/particle_store.h"
 
 namespace swirl {
@@ -55,6 +57,7 @@ public:
     std::string name() const override { return "micropolar"; }
     StageHook hooks() const override { return StageHook::Accelerations | StageHook::VelocityFilter; }
     void attach(Simulation& sim) override;
+    double diffusivity() const override { return std::max(s_.viscosity, s_.rotationalViscosity / s_.microinertia); }
     // Linear transfer (+ ν Δv) into "a" and the angular acceleration α of eq. (7) with the ω-XSPH rate:
     // one neighbour loop.
     void addAccelerations(Simulation& sim) override;
@@ -67,8 +70,7 @@ private:
     MicropolarSettings s_;
     Field<Vec3>* omega_ = nullptr;      // ω, 1/s
     Field<Vec3>* alpha_ = nullptr;       // scratch: Dω/Dt, 1/s²
-    Field<Vec3>* omegaOverRho2_ = nullptr;  // scratch: ω/ρ², so the pair loop does not divide
-    Field<Real>* volume_ = nullptr;      // scratch: m/ρ
+    Field<Real>* inverseDensity_ = nullptr;  // scratch: 1/ρ, m³/kg, so the pair loop does not divide
 };
 
 }  // namespace swirl

@@ -11,6 +11,7 @@ public:
     explicit Viscosity(double nu) : nu_(nu) {}  // ν, m²/s
     std::string name() const override { return "viscosity"; }
     StageHook hooks() const override { return StageHook::Accelerations; }
+    double diffusivity() const override { return nu_; }
     void addAccelerations(Simulation& sim) override;
 
 private:

@@ -158,3 +158,39 @@ TEST(RunGuardCli, AFastFreeBlockCountsItsOutflowAndStopsWhenTheTimeStepIsPinnedA
     }
     if (!HasFailure()) fs::remove_all(work);
 }
+
+// The speed guard is for a fluid that runs away, not for spray: a particle with no neighbour at all moves
+// ballistically and exerts no force, so it cannot feed an instability however fast it was thrown (shipped
+// scenes had single particles squeezed out at 9–36 m/s). The same speed on a particle inside the fluid stops
+// the run after speedSteps checks.
+TEST(StepGuard, ASpeedBlowUpCountsParticlesWithNeighboursAndNotLoneSpray) {
+    const Json scene = {
+        // No re-sorting, so that particle k keeps its index through the step.
+        {"simulation", {{"dimension", 2}, {"particle_radius", 0.02}, {"end_time", 0.1}, {"fps", 20}, {"sort_every", 0}}},
+        {"fluid", {{"blocks", {{{"min", {0, 0}}, {"max", {0.36, 0.36}}}}}}},
+        {"boundaries", {{{"shape", "box"}, {"min", {0, 0}}, {"max", {1, 1}}, {"inside", true}}}},
+        {"effects", {{"gravity", {{"g", {0, -9.81}}}}}}};
+    StepGuardSettings limits;
+    limits.maxSpeed = 5;
+    limits.speedSteps = 3;
+    for (const bool lone : {true, false}) {
+        BuiltScene s = test::buildFromJson(scene);
+        Simulation& sim = *s.simulation;
+        const std::size_t k = 40;  // inside the 9 × 9 block
+        if (lone) sim.fluid().get<Vec3>("x")[k] = Vec3(0.7f, 0.7f, 0);  // 0.3 m from walls and fluid, h = 0.08 m
+        sim.step();
+        ASSERT_EQ(sim.fluidNeighbors().count(k) + sim.boundaryNeighbors().count(k) == 0, lone);
+        sim.fluid().get<Vec3>("v")[k] = Vec3(50, 0, 0);
+        StepGuard guard(limits);
+        GuardViolation g;
+        for (int c = 0; c < 3 && !g; ++c) g = guard.check(sim);
+        if (lone) {
+            EXPECT_FALSE(g) << g.quantity;
+        } else {
+            ASSERT_EQ(g.kind, GuardKind::SpeedBlowUp);
+            EXPECT_EQ(g.particle, k);
+            EXPECT_NE(g.quantity.find("speed |v| = 50 m/s, above the limit of 5 m/s for 3 steps in a row"),
+                      std::string::npos) << g.quantity;
+        }
+    }
+}
