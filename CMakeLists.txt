@@ -27,6 +27,11 @@ if(SWIRL_SANITIZE)
   # UB is an error, not a log line: a test that triggers it fails.
   add_compile_options(-fsanitize=${SWIRL_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${SWIRL_SANITIZE})
+  if(SWIRL_SANITIZE MATCHES "thread")
+    # TSan cannot see TBB's hand-offs inside the uninstrumented libtbb: the fluid layer's loops run on
+    # std::threads instead (fluid/parallel.h).
+    add_compile_definitions(SWIRL_THREADS_BACKEND)
+  endif()
 endif()
 if(SWIRL_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -87,9 +87,8 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
     std::vector<std::size_t>& used = out.used_;
     used.assign(chunks, 0);
 
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                          for (std::size_t c = r.begin(); c != r.end(); ++c) {
+    parallelChunks(chunks, [&](std::size_t c) {
+                          {
                               std::vector<Index>& buf = out.ids_[c];
                               std::vector<Real>& d2buf = out.grad_[c];
                               std::size_t n = 0;
@@ -149,8 +148,7 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
                               }
                               used[c] = n;
                           }
-                      },
-                      tbb::simple_partitioner());
+    });
     std::size_t total = 0;
     for (std::size_t c = 0; c < chunks; ++c) total += used[c];
     out.totalPairs_ = total;
@@ -190,7 +188,11 @@ void mortonOrder(const GridSpec& spec, const Vec3* x, std::size_t n, std::vector
                                    spreadBits3(std::uint64_t(c[2]) & 0x3ff) << 2;
         keys[i] = code << 32 | std::uint64_t(i);
     });
+#ifdef SWIRL_THREADS_BACKEND
+    std::sort(keys.begin(), keys.end());  // the TSan build keeps TBB's workers out (fluid/parallel.h)
+#else
     tbb::parallel_sort(keys.begin(), keys.end());
+#endif
     order.resize(n);
     forEachParticle(n, [&](std::size_t k) { order[k] = Index(keys[k] & 0xffffffffULL); });
 }

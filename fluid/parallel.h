@@ -4,6 +4,12 @@
 // reductions combine per-chunk partial results in chunk order. Per-particle results never depend on the
 // schedule, so a run is bit-identical for the same binary and input whatever TBB decides; the partial
 // buffers are owned by the caller and reused, so a step does not allocate.
+//
+// Every parallel loop of the fluid layer goes through parallelChunks. In a ThreadSanitizer build
+// (SWIRL_THREADS_BACKEND, set by CMake for SWIRL_SANITIZE=thread) it runs the chunks on plain std::threads
+// that it starts and joins, which TSan sees, instead of TBB's workers, whose hand-offs happen inside the
+// uninstrumented libtbb and would be reported as races on every loop. The chunks still run concurrently on
+// several threads, so a race between two chunks of one of our loops is what TSan reports.
 #pragma once
 
 #include <tbb/blocked_range.h>
@@ -12,6 +18,10 @@
 #include <algorithm>
 #include <cstddef>
 #include <vector>
+#ifdef SWIRL_THREADS_BACKEND
+#include <atomic>
+#include <thread>
+#endif
 
 namespace swirl {
 
@@ -19,18 +29,38 @@ constexpr std::size_t kChunk = 512;
 
 inline std::size_t chunkCount(std::size_t n) { return (n + kChunk - 1) / kChunk; }
 
+// body(c) for every chunk index c in [0, chunks), in parallel.
+template <class F>
+void parallelChunks(std::size_t chunks, F&& body) {
+#ifdef SWIRL_THREADS_BACKEND
+    const std::size_t workers = std::min<std::size_t>(chunks, 4);
+    if (workers <= 1) {
+        for (std::size_t c = 0; c < chunks; ++c) body(c);
+        return;
+    }
+    std::atomic<std::size_t> next{0};
+    std::vector<std::thread> pool;
+    for (std::size_t w = 0; w < workers; ++w)
+        pool.emplace_back([&] {
+            for (std::size_t c = next++; c < chunks; c = next++) body(c);
+        });
+    for (auto& t : pool) t.join();
+#else
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                          for (std::size_t c = r.begin(); c != r.end(); ++c) body(c);
+                      },
+                      tbb::simple_partitioner());
+#endif
+}
+
 // f(begin, end) over fixed chunks of [0, n).
 template <class F>
 void forEachChunk(std::size_t n, F&& f) {
-    const std::size_t chunks = chunkCount(n);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                          for (std::size_t c = r.begin(); c != r.end(); ++c) {
-                              const std::size_t b = c * kChunk;
-                              f(b, std::min(n, b + kChunk));
-                          }
-                      },
-                      tbb::simple_partitioner());
+    parallelChunks(chunkCount(n), [&](std::size_t c) {
+        const std::size_t b = c * kChunk;
+        f(b, std::min(n, b + kChunk));
+    });
 }
 
 // f(i) for every i in [0, n).
@@ -79,15 +109,10 @@ private:
     }
     template <class F>
     static void forEachChunkIndexed(std::size_t n, F&& f) {
-        const std::size_t chunks = chunkCount(n);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                          [&](const tbb::blocked_range<std::size_t>& r) {
-                              for (std::size_t c = r.begin(); c != r.end(); ++c) {
-                                  const std::size_t b = c * kChunk;
-                                  f(c, b, std::min(n, b + kChunk));
-                              }
-                          },
-                          tbb::simple_partitioner());
+        parallelChunks(chunkCount(n), [&](std::size_t c) {
+            const std::size_t b = c * kChunk;
+            f(c, b, std::min(n, b + kChunk));
+        });
     }
     std::vector<T> partials_;
 };
