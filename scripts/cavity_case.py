@@ -19,9 +19,8 @@ s["description"] = f"validate_cavity.sh: Re = {re}, r = {radius} m, walls {walls
 s["simulation"]["particle_radius"] = float(radius)
 s["simulation"]["end_time"] = float(end_time)
 s["simulation"]["fps"] = float(fps)
-# Explicit viscosity: keep the step below 0.25 (2r)^2/nu (docs/cavity.md: at r = 5 mm and Re = 100 the CFL step
-# alone reaches 0.5 (2r)^2/nu and particles leak through the lid's corners).
-s["simulation"]["time_step"]["max"] = min(5e-3, 0.25 * (4 * float(radius) ** 2) / nu)
+# Explicit viscosity keeps the step below 0.25 (2r)^2/nu by itself (simulation.time_step.viscous; docs/cavity.md:
+# at r = 5 mm and Re = 100 the CFL step alone reaches 0.5 (2r)^2/nu and particles leak through the lid's corners).
 micropolar = {"transfer": 0.05 if model in ("micropolar05", "mpsph") else 0.1, "inertia": 2.0, "omega_xsph": 0.125,
               "viscosity": nu}
 effects = {}

@@ -25,6 +25,7 @@ CASES=(
   "100 0.0045 akinci viscous 20"   "100 0.0045 ghosts viscous 20"
   "1000 0.01 akinci viscous 60"    "1000 0.01 ghosts viscous 60"
   "1000 0.01 ghosts micropolar05 60"
+  "1000 0.0045 ghosts viscous 60"
   "10000 0.01 ghosts csph 60"      "10000 0.01 ghosts vcsph 60"     "10000 0.01 ghosts mpsph 60"
 )
 
