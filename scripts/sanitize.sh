@@ -17,7 +17,10 @@ case "$kind" in
     # TBB's scheduler synchronises inside libtbb, which is not instrumented: its hand-offs are suppressed so
     # that what is reported is a race in our parallel loops.
     export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp"
-    filter=(-L unit -R "Neighbor|Density|Hydrostatic|DamBreak|Determinism|Micropolar|Vorticity|Viscosity|Xsph|Emitter|RigidCoupling") ;;
+    # The fluid layer's loops run on std::threads in this build (fluid/parallel.h, SWIRL_THREADS_BACKEND), so
+    # TSan sees every hand-off. One test per parallel stage and effect: under TSan a step is ~100× slower, and
+    # the long settling tests (hydrostatic columns: > 5 min each) add no stage the others lack.
+    filter=(-L unit -R "NeighborSearch|BoundaryVolume|DamBreak.StaysInTankWithoutNaNOrEnergyGainIn2D|Determinism.SameScene|EffectComposition|Micropolar|VorticityConfinement|WallGhosts|Emitter|RigidCoupling.SubmergedFixedBoxFeelsArchimedesForce2d|RigidCoupling.MotorPaddle|Checkpoint.ResumeIsBitIdenticalWithMicropolarXsphViscosity|StepGuard") ;;
   *) echo "usage: scripts/sanitize.sh asan|tsan [ctest args]" >&2; exit 2 ;;
 esac
 cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSWIRL_SANITIZE="$sanitize" >/dev/null
