@@ -163,8 +163,7 @@ void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double 
                      "(2r)^2 / nu) but simulation.time_step.min = %g s: steps at the minimum may be unstable; lower "
                      "the viscosity, raise the particle radius or lower simulation.time_step.min\n",
                      sim.diffusionStepLimit(), ts.minStep);
-    const double dtMax = std::max(ts.minStep, std::min(ts.maxStep, sim.diffusionStepLimit()));
-    const double dt = std::clamp(ts.cflFactor * 0.4 * sim.settings().spacing() / speed, ts.minStep, dtMax);
+    const double dt = sim.stableStep(speed);
     const double steps = endTime / dt;
     // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
     // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbours, more iterations).

@@ -88,66 +88,64 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
     used.assign(chunks, 0);
 
     parallelChunks(chunks, [&](std::size_t c) {
-                          {
-                              std::vector<Index>& buf = out.ids_[c];
-                              std::vector<Real>& d2buf = out.grad_[c];
-                              std::size_t n = 0;
-                              const std::size_t b = c * kChunk, e = std::min(nq, b + kChunk);
-                              for (std::size_t i = b; i < e; ++i) {
-                                  const Vec3 xi = xq[i];
-                                  Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
-                                  const int runs = grid.candidateRuns(xi, radius, reach, rb, re);
-                                  std::size_t candidates = 0;
-                                  for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
-                                  if (buf.size() < n + candidates) {
-                                      // Grows rarely (buffers are kept between steps); the slack lets the
-                                      // scan below write every candidate before deciding to keep it.
-                                      const std::size_t size = std::max(2 * buf.size(), n + candidates + 4096);
-                                      buf.resize(size);
-                                      d2buf.resize(size);
-                                  }
-                                  Index* o = buf.data() + n;
-                                  Real* od = d2buf.data() + n;
-                                  const Index self = excludeSelf ? Index(i) : Index(~0u);
-                                  std::size_t cnt = 0;
-                                  for (int run = 0; run < runs; ++run)
-                                      for (Index k = rb[run]; k < re[run]; ++k) {
-                                          const Real dx = sx[k] - xi[0], dy = sy[k] - xi[1], dz = sz[k] - xi[2];
-                                          const Real d2 = dx * dx + dy * dy + dz * dz;
-                                          o[cnt] = ids[k];
-                                          od[cnt] = d2;
-                                          // Branch-free append: the slot is overwritten unless kept.
-                                          cnt += std::size_t((d2 < r2) & (ids[k] != self));
-                                      }
-                                  out.start_[i] = Index(n);
-                                  out.count_[i] = Index(cnt);
-                                  n += cnt;
-                              }
-                              if (kernel) {
-                                  const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
-                                  Real* g = d2buf.data();
-                                  if (storeKernelValues) {
-                                      std::vector<Real>& wv = out.w_[c];
-                                      if (wv.size() < d2buf.size()) wv.resize(d2buf.size());
-                                      Real* wp = wv.data();
-                                      for (std::size_t k = 0; k < n; ++k) wp[k] = kern.WFromSquared(g[k]);
-                                  }
-                                  if (kernelSum) {
-                                      const Index* o = buf.data();
-                                      for (std::size_t i = b; i < e; ++i) {
-                                          Real s = 0;
-                                          const std::size_t k0 = out.start_[i], k1 = k0 + out.count_[i];
-                                          if (weights)
-                                              for (std::size_t k = k0; k < k1; ++k) s += weights[o[k]] * kern.WFromSquared(g[k]);
-                                          else
-                                              for (std::size_t k = k0; k < k1; ++k) s += kern.WFromSquared(g[k]);
-                                          kernelSum[i] = s;
-                                      }
-                                  }
-                                  for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
-                              }
-                              used[c] = n;
-                          }
+        std::vector<Index>& buf = out.ids_[c];
+        std::vector<Real>& d2buf = out.grad_[c];
+        std::size_t n = 0;
+        const std::size_t b = c * kChunk, e = std::min(nq, b + kChunk);
+        for (std::size_t i = b; i < e; ++i) {
+            const Vec3 xi = xq[i];
+            Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
+            const int runs = grid.candidateRuns(xi, radius, reach, rb, re);
+            std::size_t candidates = 0;
+            for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
+            if (buf.size() < n + candidates) {
+                // Grows rarely (buffers are kept between steps); the slack lets the
+                // scan below write every candidate before deciding to keep it.
+                const std::size_t size = std::max(2 * buf.size(), n + candidates + 4096);
+                buf.resize(size);
+                d2buf.resize(size);
+            }
+            Index* o = buf.data() + n;
+            Real* od = d2buf.data() + n;
+            const Index self = excludeSelf ? Index(i) : Index(~0u);
+            std::size_t cnt = 0;
+            for (int run = 0; run < runs; ++run)
+                for (Index k = rb[run]; k < re[run]; ++k) {
+                    const Real dx = sx[k] - xi[0], dy = sy[k] - xi[1], dz = sz[k] - xi[2];
+                    const Real d2 = dx * dx + dy * dy + dz * dz;
+                    o[cnt] = ids[k];
+                    od[cnt] = d2;
+                    // Branch-free append: the slot is overwritten unless kept.
+                    cnt += std::size_t((d2 < r2) & (ids[k] != self));
+                }
+            out.start_[i] = Index(n);
+            out.count_[i] = Index(cnt);
+            n += cnt;
+        }
+        if (kernel) {
+            const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
+            Real* g = d2buf.data();
+            if (storeKernelValues) {
+                std::vector<Real>& wv = out.w_[c];
+                if (wv.size() < d2buf.size()) wv.resize(d2buf.size());
+                Real* wp = wv.data();
+                for (std::size_t k = 0; k < n; ++k) wp[k] = kern.WFromSquared(g[k]);
+            }
+            if (kernelSum) {
+                const Index* o = buf.data();
+                for (std::size_t i = b; i < e; ++i) {
+                    Real s = 0;
+                    const std::size_t k0 = out.start_[i], k1 = k0 + out.count_[i];
+                    if (weights)
+                        for (std::size_t k = k0; k < k1; ++k) s += weights[o[k]] * kern.WFromSquared(g[k]);
+                    else
+                        for (std::size_t k = k0; k < k1; ++k) s += kern.WFromSquared(g[k]);
+                    kernelSum[i] = s;
+                }
+            }
+            for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
+        }
+        used[c] = n;
     });
     std::size_t total = 0;
     for (std::size_t c = 0; c < chunks; ++c) total += used[c];

@@ -134,13 +134,16 @@ void Simulation::initialize() {
     const double d = settings_.spacing();
     diffusionStep_ = diffusivity > 0 ? settings_.timeStep.viscousFactor * d * d / diffusivity
                                      : std::numeric_limits<double>::infinity();
-    dt_ = std::min(settings_.timeStep.maxStep, diffusionStep_);
     const double fluidSpeed = diagnostics().maxSpeed;
-    const double vmax = std::sqrt(std::max({fluidSpeed * fluidSpeed, staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_}));
-    if (vmax > 0)
-        dt_ = std::clamp(settings_.timeStep.cflFactor * 0.4 * settings_.spacing() / vmax, settings_.timeStep.minStep,
-                         std::max(settings_.timeStep.minStep, std::min(settings_.timeStep.maxStep, diffusionStep_)));
+    dt_ = stableStep(std::sqrt(std::max({fluidSpeed * fluidSpeed, staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_})));
     initialized_ = true;
+}
+
+double Simulation::stableStep(double maxSpeed) const {
+    const auto& ts = settings_.timeStep;
+    const double longest = std::max(ts.minStep, std::min(ts.maxStep, diffusionStep_));
+    if (!(maxSpeed > 0)) return longest;
+    return std::clamp(ts.cflFactor * 0.4 * settings_.spacing() / maxSpeed, ts.minStep, longest);
 }
 
 void Simulation::step(double untilTime) {
@@ -228,10 +231,8 @@ void Simulation::computeTimeStep(double untilTime) {
     // Walls and velocity-driven bodies move the fluid at their own speed: the step must follow the fastest
     // such boundary sample too (a lid, a blade tip), or a blade sweeps through particle spacings in one step.
     const double bmax2 = std::max(staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_);
-    const auto& ts = settings_.timeStep;
     const double vmax = std::sqrt(std::max(vmax2, bmax2));
-    double dt = vmax > 0 ? ts.cflFactor * 0.4 * settings_.spacing() / vmax : ts.maxStep;
-    dt = std::clamp(dt, ts.minStep, std::max(ts.minStep, std::min(ts.maxStep, diffusionStep_)));
+    double dt = stableStep(vmax);
     // Land exactly on the next frame time without leaving a sliver of a step behind.
     const double remaining = untilTime - time_;
     if (remaining > 0) {

@@ -90,6 +90,9 @@ public:
     // The longest step the explicit diffusion of the named effects allows, C_ν (2r)²/D (s); infinity when no
     // effect diffuses. Δt_max and this together cap the CFL step.
     double diffusionStepLimit() const { return diffusionStep_; }
+    // The step for a fastest speed (m/s): the CFL step λ · 0.4 · 2r / speed within [Δt_min, min(Δt_max, the
+    // diffusion limit)] (Δt_min wins when the limit is below it); the longest allowed step for speed 0.
+    double stableStep(double maxSpeed) const;
     long stepCount() const { return steps_; }
     const StepReport& lastStep() const { return report_; }
     StageTimer& timer() { return timer_; }

@@ -3,6 +3,8 @@
 #include "fluid/simulation.h"
 #include "fluid/sph_operators.h"
 
+#include <type_traits>
+
 namespace swirl {
 
 void Micropolar::attach(Simulation& sim) {
@@ -55,9 +57,10 @@ void Micropolar::addAccelerations(Simulation& sim) {
         const Index* nj = fn.begin(i);
         const Real* fj = fn.gradFactors(i);
         const Index count = fn.count(i);
-        if (smoothingRate != Real(0)) {
-            // The ω-XSPH sum in the same pass: j is loaded once for the three sums.
-            const Real* Wj = fn.kernelValues(i);
+        // One pass over the list for the three sums (j loaded once); the ω-XSPH sum only when η ≠ 0, decided
+        // outside the loop so that each version is a branch-free loop.
+        auto pairSums = [&](auto withSmoothing) {
+            const Real* Wj = withSmoothing ? fn.kernelValues(i) : nullptr;
             for (Index n = 0; n < count; ++n) {
                 const Index j = nj[n];
                 const Vec3 g = fj[n] * (xi - x[j]);
@@ -65,17 +68,14 @@ void Micropolar::addAccelerations(Simulation& sim) {
                 const Real ij = invRho[j];
                 linear += (wri + (ij * ij) * wj).cross(g);
                 curl += (vi - v[j]).cross(g);
-                smooth += (ij * Wj[n]) * (wj - wi);  // m_j/ρ_j = m/ρ_j: m applied after the loop
+                if constexpr (decltype(withSmoothing)::value)
+                    smooth += (ij * Wj[n]) * (wj - wi);  // m_j/ρ_j = m/ρ_j: m applied after the loop
             }
-        } else {
-            for (Index n = 0; n < count; ++n) {
-                const Index j = nj[n];
-                const Vec3 g = fj[n] * (xi - x[j]);
-                const Real ij = invRho[j];
-                linear += (wri + (ij * ij) * w[j]).cross(g);
-                curl += (vi - v[j]).cross(g);
-            }
-        }
+        };
+        if (smoothingRate != Real(0))
+            pairSums(std::true_type{});
+        else
+            pairSums(std::false_type{});
         linear *= m;
         curl *= m;
         smooth *= m;

@@ -36,9 +36,9 @@
 #pragma once
 
 #include "fluid/effect.h"
+#include "fluid/particle_store.h"
 
 #include <algorithm>
-#include "fluid/particle_store.h"
 
 namespace swirl {
 
