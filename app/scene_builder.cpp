@@ -185,6 +185,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         ws.particleRadius = r;
         ws.restDensity = fs.restDensity;
         ws.substeps = sim["rigid_substeps"].get<int>();
+        ws.contactGap = sim["rigid_contact_gap"].get<double>() * fs.spacing();
         ws.gravity = scene["effects"].contains("gravity") ? ctx.vec(scene["effects"]["gravity"]["g"], "effects.gravity.g")
                                                           : Vec3d::Zero();
         for (const Wall& w : walls) ws.walls.push_back({w.box, w.inside, w.openTop});

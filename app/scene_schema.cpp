@@ -51,6 +51,9 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.sort_every", T::Integer, 32, "steps", 0, 1e6,
                      "steps between Morton re-sorts of the particles for cache locality (0: never)"));
     p.push_back(leaf("simulation.rigid_substeps", T::Integer, 1, "", 1, 1000, "Bullet steps per fluid step"));
+    p.push_back(leaf("simulation.rigid_contact_gap", T::Number, 1.0, "particle diameters", 0, 10,
+                     "gap left between two surfaces (body–wall, body–body) when Bullet's contact takes over: a film "
+                     "thinner than one particle cannot be resolved, and driving a body into it blows the film out"));
     p.push_back(object("simulation.time_step", T::Object, "adaptive time step from the CFL condition"));
     p.push_back(leaf("simulation.time_step.cfl", T::Number, 1.0, "", 0, 2,
                      "CFL factor λ: Δt = λ · 0.4 · 2r / max|v|", true));

@@ -86,7 +86,11 @@ struct RigidCoupling::Body {
 struct RigidCoupling::World {
     btDefaultCollisionConfiguration configuration;
     btCollisionDispatcher dispatcher{&configuration};
-    btDbvtBroadphase broadphase;
+    // Brute-force pairs (a scene has tens of colliders): which pairs exist then depends on the poses alone.
+    // The tree broadphase keeps a pair set that depends on when each body last left its fattened box, so a
+    // run resumed from a checkpoint found pairs the uninterrupted run had not (measured: an empty manifold
+    // more, once the contact gap grew the colliders).
+    btSimpleBroadphase broadphase;
     btSequentialImpulseConstraintSolver solver;
     btDiscreteDynamicsWorld world{&dispatcher, &broadphase, &solver, &configuration};
     std::vector<std::unique_ptr<btCollisionShape>> shapes;
@@ -100,14 +104,20 @@ struct RigidCoupling::World {
         for (auto& b : bodies) world.removeRigidBody(b.get());
     }
 
+    // Collision groups. A motor is held by its hinge: touching a wall or a fixed body would only fight the
+    // hinge (the contact gap grows the colliders, and a propeller's hull then rubbed the floor and stalled),
+    // so motors collide with free and kinematic bodies and with each other only.
+    static constexpr int kFixed = 1, kMoving = 2, kMotor = 4;
+    static int maskOf(int group) { return group == kMoving ? (kFixed | kMoving | kMotor) : group == kFixed ? kMoving : (kMoving | kMotor); }
+
     btRigidBody* add(btCollisionShape* shape, double mass, const btVector3& inertia, const btTransform& t,
-                     double friction, double restitution) {
+                     double friction, double restitution, int group) {
         motionStates.push_back(std::make_unique<btDefaultMotionState>(t));
         btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass), motionStates.back().get(), shape, inertia);
         info.m_friction = btScalar(friction);
         info.m_restitution = btScalar(restitution);
         bodies.push_back(std::make_unique<btRigidBody>(info));
-        world.addRigidBody(bodies.back().get());
+        world.addRigidBody(bodies.back().get(), group, maskOf(group));
         return bodies.back().get();
     }
 };
@@ -121,6 +131,8 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
     // Bullet's default collision margin (4 cm) is larger than many bodies here; one particle radius is
     // the resolution the fluid sees anyway.
     const btScalar margin = btScalar(std::max(0.5 * r, 1e-4));
+    // Each collider grows by half the contact gap, so two surfaces meet with the gap between them.
+    const double grow = 0.5 * (settings_.contactGap >= 0 ? settings_.contactGap : spacing);
 
     std::map<std::tuple<std::string, double, double>, std::size_t> staticMeshes;  // → first body using it
     for (const RigidBodySettings& spec : bodies) {
@@ -145,7 +157,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 BoxWall box{Aabb{-in, in}, false};
                 if (dim == 2) box.box.min.z() = box.box.max.z() = 0;
                 for (const Vec3& p : sampleBoxSurface(box, spacing, dim)) b.samples.push_back(p.cast<double>());
-                W.shapes.push_back(std::make_unique<btBoxShape>(btv(h)));
+                W.shapes.push_back(std::make_unique<btBoxShape>(btv(h + Vec3d(grow, grow, dim == 2 ? 0 : grow))));
                 break;
             }
             case BodyShape::Sphere: {
@@ -155,12 +167,12 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                     b.volume = M_PI * R * R;
                     b.inertia = Vec3d(R * R / 4 + 1.0 / 12, R * R / 4 + 1.0 / 12, R * R / 2);
                     b.samples = sampleCircleOutline(R, spacing, b.inset);
-                    W.shapes.push_back(std::make_unique<btCylinderShapeZ>(btVector3(btScalar(R), btScalar(R), btScalar(0.5))));
+                    W.shapes.push_back(std::make_unique<btCylinderShapeZ>(btVector3(btScalar(R + grow), btScalar(R + grow), btScalar(0.5))));
                 } else {
                     b.volume = 4.0 / 3 * M_PI * R * R * R;
                     b.inertia = Vec3d::Constant(0.4 * R * R);
                     b.samples = sampleSphereSurface(R, spacing, b.inset);
-                    W.shapes.push_back(std::make_unique<btSphereShape>(btScalar(R)));
+                    W.shapes.push_back(std::make_unique<btSphereShape>(btScalar(R + grow)));
                 }
                 break;
             }
@@ -179,7 +191,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 } else {
                     b.samples = sampleMeshSurface(sheet, spacing, 0.0);
                 }
-                W.shapes.push_back(std::make_unique<btBoxShape>(btVector3(btScalar(hx), btScalar(0.5 * r), btScalar(hz))));
+                W.shapes.push_back(std::make_unique<btBoxShape>(btVector3(btScalar(hx + grow), btScalar(0.5 * r + grow), btScalar(hz + (dim == 2 ? 0 : grow)))));
                 break;
             }
             case BodyShape::Cylinder: {
@@ -189,7 +201,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 const double side = (3 * R * R + 4 * h * h) / 12;
                 b.inertia = Vec3d(side, R * R / 2, side);
                 b.samples = sampleMeshSurface(b.shapeMesh, spacing, b.inset);
-                W.shapes.push_back(std::make_unique<btCylinderShape>(btVector3(btScalar(R), btScalar(h), btScalar(R))));
+                W.shapes.push_back(std::make_unique<btCylinderShape>(btVector3(btScalar(R + grow), btScalar(h + grow), btScalar(R + grow))));
                 break;
             }
             case BodyShape::Mesh: {
@@ -258,7 +270,12 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
         }
         if (b.samples.empty()) throw MeshError(who + ": the body is too small to sample at particle radius " + std::to_string(r) + " m");
         shape = cachedShape ? cachedShape : W.shapes.back().get();
-        shape->setMargin(std::min(shape->getMargin(), margin));
+        // Boxes, cylinders and spheres hold their margin inside the dimensions (grown above); a hull or a
+        // triangle mesh collides with its margin around it, so there the margin is the growth.
+        if (spec.shape == BodyShape::Mesh)
+            shape->setMargin(btScalar(std::max<double>(grow, 1e-4)));
+        else
+            shape->setMargin(std::min(shape->getMargin(), margin));
 
         if (b.moves()) {
             if (spec.motion != BodyMotion::Kinematic) {
@@ -300,16 +317,17 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
             ts.setBasis(btm(spec.rotation));
             ts.setOrigin(btv(spec.position));
             btCollisionShape* collider = b.bvh ? b.bvh : shape;
-            b.rigid = W.add(collider, 0, btVector3(0, 0, 0), b.bvh ? ts : t, spec.friction, spec.restitution);
+            b.rigid = W.add(collider, 0, btVector3(0, 0, 0), b.bvh ? ts : t, spec.friction, spec.restitution, World::kFixed);
         } else if (spec.motion == BodyMotion::Kinematic) {
             placeKinematic(b, 0.0);
             t.setBasis(btm(b.R));
             t.setOrigin(btv(b.c));
-            b.rigid = W.add(shape, 0, btVector3(0, 0, 0), t, spec.friction, spec.restitution);
+            b.rigid = W.add(shape, 0, btVector3(0, 0, 0), t, spec.friction, spec.restitution, World::kMoving);
             b.rigid->setCollisionFlags(b.rigid->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
             b.rigid->setActivationState(DISABLE_DEACTIVATION);
         } else {
-            b.rigid = W.add(shape, b.mass, btv(b.mass * b.inertia), t, spec.friction, spec.restitution);
+            b.rigid = W.add(shape, b.mass, btv(b.mass * b.inertia), t, spec.friction, spec.restitution,
+                            spec.motion == BodyMotion::Motor ? World::kMotor : World::kMoving);
             b.rigid->setActivationState(DISABLE_DEACTIVATION);  // fluid forces are external: never sleep
             b.rigid->setLinearVelocity(btv(b.v));
             b.rigid->setAngularVelocity(btv(b.w));
@@ -353,12 +371,13 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
             }
         }
         for (Aabb blk : blocks) {
+            blk = blk.expanded(grow);
             if (dim == 2) blk.min.z() = -1, blk.max.z() = 1;
             W.shapes.push_back(std::make_unique<btBoxShape>(btv(0.5 * (blk.max - blk.min))));
             btTransform t;
             t.setIdentity();
             t.setOrigin(btv(0.5 * (blk.max + blk.min)));
-            W.add(W.shapes.back().get(), 0, btVector3(0, 0, 0), t, 0.5, 0);
+            W.add(W.shapes.back().get(), 0, btVector3(0, 0, 0), t, 0.5, 0, World::kFixed);
         }
     }
     force_.assign(bodies_.size(), Vec3d::Zero());
@@ -475,9 +494,24 @@ void RigidCoupling::beforeNeighborhood(Simulation& sim) {
         if (b.s.motion == BodyMotion::Motor) {
             // The hinge holds the centre and every rotation but the one about its axis, and the motor holds
             // that one at its speed while the torque is below its limit: to the pressure solve the body is
-            // velocity-driven (as kinematic). Giving it its free inertia about the axis let the solve expect
-            // the blades to yield, under-pressured them, and let water into them (measured: the propeller
-            // jammed and turned backwards).
+            // velocity-driven (as kinematic). Giving it its free inertia about the axis then let the solve
+            // expect the blades to yield, under-pressured them, and let water into them (measured: the
+            // propeller jammed and turned backwards).
+            // A motor at its torque limit does not hold its speed: it is a free rotor about the hinge, driven
+            // by that torque. Solving it as velocity-driven then hands the fluid pressure impulses its inertia
+            // cannot take (measured: a 1500 RPM paddle stalled by its start-up was spun back by the fluid in
+            // one step, 24 % of E0 out of nothing). So after a step at the limit it responds about its axis,
+            // and so it does in the first step: a rotor started at speed in fluid at rest would have to give
+            // that fluid its momentum in one step, which no finite torque does.
+            const double limit = b.s.motor.maxTorque;
+            const bool atLimit = time_ == 0 || (limit > 0 && std::abs(states_[k].motorTorque) >= 0.999 * limit);
+            if (!atLimit) continue;
+            const Vec3d axis = states_[k].motorAxis;
+            const Vec3d pivot = b.s.motor.pivotAtCentre ? b.c : b.s.motor.pivot;
+            const Vec3d arm = (b.c - pivot) - (b.c - pivot).dot(axis) * axis;
+            const double inertiaAxis = axis.dot(inertiaWorld * axis) + b.mass * arm.squaredNorm();
+            out.centre = pivot;
+            out.inverseInertia = axis * axis.transpose() / inertiaAxis;
             continue;
         } else if (settings_.dimension == 2) {
             out.inverseMass = 1 / b.mass;
@@ -543,6 +577,10 @@ void RigidCoupling::afterStep(Simulation& sim) {
         W.world.stepSimulation(btScalar(h), 0, btScalar(h));
         W.world.clearForces();
     }
+    // Contacts at the poses the step ended with (Bullet's own pass ran at the poses it started from): the
+    // contact state then depends on the current poses only, as it does after restoreState's pass, so a
+    // resumed run continues bit-identically.
+    W.world.performDiscreteCollisionDetection();
     time_ += dt;
     readStates();
     for (std::size_t k = 0; k < bodies_.size(); ++k) {
@@ -613,6 +651,7 @@ void RigidCoupling::readStates() {
         if (b.hinge) {
             const Vec3d axis = b.R * eig(b.hinge->getFrameOffsetA().getBasis().getColumn(2));
             s.motorTorque = eig(b.feedback->m_appliedTorqueBodyA).dot(axis);
+            s.motorAxis = axis.normalized();
         }
     }
 }

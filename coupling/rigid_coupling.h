@@ -95,6 +95,11 @@ struct RigidWorldSettings {
     Vec3d gravity{0, -9.81, 0};     // m/s², the fluid's
     std::vector<TankWall> walls;    // static scene walls, as Bullet colliders
     int substeps = 1;               // Bullet steps per fluid step
+    // Bullet's contact takes over when this much gap is left between two surfaces (a body and a wall or
+    // another body), m; < 0: one particle diameter 2r. The fluid cannot resolve a film thinner than a
+    // particle: a body driven into one squeezes its particles through the boundary layers and blows them out
+    // (tests/stress: a 10 ρ0 disc landing at 2.8 m/s gained 17 % energy). Every collider is inflated by half.
+    double contactGap = -1;
 };
 
 // One body's state after the last step.
@@ -112,6 +117,7 @@ struct BodyState {
     Vec3d meanFluidForce{0, 0, 0};           // N, time average since the last restartAverages()
     Vec3d meanFluidTorque{0, 0, 0};          // N m
     double motorTorque = 0;                  // N m about the motor axis (motor bodies), last step
+    Vec3d motorAxis{0, 0, 0};                // the hinge axis in world coordinates (motor bodies), unit
     double meanMotorTorque = 0;              // N m, time average
     std::size_t boundaryParticles = 0;
 };

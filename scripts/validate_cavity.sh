@@ -15,8 +15,7 @@ THREADS=${THREADS:-2}
 mkdir -p "$OUT"
 
 # RE RADIUS WALLS MODEL END_TIME; frames every 5 s, so that the last two show how steady the flow is. These
-# are the runs of docs/cavity.md (chosen to fit a shared 2-core machine: the Re = 10000 runs use r = 1 cm,
-# not the paper's 12k particles).
+# are the runs of docs/cavity.md; the Re = 10000 runs at r = 4.5 mm have the paper's 12k particles.
 CASES=(
   "100 0.01 akinci viscous 30"     "100 0.01 ghosts viscous 30"
   "100 0.01 akinci micropolar 30"  "100 0.01 ghosts micropolar 30"
@@ -27,6 +26,7 @@ CASES=(
   "1000 0.01 ghosts micropolar05 60"
   "1000 0.0045 ghosts viscous 60"
   "10000 0.01 ghosts csph 60"      "10000 0.01 ghosts vcsph 60"     "10000 0.01 ghosts mpsph 60"
+  "10000 0.0045 ghosts csph 60"    "10000 0.0045 ghosts vcsph 60"   "10000 0.0045 ghosts mpsph 60"
 )
 
 for c in "${CASES[@]}"; do

@@ -55,22 +55,19 @@ struct StressCase {
 void PrintTo(const StressCase& c, std::ostream* os) { *os << c.scene; }
 
 std::vector<StressCase> stressCases() {
-    StressCase heavy{"heavy_body_drop_2d", 1.5, 3.0};
-    heavy.knownIssue =
-        "at r = 5 mm the 10 ρ0 disc lands on the floor through a fluid film at ~2.8 m/s (t ≈ 0.37 s): the squeezed "
-        "film (14 % compression) jets out and the total energy rises 17 % above E0 (margin 1 %); at r = 1 cm the "
-        "same landing adds 0.1 %";
+    // Fixed 2026-12-13: at r = 5 mm this 10 ρ0 disc landed at 2.8 m/s through a fluid film thinner than a particle,
+    // which jetted out (+17 % of E0). Bullet's contact now takes over one particle diameter before the surfaces
+    // meet (simulation.rigid_contact_gap).
+    StressCase heavy{"heavy_body_drop_2d", 0.5, 3.0};
+    heavy.shortOverrides = {"simulation.particle_radius=0.005", "simulation.time_step.max=0.002"};  // the landing
     StressCase extreme{"micropolar_extreme_2d", 1.5, 1.5};
     extreme.mustStopWith = GuardKind::SpeedBlowUp;  // the growing mode of eqs. (8)–(9) at ν_t/√Θ = 4.5 m/s
-    StressCase collide{"two_bodies_collide_2d", 1.0, 2.0};
-    collide.knownIssue =
-        "at r = 5 mm one fluid particle ends up deeper than r inside a disc when the two discs meet (the film between "
-        "them is thinner than a particle); at r = 1 cm none does";
-    StressCase paddleFast{"paddle_1500rpm_2d", 0.25, 0.5};
-    paddleFast.knownIssue =
-        "at r = 5 mm the impulsive start of the 1500 RPM paddle gives the fluid next to the blade 24 % of E0 in the "
-        "first two steps, more than the motor work read from the hinge's joint feedback; at r = 1 cm the balance "
-        "holds (−0.6 %); cause not yet identified";
+    StressCase collide{"two_bodies_collide_2d", 0.6, 2.0};  // the same fix: one particle ended inside a disc
+    collide.shortOverrides = heavy.shortOverrides;
+    // Fixed 2026-12-13: the impulsive start at r = 5 mm gave the fluid 24 % of E0 more than the motor did; a motor at
+    // its torque limit (and in its first step) now responds to the pressure solve as a free rotor.
+    StressCase paddleFast{"paddle_1500rpm_2d", 0.02, 0.5};
+    paddleFast.shortOverrides = heavy.shortOverrides;  // the impulsive start
     StressCase divider{"thin_divider_dam_break_2d", 1.2, 2.0};
     divider.leakPlaneX = 0.6;
     StressCase fine{"fine_small_tank_2d", 0.4, 0.8};
@@ -179,6 +176,15 @@ void runCase(const StressCase& c, double endTime, const std::vector<std::string>
     double maxDensityError = 0, maxGain = -1e300, maxCompression = 0, motorWork = 0;
     std::string stopped;
     std::size_t maxLeaked = 0;
+    // SWIRL_STRESS_TRACE=1 prints the energy budget of every step (for finding where a gain comes from).
+    const char* traceEnv = std::getenv("SWIRL_STRESS_TRACE");
+    const bool trace = traceEnv && std::string(traceEnv) == "1";
+    std::vector<double> motorSpeedBefore;  // rad/s about the hinge axis, at the start of the step
+    if (s.rigid)
+        for (std::size_t k = 0; k < s.rigid->states().size(); ++k) {
+            const BodyState& b = s.rigid->states()[k];
+            motorSpeedBefore.push_back(b.motion == BodyMotion::Motor ? s.rigid->motorSpeed(k) : 0.0);  // starts at speed
+        }
     while (sim.time() < endTime - 1e-9) {
         sim.step(endTime);
         const StepReport& rep = sim.lastStep();
@@ -217,13 +223,39 @@ void runCase(const StressCase& c, double endTime, const std::vector<std::string>
             std::size_t inside = 0;
             for (std::size_t k = 0; k < s.rigid->states().size(); ++k) {
                 const BodyState& b = s.rigid->states()[k];
-                if (b.motion == BodyMotion::Motor) motorWork += b.motorTorque * s.rigid->motorSpeed(k) * rep.dt;
+                // τ ω dt at the speed the rotor turned at over the step (the mean of its speeds before and after:
+                // below the target when the motor is at its limit).
+                if (b.motion == BodyMotion::Motor) {
+                    const double speed = b.angularVelocity.dot(b.motorAxis);
+                    motorWork += b.motorTorque * 0.5 * (speed + motorSpeedBefore[k]) * rep.dt;
+                    motorSpeedBefore[k] = speed;
+                }
                 for (std::size_t i = 0; i < x.size(); ++i) inside += deepInside(b, geometry[k], dim, x[i].cast<double>(), r);
             }
             ASSERT_EQ(inside, 0u) << c.scene << ": fluid inside a body at step " << sim.stepCount() << ", t = " << sim.time();
         }
         const double gain = (energy() - e0 - motorWork) / e0;
         maxGain = std::max(maxGain, gain);
+        if (trace) {
+            std::printf("trace %ld t %.5f dt %.2e iters %d/%d%s fluidKE %.3f fluidPE %.3f", sim.stepCount(), sim.time(),
+                        rep.dt, rep.pressureIterations, rep.divergenceIterations, rep.pressureCapped ? " capped" : "",
+                        d.kineticEnergy, d.potentialEnergy);
+            if (s.rigid)
+                for (std::size_t k = 0; k < s.rigid->states().size(); ++k) {
+                    const BodyState& b = s.rigid->states()[k];
+                    std::printf(" body%zu y %.5f vy %.4f w %.2f tau %.1f E %.3f", k, b.centreOfMass.y(), b.linearVelocity.y(),
+                                b.angularVelocity.norm(), b.motorTorque, bodyEnergy(b, geometry[k], dim, g));
+                }
+            const auto& rho = sim.fluid().get<Real>("density");
+            const auto& v = sim.fluid().get<Vec3>("v");
+            std::size_t densest = 0, fastest = 0;
+            for (std::size_t i = 0; i < rho.size(); ++i) {
+                if (rho[i] > rho[densest]) densest = i;
+                if (v[i].squaredNorm() > v[fastest].squaredNorm()) fastest = i;
+            }
+            std::printf(" vmax %.3f at (%.4f %.4f) comp %.2f at (%.4f %.4f) gain %+.4f\n", d.maxSpeed, x[fastest].x(),
+                        x[fastest].y(), d.maxDensityErrorPercent, x[densest].x(), x[densest].y(), 100 * gain);
+        }
         if (c.mustStopWith == GuardKind::None) {
             ASSERT_LE(gain, kEnergyMargin) << c.scene << ": energy gain at step " << sim.stepCount() << ", t = " << sim.time();
         }
@@ -246,7 +278,22 @@ void runCase(const StressCase& c, double endTime, const std::vector<std::string>
 class StressShort : public ::testing::TestWithParam<StressCase> {};
 class StressFull : public ::testing::TestWithParam<StressCase> {};
 
-TEST_P(StressShort, StaysStable) { runCase(GetParam(), GetParam().shortEnd, GetParam().shortOverrides); }
+// SWIRL_STRESS_SET="path=value;path=value" adds scene overrides to every case (for experiments).
+std::vector<std::string> withExtraOverrides(std::vector<std::string> o) {
+    const char* extra = std::getenv("SWIRL_STRESS_SET");
+    if (!extra) return o;
+    std::string all = extra;
+    for (std::size_t b = 0; b < all.size();) {
+        const std::size_t e = std::min(all.find(';', b), all.size());
+        if (e > b) o.push_back(all.substr(b, e - b));
+        b = e + 1;
+    }
+    return o;
+}
+
+TEST_P(StressShort, StaysStable) {
+    runCase(GetParam(), GetParam().shortEnd, withExtraOverrides(GetParam().shortOverrides));
+}
 // At r = 5 mm the default Δt_max of 5 ms is too long for a 0.4 m pool: even without a body, the pool at rest
 // explodes at step 27 (the leak guard stops it; the solver converges on the mean and never hits its cap).
 // The shipped 2D scenes at 5 mm use 2 ms, as here.
@@ -254,7 +301,7 @@ TEST_P(StressFull, StaysStable) {
     const char* known = std::getenv("SWIRL_STRESS_KNOWN_ISSUES");
     if (!GetParam().knownIssue.empty() && !(known && std::string(known) == "1"))
         GTEST_SKIP() << "known issue: " << GetParam().knownIssue;
-    runCase(GetParam(), GetParam().fullEnd, GetParam().fullOverrides);
+    runCase(GetParam(), GetParam().fullEnd, withExtraOverrides(GetParam().fullOverrides));
 }
 
 auto caseName = [](const ::testing::TestParamInfo<StressCase>& info) { return caseId(info.param); };
