@@ -153,22 +153,34 @@ RestCheck watchRest(BuiltScene& s, std::size_t body, double from, double until) 
     return c;
 }
 
-TEST(RigidCoupling, HeavyBoxSinksAndRestsOnTheFloor2d) {
-    const double h = 0.1, r = 0.01;
+// A 2 ρ0 box sinks and comes to rest on Bullet's contact one particle diameter above the floor
+// (simulation.rigid_contact_gap: the fluid cannot resolve a thinner film), so the water under it carries only
+// its buoyancy and the contact the rest of its weight. Measured: rest height h/2 + 2.000 r, fluid force 1.05 of
+// ρ0 g V.
+TEST(RigidCoupling, HeavyBoxRestsOnBulletContactOneParticleDiameterAboveTheFloor2d) {
+    const double h = 0.1, w = 0.15, r = 0.01;
     Json scene = tank2d(1.0, 0.8, 0.4, 1.0, r);
-    Json b = box("sinker", "dynamic", 0.5, 0.25, 0.15, h);
+    Json b = box("sinker", "dynamic", 0.5, 0.25, w, h);
     b["density"] = 2000;
     scene["rigid_bodies"] = Json::array({b});
     BuiltScene s = test::buildFromJson(scene);
+    Simulation& sim = *s.simulation;
+    while (sim.time() < 2.0) sim.step(2.0);
+    s.rigid->restartAverages();
     const RestCheck c = watchRest(s, 0, 2.0, 2.5);
-    std::printf("measured: rest height %.4f m (h/2 = %.3f), range %.2g m, tilt %.2f deg, mean speed %.3g m/s\n",
-                c.meanY, h / 2, c.rangeY, c.maxTiltDeg, c.meanSpeed);
-    EXPECT_GE(c.meanY, h / 2 - 0.5 * r);
-    EXPECT_LE(c.meanY, h / 2 + 3 * r);
+    const double buoyancy = rho0 * g * w * h;  // N per metre of depth
+    const double fluidUp = s.rigid->states()[0].meanFluidForce.y();
+    std::printf("measured: rest height %.4f m (h/2 + 2r = %.3f), range %.2g m, tilt %.2f deg, mean speed %.3g m/s, "
+                "fluid force %.1f N/m = %.3f of rho0 g V\n",
+                c.meanY, h / 2 + 2 * r, c.rangeY, c.maxTiltDeg, c.meanSpeed, fluidUp, fluidUp / buoyancy);
+    EXPECT_NEAR(c.meanY, h / 2 + 2 * r, 0.25 * r);
     EXPECT_LT(c.rangeY, r);
     EXPECT_LT(c.maxTiltDeg, 5.0);
-    EXPECT_LT(c.meanSpeed, 0.02);  // m/s; measured 0.006
-    EXPECT_EQ(s.simulation->diagnostics().nonFinite, 0u);
+    EXPECT_LT(c.meanSpeed, 0.02);  // m/s
+    // Archimedes within the 5 % of the force tests, plus what the film under it adds: it does not carry the box.
+    EXPECT_GT(fluidUp, 0.95 * buoyancy);
+    EXPECT_LT(fluidUp, 1.25 * buoyancy);
+    EXPECT_EQ(sim.diagnostics().nonFinite, 0u);
 }
 
 // Two heavy boxes placed one above the other sink, stack and come to rest.
