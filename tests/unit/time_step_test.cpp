@@ -59,3 +59,30 @@ TEST(ViscousTimeStep, LongMaximumStepStaysStableUnderTheDiffusionLimit) {
     EXPECT_LT(fastest, 0.2);
     EXPECT_LT(sim.diagnostics().maxSpeed, 0.105);
 }
+
+// The CFL step follows every particle that can still interact, and not a lone particle that has left the
+// domain: that one falls on for ever (through a basin's floor or over its wall) and would pin the step at
+// 0.4 · 2r / |v| for the rest of the run. A block at rest and one particle at 30 m/s, no gravity: inside
+// the domain the particle sets Δt = 0.4 · 0.02 / 30 = 2.7e-4 s; moved outside it, Δt is Δt_max again.
+TEST(CflTimeStep, FollowsFastParticlesButNotALoneOneOutsideTheDomain) {
+    const Json scene{{"simulation", {{"dimension", 2}, {"particle_radius", 0.01}, {"end_time", 1.0}, {"fps", 10},
+                                     {"time_step", {{"max", 5e-3}}},
+                                     {"domain", {{"min", {-1.0, -1.0}}, {"max", {2.0, 2.0}}}}}},
+                     {"fluid", {{"blocks", {{{"min", {0.0, 0.0}}, {"max", {0.2, 0.2}}},
+                                            {{"min", {1.5, 1.5}}, {"max", {1.52, 1.52}}, {"velocity", {0.0, -30.0}}}}}}},
+                     {"effects", Json::object()}};
+    BuiltScene s = test::buildFromJson(scene);
+    Simulation& sim = *s.simulation;
+    sim.step();
+    EXPECT_NEAR(sim.dt(), 0.4 * 0.02 / 30.0, 1e-6);  // followed inside the domain
+    auto& x = sim.fluid().get<Vec3>("x");
+    auto& v = sim.fluid().get<Vec3>("v");
+    std::size_t fast = 0;  // after the step's Morton sort
+    for (std::size_t i = 0; i < x.size(); ++i)
+        if (v[i].norm() > 1) fast = i;
+    ASSERT_GT(v[fast].norm(), 29.0);
+    x[fast] = Vec3(5.0f, 5.0f, 0.0f);
+    v[fast] = Vec3(0.0f, -30.0f, 0.0f);
+    sim.step();
+    EXPECT_DOUBLE_EQ(sim.dt(), 5e-3);  // outside, alone: not followed
+}
