@@ -133,6 +133,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
     const btScalar margin = btScalar(std::max(0.5 * r, 1e-4));
     // Each collider grows by half the contact gap, so two surfaces meet with the gap between them.
     const double grow = 0.5 * (settings_.contactGap >= 0 ? settings_.contactGap : spacing);
+    const Vec3d growth(grow, grow, dim == 2 ? 0 : grow);  // 2D shapes keep their 1 m of depth
 
     std::map<std::tuple<std::string, double, double>, std::size_t> staticMeshes;  // → first body using it
     for (const RigidBodySettings& spec : bodies) {
@@ -157,7 +158,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 BoxWall box{Aabb{-in, in}, false};
                 if (dim == 2) box.box.min.z() = box.box.max.z() = 0;
                 for (const Vec3& p : sampleBoxSurface(box, spacing, dim)) b.samples.push_back(p.cast<double>());
-                W.shapes.push_back(std::make_unique<btBoxShape>(btv(h + Vec3d(grow, grow, dim == 2 ? 0 : grow))));
+                W.shapes.push_back(std::make_unique<btBoxShape>(btv(h + growth)));
                 break;
             }
             case BodyShape::Sphere: {
@@ -191,7 +192,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
                 } else {
                     b.samples = sampleMeshSurface(sheet, spacing, 0.0);
                 }
-                W.shapes.push_back(std::make_unique<btBoxShape>(btVector3(btScalar(hx + grow), btScalar(0.5 * r + grow), btScalar(hz + (dim == 2 ? 0 : grow)))));
+                W.shapes.push_back(std::make_unique<btBoxShape>(btv(Vec3d(hx, 0.5 * r, hz) + growth)));
                 break;
             }
             case BodyShape::Cylinder: {

@@ -230,10 +230,10 @@ void Simulation::computeTimeStep(double untilTime) {
     // counts it, or stops a closed scene) and interacts with nothing. Following it as it falls on would shrink the
     // step for the rest of the run (measured: one particle through a propeller basin's floor at t = 5.5 s took the
     // step from 4 ms to 0.3 ms by t = 9.5 s). Fluid outside with neighbours is still fluid, and is followed.
-    const Vec3 lo = settings_.domain.min.cast<Real>(), hi = settings_.domain.max.cast<Real>();
+    const Aabb& domain = settings_.domain;
     const double vmax2 = reducer_.max(fluid_.size(), 0.0, [&](std::size_t i) {
-        const bool inside = (x[i].array() >= lo.array()).all() && (x[i].array() <= hi.array()).all();
-        const bool gone = !inside && fluidNeighbors_.count(i) == 0 && boundaryNeighbors_.count(i) == 0;
+        const bool gone = fluidNeighbors_.count(i) == 0 && boundaryNeighbors_.count(i) == 0 &&
+                          !domain.contains(x[i].cast<double>());
         return gone ? 0.0 : double((v[i] + dtPrev * a[i]).squaredNorm());
     });
     // Walls and velocity-driven bodies move the fluid at their own speed: the step must follow the fastest
