@@ -403,7 +403,12 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         else if (it.key() == "viscosity")
             s.addEffect(std::make_unique<Viscosity>(it.value()["nu"].get<double>()));
         else if (it.key() == "vorticity_confinement")
-            s.addEffect(std::make_unique<VorticityConfinement>(it.value()["epsilon"].get<double>()));
+        {
+            VorticityConfinementSettings vs;
+            vs.epsilon = it.value()["epsilon"].get<double>();
+            vs.wallsInCurl = it.value()["walls_in_curl"].get<bool>();
+            s.addEffect(std::make_unique<VorticityConfinement>(vs));
+        }
         else if (it.key() == "emitter") {
             const Json& e = it.value();
             EmitterSettings es;

@@ -171,6 +171,10 @@ std::vector<ParamSpec> buildRegistry() {
                        "vorticity confinement (Macklin & Müller 2013), the paper's VCSPH comparator"));
     p.push_back(leaf("effects.vorticity_confinement.epsilon", T::Number, 0.1, "m/s", 0, 1e3,
                      "confinement strength ε (paper Fig. 2: 0.1)"));
+    p.push_back(leaf("effects.vorticity_confinement.walls_in_curl", T::Boolean, false, "", -inf, inf,
+                     "whether wall samples enter ω = ∇×v with their velocity (default: fluid neighbours only, as "
+                     "Macklin & Müller; with walls the wall's shear sheet is confined and drives fluid against a "
+                     "moving wall)"));
     p.push_back(object("effects.no_slip_walls", T::OptionalObject,
                        "no-slip walls by ghost particles (Cummins & Rudman 1999; paper Section 6): fluid particles "
                        "within the support radius of a wall are mirrored across it with v = 2 v_wall − v_i and take "

@@ -39,7 +39,7 @@ inline Vec3 ghostValue(const WallGhosts& g, Index k, const Vec3& source, GhostMi
 
 // Difference curl of a per-particle field A (boundary values Ab, or zero if null), ≈ ∇×A at i. Uses the
 // rest density for the boundary's density.
-inline Vec3 differenceCurl(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab) {
+inline Vec3 differenceCurl(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab, bool withBoundary = true) {
     const Vec3 xi = c.x[i], Ai = A[i];
     Vec3 s = Vec3::Zero();
     const Index* nj = c.fluidNeighbors.begin(i);
@@ -48,6 +48,7 @@ inline Vec3 differenceCurl(const OperatorContext& c, std::size_t i, const Vec3* 
         const Index j = nj[n];
         s += (c.mass * fj[n] / c.rho[j]) * (Ai - A[j]).cross(xi - c.x[j]);
     }
+    if (!withBoundary) return s;
     const Index* nb = c.boundaryNeighbors.begin(i);
     const Real* fb = c.boundaryNeighbors.gradFactors(i);
     for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {

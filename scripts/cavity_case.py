@@ -5,7 +5,8 @@ cavity_case.py BASE.json OUT.json RE RADIUS WALLS MODEL END_TIME FPS
   WALLS: akinci (the wall samples carry the lid velocity) | ghosts (effects.no_slip_walls)
   MODEL: viscous (nu Delta v only, nu_t = 0) | micropolar (nu inside the micropolar model, nu_t = 0.1, Theta = 2,
          eta = 0.125) | micropolar05 (the same with nu_t = 0.05) | csph (viscosity + XSPH 0.002) |
-         vcsph (csph + vorticity confinement 0.1) | mpsph (micropolar with nu_t = 0.05 + XSPH 0.002; the paper gives
+         vcsph (csph + vorticity confinement 0.1) | vcsph_walls (the same with walls_in_curl true: the wall samples
+         enter omega) | mpsph (micropolar with nu_t = 0.05 + XSPH 0.002; the paper gives
          no nu_t for the cavity, 0.05 is the smallest value it uses, and 0.1 spins the cavity up, docs/cavity.md)
 """
 import json
@@ -28,11 +29,13 @@ if model == "viscous":
     effects["viscosity"] = {"nu": nu}
 elif model in ("micropolar", "micropolar05"):
     effects["micropolar"] = micropolar
-elif model in ("csph", "vcsph"):
+elif model in ("csph", "vcsph", "vcsph_walls"):
     effects["viscosity"] = {"nu": nu}
     effects["xsph"] = {"epsilon": 0.002}
     if model == "vcsph":
         effects["vorticity_confinement"] = {"epsilon": 0.1}
+    if model == "vcsph_walls":
+        effects["vorticity_confinement"] = {"epsilon": 0.1, "walls_in_curl": True}
 elif model == "mpsph":
     effects["micropolar"] = micropolar
     effects["xsph"] = {"epsilon": 0.002}

@@ -24,15 +24,20 @@
 //   implementation); boundaries enter with Ω_b (a no-spin wall for static walls). After v += Δt a,
 //   ω += Δt α (no neighbour loop).
 //
-// Stability note (measured, and a finding to keep in mind when choosing ν_t). For a divergence-free plane
-// wave v, ω ∝ e^{ik·x}, eqs. (8)–(9) with ν = ζ = 0 give Θλ² + 2ν_t λ − ν_t² k² = 0, whose roots are
-// real with product −ν_t²k²/Θ: one mode grows at λ = ν_t (√(1 + Θk²) − 1)/Θ ≈ ν_t k/√Θ. The classical
-// micropolar model is stable because it keeps a (ν + ν_r)Δv term that the inviscid model drops. What
-// bounds the growth in practice is the XSPH smoothing of ω (η), which damps particle-scale ω at a rate
-// of order η/Δt, and the numerical dissipation of SPH. The growth rate scales with ν_t/r: in a closed
-// 2D box of 5 mm particles (tests/unit/micropolar_test.cpp) ν_t = 0.05 loses energy like classical SPH,
-// ν_t = 0.3 gains it (kinetic + rotational energy ×2.7 in 0.3 s). The authors' implementation uses the
-// same signs as the paper (and as here).
+// Stability note (derived, tested, and a finding to keep in mind when choosing ν_t). Because the two curls
+// are adjoint, the transfer's power is exactly P = Σ m v·a + Σ m Θ ω·α = 2 ν_t Σ m (ω·c − |ω|²), c ≈ ∇×v
+// (ν = ζ = 0, no walls; test TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl). That is
+//     P = (ν_t/2) Σ m |c|² − (ν_t/2) Σ m |c − 2ω|²,
+// so the model dissipates only while ω lags ½ ∇×v; once ω has relaxed to it (eq. 9's fixed point, time
+// scale Θ/(2 ν_t): 20 s at the paper's Θ = 2, ν_t = 0.05) it acts as a viscosity of −ν_t/2 on v. The
+// classical micropolar model has the same transfer terms plus a (ν_t/2) Δv in eq. (8), which cancels this;
+// with eq. (6)'s ν Δv the model is dissipative only for ν ≥ ν_t. For a divergence-free plane wave the same
+// shows as Θλ² + 2ν_t λ − ν_t² k² = 0, with one root growing at λ = ν_t (√(1 + Θk²) − 1)/Θ ≈ ν_t k/√Θ.
+// What holds it in practice is the XSPH smoothing of ω (η), which damps particle-scale ω at a rate of
+// order η/Δt, SPH's numerical dissipation, and time: a dam break of a few seconds ends before ω catches
+// up with the curl, a closed cavity run for a minute does not (docs/cavity.md: it spins up). In a closed
+// 2D box of 5 mm particles over 0.3 s (tests/unit/micropolar_test.cpp) ν_t = 0.05 loses energy like
+// classical SPH, ν_t = 0.3 gains it (×2.7). The authors' implementation uses the same signs.
 #pragma once
 
 #include "fluid/effect.h"

@@ -22,11 +22,11 @@ void VorticityConfinement::addAccelerations(Simulation& sim) {
     Real* norm = norm_->data();
     const std::size_t n = sim.fluid().size();
     forEachParticle(n, [&](std::size_t i) {
-        curl[i] = differenceCurl(ops, i, v, vb);
+        curl[i] = differenceCurl(ops, i, v, vb, s_.wallsInCurl);
         norm[i] = curl[i].norm();
     });
     const Real m = sim.particleMass();
-    const Real eps = Real(epsilon_);
+    const Real eps = Real(s_.epsilon);
     forEachParticle(n, [&](std::size_t i) {
         // ∇|ω| by the difference gradient Σ_j V_j (|ω_j| − |ω_i|) ∇W_ij (fluid neighbours only: the wall has
         // no vorticity of its own to point at).

@@ -176,6 +176,47 @@ TEST(Micropolar, TransferAtPaperParametersCreatesNoEnergyWhileVorticityConfineme
     EXPECT_GT(vcGrowth, baseGrowth + 0.5);
 }
 
+// Why a closed box spins up (docs/cavity.md): the transfer's power is P = Σ m v·a + Σ m Θ ω·α
+// = 2 ν_t Σ m (ω·c − |ω|²) with c ≈ ∇×v, exactly, because the two discrete curls are adjoint. Once ω has
+// relaxed to ½ c (eq. 9's fixed point, reached in Θ/(2 ν_t) = 10 s here), P = (ν_t/2) Σ m |c|² > 0: the
+// inviscid model (8)–(9) then acts as a viscosity of −ν_t/2 on v. (The classical micropolar model keeps a
+// (ν_t/2) Δv term that cancels it.) Free blob, no walls, η = 0.
+TEST(Micropolar, TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl) {
+    const double nu_t = 0.1, theta = 2.0;
+    BuiltScene s = test::buildFromJson(
+        freeBlob({{"micropolar", {{"transfer", nu_t}, {"inertia", theta}, {"omega_xsph", 0.0}}}}));
+    Simulation& sim = *s.simulation;
+    auto& v = sim.fluid().get<Vec3>("v");
+    auto& a = sim.fluid().get<Vec3>("a");
+    auto& w = sim.fluid().get<Vec3>("micropolar.omega");
+    const auto& alpha = sim.fluid().get<Vec3>("micropolar.alpha");
+    const auto& x = sim.fluid().get<Vec3>("x");
+    const double k = 2 * 3.14159265358979 / 0.28;  // one wavelength across the blob
+    for (std::size_t i = 0; i < sim.fluid().size(); ++i)
+        v[i] = Real(0.1) * Vec3(Real(std::sin(k * x[i][1])), Real(std::sin(k * x[i][2])), Real(std::sin(k * x[i][0])));
+    sim.updateNeighborhoods();
+    sim.computeDensities();
+    Effect& mp = effectNamed(sim, "micropolar");
+    mp.addAccelerations(sim);  // ω = 0: α = (ν_t/Θ) c
+    const double m = sim.particleMass();
+    double curlSquared = 0;
+    for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
+        const Vec3 c = alpha[i] * Real(theta / nu_t);
+        w[i] = Real(0.5) * c;
+        a[i].setZero();
+        curlSquared += m * c.cast<double>().squaredNorm();
+    }
+    mp.addAccelerations(sim);
+    double power = 0;
+    for (std::size_t i = 0; i < sim.fluid().size(); ++i)
+        power += m * (v[i].cast<double>().dot(a[i].cast<double>()) + theta * w[i].cast<double>().dot(alpha[i].cast<double>()));
+    const double expected = 0.5 * nu_t * curlSquared;
+    ASSERT_GT(expected, 0);
+    std::printf("  transfer power %.6e W, (nu_t/2) sum m |c|^2 = %.6e W\n", power, expected);
+    // An identity of the discrete operators: float round-off only.
+    EXPECT_NEAR(power / expected, 1.0, 1e-3);
+}
+
 TEST(VorticityConfinement, AddsKineticEnergyToASingleVortex) {
     BuiltScene s = test::buildFromJson(freeBlob({{"vorticity_confinement", {{"epsilon", 0.1}}}}, 2));
     Simulation& sim = *s.simulation;
@@ -195,6 +236,38 @@ TEST(VorticityConfinement, AddsKineticEnergyToASingleVortex) {
     double power = 0;
     for (std::size_t i = 0; i < sim.fluid().size(); ++i) power += sim.particleMass() * v[i].dot(a[i]);
     EXPECT_GT(power, 0) << "confinement must accelerate the vortex, not damp it";
+}
+
+// Fluid at rest under a lid moving at 1 m/s: the fluid has no vortex to confine. With the wall samples in
+// ω = ∇×v (walls_in_curl) the first row's ω is the lid's shear sheet, N points at the lid, and ε (N × ω)
+// pushes that row against the lid's motion (what turned the Re = 10000 cavity, docs/cavity.md); with the
+// default fluid-only ω there is no force at all.
+TEST(VorticityConfinement, DefaultDoesNotPushFluidAgainstAMovingLid) {
+    auto topRowForce = [](bool wallsInCurl) {
+        BuiltScene s = test::buildFromJson(
+            {{"simulation", {{"dimension", 2}, {"particle_radius", 0.01}}},
+             {"fluid", {{"blocks", Json::array({{{"min", {0, 0}}, {"max", {0.4, 0.4}}}})}}},
+             {"boundaries", {{{"shape", "box"}, {"min", {0, 0}}, {"max", {0.4, 0.4}}, {"lid_velocity", {1.0, 0}}}}},
+             {"effects", {{"vorticity_confinement", {{"epsilon", 0.1}, {"walls_in_curl", wallsInCurl}}}}}});
+        Simulation& sim = *s.simulation;
+        sim.updateNeighborhoods();
+        sim.computeDensities();
+        effectNamed(sim, "vorticity_confinement").addAccelerations(sim);
+        const auto& a = sim.fluid().get<Vec3>("a");
+        const auto& x = sim.fluid().get<Vec3>("x");
+        double fx = 0, fmax = 0;
+        for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
+            fmax = std::max(fmax, double(a[i].norm()));
+            if (x[i][1] > 0.38f && x[i][0] > 0.05f && x[i][0] < 0.35f) fx += a[i][0];  // top row, away from corners
+        }
+        return std::make_pair(fx, fmax);
+    };
+    const auto [withWallsFx, withWallsMax] = topRowForce(true);
+    const auto [fluidOnlyFx, fluidOnlyMax] = topRowForce(false);
+    EXPECT_LT(withWallsFx, 0) << "the lid's shear sheet, confined, opposes the lid";
+    EXPECT_GT(withWallsMax, 1.0);  // ε |ω| with |ω| ~ U / r = 100 /s: of order 10 m/s²
+    EXPECT_EQ(fluidOnlyMax, 0.0);
+    EXPECT_EQ(fluidOnlyFx, 0.0);
 }
 
 // The continuous model conserves Σ m (x × v) + Σ m Θ ω. The discrete transfer exchanges linear momentum
