@@ -24,20 +24,21 @@
 //   implementation); boundaries enter with Ω_b (a no-spin wall for static walls). After v += Δt a,
 //   ω += Δt α (no neighbour loop).
 //
-// Stability note (derived, tested, and a finding to keep in mind when choosing ν_t). Because the two curls
+// Stability note (derived, tested, measured; keep it in mind when choosing ν_t). Because the two curls
 // are adjoint, the transfer's power is exactly P = Σ m v·a + Σ m Θ ω·α = 2 ν_t Σ m (ω·c − |ω|²), c ≈ ∇×v
-// (ν = ζ = 0, no walls; test TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl). That is
-//     P = (ν_t/2) Σ m |c|² − (ν_t/2) Σ m |c − 2ω|²,
-// so the model dissipates only while ω lags ½ ∇×v; once ω has relaxed to it (eq. 9's fixed point, time
-// scale Θ/(2 ν_t): 20 s at the paper's Θ = 2, ν_t = 0.05) it acts as a viscosity of −ν_t/2 on v. The
-// classical micropolar model has the same transfer terms plus a (ν_t/2) Δv in eq. (8), which cancels this;
-// with eq. (6)'s ν Δv the model is dissipative only for ν ≥ ν_t. For a divergence-free plane wave the same
-// shows as Θλ² + 2ν_t λ − ν_t² k² = 0, with one root growing at λ = ν_t (√(1 + Θk²) − 1)/Θ ≈ ν_t k/√Θ.
-// What holds it in practice is the XSPH smoothing of ω (η), which damps particle-scale ω at a rate of
-// order η/Δt, SPH's numerical dissipation, and time: a dam break of a few seconds ends before ω catches
-// up with the curl, a closed cavity run for a minute does not (docs/cavity.md: it spins up). In a closed
-// 2D box of 5 mm particles over 0.3 s (tests/unit/micropolar_test.cpp) ν_t = 0.05 loses energy like
-// classical SPH, ν_t = 0.3 gains it (×2.7). The authors' implementation uses the same signs.
+// (ν = ζ = 0, no walls; test TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl):
+//     P = (ν_t/2) Σ m (|c|² − |c − 2ω|²).
+// It is positive wherever |2ω − c| < |c|, which includes every ω the transfer has grown from rest along c;
+// at eq. (9)'s fixed point ω = ½ c the model is a viscosity of −ν_t/2 on v. The classical micropolar
+// model has the same transfer terms plus a (ν_t/2) Δv in eq. (8), which makes P ≤ 0; with eq. (6)'s
+// ν Δv the model dissipates only for ν ≥ ν_t. The fastest growth is the divergence-free plane wave:
+// Θλ² + 2ν_t λ − ν_t² k² = 0, one root growing at λ = ν_t (√(1 + Θk²) − 1)/Θ ≈ ν_t k/√Θ with
+// |ω| = |v|/√Θ, i.e. kinetic = rotational energy (measured in the Re = 10000 cavity at 25 s: 192 J and
+// 258 J, with ω only 5 % of ½ ∇×v; docs/cavity.md). What holds it in practice is the XSPH smoothing of
+// ω (η, a damping of order η/Δt at the particle scale), SPH's numerical dissipation, and time: a dam
+// break of a few seconds ends before the mode has grown, a closed cavity run for a minute does not.
+// In a closed 2D box of 5 mm particles over 0.3 s (tests/unit/micropolar_test.cpp) ν_t = 0.05 loses
+// energy like classical SPH, ν_t = 0.3 gains it (×2.7). The authors' implementation uses the same signs.
 #pragma once
 
 #include "fluid/effect.h"

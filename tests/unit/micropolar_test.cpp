@@ -176,11 +176,11 @@ TEST(Micropolar, TransferAtPaperParametersCreatesNoEnergyWhileVorticityConfineme
     EXPECT_GT(vcGrowth, baseGrowth + 0.5);
 }
 
-// Why a closed box spins up (docs/cavity.md): the transfer's power is P = Σ m v·a + Σ m Θ ω·α
-// = 2 ν_t Σ m (ω·c − |ω|²) with c ≈ ∇×v, exactly, because the two discrete curls are adjoint. Once ω has
-// relaxed to ½ c (eq. 9's fixed point, reached in Θ/(2 ν_t) = 10 s here), P = (ν_t/2) Σ m |c|² > 0: the
-// inviscid model (8)–(9) then acts as a viscosity of −ν_t/2 on v. (The classical micropolar model keeps a
-// (ν_t/2) Δv term that cancels it.) Free blob, no walls, η = 0.
+// Why a closed box spins up (micropolar.h, docs/cavity.md): the transfer's power is
+// P = Σ m v·a + Σ m Θ ω·α = 2 ν_t Σ m (ω·c − |ω|²) with c ≈ ∇×v, exactly, because the two discrete curls
+// are adjoint. At eq. (9)'s fixed point ω = ½ c, P = (ν_t/2) Σ m |c|² > 0: the inviscid model (8)–(9) then
+// acts as a viscosity of −ν_t/2 on v (the classical micropolar model keeps a (ν_t/2) Δv that cancels it).
+// Free blob, no walls, η = 0.
 TEST(Micropolar, TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl) {
     const double nu_t = 0.1, theta = 2.0;
     BuiltScene s = test::buildFromJson(
