@@ -7,7 +7,7 @@ cavity_case.py BASE.json OUT.json RE RADIUS WALLS MODEL END_TIME FPS
          eta = 0.125) | micropolar05 (the same with nu_t = 0.05) | csph (viscosity + XSPH 0.002) |
          vcsph (csph + vorticity confinement 0.1) | vcsph_walls (the same with walls_in_curl true: the wall samples
          enter omega) | mpsph (micropolar with nu_t = 0.05 + XSPH 0.002; the paper gives
-         no nu_t for the cavity, 0.05 is the smallest value it uses, and 0.1 spins the cavity up, docs/cavity.md)
+         no nu_t for the cavity, 0.05 is the smallest value it uses, and 0.1 spins the cavity up, docs/cavity.md) | mpsph<nu_t>, e.g. mpsph0.01: the same with that nu_t
 """
 import json
 import sys
@@ -22,8 +22,12 @@ s["simulation"]["end_time"] = float(end_time)
 s["simulation"]["fps"] = float(fps)
 # Explicit viscosity keeps the step below 0.25 (2r)^2/nu by itself (simulation.time_step.viscous; docs/cavity.md:
 # at r = 5 mm and Re = 100 the CFL step alone reaches 0.5 (2r)^2/nu and particles leak through the lid's corners).
-micropolar = {"transfer": 0.05 if model in ("micropolar05", "mpsph") else 0.1, "inertia": 2.0, "omega_xsph": 0.125,
-              "viscosity": nu}
+# "mpsph<nu_t>" (e.g. mpsph0.01): MPSPH with that transfer coefficient (the nu_t map of docs/cavity.md).
+transfer = 0.05 if model in ("micropolar05", "mpsph") else 0.1
+if model.startswith("mpsph") and model != "mpsph":
+    transfer = float(model[len("mpsph"):])
+    model = "mpsph"
+micropolar = {"transfer": transfer, "inertia": 2.0, "omega_xsph": 0.125, "viscosity": nu}
 effects = {}
 if model == "viscous":
     effects["viscosity"] = {"nu": nu}

@@ -27,6 +27,7 @@ CASES=(
   "1000 0.0045 ghosts viscous 60"
   "10000 0.01 ghosts csph 60"      "10000 0.01 ghosts vcsph 60"     "10000 0.01 ghosts mpsph 60"
   "10000 0.01 ghosts vcsph_walls 60"  "10000 0.0045 ghosts vcsph_walls 60"
+  "10000 0.0045 ghosts mpsph0.01 60"  "10000 0.0045 ghosts mpsph0.02 60"
   "10000 0.0045 ghosts csph 60"    "10000 0.0045 ghosts vcsph 60"   "10000 0.0045 ghosts mpsph 60"
 )
 
