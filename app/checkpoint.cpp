@@ -136,6 +136,7 @@ void writeStats(Writer& w, const RunStatistics& s) {
     w.f64(s.divergenceErrorMax);
     w.pod(s.pressureCappedSteps);
     w.pod(s.divergenceCappedSteps);
+    w.pod(s.cgFallbackSteps);
     w.f64(s.minDt);
     w.f64(s.maxDt);
 }
@@ -153,6 +154,7 @@ RunStatistics readStats(Reader& r) {
     s.divergenceErrorMax = r.f64();
     s.pressureCappedSteps = r.pod<long>();
     s.divergenceCappedSteps = r.pod<long>();
+    s.cgFallbackSteps = r.pod<long>();
     s.minDt = r.f64();
     s.maxDt = r.f64();
     return s;
@@ -174,6 +176,8 @@ void writeState(Writer& w, const SimulationState& s) {
     w.f64(r.divergenceErrorPercent);
     w.pod(std::uint8_t(r.pressureCapped));
     w.pod(std::uint8_t(r.divergenceCapped));
+    w.pod(std::uint8_t(r.pressureFellBack));
+    w.pod(std::uint8_t(r.divergenceFellBack));
     w.f64(r.maxSpeed);
 }
 
@@ -194,6 +198,8 @@ SimulationState readState(Reader& r) {
     p.divergenceErrorPercent = r.f64();
     p.pressureCapped = r.pod<std::uint8_t>() != 0;
     p.divergenceCapped = r.pod<std::uint8_t>() != 0;
+    p.pressureFellBack = r.pod<std::uint8_t>() != 0;
+    p.divergenceFellBack = r.pod<std::uint8_t>() != 0;
     p.maxSpeed = r.f64();
     return s;
 }

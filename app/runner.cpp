@@ -38,6 +38,7 @@ void RunStatistics::add(const StepReport& r) {
     divergenceErrorMax = std::max(divergenceErrorMax, r.divergenceErrorPercent);
     pressureCappedSteps += r.pressureCapped;
     divergenceCappedSteps += r.divergenceCapped;
+    cgFallbackSteps += (r.pressureFellBack || r.divergenceFellBack);
     minDt = std::min(minDt, r.dt);
     maxDt = std::max(maxDt, r.dt);
 }
@@ -73,6 +74,7 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     s["divergence_error_percent"] = {{"avg", st.divergenceErrorSum / steps}, {"max", st.divergenceErrorMax}};
     s["pressure_capped_steps"] = st.pressureCappedSteps;
     s["divergence_capped_steps"] = st.divergenceCappedSteps;
+    s["pressure_cg_fallback_steps"] = st.cgFallbackSteps;
     s["kinetic_energy"] = d.kineticEnergy;
     s["potential_energy"] = d.potentialEnergy;
     s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};
@@ -570,6 +572,10 @@ int executeRun(RunSession& rs, const CheckpointFile* resume) {
         if (stats.pressureCappedSteps)
             std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
                          stats.pressureCappedSteps);
+        if (stats.cgFallbackSteps)
+            std::fprintf(stderr, "       %ld steps had a CG pressure solve diverge and finished it with Jacobi "
+                                 "(a box full of fluid; simulation.pressure.iteration = \"jacobi\" avoids the retry)\n",
+                         stats.cgFallbackSteps);
         if (d.outsideDomain || guard.outsideMax())
             std::fprintf(stderr, "       %zu particles ended outside the domain (at most %zu during the run)\n",
                          d.outsideDomain, guard.outsideMax());

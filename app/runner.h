@@ -40,6 +40,7 @@ struct RunStatistics {
     double densityErrorSum = 0, densityErrorMax = 0;
     double divergenceErrorSum = 0, divergenceErrorMax = 0;
     long pressureCappedSteps = 0, divergenceCappedSteps = 0;
+    long cgFallbackSteps = 0;  // steps in which a CG solve diverged and Jacobi finished it
     double minDt = 1e300, maxDt = 0;
 
     void add(const StepReport& r);

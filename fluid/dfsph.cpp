@@ -405,16 +405,30 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
 
     error = pass(false);
     int it = 0;
+    const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
+    auto residualMeasure = [&](std::size_t i) {
+        return active[i] ? double(compressionOnly ? std::max(Real(0), r[i]) : std::abs(r[i])) : 0.0;
+    };
     // Outer loop: the active set is fixed during one CG solve; particles that the new pressure
     // compresses join it for the next (pass(true) re-evaluates only the inactive ones).
     for (int outer = 0; outer < 4 && (error > tolerance || it < minIterations) && it < maxIterations; ++outer) {
-        forEachParticle(n, [&](std::size_t i) {
+        const SumPair start = pairReducer_.sum(n, [&](std::size_t i) {
             xk[i] = 0;
             if (!active[i]) r[i] = 0;
             p[i] = alpha[i] * precond * r[i];
+            return SumPair{residualMeasure(i), double(r[i]) * double(p[i])};
         });
-        double rz = red.sum(n, [&](std::size_t i) { return double(r[i]) * double(p[i]); });
+        double rz = start.second;
         if (!(rz > 0)) break;
+        // Divergence guard. A = D M = Mᵀ M is only semi-definite: the symmetric gradient has near-null modes
+        // (a constant κ in the interior, a checkerboard on a lattice) that a free surface pins at κ = 0. In a
+        // box full of fluid nothing pins them, and float CG can climb along them (measured: a 25 × 25 cavity
+        // at rest, mean |r| from 2.7e-4 to 1.8e-2 in 40 iterations, the fluid at 157 m/s after one step).
+        // When the residual grows past kDivergenceGrowth × the best it reached, this CG solve is undone
+        // (v += Δt M x, exact up to round-off: the velocity change is linear in x) and Jacobi, which clamps
+        // κ ≥ 0 and cannot climb, finishes the solve.
+        double bestResidual = start.first;
+        bool diverged = false;
         while (it < maxIterations) {
             // q = Δt² D M p on the active set; M p is kept, it is the velocity change of this direction.
             // r·z is summed in the sweep that updates r (one sweep fewer; the same sums in the same chunk
@@ -445,7 +459,6 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             // is corrected too; stopping on the compressed part alone (what DFSPH reports) saves ~18 % of
             // the iterations on the bench scene but lets a confined swirl gain 13 % energy instead of 1.6 %
             // (tests/unit/micropolar_test.cpp, measured).
-            const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
             const SumPair sums = pairReducer_.sum(n, [&](std::size_t i) {
                 d.v[i] -= (dtR * a) * mp[i];
                 if (active[i]) {
@@ -453,18 +466,28 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
                     r[i] -= a * q[i];
                 }
                 const double ri = double(r[i]);  // 0 outside the active set
-                return SumPair{active[i] ? double(compressionOnly ? std::max(Real(0), r[i]) : std::abs(r[i])) : 0.0,
-                               ri * alpha[i] * precond * ri};
+                return SumPair{residualMeasure(i), ri * alpha[i] * precond * ri};
             });
             const double resid = sums.first;
             ++it;
             if (resid / double(n) <= tolerance && it >= minIterations) break;
+            if (resid > kDivergenceGrowth * bestResidual) {
+                diverged = true;
+                break;
+            }
+            bestResidual = std::min(bestResidual, resid);
             const double rzNew = sums.second;
             const Real beta = Real(rzNew / rz);
             rz = rzNew;
             forEachParticle(n, [&](std::size_t i) {
                 if (active[i]) p[i] = alpha[i] * precond * r[i] + beta * p[i];
             });
+        }
+        if (diverged) {
+            multiplyPressureGradient(d, n, xk, mp);
+            forEachParticle(n, [&](std::size_t i) { d.v[i] += dtR * mp[i]; });
+            cgFellBack_ = true;
+            return it + solveJacobi(sim, total, tolerance, minIterations, std::max(0, maxIterations - it), dt, pass, error);
         }
         forEachParticle(n, [&](std::size_t i) { kt[i] += xk[i]; });
         error = pass(true);  // the true predicted error, including particles the new pressure compressed
@@ -478,11 +501,13 @@ void DfsphSolver::solveDivergence(Simulation& sim, StepReport& report) {
     divergenceDt_ = dt;
     const double tolerance = ps.maxDivergenceErrorPercent * 0.01;
     double error = 0;
+    cgFellBack_ = false;
     report.divergenceIterations =
         solve(sim, *kappaV_, tolerance, ps.minDivergenceIterations, ps.maxDivergenceIterations, dt,
               [&](bool reuse) { return divergencePass(sim, dt, reuse); }, error);
     report.divergenceErrorPercent = error * 100.0;
     report.divergenceCapped = error > tolerance;
+    report.divergenceFellBack = cgFellBack_;
 }
 
 void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
@@ -490,10 +515,12 @@ void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
     const double dt = sim.dt();
     const double tolerance = ps.maxDensityErrorPercent * 0.01;
     double error = 0;
+    cgFellBack_ = false;
     report.pressureIterations = solve(sim, *kappa_, tolerance, ps.minIterations, ps.maxIterations, dt,
                                       [&](bool reuse) { return densityPass(sim, dt, reuse); }, error);
     report.densityErrorPercent = error * 100.0;
     report.pressureCapped = error > tolerance;
+    report.pressureFellBack = cgFellBack_;
 }
 
 void DfsphSolver::addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const {

@@ -27,6 +27,8 @@ struct StepReport {
     double divergenceErrorPercent = 0;    // achieved mean divergence error
     bool pressureCapped = false;          // hit maxIterations above tolerance
     bool divergenceCapped = false;
+    bool pressureFellBack = false;        // the density solve's CG diverged; Jacobi finished it
+    bool divergenceFellBack = false;      // the same for the divergence solve
     double maxSpeed = 0;                  // m/s, used for the CFL step
 };
 

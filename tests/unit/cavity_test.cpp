@@ -67,3 +67,27 @@ TEST(LidDrivenCavity, Re100CentrelinesFollowGhia) {
     const CentrelineErrors w = cavityRe100(false);
     EXPECT_LT(g.u.l2, w.u.l2);
 }
+
+// A box full of fluid has no free surface to pin the pressure's near-null modes, and at 25 × 25 particles the
+// CG density solve climbed along them: the lid-driven cavity at r = 2 cm left the box at 157 m/s in its second
+// step. The solver now detects the growing residual, undoes that CG solve and finishes it with Jacobi
+// (DfsphSolver::kDivergenceGrowth). Over 2 s the fluid must stay in the box and slower than 1.5 × the lid
+// (the flow's own maximum is the lid speed, 1 m/s), and the fallback must be what happened, so that this
+// test fails if the case stops exercising it.
+TEST(LidDrivenCavity, CoarseFullBoxSurvivesCgDivergenceByFallingBackToJacobi) {
+    Json scene = loadScene(test::sourcePath("assets/scenes/cavity_2d.json"), {"simulation.particle_radius=0.02"});
+    BuiltScene s = test::buildFromJson(scene);
+    Simulation& sim = *s.simulation;
+    int fallbacks = 0;
+    double maxSpeed = 0;
+    while (sim.time() < 2.0) {
+        sim.step(2.0);
+        fallbacks += sim.lastStep().pressureFellBack || sim.lastStep().divergenceFellBack;
+        const Diagnostics d = sim.diagnostics();
+        maxSpeed = std::max(maxSpeed, d.maxSpeed);
+        ASSERT_EQ(d.outsideDomain, 0u) << "step " << sim.stepCount();
+    }
+    std::printf("  %ld steps, %d CG fallbacks, max speed %.3f m/s\n", sim.stepCount(), fallbacks, maxSpeed);
+    EXPECT_GT(fallbacks, 0);
+    EXPECT_LT(maxSpeed, 1.5);
+}
