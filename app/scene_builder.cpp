@@ -402,8 +402,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             s.addEffect(std::make_unique<Xsph>(it.value()["epsilon"].get<double>()));
         else if (it.key() == "viscosity")
             s.addEffect(std::make_unique<Viscosity>(it.value()["nu"].get<double>()));
-        else if (it.key() == "vorticity_confinement")
-        {
+        else if (it.key() == "vorticity_confinement") {
             VorticityConfinementSettings vs;
             vs.epsilon = it.value()["epsilon"].get<double>();
             vs.wallsInCurl = it.value()["walls_in_curl"].get<bool>();

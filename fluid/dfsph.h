@@ -121,7 +121,7 @@ private:
     // that the rest of the fluid squeezes; free-surface particles, several % below ρ0, stay out (κ = 0).
     static constexpr double kActiveMargin = 0.01;
     // A CG solve whose residual (mean |r|) grows past this factor of the smallest it reached has diverged
-    // (solveConjugateGradient); in the scenes and tests that converge it never grows past ×2.
+    // (solveConjugateGradient). It does not fire on the 118k micropolar bench (its state checksum is unchanged).
     static constexpr double kDivergenceGrowth = 4.0;
     bool cgFellBack_ = false;  // the last solve's CG diverged and Jacobi finished it
     // Two sums in one pass (the CG's |r| and r·z), each combined in chunk order like ChunkReducer<double>'s,

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Lid-driven cavity validation (docs/cavity.md): runs the cavity to (near) steady state for each case and
-# compares it with Ghia et al. (1982) with `swirl sample`. Long: about an hour on 2 cores for the full set.
+# compares it with Ghia et al. (1982) with `swirl sample`. Long: 2–3 hours on 2 cores for the full set (the 12k-particle Re = 10000 cases are most of it).
 #
 #   scripts/validate_cavity.sh [OUT_DIR] [CASE_FILTER]
 #     OUT_DIR      default out/validate_cavity (one folder per case, table.md at the end)
