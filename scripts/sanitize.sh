@@ -20,7 +20,7 @@ case "$kind" in
     # The fluid layer's loops run on std::threads in this build (fluid/parallel.h, SWIRL_THREADS_BACKEND), so
     # TSan sees every hand-off. One test per parallel stage and effect: under TSan a step is ~100× slower, and
     # the long settling tests (hydrostatic columns: > 5 min each) add no stage the others lack.
-    filter=(-L unit -R "NeighborSearch|BoundaryVolume|DamBreak.StaysInTankWithoutNaNOrEnergyGainIn2D|Determinism.SameScene|EffectComposition|Micropolar|VorticityConfinement|WallGhosts|Emitter|RigidCoupling.SubmergedFixedBoxFeelsArchimedesForce2d|RigidCoupling.MotorPaddle|Checkpoint.ResumeIsBitIdenticalWithMicropolarXsphViscosity|StepGuard") ;;
+    filter=(-L unit -R "NeighborSearch|BoundaryVolume|DamBreak.StaysInTankWithoutNaNOrEnergyGainIn2D|Determinism.SameScene|EffectComposition|Micropolar|VorticityConfinement|WallGhosts|Emitter|RigidCoupling.SubmergedFixedBoxFeelsArchimedesForce2d|RigidCoupling.MotorPaddle|Checkpoint.ResumeIsBitIdenticalWithMicropolarXsphViscosity|StepGuard|LidDrivenCavity.CoarseFullBox") ;;
   *) echo "usage: scripts/sanitize.sh asan|tsan [ctest args]" >&2; exit 2 ;;
 esac
 cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSWIRL_SANITIZE="$sanitize" >/dev/null
