@@ -321,7 +321,7 @@ double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) 
 
 template <class Pass>
 int DfsphSolver::solve(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations,
-                       double dt, Pass&& pass, double& error) {
+                       double dt, Pass&& pass, double& error, bool& fellBack) {
     const std::size_t n = sim.fluid().size();
     Real* kt = total.data();
     Real* ks = kappaStep_->data();
@@ -341,7 +341,7 @@ int DfsphSolver::solve(Simulation& sim, Field<Real>& total, double tolerance, in
         forEachParticle(n, [&](std::size_t i) { kt[i] = 0; });
     }
     if (sim.settings().pressure.iteration == PressureIteration::ConjugateGradient)
-        return solveConjugateGradient(sim, total, tolerance, minIterations, maxIterations, dt, pass, error);
+        return solveConjugateGradient(sim, total, tolerance, minIterations, maxIterations, dt, pass, error, fellBack);
     return solveJacobi(sim, total, tolerance, minIterations, maxIterations, dt, pass, error);
 }
 
@@ -370,7 +370,7 @@ int DfsphSolver::solveJacobi(Simulation& sim, Field<Real>& total, double toleran
 
 template <class Pass>
 int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
-                                        int maxIterations, double dt, Pass&& pass, double& error) {
+                                        int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack) {
     const std::size_t n = sim.fluid().size();
     const PassData d(sim);
     Real* kt = total.data();
@@ -486,7 +486,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
         if (diverged) {
             multiplyPressureGradient(d, n, xk, mp);
             forEachParticle(n, [&](std::size_t i) { d.v[i] += dtR * mp[i]; });
-            cgFellBack_ = true;
+            fellBack = true;
             return it + solveJacobi(sim, total, tolerance, minIterations, std::max(0, maxIterations - it), dt, pass, error);
         }
         forEachParticle(n, [&](std::size_t i) { kt[i] += xk[i]; });
@@ -501,13 +501,13 @@ void DfsphSolver::solveDivergence(Simulation& sim, StepReport& report) {
     divergenceDt_ = dt;
     const double tolerance = ps.maxDivergenceErrorPercent * 0.01;
     double error = 0;
-    cgFellBack_ = false;
+    report.divergenceFellBack = false;
     report.divergenceIterations =
         solve(sim, *kappaV_, tolerance, ps.minDivergenceIterations, ps.maxDivergenceIterations, dt,
-              [&](bool reuse) { return divergencePass(sim, dt, reuse); }, error);
+              [&](bool reuse) { return divergencePass(sim, dt, reuse); }, error,
+              report.divergenceFellBack);
     report.divergenceErrorPercent = error * 100.0;
     report.divergenceCapped = error > tolerance;
-    report.divergenceFellBack = cgFellBack_;
 }
 
 void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
@@ -515,12 +515,12 @@ void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
     const double dt = sim.dt();
     const double tolerance = ps.maxDensityErrorPercent * 0.01;
     double error = 0;
-    cgFellBack_ = false;
+    report.pressureFellBack = false;
     report.pressureIterations = solve(sim, *kappa_, tolerance, ps.minIterations, ps.maxIterations, dt,
-                                      [&](bool reuse) { return densityPass(sim, dt, reuse); }, error);
+                                      [&](bool reuse) { return densityPass(sim, dt, reuse); }, error,
+                                      report.pressureFellBack);
     report.densityErrorPercent = error * 100.0;
     report.pressureCapped = error > tolerance;
-    report.pressureFellBack = cgFellBack_;
 }
 
 void DfsphSolver::addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const {

@@ -88,16 +88,17 @@ private:
     // particles take their CG residual instead of a neighbour loop.
     double densityPass(Simulation& sim, double dt, bool reuseResidual);
     // Warm start, then the chosen iteration until the mean error is below `tolerance` (after at least
-    // minIterations) or maxIterations is reached. Returns the number of iterations after the warm start.
+    // minIterations) or maxIterations is reached. Returns the number of iterations after the warm start;
+    // `fellBack` is set when a CG solve diverged and Jacobi finished it.
     template <class Pass>
     int solve(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations, double dt,
-              Pass&& pass, double& error);
+              Pass&& pass, double& error, bool& fellBack);
     template <class Pass>
     int solveJacobi(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations,
                     double dt, Pass&& pass, double& error);
     template <class Pass>
     int solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
-                               int maxIterations, double dt, Pass&& pass, double& error);
+                               int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack);
 
     // Implicit rigid bodies (CG only): the velocity change u_k = m_k⁻¹ F_k(p), Ω_k = I_k⁻¹ τ_k(p) that a
     // pressure direction p gives each body, per unit Δt.
@@ -123,7 +124,6 @@ private:
     // A CG solve whose residual (mean |r|) grows past this factor of the smallest it reached has diverged
     // (solveConjugateGradient). It does not fire on the 118k micropolar bench (its state checksum is unchanged).
     static constexpr double kDivergenceGrowth = 4.0;
-    bool cgFellBack_ = false;  // the last solve's CG diverged and Jacobi finished it
     // Two sums in one pass (the CG's |r| and r·z), each combined in chunk order like ChunkReducer<double>'s,
     // so fusing them changes no bit of the result.
     struct SumPair {
