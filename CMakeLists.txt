@@ -93,6 +93,7 @@ add_library(swirl_app
   app/run_limits.cpp
   app/sampling.cpp
   app/body_writer.cpp
+  app/energy_writer.cpp
   app/cavity_field.cpp
   app/vdb_export.cpp
   app/preview.cpp

@@ -168,6 +168,7 @@ void writeState(Writer& w, const SimulationState& s) {
     w.u64(s.removed);
     w.pod(std::uint8_t(s.boundaryMoved));
     w.f64(s.divergenceDt);
+    w.f64(s.boundaryWork);
     const StepReport& r = s.lastStep;
     w.f64(r.dt);
     w.pod(r.pressureIterations);
@@ -190,6 +191,7 @@ SimulationState readState(Reader& r) {
     s.removed = r.u64();
     s.boundaryMoved = r.pod<std::uint8_t>() != 0;
     s.divergenceDt = r.f64();
+    s.boundaryWork = r.f64();
     StepReport& p = s.lastStep;
     p.dt = r.f64();
     p.pressureIterations = r.pod<int>();

@@ -196,8 +196,9 @@ static std::string describeViolation(const GuardViolation& g, const Simulation& 
             break;
         case GuardKind::SpeedBlowUp:
             hint = "the fluid is running away (5x the fastest speed gravity, lids, emitters and bodies can drive); "
-                   "try a smaller simulation.time_step.max or cfl; with micropolar, a smaller effects.micropolar.transfer "
-                   "or a larger inertia (README, Status: the micropolar model has a growing mode)";
+                   "try a smaller simulation.time_step.max or cfl; with micropolar in mode \"paper\", the default "
+                   "\"bounded\" mode or a smaller effects.micropolar.transfer (docs/micropolar.md: the printed model "
+                   "has a growing mode)";
             break;
         case GuardKind::TimeStepCollapse:
             char minStep[32];
@@ -381,6 +382,12 @@ int executeRun(RunSession& rs, const CheckpointFile* resume) {
         bodyWriter = std::make_unique<BodyWriter>(outDir, scene.writeBodyMeshes);
         bodyStage = sim.timer().add("write bodies");
     }
+    std::unique_ptr<EnergyWriter> energyWriter;
+    StageTimer::Id energyStage{};
+    if (scene.writeEnergy) {
+        energyWriter = std::make_unique<EnergyWriter>(outDir, scene.energy, sim);
+        energyStage = sim.timer().add("write energy");
+    }
     RunStatistics stats;
     Progress progress(opt.quiet);
     const auto t0 = std::chrono::steady_clock::now();
@@ -408,6 +415,7 @@ int executeRun(RunSession& rs, const CheckpointFile* resume) {
         wallBefore = p.wallSeconds;
         sim.timer().restore(p.timers);
         if (bodyWriter) bodyWriter->csv() = p.bodiesCsv;
+        if (energyWriter) energyWriter->resume(frame);
         exporters->thumbnails() = p.thumbnails;
         if (!opt.quiet)
             std::fprintf(stderr, "swirl: resuming from %s: step %ld, t = %.6g s, %d frames written\n", resume->path.c_str(),
@@ -449,6 +457,7 @@ int executeRun(RunSession& rs, const CheckpointFile* resume) {
         ++frame;
         if (scene.writeParticles) sim.timer().time(writeStage, [&] { writeParticleFrame(sim, outDir, frame); });
         if (bodyWriter) sim.timer().time(bodyStage, [&] { bodyWriter->writeFrame(*scene.rigid, frame, sim.time()); });
+        if (energyWriter) sim.timer().time(energyStage, [&] { energyWriter->writeFrame(sim, frame); });
         if (scene.rigid && exporters->any()) {
             // The previews draw the bodies where they are now.
             bodyMeshes.clear();
@@ -475,6 +484,7 @@ int executeRun(RunSession& rs, const CheckpointFile* resume) {
                 sim.step(target);
                 const StepReport& r = sim.lastStep();
                 stats.add(r);
+                if (energyWriter) energyWriter->afterStep(sim);
                 violation = guard.check(sim);
                 if (violation) {
                     nan = violation.kind == GuardKind::NonFinite;

@@ -2,6 +2,8 @@
 // into a ready-to-step Simulation (scene_builder.cpp).
 #pragma once
 
+#include "app/energy_writer.h"
+
 #include "app/scene_schema.h"
 #include "fluid/simulation.h"
 
@@ -38,6 +40,8 @@ struct BuiltScene {
     RigidCoupling* rigid = nullptr;         // owned by the simulation; null without rigid bodies
     bool writeBodies = false;               // bodies.csv and bodies.0001.json
     bool writeBodyMeshes = false;           // <name>.0001.obj
+    bool writeEnergy = false;               // energy.csv (outputs.energy)
+    EnergyOutputSettings energy;
     long checkpointEvery = 0;               // steps between checkpoints (outputs.checkpoint_every; 0: none)
     // The fluid has no way out: it starts inside closed tanks, or the scene gives simulation.domain. Fluid
     // outside the domain is then a leak, which stops the run (fluid/step_guard.h); otherwise it is outflow.

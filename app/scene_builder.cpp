@@ -374,6 +374,9 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     out.writeBodies = scene["outputs"].contains("bodies");
     out.writeBodyMeshes = out.writeBodies && scene["outputs"]["bodies"]["meshes"].get<bool>();
     out.checkpointEvery = scene["outputs"]["checkpoint_every"].get<long>();
+    out.writeEnergy = scene["outputs"].contains("energy");
+    if (out.writeEnergy && scene["outputs"]["energy"].contains("region"))
+        out.energy.region = ctx.box(scene["outputs"]["energy"]["region"], "outputs.energy.region");
     out.simulation = std::make_unique<Simulation>(fs);
     Simulation& s = *out.simulation;
     s.addFluidParticles(x, v);
@@ -436,6 +439,10 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             ms.viscosity = mp["viscosity"].get<double>();
             ms.rotationalViscosity = mp["rotational_viscosity"].get<double>();
             ms.torque = ctx.vec(mp["torque"], path + ".torque");
+            ms.mode = mp["mode"].get<std::string>() == "paper" ? MicropolarMode::Paper : MicropolarMode::Bounded;
+            ms.curl = mp["curl"].get<std::string>() == "difference" ? MicropolarCurl::Difference : MicropolarCurl::Symmetric;
+            ms.wallsInCurl = mp["walls_in_curl"].get<bool>();
+            ms.restitution = mp["restitution"].get<double>();
             // Second law (paper Section 3.2): μ ≥ 0 and μ_t ≥ −μ.
             if (ms.transferCoefficient < -ms.viscosity)
                 ctx.fail(path + ".transfer", "the second law of thermodynamics needs transfer ≥ −viscosity (ν_t ≥ −ν); got ν_t = " +

@@ -167,6 +167,20 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("effects.micropolar.rotational_viscosity", T::Number, 0.0, "m²/s", 0, 100,
                      "rotational viscosity ζ (ζ Δω)"));
     p.push_back(vec("effects.micropolar.torque", Json::array({0, 0, 0}), "N m/m³", "external torque density τ"));
+    p.push_back(choice("effects.micropolar.mode", "bounded", {"bounded", "paper"},
+                       "bounded: the transfer is scaled each step so that it adds at most the energy the last step's "
+                       "numerical dissipation removed (never more energy than the scene put in); paper: eqs. (8)–(9) as "
+                       "printed, which gain energy at ν_t ≥ 0.1 (docs/micropolar.md)"));
+    p.push_back(leaf("effects.micropolar.restitution", T::Number, 0.5, "", 0, 1,
+                     "bounded mode: share β of the last step's dissipation the transfer may give back; 1 keeps a closed "
+                     "tank 4x livelier than CSPH but lets a driven scene (motor, inflow) accumulate its input, 0.5 "
+                     "reaches a steady state (docs/micropolar.md)"));
+    p.push_back(choice("effects.micropolar.curl", "symmetric", {"symmetric", "difference"},
+                       "discrete ∇×ω of the linear transfer: symmetric (Price 2010, the paper's; conserves momentum) "
+                       "or difference (the authors' library; zero for uniform ω at a free surface)"));
+    p.push_back(leaf("effects.micropolar.walls_in_curl", T::Boolean, true, "", -inf, inf,
+                     "whether wall and body samples (and no-slip ghosts) enter both curls; false: fluid neighbours "
+                     "only, as the authors' library"));
     p.push_back(object("effects.vorticity_confinement", T::OptionalObject,
                        "vorticity confinement (Macklin & Müller 2013), the paper's VCSPH comparator"));
     p.push_back(leaf("effects.vorticity_confinement.epsilon", T::Number, 0.1, "m/s", 0, 1e3,
@@ -214,6 +228,13 @@ std::vector<ParamSpec> buildRegistry() {
                        "rigid bodies: bodies.csv (state and fluid force per frame) and bodies.0001.json (transforms)"));
     p.push_back(leaf("outputs.bodies.meshes", T::Boolean, false, "", -inf, inf,
                      "also each body's world-space mesh per frame, <name>.0001.obj"));
+    p.push_back(object("outputs.energy", T::OptionalObject,
+                       "energy.csv: kinetic, potential, micropolar rotational energy, enstrophy, bodies' work and the "
+                       "bounded transfer's scale per frame (app/energy_writer.h)"));
+    p.push_back(object("outputs.energy.region", T::OptionalObject,
+                       "a box over which kinetic energy and mean |∇×v| are also written (e.g. the far third of a basin)"));
+    p.push_back(vec("outputs.energy.region.min", Json(), "m", "lower corner"));
+    p.push_back(vec("outputs.energy.region.max", Json(), "m", "upper corner"));
     // OpenVDB exports and previews (app/vdb_export.h, app/preview.h); SurfaceSettings repeats these defaults.
     p.push_back(object("outputs.vdb", T::OptionalObject,
                        "OpenVDB per frame, fluid.0001.vdb: level set `surface`, optional grids and points"));

@@ -548,6 +548,11 @@ void RigidCoupling::afterPressure(Simulation& sim) {
     reactions->accumulate(force_, moment_);
     // Torque about the centre of mass where the forces acted (before Bullet moves the body).
     for (std::size_t k = 0; k < bodies_.size(); ++k) moment_[k] -= bodies_[k].c.cross(force_[k]);
+    // The bodies' work on the fluid this step: the fluid feels −F and −τ at the bodies' velocities.
+    double work = 0;
+    for (std::size_t k = 0; k < bodies_.size(); ++k)
+        if (bodies_[k].moves()) work -= (force_[k].dot(bodies_[k].v) + moment_[k].dot(bodies_[k].w)) * sim.dt();
+    sim.setBoundaryWork(work);
 }
 
 void RigidCoupling::afterStep(Simulation& sim) {

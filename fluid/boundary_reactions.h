@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -69,6 +70,24 @@ public:
         const std::size_t k = (i / kChunk) * std::size_t(bodies_) + std::size_t(body);
         force_[k] += force;
         moment_[k] += xb.cast<double>().cross(force);
+    }
+
+    // Fluid particle i changes its own spin because of boundary particle b (the micropolar ω exchange): the
+    // body receives the opposite angular momentum as a pure torque `torque` (N m), with no force.
+    void addTorque(std::size_t i, Index b, const Vec3d& torque) {
+        const std::int32_t body = bodyOf_[b];
+        if (body == kNoBody) return;
+        moment_[(i / kChunk) * std::size_t(bodies_) + std::size_t(body)] += torque;
+    }
+
+    // Adds `scale` times another sink's accumulators (same bodies, reset for the same fluid count), chunk by
+    // chunk, so the total stays deterministic.
+    void addScaled(const BoundaryReactions& other, double scale) {
+        const std::size_t count = std::min(chunks_, other.chunks_) * std::size_t(bodies_);
+        for (std::size_t k = 0; k < count; ++k) {
+            force_[k] += scale * other.force_[k];
+            moment_[k] += scale * other.moment_[k];
+        }
     }
 
     // Totals per body since the last reset, added to `force` (N) and `moment` (N m about the origin).

@@ -320,6 +320,7 @@ SimulationState Simulation::saveState() const {
     s.removed = removed_;
     s.boundaryMoved = boundaryMoved_;
     s.divergenceDt = dfsph_.divergenceStep();
+    s.boundaryWork = boundaryWork_;
     s.lastStep = report_;
     return s;
 }
@@ -333,6 +334,7 @@ void Simulation::restoreState(const SimulationState& s) {
     removed_ = s.removed;
     boundaryMoved_ = s.boundaryMoved;
     dfsph_.setDivergenceStep(s.divergenceDt);
+    boundaryWork_ = s.boundaryWork;
     report_ = s.lastStep;
     // ψ came back with the boundary fields; the grid is a function of the positions alone.
     boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size());

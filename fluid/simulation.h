@@ -52,6 +52,7 @@ struct SimulationState {
     std::size_t emitted = 0, removed = 0;  // emitter and sink counters
     bool boundaryMoved = false;            // the moving samples were re-placed after the last search
     double divergenceDt = 0;               // Δt the last divergence solve applied its κ over, s
+    double boundaryWork = 0;               // J, see Simulation::boundaryWork
     StepReport lastStep;
 };
 
@@ -123,6 +124,11 @@ public:
     // m/s: the fastest moving boundary sample whose velocity is imposed (a motor's blade tip, a kinematic
     // body), set by the coupling before each step so that the CFL step follows it.
     void setDrivenBoundarySpeed(double speed) { drivenBoundarySpeed_ = speed; }
+    // J (J/m in 2D): the work moving bodies did on the fluid in the last step, −Σ (F·V + τ·Ω) Δt with F, τ the
+    // fluid's force and torque on each body (reported by the coupling after the density solve; 0 without
+    // bodies). The bounded micropolar mode keeps it out of the dissipation it may give back.
+    void setBoundaryWork(double joules) { boundaryWork_ = joules; }
+    double boundaryWork() const { return boundaryWork_; }
     // What the next search does first after boundaryMoved(): the boundary grid and ψ of the moving samples
     // and the walls within h of them. Public for benchmarks; step() calls it as its own stage.
     void refreshMovingBoundary();
@@ -206,6 +212,7 @@ private:
     bool boundaryMoved_ = false;
     double staticBoundarySpeed2_ = 0;  // m²/s², the fastest static sample (a lid), for the CFL step
     double drivenBoundarySpeed_ = 0;   // m/s, see setDrivenBoundarySpeed
+    double boundaryWork_ = 0;          // J, see setBoundaryWork
     double diffusionStep_ = 0;         // s, the explicit-diffusion limit C_ν (2r)²/D (∞ without diffusion)
     std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)
     std::size_t emitted_ = 0, removed_ = 0;

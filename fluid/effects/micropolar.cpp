@@ -3,33 +3,142 @@
 #include "fluid/simulation.h"
 #include "fluid/sph_operators.h"
 
-#include <type_traits>
+#include <cmath>
+#include <stdexcept>
 
 namespace swirl {
+
+// The three neighbour sums of one particle (m_j = m applied after the fluid loop).
+struct Micropolar::PairSums {
+    Vec3 linear = Vec3::Zero();  // symmetric: Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij; difference: Σ V_j (ω_i − ω_j) × ∇W_ij
+    Vec3 curl = Vec3::Zero();    // Σ m_j (v_i − v_j) × ∇W_ij
+    Vec3 smooth = Vec3::Zero();  // Σ (m_j/ρ_j)(ω_j − ω_i) W_ij
+};
+
+// The arrays and constants of one addAccelerations pass, looked up once.
+struct Micropolar::Context {
+    const NeighborList& fn;
+    const NeighborList& bn;
+    const Vec3 *x, *v, *w, *xb, *vb, *wb;
+    const Real *invRho, *psi;
+    const WallGhosts* ghosts;
+    Real m, rho0, transfer;
+    std::size_t movingBegin;  // boundary samples from here on belong to moving bodies
+};
 
 void Micropolar::attach(Simulation& sim) {
     omega_ = &sim.fluid().add<Vec3>("micropolar.omega", Vec3::Zero());
     alpha_ = &sim.fluid().addScratch<Vec3>("micropolar.alpha", Vec3::Zero());
     inverseDensity_ = &sim.fluid().addScratch<Real>("micropolar.inverse_density", Real(0));
+    if (s_.mode == MicropolarMode::Bounded) {
+        transferLinear_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_linear", Vec3::Zero());
+        transferAngular_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_angular", Vec3::Zero());
+        if (const BoundaryReactions* r = sim.boundaryReactions()) transferReactions_.configure(r->bodies(), r->bodyCount());
+    }
     // Angular velocity of boundary particles: zero for static walls, set by the coupling layer for bodies.
     sim.boundary().add<Vec3>("omega", Vec3::Zero());
     if (s_.omegaSmoothing != 0) sim.requestKernelValues();
 }
 
+template <bool Smoothing, MicropolarCurl Curl>
+Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) const {
+    const Vec3* x = c.x;
+    const Vec3* v = c.v;
+    const Vec3* w = c.w;
+    const Real* invRho = c.invRho;
+    const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wi * (invRho[i] * invRho[i]);
+    const Index* nj = c.fn.begin(i);
+    const Real* fj = c.fn.gradFactors(i);
+    const Real* Wj = Smoothing ? c.fn.kernelValues(i) : nullptr;
+    PairSums s;
+    // One pass over the list for the three sums (j loaded once); each instantiation is a branch-free loop.
+    for (Index n = 0, count = c.fn.count(i); n < count; ++n) {
+        const Index j = nj[n];
+        const Vec3 g = fj[n] * (xi - x[j]);
+        const Vec3 wj = w[j];
+        const Real ij = invRho[j];
+        if constexpr (Curl == MicropolarCurl::Symmetric)
+            s.linear += (wri + (ij * ij) * wj).cross(g);
+        else
+            s.linear += ij * (wi - wj).cross(g);
+        s.curl += (vi - v[j]).cross(g);
+        if constexpr (Smoothing) s.smooth += (ij * Wj[n]) * (wj - wi);  // m_j/ρ_j = m/ρ_j: m applied after the loop
+    }
+    s.linear *= c.m;
+    s.curl *= c.m;
+    s.smooth *= c.m;
+    return s;
+}
+
+// Wall and body samples: mass ψ_b ρ0, density ρ0, their own v_b and Ω_b. Bodies receive the opposite of the
+// linear transfer force (through `transferSink`, which bounded mode scales by s). The spin their velocity gives
+// the fluid through the curl is not handed back as a torque: explicitly, that torque (ν_t m |∇×v| per
+// neighbour, 125 N m/m on a 60 RPM paddle at ν_t = 0.3 against 1.5 N m/m of pressure torque, measured) makes
+// the motor pump 50 times the classical work into the fluid; docs/micropolar.md, Known limits.
+void Micropolar::boundaryPairSums(const Context& c, std::size_t i, PairSums& s, BoundaryReactions* transferSink) const {
+    const Vec3 xi = c.x[i], vi = c.v[i], wi = c.w[i];
+    const Vec3 wri = wi * (c.invRho[i] * c.invRho[i]);
+    const Real rho0 = c.rho0, invRho0Sq = Real(1) / (rho0 * rho0);
+    const double reactionScale = double(c.m) * double(rho0 * c.transfer);
+    const bool smoothing = s_.omegaSmoothing != 0;
+    const Index* nb = c.bn.begin(i);
+    const Real* fb = c.bn.gradFactors(i);
+    for (Index n = 0, cnt = c.bn.count(i); n < cnt; ++n) {
+        const Index b = nb[n];
+        // Static walls smooth ω towards their zero spin. Moving bodies do not enter the smoothing: a spinning
+        // body would pump spin into its neighbours at the rate η/Δt' (measured: a 60 RPM paddle gave the fluid
+        // 530 J/m of ½ Θ |ω|² in 2 s with no torque back), and handing that torque to the body explicitly is
+        // unstable for any body much lighter than the spin of the fluid around it (Θ = 2 m²).
+        if (smoothing && std::size_t(b) < c.movingBegin)
+            s.smooth += (c.psi[b] * c.bn.kernelValues(i)[n]) * (c.wb[b] - wi);
+        if (!s_.wallsInCurl) continue;
+        if (c.ghosts && c.ghosts->replacesSample(b)) continue;  // the wall's ghosts stand in for it
+        const Vec3 g = fb[n] * (xi - c.xb[b]);
+        // Both forms as a contribution to `linear`, whose transfer acceleration is −ρ0 (ν + ν_t) linear
+        // (symmetric) or (ν + ν_t) linear (difference).
+        const Vec3 lb = s_.curl == MicropolarCurl::Symmetric ? Vec3(c.psi[b] * rho0 * (wri + c.wb[b] * invRho0Sq).cross(g))
+                                                             : Vec3(c.psi[b] * (wi - c.wb[b]).cross(g));
+        s.linear += lb;
+        s.curl += c.psi[b] * rho0 * (vi - c.vb[b]).cross(g);
+        if (transferSink && c.transfer != Real(0)) {
+            const double sign = s_.curl == MicropolarCurl::Symmetric ? 1.0 : -1.0 / double(rho0);
+            transferSink->add(i, b, c.xb[b], sign * reactionScale * lb.cast<double>());
+        }
+    }
+}
+
+// Mirrored fluid particles (mass m, their source's density): ω/ρ² mirrored like ω.
+void Micropolar::ghostPairSums(const Context& c, std::size_t i, PairSums& s) const {
+    if (!c.ghosts || !s_.wallsInCurl) return;
+    const Vec3 xi = c.x[i], vi = c.v[i], wi = c.w[i];
+    const Vec3 wri = wi * (c.invRho[i] * c.invRho[i]);
+    const NeighborList& gn = c.ghosts->neighbors();
+    const Index* ng = gn.begin(i);
+    const Real* fg = gn.gradFactors(i);
+    const Vec3* xg = c.ghosts->positions();
+    const Index* src = c.ghosts->sources();
+    Vec3 gl = Vec3::Zero(), gc = Vec3::Zero();
+    for (Index n = 0, cnt = gn.count(i); n < cnt; ++n) {
+        const Index k = ng[n], j = src[k];
+        const Vec3 g = fg[n] * (xi - xg[k]);
+        if (s_.curl == MicropolarCurl::Symmetric)
+            gl += (wri + c.ghosts->microrotation(k, c.w[j] * (c.invRho[j] * c.invRho[j]))).cross(g);
+        else
+            gl += c.invRho[j] * (wi - c.ghosts->microrotation(k, c.w[j])).cross(g);
+        gc += (vi - c.ghosts->velocity(k, c.v[j])).cross(g);
+    }
+    s.linear += c.m * gl;
+    s.curl += c.m * gc;
+}
+
 void Micropolar::addAccelerations(Simulation& sim) {
-    const ParticleStore& f = sim.fluid();
-    const auto& fn = sim.fluidNeighbors();
-    const auto& bn = sim.boundaryNeighbors();
-    const Vec3* x = f.get<Vec3>("x").data();
-    const Vec3* v = f.get<Vec3>("v").data();
-    const Real* rho = f.get<Real>("density").data();
+    const std::size_t n = sim.fluid().size();
+    const Real* rho = sim.fluid().get<Real>("density").data();
     Vec3* a = sim.fluid().get<Vec3>("a").data();
-    const Vec3* w = omega_->data();
     Vec3* alpha = alpha_->data();
-    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-    const Vec3* vb = sim.boundary().get<Vec3>("v").data();
-    const Vec3* wb = sim.boundary().get<Vec3>("omega").data();
-    const Real* psi = sim.boundary().get<Real>("volume").data();
+    const bool bounded = s_.mode == MicropolarMode::Bounded;
+    Vec3* at = bounded ? transferLinear_->data() : nullptr;
+    Vec3* alphaT = bounded ? transferAngular_->data() : nullptr;
     const Real m = sim.particleMass(), rho0 = sim.restDensity();
     const Real transfer = Real(s_.viscosity + s_.transferCoefficient);  // ν + ν_t
     const Real nu = Real(s_.viscosity), zeta = Real(s_.rotationalViscosity);
@@ -37,98 +146,152 @@ void Micropolar::addAccelerations(Simulation& sim) {
     const Vec3 tau = s_.torque.cast<Real>();
     const bool hasTorque = !s_.torque.isZero();
     const OperatorContext ops = sim.operators();
-    const Real invRho0Sq = Real(1) / (rho0 * rho0);
-    const WallGhosts* ghosts = sim.wallGhosts();
 
     // 1/ρ per particle, so that the pair loop neither divides nor loads more than ω_j and 1/ρ_j for the
     // ω_j/ρ_j² of the curl and the m/ρ_j of the ω-XSPH sum (16 bytes per neighbour instead of 28).
     Real* invRho = inverseDensity_->data();
-    forEachParticle(f.size(), [&](std::size_t i) { invRho[i] = Real(1) / rho[i]; });
+    forEachParticle(n, [&](std::size_t i) { invRho[i] = Real(1) / rho[i]; });
     const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
-    // Rigid bodies feel the opposite of the linear transfer force (and ν Δv) their particles exert.
+    const Context c{sim.fluidNeighbors(), sim.boundaryNeighbors(), sim.fluid().get<Vec3>("x").data(),
+                    sim.fluid().get<Vec3>("v").data(), omega_->data(), sim.boundary().get<Vec3>("x").data(),
+                    sim.boundary().get<Vec3>("v").data(), sim.boundary().get<Vec3>("omega").data(), invRho,
+                    sim.boundary().get<Real>("volume").data(), sim.wallGhosts(), m, rho0, transfer, sim.movingBoundaryBegin()};
+    // Rigid bodies feel the opposite of the linear transfer force (and ν Δv) their particles exert; in bounded
+    // mode the transfer's share is collected apart and handed on scaled by s (filterVelocities).
     BoundaryReactions* reactions = sim.boundaryReactions();
-    const double reactionScale = double(m) * double(rho0 * transfer);
+    BoundaryReactions* transferSink = reactions;
+    if (bounded && reactions) {
+        transferReactions_.reset(n);
+        transferSink = &transferReactions_;
+    }
+    const Real linearFactor = s_.curl == MicropolarCurl::Symmetric ? -rho0 * transfer : transfer;
+    const bool smooth = smoothingRate != Real(0);
+    const bool symmetric = s_.curl == MicropolarCurl::Symmetric;
 
-    forEachParticle(f.size(), [&](std::size_t i) {
-        const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wi * (invRho[i] * invRho[i]);
-        Vec3 linear = Vec3::Zero();  // Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij  (m_j = m: applied after the loop)
-        Vec3 curl = Vec3::Zero();    // Σ m_j (v_i − v_j) × ∇W_ij
-        Vec3 smooth = Vec3::Zero();  // Σ (m_j/ρ_j)(ω_j − ω_i) W_ij
-        const Index* nj = fn.begin(i);
-        const Real* fj = fn.gradFactors(i);
-        const Index count = fn.count(i);
-        // One pass over the list for the three sums (j loaded once); the ω-XSPH sum only when η ≠ 0, decided
-        // outside the loop so that each version is a branch-free loop.
-        auto pairSums = [&](auto withSmoothing) {
-            const Real* Wj = withSmoothing ? fn.kernelValues(i) : nullptr;
-            for (Index n = 0; n < count; ++n) {
-                const Index j = nj[n];
-                const Vec3 g = fj[n] * (xi - x[j]);
-                const Vec3 wj = w[j];
-                const Real ij = invRho[j];
-                linear += (wri + (ij * ij) * wj).cross(g);
-                curl += (vi - v[j]).cross(g);
-                if constexpr (decltype(withSmoothing)::value)
-                    smooth += (ij * Wj[n]) * (wj - wi);  // m_j/ρ_j = m/ρ_j: m applied after the loop
-            }
-        };
-        if (smoothingRate != Real(0))
-            pairSums(std::true_type{});
-        else
-            pairSums(std::false_type{});
-        linear *= m;
-        curl *= m;
-        smooth *= m;
-        const Index* nb = bn.begin(i);
-        const Real* fb = bn.gradFactors(i);
-        for (Index n = 0, c = bn.count(i); n < c; ++n) {
-            const Index b = nb[n];
-            const Real mb = psi[b] * rho0;
-            if (smoothingRate != Real(0)) smooth += (psi[b] * bn.kernelValues(i)[n]) * (wb[b] - wi);
-            if (ghosts && ghosts->replacesSample(b)) continue;  // the wall's ghosts stand in for it
-            const Vec3 g = fb[n] * (xi - xb[b]);
-            const Vec3 lb = mb * (wri + wb[b] * invRho0Sq).cross(g);
-            linear += lb;
-            curl += mb * (vi - vb[b]).cross(g);
-            if (reactions && transfer != Real(0)) reactions->add(i, b, xb[b], reactionScale * lb.cast<double>());
-        }
-        if (ghosts) {
-            // Mirrored fluid particles (mass m, their source's density): ω/ρ² mirrored like ω.
-            const NeighborList& gn = ghosts->neighbors();
-            const Index* ng = gn.begin(i);
-            const Real* fg = gn.gradFactors(i);
-            const Vec3* xg = ghosts->positions();
-            const Index* src = ghosts->sources();
-            Vec3 gl = Vec3::Zero(), gc = Vec3::Zero();
-            for (Index n = 0, c = gn.count(i); n < c; ++n) {
-                const Index k = ng[n], j = src[k];
-                const Vec3 g = fg[n] * (xi - xg[k]);
-                gl += (wri + ghosts->microrotation(k, w[j] * (invRho[j] * invRho[j]))).cross(g);
-                gc += (vi - ghosts->velocity(k, v[j])).cross(g);
-            }
-            linear += m * gl;
-            curl += m * gc;
-        }
-        if (transfer != Real(0)) a[i] -= (rho0 * transfer) * linear;
+    forEachParticle(n, [&](std::size_t i) {
+        PairSums s = symmetric ? (smooth ? fluidPairSums<true, MicropolarCurl::Symmetric>(c, i)
+                                         : fluidPairSums<false, MicropolarCurl::Symmetric>(c, i))
+                               : (smooth ? fluidPairSums<true, MicropolarCurl::Difference>(c, i)
+                                         : fluidPairSums<false, MicropolarCurl::Difference>(c, i));
+        boundaryPairSums(c, i, s, transferSink);
+        ghostPairSums(c, i, s);
+
+        // Eq. (9) times Θ: the transfer's part and the rest (ζ Δω, τ/ρ); the ω-XSPH rate is added after 1/Θ.
+        const Vec3 angularTransfer = transfer * ((rho0 / (rho[i] * rho[i])) * s.curl - Real(2) * c.w[i]);
+        Vec3 angularRest = Vec3::Zero();
+        if (zeta != Real(0)) angularRest += zeta * laplacian(ops, i, c.w, c.wb, GhostMirror::Microrotation);
+        if (hasTorque) angularRest += tau / rho[i];
         if (nu != Real(0)) {
-            a[i] += nu * laplacian(ops, i, v, vb);
+            a[i] += nu * laplacian(ops, i, c.v, c.vb);
             if (reactions)
-                forEachLaplacianBoundaryTerm(ops, i, v, vb, [&](Index b, const Vec3& term) {
-                    reactions->add(i, b, xb[b], -double(m) * double(nu) * term.cast<double>());
+                forEachLaplacianBoundaryTerm(ops, i, c.v, c.vb, [&](Index b, const Vec3& term) {
+                    reactions->add(i, b, c.xb[b], -double(m) * double(nu) * term.cast<double>());
                 });
         }
-        Vec3 ang = transfer * ((rho0 / (rho[i] * rho[i])) * curl - Real(2) * wi);
-        if (zeta != Real(0)) ang += zeta * laplacian(ops, i, w, wb, GhostMirror::Microrotation);
-        if (hasTorque) ang += tau / rho[i];
-        alpha[i] = invTheta * ang + smoothingRate * smooth;
+        if (bounded) {
+            at[i] = linearFactor * s.linear;
+            alphaT[i] = invTheta * angularTransfer;
+            alpha[i] = invTheta * angularRest + smoothingRate * s.smooth;
+        } else {
+            if (transfer != Real(0)) a[i] += linearFactor * s.linear;
+            alpha[i] = invTheta * (angularTransfer + angularRest) + smoothingRate * s.smooth;
+        }
     });
+}
+
+double Micropolar::fluidEnergy(Simulation& sim) const {
+    const Vec3* x = sim.fluid().get<Vec3>("x").data();
+    const Vec3* v = sim.fluid().get<Vec3>("v").data();
+    const Vec3* w = omega_->data();
+    const double m = sim.particleMass(), theta = s_.microinertia;
+    const Vec3d g = sim.gravity();
+    return sim.reducer().sum(sim.fluid().size(), [&](std::size_t i) {
+        return m * (0.5 * v[i].cast<double>().squaredNorm() - g.dot(x[i].cast<double>()) +
+                    0.5 * theta * w[i].cast<double>().squaredNorm());
+    });
+}
+
+// s for this step (micropolar.h, bounded mode): the largest s ∈ [0, 1] with s A + s² B ≤ budget.
+double Micropolar::transferScale(Simulation& sim) {
+    const std::size_t n = sim.fluid().size();
+    const Vec3* x = sim.fluid().get<Vec3>("x").data();
+    const Vec3* v = sim.fluid().get<Vec3>("v").data();
+    const Vec3* w = omega_->data();
+    const Vec3* at = transferLinear_->data();
+    const Vec3* alphaT = transferAngular_->data();
+    const Vec3* alphaR = alpha_->data();
+    const double m = sim.particleMass(), theta = s_.microinertia, dt = sim.dt();
+    const Vec3d g = sim.gravity();
+    const EnergySums sums = energyReducer_.sum(n, [&](std::size_t i) {
+        const Vec3d vi = v[i].cast<double>(), wi = w[i].cast<double>();
+        const Vec3d ai = at[i].cast<double>(), ti = alphaT[i].cast<double>(), ri = alphaR[i].cast<double>();
+        EnergySums e;
+        e.energy = m * (0.5 * vi.squaredNorm() - g.dot(x[i].cast<double>()) + 0.5 * theta * wi.squaredNorm());
+        e.a = m * dt * (vi.dot(ai) + theta * (wi + dt * ri).dot(ti));
+        e.b = 0.5 * m * dt * dt * (ai.squaredNorm() + theta * ti.squaredNorm());
+        return e;
+    });
+    MicropolarBudget& out = last_;
+    out.fluidEnergy = sums.energy;
+    out.unlimited = sums.a + sums.b;
+    // What the last step lost to everything but the transfer, less what earlier steps' numerics put in and the
+    // transfer has not yet been denied (the debt), per unit time: a shorter step gets less.
+    double budget = 0;
+    if (havePrevious_) {
+        const double lost = previousEnergy_ + previousInjected_ + sim.boundaryWork() - sums.energy + debt_;
+        debt_ = std::min(0.0, lost);
+        budget = s_.restitution * std::max(0.0, lost) * std::min(1.0, previousDt_ > 0 ? dt / previousDt_ : 1.0);
+    }
+    double s = 1;
+    if (sums.a + sums.b > budget) {
+        // s² B + s A − budget = 0 has one root in [0, 1) (B > 0 here, and the value at 0 is −budget ≤ 0).
+        const double disc = sums.a * sums.a + 4 * sums.b * budget;
+        s = sums.b > 0 ? std::clamp((-sums.a + std::sqrt(disc)) / (2 * sums.b), 0.0, 1.0) : 0.0;
+        if (sums.b <= 0 && sums.a < 0) s = 1;
+    }
+    out.scale = s;
+    out.budget = budget;
+    out.injected = s * sums.a + s * s * sums.b;
+    havePrevious_ = true;
+    previousEnergy_ = sums.energy;
+    previousInjected_ = out.injected;
+    previousDt_ = dt;
+    return s;
 }
 
 void Micropolar::filterVelocities(Simulation& sim) {
     Vec3* w = omega_->data();
     const Vec3* alpha = alpha_->data();
     const Real dt = Real(sim.dt());
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) { w[i] += dt * alpha[i]; });
+    const std::size_t n = sim.fluid().size();
+    if (s_.mode == MicropolarMode::Paper || s_.viscosity + s_.transferCoefficient == 0) {
+        forEachParticle(n, [&](std::size_t i) { w[i] += dt * alpha[i]; });
+        return;
+    }
+    const Real s = Real(transferScale(sim));
+    Vec3* v = sim.fluid().get<Vec3>("v").data();
+    const Vec3* at = transferLinear_->data();
+    const Vec3* alphaT = transferAngular_->data();
+    forEachParticle(n, [&](std::size_t i) {
+        v[i] += (s * dt) * at[i];
+        w[i] += dt * (s * alphaT[i] + alpha[i]);
+    });
+    if (BoundaryReactions* r = sim.boundaryReactions()) r->addScaled(transferReactions_, double(s));
+}
+
+std::vector<double> Micropolar::saveState() const {
+    if (s_.mode != MicropolarMode::Bounded) return {};
+    return {havePrevious_ ? 1.0 : 0.0, previousEnergy_, previousInjected_, previousDt_, debt_};
+}
+
+void Micropolar::restoreState(const std::vector<double>& state) {
+    if (s_.mode != MicropolarMode::Bounded) return Effect::restoreState(state);
+    if (state.size() != 5) throw std::invalid_argument("micropolar: unexpected saved state");
+    havePrevious_ = state[0] != 0;
+    previousEnergy_ = state[1];
+    previousInjected_ = state[2];
+    previousDt_ = state[3];
+    debt_ = state[4];
 }
 
 }  // namespace swirl

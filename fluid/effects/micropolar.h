@@ -38,15 +38,47 @@
 // ω (η, a damping of order η/Δt at the particle scale), SPH's numerical dissipation, and time: a dam
 // break of a few seconds ends before the mode has grown, a closed cavity run for a minute does not.
 // In a closed 2D box of 5 mm particles over 0.3 s (tests/unit/micropolar_test.cpp) ν_t = 0.05 loses
-// energy like classical SPH, ν_t = 0.3 gains it (×2.7). The authors' implementation uses the same signs.
+// energy like classical SPH, ν_t = 0.3 gains it (×2.7). The authors' implementation uses the same signs
+// and gains energy too (docs/micropolar.md).
+//
+// Design note: the bounded mode (the default; "paper" runs eqs. 8–9 as printed).
+// The paper's stated purpose for the transfer is to give back detail that numerical dissipation takes
+// (Section 1). The bounded mode holds it to exactly that: each step the transfer terms (both curls, the
+// −2ω relaxation) are scaled by one factor s ∈ [0, 1] so that the energy they add in the explicit update,
+//     ΔE_t(s) = s A + s² B,   A = Δt Σ m (v·a_t + Θ ω·α_t + Θ Δt α_r·α_t),   B = ½ Δt² Σ m (|a_t|² + Θ |α_t|²)
+// (a_t, α_t the transfer's accelerations, α_r the rest of Dω/Dt), never exceeds the energy the previous
+// step lost to everything else (pressure solves, XSPH, ω smoothing, time integration):
+//     D = E_before + ΔE_t + W_bodies − E_after,   E = Σ m (½|v|² − g·x + ½ Θ |ω|²),
+// with W_bodies the work moving bodies did on the fluid (reported by the coupling; a lid's work is not
+// counted, which only makes the budget smaller), taken per unit time: budget = max(0, D) min(1, Δt/Δt_prev).
+// A step whose numerics added energy (D < 0) leaves a debt that later budgets pay first, so that over any
+// run Σ ΔE_t ≤ Σ D: the fluid's energy never grows through the transfer beyond what the scene's numerics
+// removed, and in a closed box E(t) ≤ E(0) up to one step's dissipation. A transfer that dissipates (A < 0) is
+// never limited. s is one number per step: the pair terms keep their antisymmetry, so linear momentum is
+// still exchanged pairwise, and bodies receive s times the transfer's reaction.
 #pragma once
 
+#include "fluid/boundary_reactions.h"
 #include "fluid/effect.h"
+#include "fluid/parallel.h"
 #include "fluid/particle_store.h"
 
 #include <algorithm>
 
 namespace swirl {
+
+// How the transfer terms of eqs. (8)–(9) are applied (design note above).
+enum class MicropolarMode {
+    Bounded,  // scaled each step so that it never adds more energy than the last step's dissipation removed
+    Paper,    // eqs. (8)–(9) as printed: a negative viscosity once ω follows ½ ∇×v
+};
+
+// The discrete ∇×ω of the linear transfer.
+enum class MicropolarCurl {
+    Symmetric,   // Price (2010), the paper's Section 4: pairwise antisymmetric, conserves linear momentum
+    Difference,  // Σ V_j (ω_i − ω_j) × ∇W_ij (as the authors' library): exact for uniform ω at a free surface,
+                 // but not pairwise antisymmetric (momentum is not conserved to round-off)
+};
 
 struct MicropolarSettings {
     double transferCoefficient = 0.1;  // ν_t, m²/s (paper: 0.05–0.3)
@@ -55,6 +87,19 @@ struct MicropolarSettings {
     double viscosity = 0.0;            // ν, m²/s: adds ν Δv and raises the transfer to ν + ν_t
     double rotationalViscosity = 0.0;  // ζ, m²/s
     Vec3d torque{0, 0, 0};             // τ, N m/m³: external torque density
+    MicropolarMode mode = MicropolarMode::Bounded;
+    MicropolarCurl curl = MicropolarCurl::Symmetric;
+    bool wallsInCurl = true;           // wall samples (and no-slip ghosts) enter both curls
+    double restitution = 0.5;          // β, 1: share of the last step's dissipation the bounded transfer may give back
+};
+
+// What the bounded mode did in the last step (zeros in paper mode).
+struct MicropolarBudget {
+    double scale = 1;        // s ∈ [0, 1] applied to the transfer
+    double budget = 0;       // J (J/m in 2D): the energy the transfer was allowed to add
+    double injected = 0;     // J: ΔE_t(s), what it added (≤ budget; negative when it dissipated)
+    double unlimited = 0;    // J: ΔE_t(1), what the printed model would have added
+    double fluidEnergy = 0;  // J: E of the fluid before the transfer
 };
 
 class Micropolar final : public Effect {
@@ -64,19 +109,52 @@ public:
     StageHook hooks() const override { return StageHook::Accelerations | StageHook::VelocityFilter; }
     void attach(Simulation& sim) override;
     double diffusivity() const override { return std::max(s_.viscosity, s_.rotationalViscosity / s_.microinertia); }
-    // Linear transfer (+ ν Δv) into "a" and the angular acceleration α of eq. (7) with the ω-XSPH rate:
-    // one neighbour loop.
+    // Linear transfer (+ ν Δv) and the angular acceleration α of eq. (7) with the ω-XSPH rate: one neighbour
+    // loop. Paper mode adds the transfer to "a"; bounded mode keeps it apart until the step size is known.
     void addAccelerations(Simulation& sim) override;
-    // ω += Δt α.
+    // Paper: ω += Δt α. Bounded: the scale s from the energy budget, then v += s Δt a_t, ω += Δt (s α_t + α_r).
     void filterVelocities(Simulation& sim) override;
 
     const MicropolarSettings& settings() const { return s_; }
+    const MicropolarBudget& lastBudget() const { return last_; }
+    // E = Σ m (½|v|² − g·x + ½ Θ |ω|²) of the fluid, J (J/m in 2D).
+    double fluidEnergy(Simulation& sim) const;
+
+    std::vector<double> saveState() const override;
+    void restoreState(const std::vector<double>& state) override;
 
 private:
+    struct PairSums;
+    struct Context;
+    // Σ m (½|v|² − g·x + ½ Θ |ω|²) and the two coefficients of ΔE_t(s) = s A + s² B.
+    struct EnergySums {
+        double energy = 0, a = 0, b = 0;
+        EnergySums& operator+=(const EnergySums& o) {
+            energy += o.energy, a += o.a, b += o.b;
+            return *this;
+        }
+    };
+    template <bool Smoothing, MicropolarCurl Curl>
+    PairSums fluidPairSums(const Context& c, std::size_t i) const;
+    void boundaryPairSums(const Context& c, std::size_t i, PairSums& sums, BoundaryReactions* transferSink) const;
+    void ghostPairSums(const Context& c, std::size_t i, PairSums& sums) const;
+    double transferScale(Simulation& sim);
+
     MicropolarSettings s_;
-    Field<Vec3>* omega_ = nullptr;      // ω, 1/s
-    Field<Vec3>* alpha_ = nullptr;       // scratch: Dω/Dt, 1/s²
+    Field<Vec3>* omega_ = nullptr;           // ω, 1/s
+    Field<Vec3>* alpha_ = nullptr;           // scratch: Dω/Dt (bounded: without the transfer), 1/s²
+    Field<Vec3>* transferLinear_ = nullptr;  // scratch, bounded only: a_t = ν_t ∇×ω, m/s²
+    Field<Vec3>* transferAngular_ = nullptr; // scratch, bounded only: α_t = (ν_t/Θ)(∇×v − 2ω), 1/s²
     Field<Real>* inverseDensity_ = nullptr;  // scratch: 1/ρ, m³/kg, so the pair loop does not divide
+    BoundaryReactions transferReactions_;    // bounded with bodies: the transfer's reactions before scaling
+    ChunkReducer<EnergySums> energyReducer_;
+    // Bounded-mode state carried from one step to the next (checkpointed).
+    bool havePrevious_ = false;
+    double previousEnergy_ = 0;    // J: E before the last transfer
+    double previousInjected_ = 0;  // J: what the last transfer added
+    double previousDt_ = 0;        // s
+    double debt_ = 0;              // J ≤ 0: energy the numerics added that no budget has been denied yet
+    MicropolarBudget last_;
 };
 
 }  // namespace swirl

@@ -62,6 +62,8 @@ std::vector<StressCase> stressCases() {
     heavy.shortOverrides = {"simulation.particle_radius=0.005", "simulation.time_step.max=0.002"};  // the landing
     StressCase extreme{"micropolar_extreme_2d", 1.5, 1.5};
     extreme.mustStopWith = GuardKind::SpeedBlowUp;  // the growing mode of eqs. (8)–(9) at ν_t/√Θ = 4.5 m/s
+    // The bounded mode at the same values runs to the end within the energy margin.
+    StressCase extremeBounded{"micropolar_extreme_bounded_2d", 1.5, 1.5};
     StressCase collide{"two_bodies_collide_2d", 0.6, 2.0};  // the same fix: one particle ended inside a disc
     collide.shortOverrides = heavy.shortOverrides;
     // Fixed 2026-12-13: the impulsive start at r = 5 mm gave the fluid 24 % of E0 more than the motor did; a motor at
@@ -92,6 +94,7 @@ std::vector<StressCase> stressCases() {
             paddleFast,
             divider,
             extreme,
+            extremeBounded,
             fine,
             coarse,
             prop1500,

@@ -68,7 +68,7 @@ Energies energies(const Simulation& sim, double theta) {
 }  // namespace
 
 TEST(Micropolar, LinearMomentumExchangeIsPairwiseAntisymmetric) {
-    BuiltScene s = test::buildFromJson(freeBlob({{"micropolar", {{"transfer", 0.3}}}}));
+    BuiltScene s = test::buildFromJson(freeBlob({{"micropolar", {{"transfer", 0.3}, {"mode", "paper"}}}}));
     Simulation& sim = *s.simulation;
     randomise(sim, 0.5, 20.0, 1);
     sim.updateNeighborhoods();
@@ -89,7 +89,7 @@ TEST(Micropolar, LinearMomentumExchangeIsPairwiseAntisymmetric) {
 TEST(Micropolar, CurlOfRigidRotationIsTwiceTheAngularVelocity) {
     // v = Ω × x: ∇×v = 2Ω. With ω = 0, eq. (9) gives Θ Dω/Dt = ν_t ∇×v, so α Θ/ν_t is the model's curl.
     const double nu_t = 0.2, theta = 2.0;
-    BuiltScene s = test::buildFromJson(freeBlob({{"micropolar", {{"transfer", nu_t}, {"inertia", theta}}}}));
+    BuiltScene s = test::buildFromJson(freeBlob({{"micropolar", {{"transfer", nu_t}, {"inertia", theta}, {"mode", "paper"}}}}));
     Simulation& sim = *s.simulation;
     const Vec3 omega(0.3f, -0.5f, 0.8f);
     auto& v = sim.fluid().get<Vec3>("v");
@@ -166,7 +166,7 @@ TEST(Micropolar, TransferAtPaperParametersCreatesNoEnergyWhileVorticityConfineme
         return emax / e0 - 1;
     };
     const double baseGrowth = growth(Json::object());
-    const double mpGrowth = growth({{"micropolar", {{"transfer", 0.05}}}});
+    const double mpGrowth = growth({{"micropolar", {{"transfer", 0.05}, {"mode", "paper"}}}});
     const double vcGrowth = growth({{"vorticity_confinement", {{"epsilon", 2.0}}}});
     std::printf("  max energy growth: classical %+.3f %%, micropolar %+.3f %%, vorticity confinement %+.3f %%\n",
                 100 * baseGrowth, 100 * mpGrowth, 100 * vcGrowth);
@@ -184,7 +184,7 @@ TEST(Micropolar, TransferAtPaperParametersCreatesNoEnergyWhileVorticityConfineme
 TEST(Micropolar, TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl) {
     const double nu_t = 0.1, theta = 2.0;
     BuiltScene s = test::buildFromJson(
-        freeBlob({{"micropolar", {{"transfer", nu_t}, {"inertia", theta}, {"omega_xsph", 0.0}}}}));
+        freeBlob({{"micropolar", {{"transfer", nu_t}, {"inertia", theta}, {"omega_xsph", 0.0}, {"mode", "paper"}}}}));
     Simulation& sim = *s.simulation;
     auto& v = sim.fluid().get<Vec3>("v");
     auto& a = sim.fluid().get<Vec3>("a");
@@ -275,7 +275,7 @@ TEST(VorticityConfinement, DefaultDoesNotPushFluidAgainstAMovingLid) {
 // here on a free blob with random v and ω and bounded at a few times the measured value.
 TEST(Micropolar, AngularMomentumDriftIsSmall) {
     const double theta = 2.0;
-    BuiltScene s = test::buildFromJson(freeBlob({{"micropolar", {{"transfer", 0.1}, {"inertia", theta}}}}));
+    BuiltScene s = test::buildFromJson(freeBlob({{"micropolar", {{"transfer", 0.1}, {"inertia", theta}, {"mode", "paper"}}}}));
     Simulation& sim = *s.simulation;
     randomise(sim, 0.05, 2.0, 3);
     auto angularMomentum = [&](double& scale) {

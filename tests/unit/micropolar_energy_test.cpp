@@ -1,0 +1,200 @@
+// The bounded micropolar mode (fluid/effects/micropolar.h, design note) on the properties it promises: in a
+// closed tank nothing does work on the fluid, so its energy E = Σ m (½|v|² − g·x + ½ Θ |ω|²) can only fall;
+// with a motor it can rise by the work the motor's body does on the fluid and no more; linear momentum is
+// still exchanged pairwise; and the water stays livelier than classical SPH. The tank is the benchmark of
+// docs/micropolar.md (assets/scenes/closed_tank_2d.json, the scene of the authors' library measurements in
+// ../shared/peer).
+#include "test_util.h"
+
+#include "fluid/effects/micropolar.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace swirl;
+
+namespace {
+
+Micropolar& micropolarOf(Simulation& sim) {
+    for (auto& e : sim.effects())
+        if (auto* m = dynamic_cast<Micropolar*>(e.get())) return *m;
+    throw std::logic_error("no micropolar effect");
+}
+
+// Σ m (½|v|² − g·x) (+ ½ Θ Σ m |ω|² with micropolar) and Σ m |∇×v|² (difference curl, fluid neighbours).
+struct Sample {
+    double time = 0, energy = 0, kinetic = 0, enstrophy = 0;
+};
+Sample sample(Simulation& sim, double theta) {
+    Sample s;
+    s.time = sim.time();
+    const auto& x = sim.fluid().get<Vec3>("x");
+    const auto& v = sim.fluid().get<Vec3>("v");
+    const double m = sim.particleMass();
+    const OperatorContext ops = sim.operators();
+    for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
+        s.kinetic += 0.5 * m * v[i].cast<double>().squaredNorm();
+        s.energy -= m * sim.gravity().dot(x[i].cast<double>());
+        if (sim.stepCount() > 0)  // the neighbour lists exist once a step has searched
+            s.enstrophy += m * differenceCurl(ops, i, v.data(), nullptr, false).cast<double>().squaredNorm();
+    }
+    s.energy += s.kinetic;
+    if (sim.fluid().has("micropolar.omega")) {
+        const auto& w = sim.fluid().get<Vec3>("micropolar.omega");
+        for (std::size_t i = 0; i < sim.fluid().size(); ++i) s.energy += 0.5 * m * theta * w[i].cast<double>().squaredNorm();
+    }
+    return s;
+}
+
+// The closed tank for `seconds`, one sample per 0.05 s.
+std::vector<Sample> runTank(const std::vector<std::string>& overrides, double seconds, int dimension = 2) {
+    std::vector<std::string> o = overrides;
+    if (dimension == 3) {
+        // 0.8 × 0.6 × 0.3 m, a 0.3 × 0.4 × 0.3 m block, r = 1 cm (4,500 particles).
+        o.push_back("simulation.dimension=3");
+        o.push_back("simulation.particle_radius=0.01");
+        o.push_back("fluid.blocks=[{\"min\":[0,0,0],\"max\":[0.3,0.4,0.3]}]");
+        o.push_back("boundaries=[{\"shape\":\"box\",\"min\":[0,0,0],\"max\":[0.8,0.6,0.3],\"inside\":true}]");
+        o.push_back("effects.gravity.g=[0,-9.81,0]");
+    }
+    BuiltScene scene = test::buildShipped("assets/scenes/closed_tank_2d.json", o);
+    Simulation& sim = *scene.simulation;
+    std::vector<Sample> out{sample(sim, 2.0)};
+    for (int k = 1; k <= int(seconds * 20 + 0.5); ++k) {
+        while (sim.time() < k * 0.05 - 1e-9) sim.step(k * 0.05);
+        out.push_back(sample(sim, 2.0));
+    }
+    return out;
+}
+
+double maxEnergy(const std::vector<Sample>& r) {
+    double e = r.front().energy;
+    for (const Sample& s : r) e = std::max(e, s.energy);
+    return e;
+}
+double mean(const std::vector<Sample>& r, double from, double Sample::*field) {
+    double sum = 0;
+    int n = 0;
+    for (const Sample& s : r)
+        if (s.time >= from - 1e-9) sum += s.*field, ++n;
+    return sum / std::max(1, n);
+}
+// The largest rise of E over any later time: max_{s < t} E(t) − E(s).
+double largestRise(const std::vector<Sample>& r, double from) {
+    double low = 1e300, rise = 0;
+    for (const Sample& s : r) {
+        if (s.time < from - 1e-9) continue;
+        low = std::min(low, s.energy);
+        rise = std::max(rise, s.energy - low);
+    }
+    return rise;
+}
+
+}  // namespace
+
+// ν_t = 0.3, the paper's largest value, with all of the dissipation given back (β = 1, the loosest bound),
+// for a minute of a closed tank: the printed model reaches four times
+// E(0) and blows up at 2.3 s in this tank (docs/micropolar.md); the bounded mode's energy stays at or below
+// where it started, and once the collapse is over (t ≥ 10 s) it never climbs back by more than 0.5 % of
+// E(0): the transfer gives back dissipation, it does not pump. (Without the debt of micropolar.h the
+// energy climbed 1.9 J/m, 0.8 % of E(0), between 8 and 60 s.)
+TEST(MicropolarBounded, ClosedTankEnergyNeverExceedsItsStartOverAMinuteAtTheLargestTransfer) {
+    const auto run = runTank({"effects.micropolar.transfer=0.3", "effects.micropolar.restitution=1"}, 60.0);
+    const double e0 = run.front().energy;
+    const double rise = largestRise(run, 10.0);
+    std::printf("  E(0) = %.2f J/m, max E = %.2f J/m, E(60 s) = %.2f J/m, largest rise after 10 s %.3f J/m\n", e0,
+                maxEnergy(run), run.back().energy, rise);
+    // E(0) is the largest value up to float round-off of the sums (1e-6 relative).
+    EXPECT_LE(maxEnergy(run), e0 * (1 + 1e-6));
+    EXPECT_LT(rise, 0.005 * e0);
+    EXPECT_GT(run.back().kinetic, 0) << "the water is still moving";
+}
+
+// The same tank in 3D for 3 s (r = 1 cm, 4,500 particles), β = 1.
+TEST(MicropolarBounded, ClosedTankEnergyNeverExceedsItsStartIn3D) {
+    const auto run = runTank({"effects.micropolar.transfer=0.3", "effects.micropolar.restitution=1"}, 3.0, 3);
+    const double e0 = run.front().energy;
+    std::printf("  3D: E(0) = %.3f J, max E = %.3f J, E(3 s) = %.3f J, KE(3 s) = %.4f J\n", e0, maxEnergy(run),
+                run.back().energy, run.back().kinetic);
+    EXPECT_LE(maxEnergy(run), e0 * (1 + 1e-6));
+}
+
+// Turbulence kept: over 2–8 s of the tank, ν_t = 0.2 bounded at the default β = 0.5 keeps 1.7 times the kinetic
+// energy and 1.6 times the enstrophy of classical SPH (β = 1: 4.1 and 5.9 times; measured 2026-12-17,
+// docs/micropolar.md); 1.3 times is the bound.
+TEST(MicropolarBounded, KeepsMoreKineticEnergyAndEnstrophyThanClassicalSph) {
+    const auto csph = runTank({"effects.micropolar.transfer=0"}, 8.0);
+    const auto mpsph = runTank({"effects.micropolar.transfer=0.2"}, 8.0);
+    const double kc = mean(csph, 2.0, &Sample::kinetic), km = mean(mpsph, 2.0, &Sample::kinetic);
+    const double ec = mean(csph, 2.0, &Sample::enstrophy), em = mean(mpsph, 2.0, &Sample::enstrophy);
+    std::printf("  mean over 2-8 s: kinetic CSPH %.2f, bounded %.2f J/m; enstrophy CSPH %.4g, bounded %.4g\n", kc, km, ec, em);
+    EXPECT_GT(km, 1.3 * kc);
+    EXPECT_GT(em, 1.3 * ec);
+    EXPECT_LE(maxEnergy(mpsph), mpsph.front().energy * (1 + 1e-6));
+}
+
+// A free blob (no walls, no gravity) turning as a rigid body, with ω at eq. (9)'s fixed point ½ ∇×v = Ω:
+// the printed transfer's power there is (ν_t/2) Σ m |∇×v|² > 0 and nothing dissipates much, so the limiter
+// must act (s < 1). Every pair term is scaled by the same s, so the transfer's velocity change
+// s Δt Σ m a_t is still zero to float round-off of the pair sums.
+TEST(MicropolarBounded, ExchangesLinearMomentumPairwiseWhileLimited) {
+    BuiltScene s = test::buildFromJson(
+        {{"simulation", {{"dimension", 3}, {"particle_radius", 0.01}, {"sort_every", 0}}},
+         {"fluid", {{"blocks", Json::array({{{"min", {0, 0, 0}}, {"max", {0.28, 0.28, 0.28}}}})}}},
+         {"effects", {{"micropolar", {{"transfer", 0.3}}}}}});
+    Simulation& sim = *s.simulation;
+    auto& v = sim.fluid().get<Vec3>("v");
+    auto& w = sim.fluid().get<Vec3>("micropolar.omega");
+    const auto& x = sim.fluid().get<Vec3>("x");
+    const Vec3 spin(0, 0, 2);  // rad/s
+    for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
+        v[i] = spin.cross(x[i] - Vec3::Constant(0.14f));
+        w[i] = spin;
+    }
+    const auto& at = sim.fluid().get<Vec3>("micropolar.transfer_linear");
+    double worst = 0, smallestScale = 1;
+    for (int k = 0; k < 20; ++k) {
+        sim.step();
+        const MicropolarBudget& b = micropolarOf(sim).lastBudget();
+        if (k == 0 || b.scale >= 1) continue;
+        smallestScale = std::min(smallestScale, b.scale);
+        Vec3d p = Vec3d::Zero();
+        double scale = 0;
+        for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
+            p += sim.particleMass() * at[i].cast<double>();
+            scale += sim.particleMass() * at[i].cast<double>().norm();
+        }
+        worst = std::max(worst, p.norm() / scale);
+    }
+    std::printf("  smallest transfer scale %.3f, max |Σ m a_t| / Σ m |a_t| = %.3e\n", smallestScale, worst);
+    ASSERT_LT(smallestScale, 1.0) << "the limiter must act for the test to mean something";
+    EXPECT_LT(worst, 1e-6);  // as LinearMomentumExchangeIsPairwiseAntisymmetric: float round-off of ~40 terms
+}
+
+// A 60 RPM paddle on a motor in a closed tank, ν_t = 0.3: the fluid's energy may rise by the work the
+// paddle does on it (−Σ (F·V + τ·Ω) Δt, reported by the coupling) and by nothing else.
+TEST(MicropolarBounded, MotorTankEnergyStaysWithinTheMotorsWork) {
+    BuiltScene s = test::buildFromJson(
+        {{"simulation", {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}}}},
+         {"fluid", {{"blocks", Json::array({{{"min", {0, 0}}, {"max", {0.6, 0.3}}}})}}},
+         {"boundaries", Json::array({{{"shape", "box"}, {"min", {0, 0}}, {"max", {0.6, 0.5}}, {"inside", true}}})},
+         {"rigid_bodies", Json::array({{{"name", "paddle"}, {"shape", "box"}, {"size", {0.2, 0.03}}, {"position", {0.3, 0.15}},
+                                        {"type", "motor"}, {"density", 1000}, {"motor", {{"rpm", 60}, {"max_torque", 500}}}}})},
+         {"effects", {{"gravity", {{"g", {0, -9.81}}}}, {"xsph", {{"epsilon", 0.002}}}, {"micropolar", {{"transfer", 0.3}}}}}});
+    Simulation& sim = *s.simulation;
+    Micropolar& mp = micropolarOf(sim);
+    const double e0 = mp.fluidEnergy(sim);
+    double work = 0, worst = -1e300, workEnd = 0;
+    while (sim.time() < 2.0 - 1e-9) {
+        sim.step(2.0);
+        work += sim.boundaryWork();
+        worst = std::max(worst, mp.fluidEnergy(sim) - e0 - work);
+        workEnd = work;
+    }
+    std::printf("  motor work on the fluid %.3f J/m, final E - E0 %.3f J/m, max (E - E0 - W) %.4f J/m\n", workEnd,
+                mp.fluidEnergy(sim) - e0, worst);
+    ASSERT_GT(workEnd, 0.1) << "the paddle must have worked on the water";
+    // Round-off and the step-to-step timing of the reported work: 1 % of the work done.
+    EXPECT_LT(worst, 0.01 * workEnd);
+}
