@@ -66,7 +66,8 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     s["us_per_particle_step"] = 1e6 * wallSeconds / steps / std::max<std::size_t>(1, sim.fluid().size());
     s["time_step_seconds"] = {{"min", st.steps ? st.minDt : 0.0}, {"max", st.maxDt}};
     Json phases = Json::object();
-    for (auto& stage : sim.timer().stages()) phases[stage.name] = stage.seconds;
+    // Effects that join several stages (micropolar: accelerations and velocity filter) appear once, summed.
+    for (auto& stage : sim.timer().stages()) phases[stage.name] = phases.value(stage.name, 0.0) + stage.seconds;
     s["phase_seconds"] = phases;
     s["pressure_iterations"] = {{"avg", st.pressureIterationsSum / steps}, {"max", st.pressureIterationsMax}};
     s["divergence_iterations"] = {{"avg", st.divergenceIterationsSum / steps}, {"max", st.divergenceIterationsMax}};
@@ -287,7 +288,8 @@ int runScene(const RunOptions& opt) {
         rs.scene = buildScene(rs.resolved, opt.scenePath);
         rs.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
         rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, opt.scenePath);
-        if (rs.scene.writeParticles || rs.scene.writeBodies || rs.exporters->any() || !opt.summaryPath.empty())
+        if (rs.scene.writeParticles || rs.scene.writeBodies || rs.scene.writeEnergy || rs.exporters->any() ||
+            !opt.summaryPath.empty())
             ensureWritableDirectory(rs.outDir);
         if (!opt.summaryPath.empty()) {
             const auto parent = std::filesystem::path(opt.summaryPath).parent_path();

@@ -72,14 +72,6 @@ public:
         moment_[k] += xb.cast<double>().cross(force);
     }
 
-    // Fluid particle i changes its own spin because of boundary particle b (the micropolar ω exchange): the
-    // body receives the opposite angular momentum as a pure torque `torque` (N m), with no force.
-    void addTorque(std::size_t i, Index b, const Vec3d& torque) {
-        const std::int32_t body = bodyOf_[b];
-        if (body == kNoBody) return;
-        moment_[(i / kChunk) * std::size_t(bodies_) + std::size_t(body)] += torque;
-    }
-
     // Adds `scale` times another sink's accumulators (same bodies, reset for the same fluid count), chunk by
     // chunk, so the total stays deterministic.
     void addScaled(const BoundaryReactions& other, double scale) {

@@ -66,6 +66,7 @@ std::size_t Simulation::addBoundaryParticles(const std::vector<Vec3>& x, const s
 }
 
 void Simulation::emitFluidParticles(const Vec3* x, const Vec3* v, std::size_t n) {
+    for (std::size_t k = 0; k < n; ++k) exchangedEnergy_ += particleEnergy(x[k], v[k]);
     const std::size_t n0 = fluid_.size();
     fluid_.resize(n0 + n);
     for (std::size_t k = 0; k < n; ++k) {
@@ -76,6 +77,8 @@ void Simulation::emitFluidParticles(const Vec3* x, const Vec3* v, std::size_t n)
 }
 
 void Simulation::removeFluidParticles(const std::uint8_t* remove) {
+    for (std::size_t i = 0; i < fluid_.size(); ++i)
+        if (remove[i]) exchangedEnergy_ -= particleEnergy((*x_)[i], (*v_)[i]);
     const std::size_t n0 = fluid_.size();
     fluid_.removeFlagged(remove, sortOrder_);
     removed_ += n0 - fluid_.size();
@@ -146,8 +149,13 @@ double Simulation::stableStep(double maxSpeed) const {
     return std::clamp(ts.cflFactor * 0.4 * settings_.spacing() / maxSpeed, ts.minStep, longest);
 }
 
+double Simulation::particleEnergy(const Vec3& x, const Vec3& v) const {
+    return double(mass_) * (0.5 * v.cast<double>().squaredNorm() - gravity_.dot(x.cast<double>()));
+}
+
 void Simulation::step(double untilTime) {
     if (!initialized_) throw std::logic_error("step before initialize");
+    exchangedEnergy_ = 0;
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
     if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
     if (boundaryMoved_)

@@ -129,6 +129,9 @@ public:
     // bodies). The bounded micropolar mode keeps it out of the dissipation it may give back.
     void setBoundaryWork(double joules) { boundaryWork_ = joules; }
     double boundaryWork() const { return boundaryWork_; }
+    // J (J/m in 2D): kinetic + potential energy of the particles emitted less that of the particles sunk in
+    // this step so far (emitters and sinks act before the neighbour search).
+    double exchangedEnergy() const { return exchangedEnergy_; }
     // What the next search does first after boundaryMoved(): the boundary grid and ψ of the moving samples
     // and the walls within h of them. Public for benchmarks; step() calls it as its own stage.
     void refreshMovingBoundary();
@@ -161,6 +164,7 @@ public:
 
 private:
     void computeTimeStep(double untilTime);
+    double particleEnergy(const Vec3& x, const Vec3& v) const;  // m (½|v|² − g·x), J
     void integrateVelocities();
     void integratePositions();
     void sortParticles();
@@ -213,6 +217,7 @@ private:
     double staticBoundarySpeed2_ = 0;  // m²/s², the fastest static sample (a lid), for the CFL step
     double drivenBoundarySpeed_ = 0;   // m/s, see setDrivenBoundarySpeed
     double boundaryWork_ = 0;          // J, see setBoundaryWork
+    double exchangedEnergy_ = 0;       // J, see exchangedEnergy
     double diffusionStep_ = 0;         // s, the explicit-diffusion limit C_ν (2r)²/D (∞ without diffusion)
     std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)
     std::size_t emitted_ = 0, removed_ = 0;

@@ -238,7 +238,7 @@ double Micropolar::transferScale(Simulation& sim) {
     // transfer has not yet been denied (the debt), per unit time: a shorter step gets less.
     double budget = 0;
     if (havePrevious_) {
-        const double lost = previousEnergy_ + previousInjected_ + sim.boundaryWork() - sums.energy + debt_;
+        const double lost = previousEnergy_ + previousInjected_ + sim.boundaryWork() + sim.exchangedEnergy() - sums.energy + debt_;
         debt_ = std::min(0.0, lost);
         budget = s_.restitution * std::max(0.0, lost) * std::min(1.0, previousDt_ > 0 ? dt / previousDt_ : 1.0);
     }

@@ -48,9 +48,10 @@
 //     ΔE_t(s) = s A + s² B,   A = Δt Σ m (v·a_t + Θ ω·α_t + Θ Δt α_r·α_t),   B = ½ Δt² Σ m (|a_t|² + Θ |α_t|²)
 // (a_t, α_t the transfer's accelerations, α_r the rest of Dω/Dt), never exceeds the energy the previous
 // step lost to everything else (pressure solves, XSPH, ω smoothing, time integration):
-//     D = E_before + ΔE_t + W_bodies − E_after,   E = Σ m (½|v|² − g·x + ½ Θ |ω|²),
-// with W_bodies the work moving bodies did on the fluid (reported by the coupling; a lid's work is not
-// counted, which only makes the budget smaller), taken per unit time: budget = max(0, D) min(1, Δt/Δt_prev).
+//     D = E_before + ΔE_t + W − E_after,   E = Σ m (½|v|² − g·x + ½ Θ |ω|²),
+// with W the work moving bodies did on the fluid (reported by the coupling) plus the energy emitters brought
+// in less what sinks took out (a lid's work is not counted, which only makes the budget smaller), taken per
+// unit time: budget = β max(0, D) min(1, Δt/Δt_prev), β the restitution (0.5 by default, below).
 // A step whose numerics added energy (D < 0) leaves a debt that later budgets pay first, so that over any
 // run Σ ΔE_t ≤ Σ D: the fluid's energy never grows through the transfer beyond what the scene's numerics
 // removed, and in a closed box E(t) ≤ E(0) up to one step's dissipation. A transfer that dissipates (A < 0) is

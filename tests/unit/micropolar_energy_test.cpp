@@ -4,13 +4,17 @@
 // still exchanged pairwise; and the water stays livelier than classical SPH. The tank is the benchmark of
 // docs/micropolar.md (assets/scenes/closed_tank_2d.json, the scene of the authors' library measurements in
 // ../shared/peer).
+#include "cli_process.h"
 #include "test_util.h"
 
 #include "fluid/effects/micropolar.h"
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 
 using namespace swirl;
 
@@ -197,4 +201,36 @@ TEST(MicropolarBounded, MotorTankEnergyStaysWithinTheMotorsWork) {
     ASSERT_GT(workEnd, 0.1) << "the paddle must have worked on the water";
     // Round-off and the step-to-step timing of the reported work: 1 % of the work done.
     EXPECT_LT(worst, 0.01 * workEnd);
+}
+
+// The CLI writes energy.csv as documented (app/energy_writer.h): one row per frame, total = kinetic +
+// potential + rotational, and in the closed tank the total never above its first row.
+TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "swirl_energy_csv_test";
+    std::filesystem::remove_all(dir);
+    const test::ProcessResult r = test::runSwirl({"run", test::sourcePath("assets/scenes/closed_tank_2d.json"), "--end-time", "0.5",
+                                      "--out", dir.string(), "--quiet"},
+                                     dir.string() + ".log");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    std::ifstream in(dir / "energy.csv");
+    std::string line;
+    ASSERT_TRUE(std::getline(in, line));
+    EXPECT_EQ(line.rfind("frame,time_s,kinetic_J,potential_J,rotational_J,total_J,enstrophy_kg_per_s2", 0), 0u) << line;
+    int rows = 0;
+    double e0 = 0;
+    while (std::getline(in, line)) {
+        std::vector<double> c;
+        std::istringstream cells(line);
+        for (std::string cell; std::getline(cells, cell, ',');) c.push_back(std::stod(cell));
+        ASSERT_EQ(c.size(), 12u) << line;
+        ++rows;
+        EXPECT_EQ(int(c[0]), rows);
+        EXPECT_NEAR(c[1], 0.05 * (rows - 1), 1e-9);                 // 20 fps
+        EXPECT_NEAR(c[5], c[2] + c[3] + c[4], 1e-6 * std::abs(c[5]));  // total = kinetic + potential + rotational
+        if (rows == 1) e0 = c[5];
+        EXPECT_LE(c[5], e0 * (1 + 1e-6)) << "frame " << rows;
+        EXPECT_GE(c[8], 0.0);
+        EXPECT_LE(c[8], 1.0);  // transfer scale s ∈ [0, 1]
+    }
+    EXPECT_EQ(rows, 11);  // t = 0, 0.05, …, 0.5
 }
