@@ -156,6 +156,7 @@ double Simulation::particleEnergy(const Vec3& x, const Vec3& v) const {
 void Simulation::step(double untilTime) {
     if (!initialized_) throw std::logic_error("step before initialize");
     exchangedEnergy_ = 0;
+    externalPower_ = 0;
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
     if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
     if (boundaryMoved_)

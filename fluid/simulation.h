@@ -132,6 +132,15 @@ public:
     // J (J/m in 2D): kinetic + potential energy of the particles emitted less that of the particles sunk in
     // this step so far (emitters and sinks act before the neighbour search).
     double exchangedEnergy() const { return exchangedEnergy_; }
+    // Energy (J) and power (W) that sliding walls (lids) gave the fluid in this step through XSPH and ν Δv, which
+    // those effects report when an effect asked for the accounting (the bounded micropolar mode).
+    void addExchangedEnergy(double joules) { exchangedEnergy_ += joules; }
+    void addExternalPower(double watts) { externalPower_ += watts; }
+    double externalPower() const { return externalPower_; }
+    void requestEnergyAccounting() { energyAccounting_ = true; }
+    bool energyAccounting() const { return energyAccounting_; }
+    // Static boundary samples with a velocity (a lid) exist.
+    bool hasSlidingWalls() const { return staticBoundarySpeed2_ > 0; }
     // What the next search does first after boundaryMoved(): the boundary grid and ψ of the moving samples
     // and the walls within h of them. Public for benchmarks; step() calls it as its own stage.
     void refreshMovingBoundary();
@@ -218,6 +227,8 @@ private:
     double drivenBoundarySpeed_ = 0;   // m/s, see setDrivenBoundarySpeed
     double boundaryWork_ = 0;          // J, see setBoundaryWork
     double exchangedEnergy_ = 0;       // J, see exchangedEnergy
+    double externalPower_ = 0;         // W, see addExternalPower
+    bool energyAccounting_ = false;
     double diffusionStep_ = 0;         // s, the explicit-diffusion limit C_ν (2r)²/D (∞ without diffusion)
     std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)
     std::size_t emitted_ = 0, removed_ = 0;

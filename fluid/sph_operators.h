@@ -103,6 +103,37 @@ inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, co
     return Real(2) * s;
 }
 
+// The part of laplacian(c, i, v, vb) that the walls' own velocities contribute: the static samples before
+// `staticEnd` (moving bodies' samples are left out: their work is counted through their reactions) and the wall
+// part of each no-slip ghost's velocity (ghostValue of a zero source). ν m times it, dotted with v_i, is the
+// power a sliding wall (a lid) gives fluid particle i through ν Δv.
+inline Vec3 laplacianWallVelocityPart(const OperatorContext& c, std::size_t i, const Vec3* vb, std::size_t staticEnd) {
+    const Vec3 xi = c.x[i];
+    const Real eps = Real(0.01) * c.h2;
+    Vec3 s = Vec3::Zero();
+    const Index* nb = c.boundaryNeighbors.begin(i);
+    const Real* fb = c.boundaryNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
+        const Index b = nb[n];
+        if (std::size_t(b) >= staticEnd || (c.ghosts && c.ghosts->replacesSample(b))) continue;
+        s -= laplacianBoundaryWeight(c, i, b, fb[n], eps) * vb[b];
+    }
+    if (c.ghosts) {
+        const WallGhosts& g = *c.ghosts;
+        const NeighborList& gn = g.neighbors();
+        const Index* ng = gn.begin(i);
+        const Real* fg = gn.gradFactors(i);
+        const Vec3* xg = g.positions();
+        const Index* src = g.sources();
+        for (Index n = 0, cnt = gn.count(i); n < cnt; ++n) {
+            const Index k = ng[n], j = src[k];
+            const Real r2 = (xi - xg[k]).squaredNorm();
+            s -= (c.mass / c.rho[j] * fg[n] * r2 / (r2 + eps)) * g.velocity(k, Vec3::Zero());
+        }
+    }
+    return Real(2) * s;
+}
+
 // The boundary pair terms of laplacian(): 2 w_ib (A_i − A_b) each, passed to f(b, term) (for the
 // reactions on rigid bodies).
 template <class F>

@@ -34,6 +34,7 @@ void Micropolar::attach(Simulation& sim) {
         transferLinear_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_linear", Vec3::Zero());
         transferAngular_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_angular", Vec3::Zero());
         if (const BoundaryReactions* r = sim.boundaryReactions()) transferReactions_.configure(r->bodies(), r->bodyCount());
+        sim.requestEnergyAccounting();
     }
     // Angular velocity of boundary particles: zero for static walls, set by the coupling layer for bodies.
     sim.boundary().add<Vec3>("omega", Vec3::Zero());
@@ -74,7 +75,7 @@ Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) 
 // linear transfer force (through `transferSink`, which bounded mode scales by s). The spin their velocity gives
 // the fluid through the curl is not handed back as a torque: explicitly, that torque (ν_t m |∇×v| per
 // neighbour, 125 N m/m on a 60 RPM paddle at ν_t = 0.3 against 1.5 N m/m of pressure torque, measured) makes
-// the motor pump 50 times the classical work into the fluid; docs/micropolar.md, Known limits.
+// the motor pump 50 times the classical work into the fluid (docs/micropolar.md, section 5).
 void Micropolar::boundaryPairSums(const Context& c, std::size_t i, PairSums& s, BoundaryReactions* transferSink) const {
     const Vec3 xi = c.x[i], vi = c.v[i], wi = c.w[i];
     const Vec3 wri = wi * (c.invRho[i] * c.invRho[i]);
@@ -167,6 +168,13 @@ void Micropolar::addAccelerations(Simulation& sim) {
     const Real linearFactor = s_.curl == MicropolarCurl::Symmetric ? -rho0 * transfer : transfer;
     const bool smooth = smoothingRate != Real(0);
     const bool symmetric = s_.curl == MicropolarCurl::Symmetric;
+    // A lid's power through this effect's ν Δv (bounded mode's budget): per particle, summed below.
+    double* lidPower = nullptr;
+    if (bounded && nu != Real(0) && sim.hasSlidingWalls()) {
+        if (lidPower_.size() < n) lidPower_.resize(n);  // grows with an emitter only
+        lidPower = lidPower_.data();
+    }
+    const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
 
     forEachParticle(n, [&](std::size_t i) {
         PairSums s = symmetric ? (smooth ? fluidPairSums<true, MicropolarCurl::Symmetric>(c, i)
@@ -183,6 +191,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
         if (hasTorque) angularRest += tau / rho[i];
         if (nu != Real(0)) {
             a[i] += nu * laplacian(ops, i, c.v, c.vb);
+            if (lidPower) lidPower[i] = double(m) * double(nu) * double(laplacianWallVelocityPart(ops, i, c.vb, staticEnd).dot(c.v[i]));
             if (reactions)
                 forEachLaplacianBoundaryTerm(ops, i, c.v, c.vb, [&](Index b, const Vec3& term) {
                     reactions->add(i, b, c.xb[b], -double(m) * double(nu) * term.cast<double>());
@@ -197,6 +206,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
             alpha[i] = invTheta * (angularTransfer + angularRest) + smoothingRate * s.smooth;
         }
     });
+    if (lidPower) sim.addExternalPower(sim.reducer().sum(n, [&](std::size_t i) { return lidPower[i]; }));
 }
 
 double Micropolar::fluidEnergy(Simulation& sim) const {
@@ -238,7 +248,8 @@ double Micropolar::transferScale(Simulation& sim) {
     // transfer has not yet been denied (the debt), per unit time: a shorter step gets less.
     double budget = 0;
     if (havePrevious_) {
-        const double lost = previousEnergy_ + previousInjected_ + sim.boundaryWork() + sim.exchangedEnergy() - sums.energy + debt_;
+        const double work = sim.boundaryWork() + sim.exchangedEnergy() + sim.externalPower() * dt;
+        const double lost = previousEnergy_ + previousInjected_ + work - sums.energy + debt_;
         debt_ = std::min(0.0, lost);
         budget = s_.restitution * std::max(0.0, lost) * std::min(1.0, previousDt_ > 0 ? dt / previousDt_ : 1.0);
     }

@@ -49,8 +49,8 @@
 // (a_t, α_t the transfer's accelerations, α_r the rest of Dω/Dt), never exceeds the energy the previous
 // step lost to everything else (pressure solves, XSPH, ω smoothing, time integration):
 //     D = E_before + ΔE_t + W − E_after,   E = Σ m (½|v|² − g·x + ½ Θ |ω|²),
-// with W the work moving bodies did on the fluid (reported by the coupling) plus the energy emitters brought
-// in less what sinks took out (a lid's work is not counted, which only makes the budget smaller), taken per
+// with W the work moving bodies did on the fluid (reported by the coupling), the energy emitters brought in
+// less what sinks took out, and a lid's work through XSPH and ν Δv (reported by those effects), taken per
 // unit time: budget = β max(0, D) min(1, Δt/Δt_prev), β the restitution (0.5 by default, below).
 // A step whose numerics added energy (D < 0) leaves a debt that later budgets pay first, so that over any
 // run Σ ΔE_t ≤ Σ D: the fluid's energy never grows through the transfer beyond what the scene's numerics
@@ -65,6 +65,7 @@
 #include "fluid/particle_store.h"
 
 #include <algorithm>
+#include <vector>
 
 namespace swirl {
 
@@ -149,6 +150,7 @@ private:
     Field<Real>* inverseDensity_ = nullptr;  // scratch: 1/ρ, m³/kg, so the pair loop does not divide
     BoundaryReactions transferReactions_;    // bounded with bodies: the transfer's reactions before scaling
     ChunkReducer<EnergySums> energyReducer_;
+    std::vector<double> lidPower_;           // scratch, bounded with ν and a lid: W per particle (grows only)
     // Bounded-mode state carried from one step to the next (checkpointed).
     bool havePrevious_ = false;
     double previousEnergy_ = 0;    // J: E before the last transfer

@@ -3,6 +3,8 @@
 #include "fluid/simulation.h"
 #include "fluid/sph_operators.h"
 
+#include <algorithm>
+
 namespace swirl {
 
 void Viscosity::addAccelerations(Simulation& sim) {
@@ -12,6 +14,14 @@ void Viscosity::addAccelerations(Simulation& sim) {
     Vec3* a = sim.fluid().get<Vec3>("a").data();
     const Real nu = Real(nu_);
     forEachParticle(sim.fluid().size(), [&](std::size_t i) { a[i] += nu * laplacian(ops, i, v, vb); });
+    // A lid's power through ν Δv, for the bounded micropolar transfer's energy budget.
+    if (sim.energyAccounting() && sim.hasSlidingWalls()) {
+        const double m = sim.particleMass();
+        const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
+        sim.addExternalPower(sim.reducer().sum(sim.fluid().size(), [&](std::size_t i) {
+            return m * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+        }));
+    }
     // Rigid bodies feel the opposite of the viscous force their particles exert on the fluid.
     if (BoundaryReactions* reactions = sim.boundaryReactions()) {
         const double m = sim.particleMass();

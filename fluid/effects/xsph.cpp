@@ -2,6 +2,8 @@
 
 #include "fluid/simulation.h"
 
+#include <algorithm>
+
 namespace swirl {
 
 void Xsph::attach(Simulation& sim) {
@@ -41,6 +43,18 @@ void Xsph::filterVelocities(Simulation& sim) {
         }
         dv[i] = eps * s;
     });
+    // A lid's share of the smoothing, m ε Σ_b ψ_b W_ib v_b·v_i, for the bounded micropolar transfer's budget.
+    if (sim.energyAccounting() && sim.hasSlidingWalls()) {
+        const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
+        sim.addExchangedEnergy(sim.reducer().sum(n, [&](std::size_t i) {
+            double e = 0;
+            const Index* nb = bn.begin(i);
+            const Real* Wb = bn.kernelValues(i);
+            for (Index k = 0, c = bn.count(i); k < c; ++k)
+                if (std::size_t(nb[k]) < staticEnd) e += double(psi[nb[k]] * Wb[k]) * double(vb[nb[k]].dot(v[i]));
+            return double(m) * double(eps) * e;
+        }));
+    }
     forEachParticle(n, [&](std::size_t i) { v[i] += dv[i]; });
 }
 

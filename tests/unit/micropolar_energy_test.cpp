@@ -234,3 +234,32 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
     }
     EXPECT_EQ(rows, 11);  // t = 0, 0.05, …, 0.5
 }
+
+// A lid does work on the fluid through ν Δv (ghost walls) and XSPH; those effects report it, so that the bounded
+// transfer's budget does not take the lid's input for energy the numerics made. The lid-driven cavity at
+// Re = 10000 (r = 1 cm, 5 s): the transfer acts (before the lid's work was reported it never did: s = 0 in every
+// step, docs/micropolar.md), and from t = 0.1 s on the fluid's energy grows by no more than the lid's work.
+// (The lid's impulsive start puts 0.37 J more than its counted work into the fluid in the first 4 steps,
+// through the pressure solve, whose work at a lid is not counted; that is the solver's, with or without micropolar.)
+TEST(MicropolarBounded, LidDrivenCavityTransferActsWithinTheLidsWork) {
+    BuiltScene s = test::buildShipped(
+        "assets/scenes/cavity_2d.json",
+        {"simulation.particle_radius=0.01",
+         "effects={\"micropolar\":{\"transfer\":0.05,\"viscosity\":0.0001},\"xsph\":{\"epsilon\":0.002},\"no_slip_walls\":{}}"});
+    Simulation& sim = *s.simulation;
+    Micropolar& mp = micropolarOf(sim);
+    double lidWork = 0, injected = 0, worst = -1e300, e1 = 0, lid1 = 0;
+    bool settled = false;
+    while (sim.time() < 5.0 - 1e-9) {
+        sim.step(5.0);
+        lidWork += sim.externalPower() * sim.dt() + sim.exchangedEnergy();
+        injected += mp.lastBudget().injected;
+        if (!settled && sim.time() >= 0.1) settled = true, e1 = mp.fluidEnergy(sim), lid1 = lidWork;
+        if (settled) worst = std::max(worst, mp.fluidEnergy(sim) - e1 - (lidWork - lid1));
+    }
+    std::printf("  lid work %.3f J, transfer added %.3f J, E(5 s) - E(0.1 s) %.3f J, max (ΔE - lid work) %.4f J\n", lidWork,
+                injected, mp.fluidEnergy(sim) - e1, worst);
+    ASSERT_GT(lidWork - lid1, 1.0);
+    EXPECT_GT(injected, 0.01 * lidWork);
+    EXPECT_LT(worst, 0.01 * (lidWork - lid1));  // round-off and the step-to-step timing of the reported work
+}
