@@ -12,7 +12,7 @@ namespace {
 
 const char* kHeader =
     "frame,time_s,kinetic_J,potential_J,rotational_J,total_J,enstrophy_kg_per_s2,body_work_J,transfer_scale,"
-    "transfer_injected_J,region_kinetic_J,region_mean_curl_per_s\n";
+    "transfer_injected_J,region_kinetic_J,region_mean_curl_per_s,outside_particles,outside_kinetic_J\n";
 
 }  // namespace
 
@@ -52,12 +52,18 @@ void EnergyWriter::writeFrame(Simulation& sim, int frame) {
         const double curlSum = r.sum(n, [&](std::size_t i) { return inside(i) ? curl(i).norm() : 0.0; });
         regionCurl = count > 0 ? curlSum / count : 0.0;
     }
+    // Spray that has left an open domain falls freely and would dominate kinetic_J over a long run.
+    const Aabb& domain = sim.settings().domain;
+    auto outside = [&](std::size_t i) { return !domain.contains(x[i].cast<double>()); };
+    const double outsideCount = r.sum(n, [&](std::size_t i) { return outside(i) ? 1.0 : 0.0; });
+    const double outsideKinetic =
+        outsideCount > 0 ? r.sum(n, [&](std::size_t i) { return outside(i) ? 0.5 * m * v[i].cast<double>().squaredNorm() : 0.0; }) : 0.0;
     const double scale = micropolar_ && micropolar_->settings().mode == MicropolarMode::Bounded ? micropolar_->lastBudget().scale : 1.0;
     std::ostringstream row;
     row.precision(9);
     row << frame << ',' << sim.time() << ',' << kinetic << ',' << potential << ',' << rotational << ','
         << kinetic + potential + rotational << ',' << enstrophy << ',' << bodyWork_ << ',' << scale << ',' << injected_ << ','
-        << regionKinetic << ',' << regionCurl << '\n';
+        << regionKinetic << ',' << regionCurl << ',' << outsideCount << ',' << outsideKinetic << '\n';
     csv_ += row.str();
     writeFileAtomically(dir_ + "/energy.csv", csv_);
 }

@@ -9,7 +9,9 @@
 //   total_J (their sum), enstrophy_kg_per_s2 = Σ m |∇×v|² (difference curl over fluid neighbours),
 //   body_work_J (∫ work of moving bodies on the fluid since t = 0), transfer_scale (the bounded micropolar
 //   s of the last step; 1 in paper mode or without micropolar), transfer_injected_J (Σ over the run of what
-//   the transfer added), region_kinetic_J, region_mean_curl_per_s (0 without a region).
+//   the transfer added), region_kinetic_J, region_mean_curl_per_s (0 without a region), outside_particles and
+//   outside_kinetic_J (fluid that has left simulation.domain, e.g. spray over an open basin's walls, falling
+//   freely; included in kinetic_J).
 #pragma once
 
 #include "fluid/simulation.h"

@@ -222,7 +222,7 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
         std::vector<double> c;
         std::istringstream cells(line);
         for (std::string cell; std::getline(cells, cell, ',');) c.push_back(std::stod(cell));
-        ASSERT_EQ(c.size(), 12u) << line;
+        ASSERT_EQ(c.size(), 14u) << line;
         ++rows;
         EXPECT_EQ(int(c[0]), rows);
         EXPECT_NEAR(c[1], 0.05 * (rows - 1), 1e-9);                 // 20 fps
@@ -231,6 +231,7 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
         EXPECT_LE(c[5], e0 * (1 + 1e-6)) << "frame " << rows;
         EXPECT_GE(c[8], 0.0);
         EXPECT_LE(c[8], 1.0);  // transfer scale s ∈ [0, 1]
+        EXPECT_EQ(c[12], 0.0);  // a closed tank keeps its fluid
     }
     EXPECT_EQ(rows, 11);  // t = 0, 0.05, …, 0.5
 }
