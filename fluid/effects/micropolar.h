@@ -46,8 +46,8 @@
 // (Section 1). The bounded mode holds it to exactly that: each step the transfer terms (both curls, the
 // −2ω relaxation) are scaled by one factor s ∈ [0, 1] so that the energy they add in the explicit update,
 //     ΔE_t(s) = s A + s² B,   A = Δt Σ m (v·a_t + Θ ω·α_t + Θ Δt α_r·α_t),   B = ½ Δt² Σ m (|a_t|² + Θ |α_t|²)
-// (a_t, α_t the transfer's accelerations, α_r the rest of Dω/Dt), never exceeds the energy the previous
-// step lost to everything else (pressure solves, XSPH, ω smoothing, time integration):
+// (a_t, α_t the transfer's accelerations, α_r the rest of Dω/Dt), never exceeds β times the energy the
+// previous step lost to everything else (pressure solves, XSPH, ω smoothing, time integration):
 //     D = E_before + ΔE_t + W − E_after,   E = Σ m (½|v|² − g·x + ½ Θ |ω|²),
 // with W the work moving bodies did on the fluid (reported by the coupling), the energy emitters brought in
 // less what sinks took out, and a lid's work through XSPH and ν Δv (reported by those effects), taken per
@@ -55,7 +55,7 @@
 // A step whose numerics added energy (D < 0) leaves a debt that later budgets pay first, so that over any
 // run Σ ΔE_t ≤ Σ D: the fluid's energy never grows through the transfer beyond what the scene's numerics
 // removed, and in a closed box E(t) ≤ E(0) up to one step's dissipation. A transfer that dissipates (A < 0) is
-// never limited. s is one number per step: the pair terms keep their antisymmetry, so linear momentum is
+// limited only where its O(Δt²) part B would outweigh that (s ≥ −A/B). s is one number per step: the pair terms keep their antisymmetry, so linear momentum is
 // still exchanged pairwise, and bodies receive s times the transfer's reaction.
 #pragma once
 
