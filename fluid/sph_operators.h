@@ -65,6 +65,24 @@ inline Real laplacianBoundaryWeight(const OperatorContext& c, std::size_t i, Ind
     return c.psi[b] * gradFactor * r2 / (r2 + eps);
 }
 
+// The no-slip ghosts of particle i in the Laplacian: f(k, j, w) for ghost k of fluid particle j with weight
+// w = (m/ρ_j) f_ik |x_ik|² / (|x_ik|² + 0.01 h²) (nothing without ghosts).
+template <class F>
+inline void forEachLaplacianGhost(const OperatorContext& c, std::size_t i, F&& f) {
+    if (!c.ghosts) return;
+    const Real eps = Real(0.01) * c.h2;
+    const NeighborList& gn = c.ghosts->neighbors();
+    const Index* ng = gn.begin(i);
+    const Real* fg = gn.gradFactors(i);
+    const Vec3* xg = c.ghosts->positions();
+    const Index* src = c.ghosts->sources();
+    for (Index n = 0, cnt = gn.count(i); n < cnt; ++n) {
+        const Index k = ng[n], j = src[k];
+        const Real r2 = (c.x[i] - xg[k]).squaredNorm();
+        f(k, j, c.mass / c.rho[j] * fg[n] * r2 / (r2 + eps));
+    }
+}
+
 // SPH Laplacian of a per-particle field (boundary values Ab, or zero if null; ghost values mirrored as
 // `mirror` says).
 inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, const Vec3* Ab,
@@ -87,19 +105,7 @@ inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, co
         const Vec3 Aib = Ab ? Vec3(Ai - Ab[b]) : Ai;
         s += laplacianBoundaryWeight(c, i, b, fb[n], eps) * Aib;
     }
-    if (c.ghosts) {
-        const WallGhosts& g = *c.ghosts;
-        const NeighborList& gn = g.neighbors();
-        const Index* ng = gn.begin(i);
-        const Real* fg = gn.gradFactors(i);
-        const Vec3* xg = g.positions();
-        const Index* src = g.sources();
-        for (Index n = 0, cnt = gn.count(i); n < cnt; ++n) {
-            const Index k = ng[n], j = src[k];
-            const Real r2 = (xi - xg[k]).squaredNorm();
-            s += (c.mass / c.rho[j] * fg[n] * r2 / (r2 + eps)) * (Ai - ghostValue(g, k, A[j], mirror));
-        }
-    }
+    forEachLaplacianGhost(c, i, [&](Index k, Index j, Real w) { s += w * (Ai - ghostValue(*c.ghosts, k, A[j], mirror)); });
     return Real(2) * s;
 }
 
@@ -108,7 +114,6 @@ inline Vec3 laplacian(const OperatorContext& c, std::size_t i, const Vec3* A, co
 // part of each no-slip ghost's velocity (ghostValue of a zero source). ν m times it, dotted with v_i, is the
 // power a sliding wall (a lid) gives fluid particle i through ν Δv.
 inline Vec3 laplacianWallVelocityPart(const OperatorContext& c, std::size_t i, const Vec3* vb, std::size_t staticEnd) {
-    const Vec3 xi = c.x[i];
     const Real eps = Real(0.01) * c.h2;
     Vec3 s = Vec3::Zero();
     const Index* nb = c.boundaryNeighbors.begin(i);
@@ -118,19 +123,7 @@ inline Vec3 laplacianWallVelocityPart(const OperatorContext& c, std::size_t i, c
         if (std::size_t(b) >= staticEnd || (c.ghosts && c.ghosts->replacesSample(b))) continue;
         s -= laplacianBoundaryWeight(c, i, b, fb[n], eps) * vb[b];
     }
-    if (c.ghosts) {
-        const WallGhosts& g = *c.ghosts;
-        const NeighborList& gn = g.neighbors();
-        const Index* ng = gn.begin(i);
-        const Real* fg = gn.gradFactors(i);
-        const Vec3* xg = g.positions();
-        const Index* src = g.sources();
-        for (Index n = 0, cnt = gn.count(i); n < cnt; ++n) {
-            const Index k = ng[n], j = src[k];
-            const Real r2 = (xi - xg[k]).squaredNorm();
-            s -= (c.mass / c.rho[j] * fg[n] * r2 / (r2 + eps)) * g.velocity(k, Vec3::Zero());
-        }
-    }
+    forEachLaplacianGhost(c, i, [&](Index k, Index, Real w) { s -= w * c.ghosts->velocity(k, Vec3::Zero()); });
     return Real(2) * s;
 }
 

@@ -26,6 +26,11 @@ struct Micropolar::Context {
     std::size_t movingBegin;  // boundary samples from here on belong to moving bodies
 };
 
+// m (½|v|² − g·x + ½ Θ |ω|²) of one particle, J.
+static double particleEnergy(double m, double theta, const Vec3d& g, const Vec3& x, const Vec3& v, const Vec3& w) {
+    return m * (0.5 * v.cast<double>().squaredNorm() - g.dot(x.cast<double>()) + 0.5 * theta * w.cast<double>().squaredNorm());
+}
+
 void Micropolar::attach(Simulation& sim) {
     omega_ = &sim.fluid().add<Vec3>("micropolar.omega", Vec3::Zero());
     alpha_ = &sim.fluid().addScratch<Vec3>("micropolar.alpha", Vec3::Zero());
@@ -33,6 +38,7 @@ void Micropolar::attach(Simulation& sim) {
     if (s_.mode == MicropolarMode::Bounded) {
         transferLinear_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_linear", Vec3::Zero());
         transferAngular_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_angular", Vec3::Zero());
+        if (s_.viscosity != 0) lidPower_.resize(sim.fluid().size());  // used with a lid; grows only with an emitter
         if (const BoundaryReactions* r = sim.boundaryReactions()) transferReactions_.configure(r->bodies(), r->bodyCount());
         sim.requestEnergyAccounting();
     }
@@ -171,7 +177,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
     // A lid's power through this effect's ν Δv (bounded mode's budget): per particle, summed below.
     double* lidPower = nullptr;
     if (bounded && nu != Real(0) && sim.hasSlidingWalls()) {
-        if (lidPower_.size() < n) lidPower_.resize(n);  // grows with an emitter only
+        if (lidPower_.size() < n) lidPower_.resize(n);
         lidPower = lidPower_.data();
     }
     const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
@@ -215,10 +221,7 @@ double Micropolar::fluidEnergy(Simulation& sim) const {
     const Vec3* w = omega_->data();
     const double m = sim.particleMass(), theta = s_.microinertia;
     const Vec3d g = sim.gravity();
-    return sim.reducer().sum(sim.fluid().size(), [&](std::size_t i) {
-        return m * (0.5 * v[i].cast<double>().squaredNorm() - g.dot(x[i].cast<double>()) +
-                    0.5 * theta * w[i].cast<double>().squaredNorm());
-    });
+    return sim.reducer().sum(sim.fluid().size(), [&](std::size_t i) { return particleEnergy(m, theta, g, x[i], v[i], w[i]); });
 }
 
 // s for this step (micropolar.h, bounded mode): the largest s ∈ [0, 1] with s A + s² B ≤ budget.
@@ -236,14 +239,13 @@ double Micropolar::transferScale(Simulation& sim) {
         const Vec3d vi = v[i].cast<double>(), wi = w[i].cast<double>();
         const Vec3d ai = at[i].cast<double>(), ti = alphaT[i].cast<double>(), ri = alphaR[i].cast<double>();
         EnergySums e;
-        e.energy = m * (0.5 * vi.squaredNorm() - g.dot(x[i].cast<double>()) + 0.5 * theta * wi.squaredNorm());
+        e.energy = particleEnergy(m, theta, g, x[i], v[i], w[i]);
         e.a = m * dt * (vi.dot(ai) + theta * (wi + dt * ri).dot(ti));
         e.b = 0.5 * m * dt * dt * (ai.squaredNorm() + theta * ti.squaredNorm());
         return e;
     });
-    MicropolarBudget& out = last_;
-    out.fluidEnergy = sums.energy;
-    out.unlimited = sums.a + sums.b;
+    last_.fluidEnergy = sums.energy;
+    last_.unlimited = sums.a + sums.b;
     // What the last step lost to everything but the transfer, less what earlier steps' numerics put in and the
     // transfer has not yet been denied (the debt), per unit time: a shorter step gets less.
     double budget = 0;
@@ -253,19 +255,18 @@ double Micropolar::transferScale(Simulation& sim) {
         debt_ = std::min(0.0, lost);
         budget = s_.restitution * std::max(0.0, lost) * std::min(1.0, previousDt_ > 0 ? dt / previousDt_ : 1.0);
     }
+    // ΔE_t(0) = 0 ≤ budget and ΔE_t(1) > budget: the positive root of s² B + s A − budget lies in [0, 1)
+    // (B ≥ 0; with B = 0, A > budget).
     double s = 1;
-    if (sums.a + sums.b > budget) {
-        // s² B + s A − budget = 0 has one root in [0, 1) (B > 0 here, and the value at 0 is −budget ≤ 0).
-        const double disc = sums.a * sums.a + 4 * sums.b * budget;
-        s = sums.b > 0 ? std::clamp((-sums.a + std::sqrt(disc)) / (2 * sums.b), 0.0, 1.0) : 0.0;
-        if (sums.b <= 0 && sums.a < 0) s = 1;
-    }
-    out.scale = s;
-    out.budget = budget;
-    out.injected = s * sums.a + s * s * sums.b;
+    if (sums.a + sums.b > budget)
+        s = sums.b > 0 ? std::clamp((-sums.a + std::sqrt(sums.a * sums.a + 4 * sums.b * budget)) / (2 * sums.b), 0.0, 1.0)
+                       : budget / sums.a;
+    last_.scale = s;
+    last_.budget = budget;
+    last_.injected = s * sums.a + s * s * sums.b;
     havePrevious_ = true;
     previousEnergy_ = sums.energy;
-    previousInjected_ = out.injected;
+    previousInjected_ = last_.injected;
     previousDt_ = dt;
     return s;
 }
