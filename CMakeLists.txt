@@ -82,29 +82,10 @@ target_link_libraries(coupling PUBLIC fluid PRIVATE PkgConfig::BULLET assimp::as
 # loads of a Vec3d, and -Wmaybe-uninitialized inside its AVX-512 SVD kernels); the code indexes nothing by hand.
 target_compile_options(coupling PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 
-# ---- app: scenes, outputs, CLI ---------------------------------------------------------------------
-add_library(swirl_app
-  app/scene_schema.cpp
-  app/scene.cpp
-  app/scene_builder.cpp
-  app/ply_writer.cpp
-  app/file_util.cpp
-  app/runner.cpp
-  app/run_limits.cpp
-  app/sampling.cpp
-  app/body_writer.cpp
-  app/energy_writer.cpp
-  app/cavity_field.cpp
-  app/vdb_export.cpp
-  app/preview.cpp
-  app/frame_outputs.cpp
-  app/checkpoint.cpp
-  app/study.cpp
-)
-target_link_libraries(swirl_app PUBLIC coupling nlohmann_json::nlohmann_json)
-# Checkpoints record the version that wrote them (a resume with another version is refused).
-target_compile_definitions(swirl_app PRIVATE SWIRL_VERSION="${PROJECT_VERSION}")
-# OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the app layer only. Debian's
+# ---- app: scenes, outputs, runs, analysis, CLI -------------------------------------------------------
+# One library per sub-folder, linked one way: scene <- output <- run, and analysis on scene and output. An
+# header that reaches the wrong way fails tests/check_layers.cmake (ctest layers.includes_point_down).
+# OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the output layer only. Debian's
 # libopenvdb-dev ships no CMake config, so find the library and headers directly.
 find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h)
 find_library(OPENVDB_LIBRARY openvdb)
@@ -113,8 +94,51 @@ find_package(PNG REQUIRED)
 if(NOT OPENVDB_INCLUDE_DIR OR NOT OPENVDB_LIBRARY OR NOT IMATH_LIBRARY)
   message(FATAL_ERROR "OpenVDB or Imath not found: install libopenvdb-dev and libimath-dev (scripts/setup.sh)")
 endif()
-target_include_directories(swirl_app SYSTEM PUBLIC ${OPENVDB_INCLUDE_DIR})
-target_link_libraries(swirl_app PUBLIC ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} TBB::tbb PRIVATE PNG::PNG)
+
+# app/scene: how a scene is read (parameter registry, JSON reader, scene -> Simulation + rigid bodies).
+add_library(swirl_scene
+  app/scene/scene_schema.cpp
+  app/scene/scene.cpp
+  app/scene/scene_builder.cpp
+)
+target_link_libraries(swirl_scene PUBLIC coupling nlohmann_json::nlohmann_json)
+
+# app/output: what gets written (atomic files, PLY, bodies.csv, energy.csv, OpenVDB, PNG previews).
+add_library(swirl_output
+  app/output/file_util.cpp
+  app/output/particle_data.cpp
+  app/output/ply_writer.cpp
+  app/output/body_writer.cpp
+  app/output/energy_writer.cpp
+  app/output/vdb_export.cpp
+  app/output/preview.cpp
+  app/output/frame_outputs.cpp
+)
+target_include_directories(swirl_output SYSTEM PUBLIC ${OPENVDB_INCLUDE_DIR})
+target_link_libraries(swirl_output PUBLIC swirl_scene ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} TBB::tbb PRIVATE PNG::PNG)
+
+# app/run: how a run loops (runner, run-time limits, checkpoints).
+add_library(swirl_run
+  app/run/runner.cpp
+  app/run/run_limits.cpp
+  app/run/checkpoint.cpp
+)
+target_link_libraries(swirl_run PUBLIC swirl_output)
+# Checkpoints record the version that wrote them (a resume with another version is refused).
+target_compile_definitions(swirl_run PRIVATE SWIRL_VERSION="${PROJECT_VERSION}")
+
+# app/analysis: the accuracy study, sampling at points, the cavity field against Ghia et al. (1982).
+add_library(swirl_analysis
+  app/analysis/sampling.cpp
+  app/analysis/cavity_field.cpp
+  app/analysis/cavity_sampling.cpp
+  app/analysis/study.cpp
+)
+target_link_libraries(swirl_analysis PUBLIC swirl_output)
+
+# Everything the CLI and the tests link.
+add_library(swirl_app INTERFACE)
+target_link_libraries(swirl_app INTERFACE swirl_run swirl_analysis)
 add_executable(swirl app/main.cpp)
 target_link_libraries(swirl PRIVATE swirl_app CLI11::CLI11)
 

@@ -1,5 +1,5 @@
 // Settings of the fluid layer, with the symbol and unit of every field. The app fills these from the
-// scene (app/scene_schema.cpp holds the user-facing names, defaults and ranges).
+// scene (app/scene/scene_schema.cpp holds the user-facing names, defaults and ranges).
 #pragma once
 
 #include "fluid/types.h"

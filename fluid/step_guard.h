@@ -32,7 +32,7 @@ struct StepGuardSettings {
     // Δt_min = Δt_max (a fixed step the user chose).
     int minStepSteps = 50;
     // Speed blow-up: the fastest fluid particle above maxSpeed (m/s) for speedSteps steps in a row. 0: off.
-    // The app sets it from the speeds the scene can produce (app/run_limits.h): an instability (an unstable
+    // The app sets it from the speeds the scene can produce (app/run/run_limits.h): an instability (an unstable
     // ν_t/Θ, a solver that diverged) drives particles far beyond them long before anything is NaN.
     double maxSpeed = 0;
     int speedSteps = 10;

@@ -114,3 +114,9 @@ endif()
 # The long lid-driven cavity validation (docs/cavity.md): about an hour on 2 cores; left out of the default run.
 add_test(NAME validation.cavity COMMAND ${PROJECT_SOURCE_DIR}/scripts/validate_cavity.sh ${CMAKE_CURRENT_BINARY_DIR}/validate_cavity)
 set_tests_properties(validation.cavity PROPERTIES LABELS validation TIMEOUT 14400 ENVIRONMENT "SWIRL=$<TARGET_FILE:swirl>")
+
+# The layers' include rule (tests/layers/check_layers.cmake): no include points up a layer or across app/'s
+# sub-folders.
+add_test(NAME layers.includes_point_down COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
+set_tests_properties(layers.includes_point_down PROPERTIES LABELS unit)

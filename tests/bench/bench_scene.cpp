@@ -4,9 +4,9 @@
 // --steps K stops after K steps (whatever the end time); --skip-steps S runs S steps first and times only
 // the rest (the first steps of a resting block settle the lattice and need more iterations). The last line,
 // `row: ...`, is one tab-separated record for scripts (scripts/bench_scaling.sh).
-#include "app/file_util.h"
-#include "app/runner.h"
-#include "app/scene.h"
+#include "app/output/file_util.h"
+#include "app/run/runner.h"
+#include "app/scene/scene.h"
 #include "coupling/rigid_coupling.h"
 
 #include <tbb/global_control.h>

@@ -4,9 +4,9 @@
 // Default input: a resting cube of N = 1,000,000 particles (100³, r = 5 mm) with a shear flow, and the same
 // particles with every layer above half height thrown up as spray (random jitter of 20 r), the hard case for
 // the narrow band.
-#include "app/ply_writer.h"
-#include "app/sampling.h"
-#include "app/vdb_export.h"
+#include "app/output/ply_writer.h"
+#include "app/analysis/sampling.h"
+#include "app/output/vdb_export.h"
 
 #include <openvdb/tools/ParticlesToLevelSet.h>
 

@@ -3,7 +3,7 @@
 // (tests/unit/fuzz_regression_test.cpp, default suite).
 #pragma once
 
-#include "app/scene.h"
+#include "app/scene/scene.h"
 
 #include <cmath>
 #include <string>

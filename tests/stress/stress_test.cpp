@@ -10,7 +10,7 @@
 // never above its initial value plus the work the motors did by more than kEnergyMargin of E0.
 // A case that must fail names the guard that has to stop it (the run-time guards of the CLI, with its
 // limits): the stop itself, with its message, is then the property.
-#include "app/run_limits.h"
+#include "app/run/run_limits.h"
 #include "coupling/rigid_coupling.h"
 #include "fluid/step_guard.h"
 #include "test_util.h"

@@ -4,7 +4,7 @@
 #include "cli_process.h"
 #include "test_util.h"
 
-#include "app/checkpoint.h"
+#include "app/run/checkpoint.h"
 
 #include <gtest/gtest.h>
 

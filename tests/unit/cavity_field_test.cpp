@@ -1,6 +1,6 @@
 // The cavity post-processing recovers a known stream function: particles on a lattice carrying the
 // velocity of ψ0 = −A sin(πx) sin(πy) (a single clockwise vortex, ψ = 0 on the walls).
-#include "app/cavity_field.h"
+#include "app/analysis/cavity_field.h"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // (assets/reference/ghia1982_table{1,2}_*.csv, copied from the team's shared reference folder).
 #include "test_util.h"
 
-#include "app/sampling.h"
+#include "app/analysis/sampling.h"
 
 #include <cstdio>
 #include <gtest/gtest.h>

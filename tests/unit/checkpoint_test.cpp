@@ -1,8 +1,8 @@
-// Checkpoints (app/checkpoint.h): K steps, a checkpoint, a freshly built scene that restores it and M more
+// Checkpoints (app/run/checkpoint.h): K steps, a checkpoint, a freshly built scene that restores it and M more
 // steps give bit for bit the state of K + M steps without interruption (same thread count), in every fluid
 // field, the boundary samples and the rigid bodies. The contract is equality of bytes, so there is no
 // tolerance: one ulp anywhere fails.
-#include "app/checkpoint.h"
+#include "app/run/checkpoint.h"
 #include "coupling/rigid_coupling.h"
 #include "test_util.h"
 

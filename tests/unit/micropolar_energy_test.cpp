@@ -203,7 +203,7 @@ TEST(MicropolarBounded, MotorTankEnergyStaysWithinTheMotorsWork) {
     EXPECT_LT(worst, 0.01 * workEnd);
 }
 
-// The CLI writes energy.csv as documented (app/energy_writer.h): one row per frame, total = kinetic +
+// The CLI writes energy.csv as documented (app/output/energy_writer.h): one row per frame, total = kinetic +
 // potential + rotational, and in the closed tank the total never above its first row.
 TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
     const std::filesystem::path dir = std::filesystem::temp_directory_path() / "swirl_energy_csv_test";

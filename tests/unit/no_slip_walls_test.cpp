@@ -1,7 +1,7 @@
 // No-slip walls by ghost particles (fluid/wall_ghosts.h, effects.no_slip_walls).
 #include "test_util.h"
 
-#include "app/sampling.h"
+#include "app/analysis/sampling.h"
 #include "fluid/effects/no_slip_walls.h"
 #include "fluid/wall_ghosts.h"
 

@@ -1,8 +1,8 @@
 // Run-time guards (fluid/step_guard.h) on a small built scene with injected faults, and from the CLI on a
 // scene engineered to blow up: the run must stop with the guard's message, diagnostic.ply and the frames
 // written before.
-#include "app/ply_writer.h"
-#include "app/sampling.h"
+#include "app/output/ply_writer.h"
+#include "app/analysis/sampling.h"
 #include "cli_process.h"
 #include "fluid/step_guard.h"
 #include "test_util.h"

@@ -137,3 +137,20 @@ TEST(Cli, BadSceneExitsNonZeroWithMessage) {
     std::string msg((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     EXPECT_NE(msg.find("simulation.particle_radus: unknown key; did you mean 'particle_radius'?"), std::string::npos) << msg;
 }
+
+// docs/scene_format.md's parameter table is generated (scripts/update_params_table.sh); a parameter added,
+// renamed or given a new default without regenerating it leaves the manual wrong.
+TEST(SceneFormatDoc, ParameterTableMatchesTheRegistry) {
+    const std::string path = std::string(SWIRL_SOURCE_DIR) + "/docs/scene_format.md";
+    std::ifstream in(path);
+    ASSERT_TRUE(in) << path;
+    std::string line, table;
+    bool inside = false, found = false;
+    while (std::getline(in, line)) {
+        if (line.rfind("<!-- params:end", 0) == 0) inside = false;
+        if (inside) table += line + "\n";
+        if (line.rfind("<!-- params:begin", 0) == 0) inside = found = true;
+    }
+    ASSERT_TRUE(found) << path << " has no <!-- params:begin --> marker";
+    EXPECT_EQ(table, formatParameters(true)) << path << " is stale: run scripts/update_params_table.sh";
+}

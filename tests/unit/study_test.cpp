@@ -2,7 +2,7 @@
 // is finite, every run measures what its scene is for, and the density tolerance does what it says.
 #include "test_util.h"
 
-#include "app/study.h"
+#include "app/analysis/study.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "app/scene.h"
+#include "app/scene/scene.h"
 
 #include <string>
 

@@ -1,0 +1,23 @@
+// `swirl sample`: centre-line profiles, the whole velocity field, stream function and vortex centres of a
+// lid-driven cavity frame, and their errors against Ghia et al. (1982) when a Reynolds number is given.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace swirl {
+
+struct CavitySampleOptions {
+    std::string scene, frame, outDir = ".", referenceDir = "assets/reference";
+    int reynolds = 0;
+    int grid = 128;
+    double vortexThreshold = 2e-3;
+    std::vector<std::string> overrides;  // the --set values the frame was run with (particle radius, ...)
+    double lidSpeed = 1.0;
+};
+
+// Writes centreline_u.csv, centreline_v.csv, field.csv, velocity.png, vortices.json (and ghia_errors.json)
+// into outDir; returns the process exit code (app/exit_codes.h).
+int sampleCavity(const CavitySampleOptions& options);
+
+}  // namespace swirl

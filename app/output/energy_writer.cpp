@@ -1,0 +1,88 @@
+#include "app/output/energy_writer.h"
+
+#include "app/output/file_util.h"
+#include "fluid/effects/micropolar.h"
+
+#include <fstream>
+#include <sstream>
+
+namespace swirl {
+
+namespace {
+
+const char* kHeader =
+    "frame,time_s,kinetic_J,potential_J,rotational_J,total_J,enstrophy_kg_per_s2,body_work_J,transfer_scale,"
+    "transfer_injected_J,region_kinetic_J,region_mean_curl_per_s,outside_particles,outside_kinetic_J\n";
+
+}  // namespace
+
+EnergyWriter::EnergyWriter(std::string outDir, const EnergyOutputSettings& s, Simulation& sim)
+    : dir_(std::move(outDir)), s_(s), csv_(kHeader) {
+    for (const auto& e : sim.effects())
+        if (auto* m = dynamic_cast<const Micropolar*>(e.get())) micropolar_ = m;
+}
+
+void EnergyWriter::afterStep(const Simulation& sim) {
+    bodyWork_ += sim.boundaryWork();
+    if (micropolar_ && micropolar_->settings().mode == MicropolarMode::Bounded) injected_ += micropolar_->lastBudget().injected;
+}
+
+void EnergyWriter::writeFrame(Simulation& sim, int frame) {
+    const std::size_t n = sim.fluid().size();
+    const Vec3* x = sim.fluid().get<Vec3>("x").data();
+    const Vec3* v = sim.fluid().get<Vec3>("v").data();
+    const Vec3* w = micropolar_ ? sim.fluid().get<Vec3>("micropolar.omega").data() : nullptr;
+    const double m = sim.particleMass(), theta = micropolar_ ? micropolar_->settings().microinertia : 0;
+    const Vec3d g = sim.gravity();
+    auto& r = sim.reducer();
+    const double kinetic = r.sum(n, [&](std::size_t i) { return 0.5 * m * v[i].cast<double>().squaredNorm(); });
+    const double potential = r.sum(n, [&](std::size_t i) { return -m * g.dot(x[i].cast<double>()); });
+    const double rotational =
+        w ? r.sum(n, [&](std::size_t i) { return 0.5 * m * theta * w[i].cast<double>().squaredNorm(); }) : 0.0;
+    const OperatorContext ops = sim.operators();
+    // The neighbour lists are those of the last step's search (positions have moved by Δt v since).
+    auto curl = [&](std::size_t i) -> Vec3d { return differenceCurl(ops, i, v, nullptr, false).cast<double>(); };
+    const double enstrophy = n && sim.stepCount() > 0 ? r.sum(n, [&](std::size_t i) { return m * curl(i).squaredNorm(); }) : 0.0;
+    double regionKinetic = 0, regionCurl = 0;
+    if (s_.region && sim.stepCount() > 0) {
+        const Aabb box = *s_.region;
+        auto inside = [&](std::size_t i) { return box.contains(x[i].cast<double>()); };
+        regionKinetic = r.sum(n, [&](std::size_t i) { return inside(i) ? 0.5 * m * v[i].cast<double>().squaredNorm() : 0.0; });
+        const double count = r.sum(n, [&](std::size_t i) { return inside(i) ? 1.0 : 0.0; });
+        const double curlSum = r.sum(n, [&](std::size_t i) { return inside(i) ? curl(i).norm() : 0.0; });
+        regionCurl = count > 0 ? curlSum / count : 0.0;
+    }
+    // Spray that has left an open domain falls freely and would dominate kinetic_J over a long run.
+    const Aabb& domain = sim.settings().domain;
+    auto outside = [&](std::size_t i) { return !domain.contains(x[i].cast<double>()); };
+    const double outsideCount = r.sum(n, [&](std::size_t i) { return outside(i) ? 1.0 : 0.0; });
+    const double outsideKinetic =
+        outsideCount > 0 ? r.sum(n, [&](std::size_t i) { return outside(i) ? 0.5 * m * v[i].cast<double>().squaredNorm() : 0.0; }) : 0.0;
+    const double scale = micropolar_ && micropolar_->settings().mode == MicropolarMode::Bounded ? micropolar_->lastBudget().scale : 1.0;
+    std::ostringstream row;
+    row.precision(9);
+    row << frame << ',' << sim.time() << ',' << kinetic << ',' << potential << ',' << rotational << ','
+        << kinetic + potential + rotational << ',' << enstrophy << ',' << bodyWork_ << ',' << scale << ',' << injected_ << ','
+        << regionKinetic << ',' << regionCurl << ',' << outsideCount << ',' << outsideKinetic << '\n';
+    csv_ += row.str();
+    writeFileAtomically(dir_ + "/energy.csv", csv_);
+}
+
+void EnergyWriter::resume(int frames) {
+    std::ifstream in(dir_ + "/energy.csv");
+    std::string line;
+    csv_ = kHeader;
+    if (!std::getline(in, line)) return;  // header
+    while (std::getline(in, line)) {
+        std::istringstream cells(line);
+        std::string cell;
+        std::vector<double> values;
+        while (std::getline(cells, cell, ',')) values.push_back(std::stod(cell));
+        if (values.size() < 10 || values[0] > frames) break;
+        bodyWork_ = values[7];
+        injected_ = values[9];
+        csv_ += line + "\n";
+    }
+}
+
+}  // namespace swirl

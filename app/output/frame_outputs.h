@@ -1,0 +1,40 @@
+// The per-frame exporters a scene's `outputs` block asks for, beyond the particle PLY files: OpenVDB files
+// (outputs.vdb) and preview pictures (outputs.preview). The runner calls writeFrame once per frame and finish
+// at the end; each exporter costs nothing unless its block is named. Export time goes to its own stages of the
+// simulation's timer ("export vdb", "export preview"), so the summary reports it apart from the physics.
+#pragma once
+
+#include "app/scene/scene_schema.h"
+#include "app/output/image.h"
+#include "app/output/preview_mesh.h"
+#include "fluid/simulation.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace swirl {
+
+class FrameOutputs {
+public:
+    // Reads the resolved `outputs` block; an impossible request (omega without micropolar) throws SceneError
+    // naming the JSON path.
+    FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file);
+    ~FrameOutputs();
+
+    bool any() const;
+    // Writes frame `frame` (1-based) into `dir`; `bodies` are drawn into the preview (rigid bodies, world space).
+    // A failed write throws std::runtime_error naming the file, leaving no partial file.
+    void writeFrame(const Simulation& sim, const std::string& dir, int frame, const std::vector<PreviewMesh>& bodies = {});
+    // Writes the contact sheet (preview_sheet.png) when asked for.
+    void finish(const std::string& dir);
+    // The contact sheet's tiles so far (one per previewed frame), for checkpoints: a resumed run's sheet then
+    // shows the frames before the interruption too.
+    std::vector<Image>& thumbnails();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace swirl

@@ -1,0 +1,234 @@
+#include "app/output/preview.h"
+
+#include <openvdb/tools/RayIntersector.h>
+
+#include <png.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+namespace swirl {
+
+namespace {
+
+Vec3d vec3(const Json& v) { return Vec3d(v[0].get<double>(), v[1].get<double>(), v.size() > 2 ? v[2].get<double>() : 0.0); }
+
+// Linear [0, 1] to an sRGB byte (gamma 2.2 is close enough for a preview).
+std::uint8_t toByte(double linear) {
+    const double c = std::pow(std::clamp(linear, 0.0, 1.0), 1.0 / 2.2);
+    return std::uint8_t(std::lround(255.0 * c));
+}
+
+// Möller–Trumbore, two-sided: the ray parameter of the hit, if any, beyond `tMin`.
+std::optional<double> hitTriangle(const Vec3d& o, const Vec3d& d, const std::array<Vec3d, 3>& tri, double tMin) {
+    const Vec3d e1 = tri[1] - tri[0], e2 = tri[2] - tri[0];
+    const Vec3d pv = d.cross(e2);
+    const double det = e1.dot(pv);
+    if (std::abs(det) < 1e-14) return std::nullopt;
+    const double inv = 1.0 / det;
+    const Vec3d tv = o - tri[0];
+    const double u = tv.dot(pv) * inv;
+    if (u < 0 || u > 1) return std::nullopt;
+    const Vec3d qv = tv.cross(e1);
+    const double v = d.dot(qv) * inv;
+    if (v < 0 || u + v > 1) return std::nullopt;
+    const double t = e2.dot(qv) * inv;
+    if (t <= tMin) return std::nullopt;
+    return t;
+}
+
+struct MeshBounds {
+    Vec3d lo, hi;
+};
+
+// Slab test: does the ray reach the box before `tMax`?
+bool hitBox(const Vec3d& o, const Vec3d& invD, const MeshBounds& b, double tMax) {
+    double t0 = 0, t1 = tMax;
+    for (int a = 0; a < 3; ++a) {
+        double ta = (b.lo[a] - o[a]) * invD[a], tb = (b.hi[a] - o[a]) * invD[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+PreviewSettings previewSettingsFrom(const Json& outputs) {
+    PreviewSettings s;
+    if (!outputs.contains("preview")) return s;
+    const Json& o = outputs["preview"];
+    s.enabled = true;
+    s.width = o["width"].get<int>();
+    s.height = o["height"].get<int>();
+    s.frames = o["frames"].get<bool>();
+    s.contactSheet = o["contact_sheet"].get<bool>();
+    s.sheetColumns = o["sheet_columns"].get<int>();
+    s.sheetFrames = o["sheet_frames"].get<int>();
+    s.backdrop = o["backdrop"].get<bool>();
+    const Json& c = o["camera"];
+    s.camera.position = vec3(c["position"]);
+    s.camera.lookAt = vec3(c["look_at"]);
+    s.camera.up = vec3(c["up"]);
+    s.camera.fovDegrees = c["fov"].get<double>();
+    return s;
+}
+
+Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<PreviewMesh>& meshes,
+                    const PreviewCamera& cam, int width, int height) {
+    using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
+    using Ray = Intersector::RayType;
+    Image img;
+    img.width = width;
+    img.height = height;
+    img.rgb.assign(std::size_t(width) * height * 3, 0);
+
+    const Vec3d forward = (cam.lookAt - cam.position).normalized();
+    Vec3d right = forward.cross(cam.up);
+    if (right.norm() < 1e-12) right = forward.unitOrthogonal();  // up parallel to the view: any sideways axis
+    right.normalize();
+    const Vec3d up = right.cross(forward);
+    const double tanHalf = std::tan(0.5 * cam.fovDegrees * M_PI / 180.0), aspect = double(width) / height;
+    // Lights fixed to the camera, so any camera position gives a readable picture: key from the upper left
+    // behind the viewer, fill from the viewer.
+    const Vec3d key = (-0.45 * right + 0.75 * up - 0.5 * forward).normalized();
+    const Vec3d water(0.18, 0.45, 0.85);
+
+    std::unique_ptr<Intersector> prototype;
+    if (surface && surface->activeVoxelCount() > 0) prototype = std::make_unique<Intersector>(*surface);
+    std::vector<MeshBounds> bounds;
+    for (const PreviewMesh& m : meshes) {
+        MeshBounds b{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
+        for (auto& t : m.triangles)
+            for (auto& v : t) b.lo = b.lo.cwiseMin(v), b.hi = b.hi.cwiseMax(v);
+        bounds.push_back(b);
+    }
+
+    tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
+        std::optional<Intersector> inter;
+        if (prototype) inter.emplace(*prototype);  // its accessors are per thread
+        for (int y = rows.begin(); y != rows.end(); ++y)
+            for (int x = 0; x < width; ++x) {
+                const double sx = (2.0 * (x + 0.5) / width - 1.0) * tanHalf * aspect;
+                const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tanHalf;
+                const Vec3d d = (forward + sx * right + sy * up).normalized();
+                double best = std::numeric_limits<double>::infinity();
+                Vec3d normal = Vec3d::Zero(), base = Vec3d::Zero();
+                bool glossy = false;
+                if (inter) {
+                    Ray ray(openvdb::Vec3d(cam.position[0], cam.position[1], cam.position[2]),
+                            openvdb::Vec3d(d[0], d[1], d[2]));
+                    openvdb::Vec3d xyz, n;
+                    double t;
+                    if (inter->intersectsWS(ray, xyz, n, t) && n.length() > 0) {
+                        best = (Vec3d(xyz[0], xyz[1], xyz[2]) - cam.position).norm();
+                        n.normalize();
+                        normal = Vec3d(n[0], n[1], n[2]);
+                        base = water;
+                        glossy = true;
+                    }
+                }
+                const Vec3d invD = d.cwiseInverse();
+                for (std::size_t m = 0; m < meshes.size(); ++m) {
+                    if (!hitBox(cam.position, invD, bounds[m], best)) continue;
+                    for (auto& tri : meshes[m].triangles)
+                        if (auto t = hitTriangle(cam.position, d, tri, 1e-9); t && *t < best) {
+                            best = *t;
+                            normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalized();
+                            base = meshes[m].colour;
+                            glossy = false;
+                        }
+                }
+                std::uint8_t* px = img.pixel(x, y);
+                Vec3d c;
+                if (std::isfinite(best)) {
+                    if (normal.dot(d) > 0) normal = -normal;  // two-sided
+                    const double diffuse = std::max(0.0, normal.dot(key));
+                    const double fill = std::max(0.0, -normal.dot(d));
+                    c = base * (0.12 + 0.7 * diffuse + 0.25 * fill);
+                    if (glossy) {
+                        const double spec = std::pow(std::max(0.0, normal.dot((key - d).normalized())), 60.0);
+                        c += Vec3d::Constant(0.5 * spec);
+                    }
+                } else {
+                    const double s = double(y) / std::max(1, height - 1);  // background: a soft vertical gradient
+                    c = (1 - s) * Vec3d(0.20, 0.21, 0.25) + s * Vec3d(0.06, 0.06, 0.07);
+                }
+                for (int k = 0; k < 3; ++k) px[k] = toByte(c[k]);
+            }
+    });
+    return img;
+}
+
+Image downscale(const Image& in, int width) {
+    width = std::max(1, std::min(width, in.width));
+    const int height = std::max(1, int(std::lround(double(in.height) * width / in.width)));
+    Image out;
+    out.width = width;
+    out.height = height;
+    out.rgb.assign(std::size_t(width) * height * 3, 0);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            const int x0 = x * in.width / width, x1 = std::max(x0 + 1, (x + 1) * in.width / width);
+            const int y0 = y * in.height / height, y1 = std::max(y0 + 1, (y + 1) * in.height / height);
+            for (int k = 0; k < 3; ++k) {
+                unsigned sum = 0;
+                for (int yy = y0; yy < y1; ++yy)
+                    for (int xx = x0; xx < x1; ++xx) sum += in.pixel(xx, yy)[k];
+                out.pixel(x, y)[k] = std::uint8_t(sum / unsigned((x1 - x0) * (y1 - y0)));
+            }
+        }
+    return out;
+}
+
+Image contactSheet(const std::vector<Image>& tiles, int columns) {
+    Image sheet;
+    if (tiles.empty()) return sheet;
+    const int gap = 4, w = tiles[0].width, h = tiles[0].height;
+    columns = std::max(1, std::min<int>(columns, int(tiles.size())));
+    const int rows = (int(tiles.size()) + columns - 1) / columns;
+    sheet.width = columns * w + (columns + 1) * gap;
+    sheet.height = rows * h + (rows + 1) * gap;
+    sheet.rgb.assign(std::size_t(sheet.width) * sheet.height * 3, 24);
+    for (std::size_t t = 0; t < tiles.size(); ++t) {
+        const int ox = gap + int(t % columns) * (w + gap), oy = gap + int(t / columns) * (h + gap);
+        for (int y = 0; y < std::min(h, tiles[t].height); ++y)
+            std::copy_n(tiles[t].pixel(0, y), 3 * std::min(w, tiles[t].width), sheet.pixel(ox, oy + y));
+    }
+    return sheet;
+}
+
+std::string encodePng(const Image& image) {
+    if (image.width <= 0 || image.height <= 0) throw std::runtime_error("cannot encode an empty image as PNG");
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    if (!png) throw std::runtime_error("libpng: cannot create a write struct");
+    png_infop info = png_create_info_struct(png);
+    std::string bytes;
+    if (!info || setjmp(png_jmpbuf(png))) {
+        png_destroy_write_struct(&png, info ? &info : nullptr);
+        throw std::runtime_error("libpng failed to encode a preview image");
+    }
+    png_set_write_fn(
+        png, &bytes,
+        [](png_structp p, png_bytep data, png_size_t n) {
+            static_cast<std::string*>(png_get_io_ptr(p))->append(reinterpret_cast<const char*>(data), n);
+        },
+        nullptr);
+    png_set_IHDR(png, info, png_uint_32(image.width), png_uint_32(image.height), 8, PNG_COLOR_TYPE_RGB,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < image.height; ++y) png_write_row(png, const_cast<png_bytep>(image.pixel(0, y)));
+    png_write_end(png, nullptr);
+    png_destroy_write_struct(&png, &info);
+    return bytes;
+}
+
+}  // namespace swirl

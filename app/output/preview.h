@@ -1,0 +1,51 @@
+// Preview pictures: a shaded render of the fluid surface (and any triangle meshes, e.g. rigid bodies) from a
+// pinhole camera, PNG encoding and contact sheets. People look at these before sending frames to a farm.
+#pragma once
+
+#include "app/scene/scene_schema.h"
+#include "app/output/image.h"
+#include "app/output/preview_mesh.h"
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace swirl {
+
+struct PreviewCamera {
+    Vec3d position{0, 0, 3};  // m
+    Vec3d lookAt{0, 0, 0};    // m
+    Vec3d up{0, 1, 0};
+    double fovDegrees = 45;   // vertical field of view
+};
+
+struct PreviewSettings {
+    bool enabled = false;
+    int width = 640, height = 360;  // px
+    PreviewCamera camera;
+    bool frames = true;        // preview.NNNN.png per frame
+    bool contactSheet = true;  // preview_sheet.png at the end
+    int sheetColumns = 4;
+    int sheetFrames = 12;
+    bool backdrop = true;      // floor and far walls of the boundary's bounding box
+};
+// Reads the resolved `outputs.preview` block (absent: enabled = false).
+PreviewSettings previewSettingsFrom(const Json& outputs);
+
+// Ray-casts the level set (OpenVDB's LevelSetRayIntersector; null or empty: no fluid) and the meshes (brute force
+// over triangles, fine for a few thousand), shading the nearest hit with a key light, a fill light and a rim
+// highlight; rows run in parallel. The output depends only on the inputs.
+Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<PreviewMesh>& meshes,
+                    const PreviewCamera& camera, int width, int height);
+
+// Box-filtered reduction to `width` pixels (height keeps the aspect).
+Image downscale(const Image& in, int width);
+// Images (all the same size) tiled left to right, top to bottom, `columns` per row, on a dark background.
+Image contactSheet(const std::vector<Image>& tiles, int columns);
+
+// PNG bytes (8-bit RGB) via libpng; throws std::runtime_error on failure.
+std::string encodePng(const Image& image);
+
+}  // namespace swirl

@@ -1,0 +1,414 @@
+#include "app/output/vdb_export.h"
+
+#include "app/output/file_util.h"
+
+#include <openvdb/io/Stream.h>
+#include <openvdb/util/logging.h>
+#include <openvdb/points/PointConversion.h>
+#include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/LevelSetFilter.h>
+#include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/ParticlesToLevelSet.h>
+#include <openvdb/tools/PointIndexGrid.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+
+namespace swirl {
+
+namespace {
+
+void initOpenVdb() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        openvdb::logging::initialize();  // OpenVDB's warnings go to stderr instead of log4cplus complaining
+        openvdb::initialize();
+    });
+}
+
+openvdb::Vec3d toVdb(const Vec3& v) { return openvdb::Vec3d(double(v[0]), double(v[1]), double(v[2])); }
+openvdb::Vec3s toVdbS(const Vec3& v) { return openvdb::Vec3s(float(v[0]), float(v[1]), float(v[2])); }
+
+// ParticlesToLevelSet's particle list: positions only (every sphere has the same radius).
+struct SphereCentres {
+    using PosType = openvdb::Vec3R;
+    const ParticleView* p;
+    std::size_t size() const { return p->size; }
+    void getPos(std::size_t i, openvdb::Vec3R& xyz) const { xyz = toVdb(p->position[i]); }
+};
+
+// Mean height, over r, of the union of spheres of radius scale · r above the outer layer of the resting lattice
+// (spacing 2r): the average of sqrt(scale² − d²) over a lattice cell, d the in-plane distance to the nearest
+// centre, by midpoint quadrature. Eroding by (this − 1) · r puts a flat face, on average, r beyond the outer
+// centres, where a fluid block's face is.
+double meanLatticeFaceHeight(double scale) {
+    const int n = 64;
+    double sum = 0;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            const double x = -1 + (i + 0.5) * 2 / n, y = -1 + (j + 0.5) * 2 / n;
+            sum += std::sqrt(std::max(0.0, scale * scale - x * x - y * y));
+        }
+    return sum / (n * n);
+}
+
+// Deactivates every voxel more than `voxels` steps from a sign change. The union of spheres puts a dense block's
+// whole interior in the band (min_i |x − c_i| − R never drops below −R, less than the band's half width), which
+// would make the files and every later pass scale with the volume instead of the surface.
+void keepBandAroundInterface(openvdb::FloatGrid& grid, int voxels) {
+    auto mask = openvdb::tools::extractIsosurfaceMask(grid.tree(), 0.f);
+    openvdb::tools::dilateActiveValues(*mask, voxels, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+    const float bg = grid.background();
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
+    tbb::parallel_for(leaves.leafRange(), [&](const openvdb::tree::LeafManager<openvdb::FloatTree>::LeafRange& range) {
+        for (auto leaf = range.begin(); leaf; ++leaf) {
+            const auto* keep = mask->probeConstLeaf(leaf->origin());
+            for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i)
+                if (leaf->isValueOn(i) && !(keep && keep->isValueOn(i))) leaf->setValueOff(i, leaf->getValue(i) < 0 ? -bg : bg);
+        }
+    });
+    openvdb::tools::pruneLevelSet(grid.tree());
+}
+
+}  // namespace
+
+ParticleView viewOf(const Simulation& sim) {
+    const ParticleStore& f = sim.fluid();
+    ParticleView v;
+    v.size = f.size();
+    v.position = f.get<Vec3>("x").data();
+    v.velocity = f.get<Vec3>("v").data();
+    v.density = f.get<Real>("density").data();
+    if (f.has("micropolar.omega")) v.omega = f.get<Vec3>("micropolar.omega").data();
+    v.radius = sim.settings().particleRadius;
+    v.mass = sim.particleMass();
+    v.restDensity = sim.restDensity();
+    return v;
+}
+
+VdbSettings vdbSettingsFrom(const Json& outputs) {
+    VdbSettings s;
+    if (!outputs.contains("vdb")) return s;
+    const Json& o = outputs["vdb"];
+    s.enabled = true;
+    s.surface.voxelSize = o["voxel_size"].get<double>();
+    s.surface.radiusScale = o["radius_scale"].get<double>();
+    s.surface.smoothingIterations = o["smoothing_iterations"].get<int>();
+    s.surface.halfWidth = o["half_width"].get<double>();
+    s.velocity = o["velocity"].get<bool>();
+    s.omega = o["omega"].get<bool>();
+    s.density = o["density"].get<bool>();
+    s.fieldVoxelSize = o["field_voxel_size"].get<double>();
+    s.points = o["points"].get<bool>();
+    s.mesh = o["mesh"].get<std::string>();
+    s.meshAdaptivity = o["mesh_adaptivity"].get<double>();
+    return s;
+}
+
+openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s) {
+    initOpenVdb();
+    const double dx = s.voxelSizeFor(p.radius);
+    const double sphereRadius = s.radiusScale * p.radius;
+    const double erosion = std::max(0.0, (meanLatticeFaceHeight(s.radiusScale) - 1) * p.radius);
+    const float band = float(s.halfWidth * dx);
+    auto grid = openvdb::createLevelSet<openvdb::FloatGrid>(dx, s.halfWidth);
+    if (p.size > 0) {
+        openvdb::tools::ParticlesToLevelSet<openvdb::FloatGrid> raster(*grid);
+        // Spheres below 1.5 voxels are dropped by default: keep every particle (a coarse voxel size is the
+        // user's choice; the sphere still marks the droplet).
+        raster.setRmin(0.0);
+        raster.rasterizeSpheres(SphereCentres{&p}, sphereRadius);
+        raster.finalize(true);
+        keepBandAroundInterface(*grid, int(std::ceil(s.halfWidth)));
+        // The rasterised φ is min_i(|x − c_i| − R): a distance outside the union, but inside it |φ| underestimates
+        // the distance to the surface (most in the lattice's gaps), so φ + d alone would reopen the gaps.
+        // Renormalising (|∇φ| = 1 from the zero crossing, three first-order sweeps reach beyond the 0.82-voxel
+        // erosion) makes it a distance; then the erosion is φ + d. Measured on a dam-break frame (34k particles,
+        // docs/performance.md): LevelSetFilter::offset with its default WENO5 scheme made the surface 3× as slow,
+        // levelSetRebuild (mesh, then exact distances) 3–5×, WENO5 sweeps here 2.5× the renormalisation time; the
+        // resting block's volume moved by 1–3 % between them.
+        if (erosion > 0) {
+            openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid);
+            tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
+            tracker.setNormCount(3);
+            tracker.normalize();
+            const float d = float(erosion);
+            openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
+            tbb::parallel_for(leaves.leafRange(), [&](const openvdb::tree::LeafManager<openvdb::FloatTree>::LeafRange& range) {
+                for (auto leaf = range.begin(); leaf; ++leaf)
+                    for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
+                        if (!leaf->isValueOn(i)) continue;
+                        const float phi = leaf->getValue(i) + d;
+                        if (phi >= band) leaf->setValueOff(i, band);  // beyond the requested band now
+                        else if (phi <= -band) leaf->setValueOff(i, -band);
+                        else leaf->setValueOnly(i, phi);
+                    }
+            });
+            openvdb::tools::changeLevelSetBackground(grid->tree(), band);
+        }
+        if (s.smoothingIterations > 0) {
+            openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
+            filter.setSpatialScheme(openvdb::math::FIRST_BIAS);  // one sweep of first-order renormalisation per
+            filter.setNormCount(1);                              // pass: the surface is a render proxy
+            for (int k = 0; k < s.smoothingIterations; ++k) filter.meanCurvature();
+        }
+        openvdb::tools::pruneLevelSet(grid->tree());
+    }
+    grid->setName("surface");
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    return grid;
+}
+
+FieldGrids buildFieldGrids(const ParticleView& p, double dx, bool wantVelocity, bool wantOmega, bool wantDensity) {
+    initOpenVdb();
+    using openvdb::Coord;
+    using VLeaf = openvdb::Vec3STree::LeafNodeType;
+    using FLeaf = openvdb::FloatTree::LeafNodeType;
+    static_assert(VLeaf::DIM == 8 && FLeaf::DIM == 8, "the gather below assumes 8³ leaves");
+    wantOmega = wantOmega && p.omega;
+    const auto xform = openvdb::math::Transform::createLinearTransform(dx);
+
+    // Index-space positions (voxel centres at integer coordinates) and each particle's lower corner voxel.
+    struct Entry {
+        Coord leaf;  // origin of the leaf holding the particle's lower corner voxel
+        std::uint32_t index;
+    };
+    const std::size_t n = p.size;
+    std::vector<openvdb::Vec3d> ip(n);
+    std::vector<Entry> entries(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            ip[i] = toVdb(p.position[i]) / dx;
+            const Coord base(int(std::floor(ip[i][0])), int(std::floor(ip[i][1])), int(std::floor(ip[i][2])));
+            entries[i] = {base & ~7, std::uint32_t(i)};
+        }
+    });
+    // Sorted by leaf, then by particle index: the summation order per voxel is fixed, so output is reproducible.
+    tbb::parallel_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+        return a.leaf < b.leaf || (a.leaf == b.leaf && a.index < b.index);
+    });
+    std::vector<Coord> sourceLeaves;
+    std::vector<std::size_t> sourceBegin;
+    for (std::size_t k = 0; k < n; ++k)
+        if (k == 0 || entries[k].leaf != entries[k - 1].leaf) sourceLeaves.push_back(entries[k].leaf), sourceBegin.push_back(k);
+    sourceBegin.push_back(n);
+    // A particle's eight voxels lie in its own leaf or the next one along each axis.
+    std::vector<Coord> targets;
+    targets.reserve(sourceLeaves.size() * 8);
+    for (const Coord& s : sourceLeaves)
+        for (int c = 0; c < 8; ++c) targets.push_back(s + Coord(c & 1 ? 8 : 0, c & 2 ? 8 : 0, c & 4 ? 8 : 0));
+    std::sort(targets.begin(), targets.end());
+    targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+
+    std::vector<VLeaf*> velLeaves(targets.size(), nullptr), omegaLeaves(targets.size(), nullptr);
+    std::vector<FLeaf*> densityLeaves(targets.size(), nullptr);
+    const float massPerVoxel = float(p.mass / (p.restDensity * dx * dx * dx));  // density grid value per unit weight
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, targets.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+        std::array<float, 512> w;
+        std::array<openvdb::Vec3s, 512> v, o;
+        for (std::size_t t = r.begin(); t != r.end(); ++t) {
+            const Coord T = targets[t];
+            w.fill(0.f);
+            v.fill(openvdb::Vec3s(0.f));
+            o.fill(openvdb::Vec3s(0.f));
+            bool any = false;
+            for (int c = 0; c < 8; ++c) {
+                const Coord S = T - Coord(c & 1 ? 8 : 0, c & 2 ? 8 : 0, c & 4 ? 8 : 0);
+                const auto it = std::lower_bound(sourceLeaves.begin(), sourceLeaves.end(), S);
+                if (it == sourceLeaves.end() || *it != S) continue;
+                const std::size_t si = std::size_t(it - sourceLeaves.begin());
+                for (std::size_t k = sourceBegin[si]; k < sourceBegin[si + 1]; ++k) {
+                    const std::uint32_t i = entries[k].index;
+                    const openvdb::Vec3d q = ip[i];
+                    const Coord base(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
+                    const openvdb::Vec3d f = q - base.asVec3d();
+                    for (int corner = 0; corner < 8; ++corner) {
+                        const int cx = corner & 1, cy = (corner >> 1) & 1, cz = (corner >> 2) & 1;
+                        const Coord local = base + Coord(cx, cy, cz) - T;
+                        if (local[0] < 0 || local[0] > 7 || local[1] < 0 || local[1] > 7 || local[2] < 0 || local[2] > 7)
+                            continue;
+                        const float wt = float((cx ? f[0] : 1 - f[0]) * (cy ? f[1] : 1 - f[1]) * (cz ? f[2] : 1 - f[2]));
+                        if (wt <= 0.f) continue;
+                        const int off = (local[0] << 6) | (local[1] << 3) | local[2];
+                        w[off] += wt;
+                        if (wantVelocity) v[off] += wt * toVdbS(p.velocity[i]);
+                        if (wantOmega) o[off] += wt * toVdbS(p.omega[i]);
+                        any = true;
+                    }
+                }
+            }
+            if (!any) continue;
+            if (wantVelocity) velLeaves[t] = new VLeaf(T, openvdb::Vec3s(0.f), false);
+            if (wantOmega) omegaLeaves[t] = new VLeaf(T, openvdb::Vec3s(0.f), false);
+            if (wantDensity) densityLeaves[t] = new FLeaf(T, 0.f, false);
+            for (openvdb::Index off = 0; off < 512; ++off) {
+                if (w[off] <= 0.f) continue;
+                if (wantVelocity) velLeaves[t]->setValueOn(off, v[off] / w[off]);
+                if (wantOmega) omegaLeaves[t]->setValueOn(off, o[off] / w[off]);
+                if (wantDensity) densityLeaves[t]->setValueOn(off, w[off] * massPerVoxel);
+            }
+        }
+    });
+
+    FieldGrids g;
+    auto vectorGrid = [&](std::vector<VLeaf*>& leaves, const char* name) {
+        auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
+        for (VLeaf* l : leaves)
+            if (l) grid->tree().addLeaf(l);  // the tree takes ownership
+        grid->setName(name);
+        grid->setTransform(xform->copy());
+        grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+        return grid;
+    };
+    if (wantVelocity) g.velocity = vectorGrid(velLeaves, "vel");
+    if (wantOmega) g.omega = vectorGrid(omegaLeaves, "omega");
+    if (wantDensity) {
+        g.density = openvdb::FloatGrid::create(0.f);
+        for (FLeaf* l : densityLeaves)
+            if (l) g.density->tree().addLeaf(l);
+        g.density->setName("density");
+        g.density->setTransform(xform->copy());
+        g.density->setGridClass(openvdb::GRID_FOG_VOLUME);
+    }
+    return g;
+}
+
+openvdb::points::PointDataGrid::Ptr buildPointsGrid(const ParticleView& p) {
+    initOpenVdb();
+    namespace pts = openvdb::points;
+    std::vector<openvdb::Vec3s> x(p.size), v(p.size), omega(p.omega ? p.size : 0);
+    std::vector<float> density(p.size), pscale(p.size, float(p.radius));
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            x[i] = toVdbS(p.position[i]);
+            v[i] = toVdbS(p.velocity[i]);
+            if (p.omega) omega[i] = toVdbS(p.omega[i]);
+            density[i] = float(p.density[i]);
+        }
+    });
+    // Voxels of 4r hold about eight particles of the resting lattice (spacing 2r); P is stored as 16-bit offsets
+    // within its voxel (error ≤ 4r / 65535), Houdini's default.
+    const auto xform = openvdb::math::Transform::createLinearTransform(4 * p.radius);
+    const pts::PointAttributeVector<openvdb::Vec3s> positions(x);
+    const auto index = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(positions, *xform);
+    auto grid = pts::createPointDataGrid<pts::FixedPointCodec<false>, pts::PointDataGrid>(*index, positions, *xform);
+    auto& tree = grid->tree();
+    auto addVector = [&](const char* name, const std::vector<openvdb::Vec3s>& values) {
+        pts::appendAttribute<openvdb::Vec3s>(tree, name);
+        pts::populateAttribute(tree, index->tree(), name, pts::PointAttributeVector<openvdb::Vec3s>(values));
+    };
+    auto addScalar = [&](const char* name, const std::vector<float>& values) {
+        pts::appendAttribute<float>(tree, name);
+        pts::populateAttribute(tree, index->tree(), name, pts::PointAttributeVector<float>(values));
+    };
+    addVector("v", v);
+    if (p.omega) addVector("omega", omega);
+    addScalar("density", density);
+    addScalar("pscale", pscale);
+    grid->setName("points");
+    return grid;
+}
+
+SurfaceMesh meshSurface(const openvdb::FloatGrid& surface, double adaptivity) {
+    SurfaceMesh m;
+    openvdb::tools::volumeToMesh(surface, m.points, m.triangles, m.quads, 0.0, adaptivity);
+    // OpenVDB's polygons wind clockwise seen from outside (φ > 0); renderers expect counter-clockwise.
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+    for (auto& q : m.quads) std::swap(q[1], q[3]);
+    return m;
+}
+
+std::string encodeMeshPly(const SurfaceMesh& m) {
+    std::string header = "ply\nformat binary_little_endian 1.0\ncomment swirl fluid surface, metres\nelement vertex " +
+                         std::to_string(m.points.size()) +
+                         "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+                         std::to_string(m.triangles.size() + m.quads.size()) +
+                         "\nproperty list uchar int vertex_indices\nend_header\n";
+    std::string bytes = header;
+    const std::size_t start = bytes.size();
+    bytes.resize(start + m.points.size() * 12 + m.triangles.size() * 13 + m.quads.size() * 17);
+    char* out = bytes.data() + start;
+    for (const auto& pt : m.points) {
+        std::memcpy(out, pt.asPointer(), 12);  // x86-64 is little-endian, as the header says
+        out += 12;
+    }
+    auto face = [&](const unsigned* idx, unsigned char count) {
+        *out++ = char(count);
+        for (unsigned k = 0; k < count; ++k) {
+            const std::int32_t i = std::int32_t(idx[k]);
+            std::memcpy(out, &i, 4);
+            out += 4;
+        }
+    };
+    for (const auto& t : m.triangles) face(t.asPointer(), 3);
+    for (const auto& q : m.quads) face(q.asPointer(), 4);
+    return bytes;
+}
+
+std::string encodeMeshObj(const SurfaceMesh& m) {
+    std::string s = "# swirl fluid surface, metres\n";
+    s.reserve(m.points.size() * 40 + (m.triangles.size() + m.quads.size()) * 32);
+    char line[128];
+    for (const auto& p : m.points) {
+        std::snprintf(line, sizeof line, "v %.7g %.7g %.7g\n", p[0], p[1], p[2]);
+        s += line;
+    }
+    for (const auto& t : m.triangles) {
+        std::snprintf(line, sizeof line, "f %u %u %u\n", t[0] + 1, t[1] + 1, t[2] + 1);
+        s += line;
+    }
+    for (const auto& q : m.quads) {
+        std::snprintf(line, sizeof line, "f %u %u %u %u\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1);
+        s += line;
+    }
+    return s;
+}
+
+std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {
+    initOpenVdb();
+    openvdb::MetaMap meta;
+    meta.insertMeta("frame", openvdb::Int32Metadata(info.frame));
+    meta.insertMeta("time", openvdb::DoubleMetadata(info.time));
+    meta.insertMeta("scene", openvdb::StringMetadata(info.scene));
+    meta.insertMeta("particle_radius", openvdb::DoubleMetadata(info.particleRadius));
+    for (const auto& g : grids)
+        for (auto it = meta.beginMeta(); it != meta.endMeta(); ++it) g->insertMeta(it->first, *it->second);
+    std::ostringstream os(std::ios_base::binary);
+    openvdb::io::Stream(os).write(grids, meta);
+    return os.str();
+}
+
+openvdb::FloatGrid::Ptr writeVdbFrame(const ParticleView& p, const VdbSettings& s, const FrameInfo& info,
+                                      const std::string& dir) {
+    auto surface = buildSurface(p, s.surface);
+    openvdb::GridPtrVec grids{surface};
+    if (s.velocity || s.omega || s.density) {
+        FieldGrids f = buildFieldGrids(p, s.fieldVoxelSizeFor(p.radius), s.velocity, s.omega, s.density);
+        if (f.velocity) grids.push_back(f.velocity);
+        if (f.omega) grids.push_back(f.omega);
+        if (f.density) grids.push_back(f.density);
+    }
+    if (s.points) grids.push_back(buildPointsGrid(p));
+    const std::filesystem::path d(dir);
+    writeFileAtomically((d / frameFileName("fluid", info.frame, "vdb")).string(), encodeVdb(grids, info));
+    if (s.mesh != "none") {
+        const SurfaceMesh m = meshSurface(*surface, s.meshAdaptivity);
+        writeFileAtomically((d / frameFileName("fluid_mesh", info.frame, s.mesh)).string(),
+                            s.mesh == "obj" ? encodeMeshObj(m) : encodeMeshPly(m));
+    }
+    return surface;
+}
+
+}  // namespace swirl

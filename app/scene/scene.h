@@ -1,0 +1,59 @@
+// Scene files: JSON in SI units, validated against the parameter registry (scene_schema.h), and turned
+// into a ready-to-step Simulation (scene_builder.cpp).
+#pragma once
+
+#include "app/scene/scene_schema.h"
+#include "fluid/simulation.h"
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace swirl {
+
+class RigidCoupling;
+
+// outputs.energy (app/output/energy_writer.h).
+struct EnergyOutputSettings {
+    std::optional<Aabb> region;  // m: the box of region_kinetic_J and region_mean_curl_per_s
+};
+
+// Reads and parses a scene file; a missing file or malformed JSON throws SceneError naming the file
+// (and line/column for syntax errors).
+Json readSceneFile(const std::string& path);
+// The same for scene text already in memory; `file` names it in messages.
+Json parseSceneText(const std::string& text, const std::string& file);
+
+// Applies "--set path=value" overrides to the raw scene before validation. `path` uses dots and [i]
+// ("simulation.end_time", "fluid.blocks[0].max"); `value` is JSON, or a plain string if it is not.
+void applyOverride(Json& scene, const std::string& assignment, const std::string& file);
+
+// readSceneFile + overrides + resolveScene.
+Json loadScene(const std::string& path, const std::vector<std::string>& overrides = {});
+
+struct BuiltScene {
+    std::string name;
+    std::unique_ptr<Simulation> simulation;
+    double endTime = 0;  // s
+    double fps = 30;     // 1/s
+    bool writeParticles = false;
+    Json outputs;  // the resolved `outputs` block: the VDB and preview exporters read their settings here
+    std::size_t removedFluidParticles = 0;  // lattice points inside obstacles or outside tanks
+    std::size_t removedInsideBodies = 0;    // lattice points inside rigid bodies
+    RigidCoupling* rigid = nullptr;         // owned by the simulation; null without rigid bodies
+    bool writeBodies = false;               // bodies.csv and bodies.0001.json
+    bool writeBodyMeshes = false;           // <name>.0001.obj
+    bool writeEnergy = false;               // energy.csv (outputs.energy)
+    EnergyOutputSettings energy;
+    long checkpointEvery = 0;               // steps between checkpoints (outputs.checkpoint_every; 0: none)
+    // The fluid has no way out: it starts inside closed tanks, or the scene gives simulation.domain. Fluid
+    // outside the domain is then a leak, which stops the run (fluid/step_guard.h); otherwise it is outflow.
+    bool closedDomain = false;
+};
+
+// Builds the simulation a resolved scene describes. Inconsistent scenes (a 3-vector in a 2D scene, a
+// block with min > max, no fluid, time_step.min > max) throw SceneError naming the JSON path.
+BuiltScene buildScene(const Json& resolved, const std::string& file);
+
+}  // namespace swirl
