@@ -83,7 +83,7 @@ target_link_libraries(coupling PUBLIC fluid PRIVATE PkgConfig::BULLET assimp::as
 target_compile_options(coupling PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 
 # ---- app: scenes, outputs, runs, analysis, CLI -------------------------------------------------------
-# One library per sub-folder, linked one way: scene <- output <- run, and analysis on scene and output. An
+# One library per sub-folder, linked one way: scene <- output <- run <- analysis. An
 # header that reaches the wrong way fails tests/check_layers.cmake (ctest layers.includes_point_down).
 # OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the output layer only. Debian's
 # libopenvdb-dev ships no CMake config, so find the library and headers directly.
@@ -120,6 +120,7 @@ target_link_libraries(swirl_output PUBLIC swirl_scene ${OPENVDB_LIBRARY} ${IMATH
 # app/run: how a run loops (runner, run-time limits, checkpoints).
 add_library(swirl_run
   app/run/runner.cpp
+  app/run/run_loop.cpp
   app/run/run_limits.cpp
   app/run/checkpoint.cpp
 )
@@ -133,8 +134,10 @@ add_library(swirl_analysis
   app/analysis/cavity_field.cpp
   app/analysis/cavity_sampling.cpp
   app/analysis/study.cpp
+  app/analysis/study_run.cpp
+  app/analysis/study_report.cpp
 )
-target_link_libraries(swirl_analysis PUBLIC swirl_output)
+target_link_libraries(swirl_analysis PUBLIC swirl_run)  # the study runs scenes under the run guards
 
 # Everything the CLI and the tests link.
 add_library(swirl_app INTERFACE)

@@ -125,7 +125,7 @@ std::vector<Vec3d> meshCandidates(const TriangleMesh& mesh, double d) {
 
 // Greedy Poisson-disk thinning: candidates are accepted in order unless an accepted one is closer than
 // `minDistance`. Vertices and edges come first, so sharp features keep their samples; skinny triangles
-// (fans, slivers) no longer oversample the surface.
+// (fans, slivers) do not oversample the surface.
 std::vector<Vec3d> thin(const std::vector<Vec3d>& candidates, double minDistance) {
     PointHash accepted(minDistance);
     std::vector<Vec3d> out;

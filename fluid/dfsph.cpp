@@ -9,10 +9,8 @@
 
 namespace swirl {
 
-namespace {
-
 // The data every DFSPH pass reads, gathered once per call.
-struct PassData {
+struct DfsphPassData {
     const NeighborList& fn;
     const NeighborList& bn;
     const Vec3* x;
@@ -22,7 +20,7 @@ struct PassData {
     const Real* psi;
     Real V;
 
-    explicit PassData(Simulation& sim)
+    explicit DfsphPassData(Simulation& sim)
         : fn(sim.fluidNeighbors()),
           bn(sim.boundaryNeighbors()),
           x(sim.fluid().get<Vec3>("x").data()),
@@ -132,6 +130,10 @@ struct PassData {
     }
 };
 
+namespace {
+
+using PassData = DfsphPassData;
+
 // mp = M p over all particles, two at a time (bit-identical to one at a time, faster: see pressureGradient2).
 void multiplyPressureGradient(const PassData& d, std::size_t n, const Real* p, Vec3* mp) {
     forEachChunk(n, [&](std::size_t b, std::size_t e) {
@@ -194,9 +196,8 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
     }
 }
 
-Real DfsphSolver::bodyResponseDivergence(const void* passData, std::size_t i) const {
+Real DfsphSolver::bodyResponseDivergence(const DfsphPassData& d, std::size_t i) const {
     // Σ_b ψ_b (u_k + Ω_k × (x_b − c_k))·∇W_ib over the samples of responsive bodies.
-    const PassData& d = *static_cast<const PassData*>(passData);
     const BoundaryReactions& bodies = *bodySink_;
     const auto& resp = bodies.responses();
     const Index* nbr = d.bn.begin(i);
@@ -444,7 +445,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
                         return double(p[i]) * double(q[i]);
                     }
                     Real div = d.divergence(i, mp, nullptr);
-                    if (near[i]) div += bodyResponseDivergence(&d, i);
+                    if (near[i]) div += bodyResponseDivergence(d, i);
                     q[i] = Real(dt2) * div;
                     return double(p[i]) * double(q[i]);
                 });

@@ -45,6 +45,7 @@ namespace swirl {
 class Simulation;
 class BoundaryReactions;
 struct StepReport;
+struct DfsphPassData;  // the per-pass pointers and constants every DFSPH pass reads (dfsph.cpp)
 
 class DfsphSolver {
 public:
@@ -103,8 +104,8 @@ private:
     // Implicit rigid bodies (CG only): the velocity change u_k = m_k⁻¹ F_k(p), Ω_k = I_k⁻¹ τ_k(p) that a
     // pressure direction p gives each body, per unit Δt.
     void computeBodyResponse(Simulation& sim, const Real* p);
-    // Σ_b ψ_b (u_k + Ω_k × r_b)·∇W_ib at fluid particle i (`passData`: the solve's PassData).
-    Real bodyResponseDivergence(const void* passData, std::size_t i) const;
+    // Σ_b ψ_b (u_k + Ω_k × r_b)·∇W_ib at fluid particle i, with the solve's pass data.
+    Real bodyResponseDivergence(const DfsphPassData& d, std::size_t i) const;
     BoundaryReactions* bodySink_ = nullptr;  // the coupling's bodies, for the responses (not owned)
     Field<std::uint8_t>* nearBody_ = nullptr;  // scratch: has a responsive body's sample as neighbour
     std::unique_ptr<BoundaryReactions> responseSink_;

@@ -1,4 +1,4 @@
-// An effect is one optional piece of physics or bookkeeping that a scene names (gravity, XSPH, later
+// An effect is one optional piece of physics or bookkeeping that a scene names (gravity, XSPH,
 // micropolar, vorticity confinement, viscosity, rigid coupling, ...). The simulation asks each effect
 // which stages it joins and schedules exactly those; an effect that the scene does not name is never
 // constructed, so it registers no field and runs no loop.
@@ -12,14 +12,15 @@ namespace swirl {
 
 class Simulation;
 
-enum class StageHook : unsigned {
+enum class StageHook : unsigned {  // in the order Simulation::step runs them
     None = 0,
     BeforeNeighborhood = 1u << 0,  // move boundaries, emit particles (before the search sees them)
-    Accelerations = 1u << 1,       // add non-pressure accelerations to "a"
-    VelocityFilter = 1u << 2,      // modify v after v += Δt a, before the density solve (XSPH)
+    AfterNeighborhood = 1u << 1,   // after the neighbour search, before the densities (wall ghosts)
+    Accelerations = 1u << 2,       // add non-pressure accelerations to "a"
+    BeforePressure = 1u << 3,      // act on the predicted v* = v + Δt a before the density solve (XSPH smooths
+                                   // v*; micropolar integrates ω and applies its bounded transfer)
     AfterPressure = 1u << 4,       // after the density solve, before x += Δt v (coupling forces)
-    AfterStep = 1u << 3,           // after x += Δt v (rigid bodies advance, counters)
-    AfterNeighborhood = 1u << 5,   // after the neighbour search, before the densities (wall ghosts)
+    AfterStep = 1u << 5,           // after x += Δt v (rigid bodies advance, counters)
 };
 inline StageHook operator|(StageHook a, StageHook b) { return StageHook(unsigned(a) | unsigned(b)); }
 inline bool has(StageHook set, StageHook h) { return (unsigned(set) & unsigned(h)) != 0; }
@@ -39,7 +40,7 @@ public:
     virtual void beforeNeighborhood(Simulation&) {}
     virtual void afterNeighborhood(Simulation&) {}
     virtual void addAccelerations(Simulation&) {}
-    virtual void filterVelocities(Simulation&) {}
+    virtual void beforePressure(Simulation&) {}
     virtual void afterPressure(Simulation&) {}
     virtual void afterStep(Simulation&) {}
 

@@ -48,11 +48,6 @@ struct FluidSettings {
 
     double supportRadius() const { return 4.0 * particleRadius; }
     double spacing() const { return 2.0 * particleRadius; }
-    // Volume of one fluid particle, (2r)^d (unit depth in 2D), m³.
-    double particleVolume() const {
-        const double d = spacing();
-        return dimension == 2 ? d * d : d * d * d;
-    }
 };
 
 }  // namespace swirl

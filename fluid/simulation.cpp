@@ -122,7 +122,7 @@ void Simulation::initialize() {
     schedule(StageHook::Accelerations, accelerations_);
     stages_.timeStep = timer_.add("time step");
     stages_.integrateVelocities = timer_.add("integrate velocities");
-    schedule(StageHook::VelocityFilter, velocityFilters_);
+    schedule(StageHook::BeforePressure, beforePressure_);
     stages_.pressure = timer_.add("density solve");
     schedule(StageHook::AfterPressure, afterPressure_);
     stages_.integratePositions = timer_.add("integrate positions");
@@ -173,7 +173,7 @@ void Simulation::step(double untilTime) {
     for (auto& s : accelerations_) stage(s.stage, [&] { s.effect->addAccelerations(*this); });
     stage(stages_.timeStep, [&] { computeTimeStep(untilTime); });
     stage(stages_.integrateVelocities, [&] { integrateVelocities(); });
-    for (auto& s : velocityFilters_) stage(s.stage, [&] { s.effect->filterVelocities(*this); });
+    for (auto& s : beforePressure_) stage(s.stage, [&] { s.effect->beforePressure(*this); });
     stage(stages_.pressure, [&] { dfsph_.solveDensity(*this, report_); });
     for (auto& s : afterPressure_) stage(s.stage, [&] { s.effect->afterPressure(*this); });
     stage(stages_.integratePositions, [&] { integratePositions(); });

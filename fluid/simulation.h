@@ -208,7 +208,7 @@ private:
         Effect* effect;
         StageTimer::Id stage;
     };
-    std::vector<Scheduled> beforeNeighborhood_, afterNeighborhood_, accelerations_, velocityFilters_, afterPressure_, afterStep_;
+    std::vector<Scheduled> beforeNeighborhood_, afterNeighborhood_, accelerations_, beforePressure_, afterPressure_, afterStep_;
     std::unique_ptr<BoundaryReactions> reactions_;
     const WallGhosts* wallGhosts_ = nullptr;
 

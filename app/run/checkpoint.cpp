@@ -1,6 +1,7 @@
 #include "app/run/checkpoint.h"
 
 #include "app/output/file_util.h"
+#include "fluid/checksum.h"
 
 #include <algorithm>
 #include <cstring>
@@ -18,12 +19,6 @@ namespace {
 
 constexpr char kMagic[8] = {'S', 'W', 'I', 'R', 'L', 'C', 'K', 'P'};
 constexpr std::size_t kPreamble = sizeof kMagic + sizeof(std::uint32_t) + sizeof(std::uint64_t);
-
-std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = 1469598103934665603ULL) {
-    const unsigned char* b = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ULL;
-    return h;
-}
 
 class Writer {
 public:

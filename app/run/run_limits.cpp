@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace swirl {
 
@@ -39,6 +40,59 @@ double sceneSpeedScale(const Simulation& sim, const RigidCoupling* rigid) {
 double longestStableStep(const Simulation& sim) {
     const double g = sim.gravity().norm();
     return g > 0 ? 0.2 * std::sqrt(sim.settings().particleRadius / g) : 1e300;
+}
+
+StepGuardSettings runGuardSettings(const BuiltScene& scene) {
+    StepGuardSettings s;
+    s.closedDomain = scene.closedDomain;
+    s.maxSpeed = blowUpSpeed(sceneSpeedScale(*scene.simulation, scene.rigid));
+    return s;
+}
+
+std::string formatDuration(double s) {
+    char buf[32];
+    if (!std::isfinite(s) || s < 0) return "?";
+    if (s < 60)
+        std::snprintf(buf, sizeof buf, "%.0fs", s);
+    else if (s < 3600)
+        std::snprintf(buf, sizeof buf, "%dm%02ds", int(s / 60), int(s) % 60);
+    else
+        std::snprintf(buf, sizeof buf, "%dh%02dm", int(s / 3600), int(s / 60) % 60);
+    return buf;
+}
+
+// What the user just started, before the first step: memory from the allocated stores plus the neighbour
+// lists the first search will build, and time from the step count at the CFL step of the scene's speed
+// scale (app/run/run_limits.h), at the per-particle cost measured on the benchmark scenes (docs/performance.md). An
+// order-of-magnitude figure; the progress line's ETA takes over once steps run.
+void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
+    const int dim = sim.dimension();
+    const double n = double(sim.fluid().size());
+    // ~33 fluid and ~10 boundary neighbours per particle in 3D (11 and 4 in 2D), 8 bytes each (id + ∇W factor).
+    const double pairs = n * (dim == 3 ? 43.0 : 15.0);
+    const double bytes = double(sim.memoryBytes()) + 8.0 * pairs;
+    const double speed = sceneSpeedScale(sim, rigid);
+    const auto& ts = sim.settings().timeStep;
+    if (ts.maxStep > longestStableStep(sim))
+        std::fprintf(stderr,
+                     "swirl: warning: simulation.time_step.max = %g s is long for r = %g m under gravity: fluid columns "
+                     "gained energy or exploded above about 0.2 sqrt(r/g) = %.2g s in our measurements (docs/status.md, Known limits); "
+                     "consider --set simulation.time_step.max=%.2g\n",
+                     ts.maxStep, sim.settings().particleRadius, longestStableStep(sim), longestStableStep(sim));
+    if (sim.diffusionStepLimit() < ts.minStep)
+        std::fprintf(stderr,
+                     "swirl: warning: the viscosity needs time steps of at most %.3g s (simulation.time_step.viscous "
+                     "(2r)^2 / nu) but simulation.time_step.min = %g s: steps at the minimum may be unstable; lower "
+                     "the viscosity, raise the particle radius or lower simulation.time_step.min\n",
+                     sim.diffusionStepLimit(), ts.minStep);
+    const double dt = sim.stableStep(speed);
+    const double steps = endTime / dt;
+    // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
+    // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbours, more iterations).
+    const double usPerParticleStep = dim == 3 ? 2.0 : 1.5;
+    const double seconds = steps * n * usPerParticleStep * 1e-6;
+    std::fprintf(stderr, "swirl: estimate: %.0f MB, ~%.0f steps, ~%s on 2 cores (the progress line's ETA refines it)\n",
+                 bytes / 1e6, steps, formatDuration(seconds).c_str());
 }
 
 }  // namespace swirl

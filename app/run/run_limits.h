@@ -1,8 +1,13 @@
-// Speed scale of a scene: the fastest flow its sources can drive, used for the pre-run time estimate and for
-// the speed blow-up guard (fluid/step_guard.h).
+// What a run may expect before it starts: the speed scale of a scene (the fastest flow its sources can drive,
+// for the pre-run estimate and the speed blow-up guard of fluid/step_guard.h), the longest stable Δt, and the
+// estimate printed at the start of a run.
 #pragma once
 
+#include "app/scene/scene.h"
 #include "fluid/simulation.h"
+#include "fluid/step_guard.h"
+
+#include <string>
 
 namespace swirl {
 
@@ -23,5 +28,17 @@ inline double blowUpSpeed(double speedScale) { return 5 * speedScale; }
 // and dam breaks 30–73 particles deep gained energy or exploded at 5 ms for r = 1, 2 and 5 mm and stayed
 // stable at 2 ms; at r = 1 cm, 5 ms is stable. Infinite without gravity.
 double longestStableStep(const Simulation& sim);
+
+// The run-time guards of a built scene (fluid/step_guard.h): a leak is an error only where the fluid has no way
+// out (BuiltScene::closedDomain); the speed limit is blowUpSpeed of the scene's speed scale. `swirl run` and
+// the accuracy study stop on the same guards.
+StepGuardSettings runGuardSettings(const BuiltScene& scene);
+
+// "42s", "3m07s", "2h05m"; "?" for a negative or non-finite duration (s).
+std::string formatDuration(double seconds);
+
+// Before the first step: warnings for a Δt_max beyond longestStableStep or a viscous limit below Δt_min, and an
+// order-of-magnitude estimate of memory and wall time (stderr).
+void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double endTime);
 
 }  // namespace swirl

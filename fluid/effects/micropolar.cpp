@@ -164,7 +164,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
                     sim.boundary().get<Vec3>("v").data(), sim.boundary().get<Vec3>("omega").data(), invRho,
                     sim.boundary().get<Real>("volume").data(), sim.wallGhosts(), m, rho0, transfer, sim.movingBoundaryBegin()};
     // Rigid bodies feel the opposite of the linear transfer force (and ν Δv) their particles exert; in bounded
-    // mode the transfer's share is collected apart and handed on scaled by s (filterVelocities).
+    // mode the transfer's share is collected apart and handed on scaled by s (beforePressure).
     BoundaryReactions* reactions = sim.boundaryReactions();
     BoundaryReactions* transferSink = reactions;
     if (bounded && reactions) {
@@ -271,7 +271,7 @@ double Micropolar::transferScale(Simulation& sim) {
     return s;
 }
 
-void Micropolar::filterVelocities(Simulation& sim) {
+void Micropolar::beforePressure(Simulation& sim) {
     Vec3* w = omega_->data();
     const Vec3* alpha = alpha_->data();
     const Real dt = Real(sim.dt());

@@ -108,14 +108,14 @@ class Micropolar final : public Effect {
 public:
     explicit Micropolar(const MicropolarSettings& s) : s_(s) {}
     std::string name() const override { return "micropolar"; }
-    StageHook hooks() const override { return StageHook::Accelerations | StageHook::VelocityFilter; }
+    StageHook hooks() const override { return StageHook::Accelerations | StageHook::BeforePressure; }
     void attach(Simulation& sim) override;
     double diffusivity() const override { return std::max(s_.viscosity, s_.rotationalViscosity / s_.microinertia); }
     // Linear transfer (+ ν Δv) and the angular acceleration α of eq. (7) with the ω-XSPH rate: one neighbour
     // loop. Paper mode adds the transfer to "a"; bounded mode keeps it apart until the step size is known.
     void addAccelerations(Simulation& sim) override;
     // Paper: ω += Δt α. Bounded: the scale s from the energy budget, then v += s Δt a_t, ω += Δt (s α_t + α_r).
-    void filterVelocities(Simulation& sim) override;
+    void beforePressure(Simulation& sim) override;
 
     const MicropolarSettings& settings() const { return s_; }
     const MicropolarBudget& lastBudget() const { return last_; }

@@ -11,7 +11,7 @@ void Xsph::attach(Simulation& sim) {
     sim.requestKernelValues();
 }
 
-void Xsph::filterVelocities(Simulation& sim) {
+void Xsph::beforePressure(Simulation& sim) {
     const auto& fn = sim.fluidNeighbors();
     const auto& bn = sim.boundaryNeighbors();
 

@@ -14,9 +14,9 @@ class Xsph final : public Effect {
 public:
     explicit Xsph(double epsilon) : epsilon_(epsilon) {}  // ε, 1 (paper: 0.002)
     std::string name() const override { return "xsph"; }
-    StageHook hooks() const override { return StageHook::VelocityFilter; }
+    StageHook hooks() const override { return StageHook::BeforePressure; }
     void attach(Simulation& sim) override;
-    void filterVelocities(Simulation& sim) override;
+    void beforePressure(Simulation& sim) override;
 
 private:
     double epsilon_;

@@ -8,6 +8,7 @@
 #include "app/run/runner.h"
 #include "app/scene/scene.h"
 #include "coupling/rigid_coupling.h"
+#include "fluid/checksum.h"
 
 #include <tbb/global_control.h>
 #include <tbb/info.h>
@@ -98,12 +99,7 @@ int main(int argc, char** argv) {
         std::printf("peak memory (RSS)   %.1f MB (%.0f B per fluid particle)\n", peakMemoryBytes() / 1e6,
                     double(peakMemoryBytes()) / sim.fluid().size());
         // FNV-1a over the bytes of x and v: equal checksums = bit-identical runs (A/B of an optimisation).
-        std::uint64_t hash = 1469598103934665603ull;
-        for (const char* f : {"x", "v"}) {
-            const auto& field = sim.fluid().get<Vec3>(f);
-            const auto* bytes = reinterpret_cast<const unsigned char*>(field.data());
-            for (std::size_t k = 0; k < sim.fluid().size() * sizeof(Vec3); ++k) hash = (hash ^ bytes[k]) * 1099511628211ull;
-        }
+        const std::uint64_t hash = stateChecksum(sim);
         std::printf("state checksum      %016llx (x, v after the last step)\n", (unsigned long long)hash);
         std::printf("load average        %s (before) / %s (after)\n", loadBefore.c_str(), loadAverage().c_str());
         std::printf("fluid fields        %zu B per particle:", sim.fluid().memoryBytes() / std::max<std::size_t>(1, sim.fluid().size()));

@@ -10,7 +10,7 @@
 //                       iteration on the density solve's active set (q = Δt² D M p)
 //   DivergenceIteration the same on the divergence solve's active set
 //   Micropolar          Micropolar::addAccelerations (transfer terms + ω-XSPH rate; one neighbour loop)
-//   Xsph                Xsph::filterVelocities
+//   Xsph                Xsph::beforePressure
 //   BodyReplacement     RigidCoupling::replaceSamples + Simulation::refreshMovingBoundary (propeller bench)
 //   VdbSurface          buildSurface (OpenVDB level set) of the moving dam break
 //   Triad               STREAM triad a = b + s c over 3 × 64 MiB of doubles (the machine's memory bandwidth;
@@ -157,7 +157,7 @@ void XsphFilter(benchmark::State& state) {
     if (!x) return state.SkipWithError("the xsph scene has no xsph effect");
     sim.updateNeighborhoods();
     sim.computeDensities();
-    for (auto _ : state) x->filterVelocities(sim);  // smooths v a little more each time; the cost does not change
+    for (auto _ : state) x->beforePressure(sim);  // smooths v a little more each time; the cost does not change
     perParticle(state, sim.fluid().size());
 }
 

@@ -1,4 +1,4 @@
-// Stress suite (issue 8): hard cases stepped in-process with per-step checks. StressShort runs in the
+// Stress suite: hard cases stepped in-process with per-step checks. StressShort runs in the
 // default suite (each case at its scene's resolution, seconds of wall time); StressFull runs them longer and
 // finer (label stress_validation, excluded from the default run).
 //
@@ -55,19 +55,19 @@ struct StressCase {
 void PrintTo(const StressCase& c, std::ostream* os) { *os << c.scene; }
 
 std::vector<StressCase> stressCases() {
-    // Fixed 2026-12-13: at r = 5 mm this 10 ρ0 disc landed at 2.8 m/s through a fluid film thinner than a particle,
-    // which jetted out (+17 % of E0). Bullet's contact now takes over one particle diameter before the surfaces
-    // meet (simulation.rigid_contact_gap).
+    // At r = 5 mm this 10 ρ0 disc lands at 2.8 m/s through a fluid film thinner than a particle: unless Bullet's
+    // contact takes over one particle diameter before the surfaces meet (simulation.rigid_contact_gap), the film
+    // jets out (+17 % of E0 measured without the gap).
     StressCase heavy{"heavy_body_drop_2d", 0.5, 3.0};
     heavy.shortOverrides = {"simulation.particle_radius=0.005", "simulation.time_step.max=0.002"};  // the landing
     StressCase extreme{"micropolar_extreme_2d", 1.5, 1.5};
     extreme.mustStopWith = GuardKind::SpeedBlowUp;  // the growing mode of eqs. (8)–(9) at ν_t/√Θ = 4.5 m/s
     // The bounded mode at the same values runs to the end within the energy margin.
     StressCase extremeBounded{"micropolar_extreme_bounded_2d", 1.5, 1.5};
-    StressCase collide{"two_bodies_collide_2d", 0.6, 2.0};  // the same fix: one particle ended inside a disc
+    StressCase collide{"two_bodies_collide_2d", 0.6, 2.0};  // the same contact gap: without it one particle ends inside a disc
     collide.shortOverrides = heavy.shortOverrides;
-    // Fixed 2026-12-13: the impulsive start at r = 5 mm gave the fluid 24 % of E0 more than the motor did; a motor at
-    // its torque limit (and in its first step) now responds to the pressure solve as a free rotor.
+    // The impulsive start at r = 5 mm: unless a motor at its torque limit (and in its first step) responds to the
+    // pressure solve as a free rotor, the fluid gains 24 % of E0 more than the motor puts in (measured without it).
     StressCase paddleFast{"paddle_1500rpm_2d", 0.02, 0.5};
     paddleFast.shortOverrides = heavy.shortOverrides;  // the impulsive start
     StressCase divider{"thin_divider_dam_break_2d", 1.2, 2.0};

@@ -1,4 +1,4 @@
-// The bad-input suite (issue 8): each case is a scene under tests/data/bad/ (or a valid scene in a bad
+// The bad-input suite: each case is a scene under tests/data/bad/ (or a valid scene in a bad
 // situation) that `swirl run` must refuse with a non-zero exit and a message naming the file, the JSON path
 // and what was expected, without writing anything that could be mistaken for output.
 #include "cli_process.h"

@@ -70,7 +70,7 @@ TEST(LidDrivenCavity, Re100CentrelinesFollowGhia) {
 
 // A box full of fluid has no free surface to pin the pressure's near-null modes, and at 25 × 25 particles the
 // CG density solve climbed along them: the lid-driven cavity at r = 2 cm left the box at 157 m/s in its second
-// step. The solver now detects the growing residual, undoes that CG solve and finishes it with Jacobi
+// step. The solver detects the growing residual, undoes that CG solve and finishes it with Jacobi
 // (DfsphSolver::kDivergenceGrowth). Over 2 s the fluid must stay in the box and below 10 m/s (the explosion
 // was 157 m/s; the flow's own maximum is the lid speed, 1 m/s), and the fallback must be what happened, so
 // that this test fails if the case stops exercising it. The bound is loose on purpose: the case is chaotic

@@ -1,6 +1,7 @@
 // The micropolar model (fluid/effects/micropolar.h) and its comparators, checked on properties of the
 // continuous model: momentum exchange, the curl of a rigid rotation, energy, and the VC sign.
 #include "test_util.h"
+#include "fluid/checksum.h"
 
 #include "fluid/sph_operators.h"
 
@@ -39,15 +40,7 @@ Effect& effectNamed(Simulation& sim, const std::string& name) {
     throw std::logic_error("no effect " + name);
 }
 
-std::uint64_t hashState(const Simulation& sim) {
-    std::uint64_t h = 1469598103934665603ULL;
-    for (const char* f : {"x", "v"}) {
-        const auto& field = sim.fluid().get<Vec3>(f);
-        const unsigned char* b = reinterpret_cast<const unsigned char*>(field.data());
-        for (std::size_t i = 0; i < field.size() * sizeof(Vec3); ++i) h = (h ^ b[i]) * 1099511628211ULL;
-    }
-    return h;
-}
+std::uint64_t hashState(const Simulation& sim) { return stateChecksum(sim); }
 
 struct Energies {
     double kinetic = 0, rotational = 0;
