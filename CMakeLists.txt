@@ -75,7 +75,9 @@ find_package(assimp REQUIRED)
 add_library(coupling
   coupling/mesh.cpp
   coupling/surface_sampling.cpp
+  coupling/rigid_bodies.cpp
   coupling/rigid_coupling.cpp
+  coupling/rigid_state.cpp
 )
 target_link_libraries(coupling PUBLIC fluid PRIVATE PkgConfig::BULLET assimp::assimp)
 # GCC 12 reports false -Warray-bounds on Eigen's fixed-size double vectors under -march=native (AVX-512

@@ -36,6 +36,10 @@
 namespace swirl {
 
 class Simulation;
+namespace rigid_internal {
+struct Body;
+struct World;
+}  // namespace rigid_internal
 
 // Plane: a finite sheet in the shape's local xz plane (2D: a segment along x), size from halfExtents x
 // and z; it has no volume, so it is static or kinematic, and its samples lie on it.
@@ -161,9 +165,8 @@ public:
     void replaceSamples(Simulation& sim);
 
 private:
-    struct Body;
-    struct World;
-    void placeKinematic(Body& b, double t) const;
+    using Body = rigid_internal::Body;    // coupling/rigid_coupling_internal.h
+    using World = rigid_internal::World;
     void readStates();
 
     RigidWorldSettings settings_;
