@@ -202,22 +202,15 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             const std::string shape = b["shape"].get<std::string>();
             rb.shape = shape == "box" ? BodyShape::Box : shape == "sphere" ? BodyShape::Sphere
                      : shape == "cylinder" ? BodyShape::Cylinder : shape == "plane" ? BodyShape::Plane : BodyShape::Mesh;
-            if (ctx.dimension == 2 && (rb.shape == BodyShape::Cylinder || rb.shape == BodyShape::Mesh))
-                ctx.fail(path + ".shape", "2D scenes take \"box\", \"sphere\" (a disc) and \"plane\" (a segment) bodies");
             if (rb.shape == BodyShape::Plane) {
                 const Json& size = b["size"];
                 rb.halfExtents = Vec3d(0.5 * size[0].get<double>(), 0, size.size() > 2 ? 0.5 * size[2].get<double>() : 0.5);
-                if (!(rb.halfExtents.x() > 0) || !(rb.halfExtents.z() > 0)) ctx.fail(path + ".size", "a plane needs a positive size in x and z");
-                const std::string t = b["type"].get<std::string>();
-                if (t == "dynamic" || t == "motor") ctx.fail(path + ".type", "a plane has no volume: it can be static or kinematic only");
             }
             if (rb.shape == BodyShape::Box) {
                 // In 2D the depth is 1 m whatever a third number says (the default has one).
                 const Json& size = b["size"];
                 if (ctx.dimension == 3 && size.size() != 3) ctx.fail(path + ".size", "expected 3 edge lengths in a 3D scene");
                 for (int a = 0; a < ctx.dimension; ++a) rb.halfExtents[a] = 0.5 * size[a].get<double>();
-                for (int a = 0; a < ctx.dimension; ++a)
-                    if (!(rb.halfExtents[a] > 0)) ctx.fail(path + ".size", "every edge length must be positive");
             }
             rb.radius = b["radius"].get<double>();
             rb.halfHeight = 0.5 * b["height"].get<double>();
@@ -244,8 +237,6 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
                       : type == "kinematic" ? BodyMotion::Kinematic : BodyMotion::Motor;
             rb.density = b["density"].get<double>();
             rb.mass = b["mass"].get<double>();
-            if ((type == "dynamic" || type == "motor") && (rb.density > 0) == (rb.mass > 0))
-                ctx.fail(path, "a " + type + " body needs exactly one of density (kg/m³) and mass (kg), both positive");
             rb.friction = b["friction"].get<double>();
             rb.restitution = b["restitution"].get<double>();
             rb.linearVelocity = ctx.vec(b["velocity"], path + ".velocity");
@@ -274,17 +265,21 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         }
         try {
             rigid = std::make_unique<RigidCoupling>(ws, specs);
-        } catch (const MeshError& e) {
-            // The coupling names the body ("body 'NAME': ..."); give its JSON path too.
-            std::string what = e.what(), where = "rigid_bodies";
-            for (std::size_t i = 0; i < specs.size(); ++i) {
-                const std::string who = "body '" + specs[i].name + "': ";
-                if (what.rfind(who, 0) == 0) {
-                    where = "rigid_bodies[" + std::to_string(i) + "]" + (specs[i].shape == BodyShape::Mesh ? ".mesh" : "");
+        } catch (const BodyError& e) {
+            // The coupling checks the bodies (validateBodySettings). A value it refuses is named by its JSON
+            // path; a body it cannot build from valid values (its mesh file, too small to sample) also by the
+            // coupling's message, which names the body.
+            std::string where = "rigid_bodies[" + std::to_string(e.body) + "]";
+            switch (e.setting) {
+                case BodyError::Setting::Shape: where += ".shape"; break;
+                case BodyError::Setting::Size: where += ".size"; break;
+                case BodyError::Setting::Motion: where += ".type"; break;
+                case BodyError::Setting::Mass: break;  // density or mass
+                case BodyError::Setting::None:
+                    if (specs[e.body].shape == BodyShape::Mesh) where += ".mesh";
                     break;
-                }
             }
-            throw SceneError(file + ": " + where + ": " + what);
+            throw SceneError(file + ": " + where + ": " + (e.setting == BodyError::Setting::None ? e.what() : e.problem));
         }
     }
 

@@ -1,4 +1,4 @@
-// Building the rigid bodies: one builder per shape (geometry in the shape-local frame,
+// Building the rigid bodies: the settings checks, one builder per shape (geometry in the shape-local frame,
 // mass properties, boundary samples in the principal frame, Bullet collider), mass, the pose at t = 0,
 // motors, the tank walls as colliders; and the overlap test that keeps the initial fluid out of bodies.
 #include "coupling/rigid_coupling_internal.h"
@@ -27,6 +27,34 @@ const char* bodyMotionName(BodyMotion m) {
         case BodyMotion::Motor: return "motor";
     }
     return "?";
+}
+
+BodyError::BodyError(std::size_t body, const std::string& name, Setting setting, const std::string& problem,
+                     const std::string& logPrefix)
+    : MeshError(logPrefix + "body '" + name + "': " + problem), body(body), setting(setting), problem(problem) {}
+
+void validateBodySettings(const RigidBodySettings& spec, int dimension, std::size_t index, const std::string& logPrefix) {
+    auto fail = [&](BodyError::Setting setting, const std::string& problem) {
+        throw BodyError(index, spec.name, setting, problem, logPrefix);
+    };
+    // 2D bodies are extruded 1 m in z: a cylinder or a mesh has no such cross-section.
+    if (dimension == 2 && (spec.shape == BodyShape::Mesh || spec.shape == BodyShape::Cylinder))
+        fail(BodyError::Setting::Shape, "2D scenes take \"box\", \"sphere\" (a disc) and \"plane\" (a segment) bodies");
+    const Vec3d& h = spec.halfExtents;
+    if (spec.shape == BodyShape::Plane) {
+        if (!(h.x() > 0) || (dimension == 3 && !(h.z() > 0)))
+            fail(BodyError::Setting::Size, dimension == 3 ? "a plane needs a positive size in x and z"
+                                                          : "a plane (a segment in 2D) needs a positive size in x");
+        if (spec.motion == BodyMotion::Dynamic || spec.motion == BodyMotion::Motor)
+            fail(BodyError::Setting::Motion, "a plane has no volume: it can be static or kinematic only");
+    }
+    if (spec.shape == BodyShape::Box)
+        for (int a = 0; a < dimension; ++a)  // 2D: the depth is 1 m whatever z says
+            if (!(h[a] > 0)) fail(BodyError::Setting::Size, "every edge length must be positive");
+    // Bullet integrates dynamic and motor bodies: they need a mass (kinematic ones are driven, static ones fixed).
+    if ((spec.motion == BodyMotion::Dynamic || spec.motion == BodyMotion::Motor) && (spec.density > 0) == (spec.mass > 0))
+        fail(BodyError::Setting::Mass, std::string("a ") + bodyMotionName(spec.motion) +
+                                           " body needs exactly one of density (kg/m³) and mass (kg), both positive");
 }
 
 namespace {
@@ -95,8 +123,6 @@ void buildSphere(Body& b, const Colliders& z, World& W) {
 // A sheet in the local xz plane facing +y (2D: a segment along x). It has no volume or mass (it is static or
 // kinematic) and its samples lie on it; its collider is a box half a particle radius thick.
 void buildPlane(Body& b, const Colliders& z, World& W) {
-    if (b.s.motion == BodyMotion::Dynamic || b.s.motion == BodyMotion::Motor)
-        throw MeshError("a plane has no volume: it can be static or kinematic only");
     const double hx = b.s.halfExtents.x(), hz = z.dim == 2 ? 0.5 : b.s.halfExtents.z();
     TriangleMesh sheet;
     sheet.vertices = {{-hx, 0, -hz}, {hx, 0, -hz}, {hx, 0, hz}, {-hx, 0, hz}};
@@ -221,13 +247,10 @@ btCollisionShape* buildShape(Body& b, const Colliders& z, World& W, StaticMeshes
     return shape;
 }
 
-// Dynamic and motor bodies: the given mass, or density × volume (exactly one must be given).
+// Dynamic and motor bodies: the given mass, or density × volume (validateBodySettings: exactly one is given).
 void setMass(Body& b) {
-    if (b.s.motion == BodyMotion::Dynamic || b.s.motion == BodyMotion::Motor) {
-        if ((b.s.density > 0) == (b.s.mass > 0))
-            throw MeshError("give either a density or a mass (exactly one) for a " + std::string(bodyMotionName(b.s.motion)) + " body");
+    if (b.s.motion == BodyMotion::Dynamic || b.s.motion == BodyMotion::Motor)
         b.mass = b.s.mass > 0 ? b.s.mass : b.s.density * b.volume;
-    }
 }
 
 // The pose and velocities at t = 0, principal frame → world.
@@ -343,6 +366,7 @@ struct HitCounter : btTriangleRaycastCallback {
 RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySettings> bodies, std::string logPrefix)
     : settings_(std::move(world)), world_(std::make_unique<World>()) {
     const int dim = settings_.dimension;
+    for (std::size_t k = 0; k < bodies.size(); ++k) validateBodySettings(bodies[k], dim, k, logPrefix);
     World& W = *world_;
     W.world.setGravity(btv(settings_.gravity));  // before the bodies: each takes the world's gravity when added
     const Colliders sizes = collidersFor(settings_);
@@ -350,17 +374,14 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
     for (std::size_t k = 0; k < bodies.size(); ++k) {
         Body b;
         b.s = bodies[k];
-        const std::string who = logPrefix + "body '" + b.s.name + "'";
-        if (dim == 2 && (b.s.shape == BodyShape::Mesh || b.s.shape == BodyShape::Cylinder))
-            throw MeshError(who + ": 2D scenes take box, sphere (disc) and plane (segment) bodies");
         b.inset = b.s.surfaceInset >= 0 ? b.s.surfaceInset : akinciWallOffset(sizes.r, dim);  // as the walls' samples
         btCollisionShape* shape = nullptr;
         try {
             shape = buildShape(b, sizes, W, staticMeshes, bodies_);
-            setMass(b);
         } catch (const MeshError& e) {  // the builders say what is wrong; the body is named here
-            throw MeshError(who + ": " + e.what());
+            throw BodyError(k, b.s.name, BodyError::Setting::None, e.what(), logPrefix);
         }
+        setMass(b);
         placeAtStart(b, dim);
         if (b.s.motion == BodyMotion::Kinematic) rigid_internal::placeKinematic(b, 0.0, dim);  // where its path starts
         addToWorld(b, shape, W, dim);

@@ -86,6 +86,30 @@ struct RigidBodySettings {
     double surfaceInset = -1;           // m; < 0: the calibrated Akinci offset (1.2 r; 1.22 r in 2D)
 };
 
+// A body the coupling refuses. what() reads "body 'NAME': problem"; the fields say which body and, for a
+// value validateBodySettings rejects, which setting, so that a front end can point at its own input.
+class BodyError : public MeshError {
+public:
+    enum class Setting {
+        None,    // the settings are valid, but the body cannot be built from them (its mesh file, or too
+                 // small to sample at the particle radius)
+        Shape,   // shape
+        Size,    // halfExtents (box edges, plane size)
+        Motion,  // motion
+        Mass,    // density and mass
+    };
+    BodyError(std::size_t body, const std::string& name, Setting setting, const std::string& problem,
+              const std::string& logPrefix = "");
+    std::size_t body;     // index in the list given to RigidCoupling
+    Setting setting;
+    std::string problem;  // what is wrong, without the body's name
+};
+
+// What the coupling needs of one body's settings, checked before anything is built (RigidCoupling checks
+// every body first): a shape the dimension has, a positive box or plane size, a plane that is static or
+// kinematic, exactly one of density and mass for a dynamic or motor body. Throws BodyError naming `index`.
+void validateBodySettings(const RigidBodySettings& body, int dimension, std::size_t index, const std::string& logPrefix = "");
+
 struct TankWall {
     Aabb box;              // m
     bool inside = true;    // true: a tank (collide with its inner faces); false: a solid block
@@ -128,7 +152,8 @@ struct BodyState {
 
 class RigidCoupling : public Effect {
 public:
-    // Loads meshes, computes mass properties and samples; throws MeshError naming the body.
+    // Checks every body's settings (validateBodySettings), loads meshes, computes mass properties and
+    // samples; throws BodyError.
     RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySettings> bodies, std::string logPrefix = "");
     ~RigidCoupling() override;
 
