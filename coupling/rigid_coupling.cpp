@@ -44,9 +44,12 @@ StageHook RigidCoupling::hooks() const {
 }
 
 void RigidCoupling::attach(Simulation& sim) {
-    // Bodies fall with the fluid's gravity (set by the gravity effect, which the scene lists first).
-    settings_.gravity = sim.gravity();
-    world_->world.setGravity(btv(settings_.gravity));
+    // Bullet has the bodies fall with settings_.gravity (set in the constructor); it must be the fluid's. The
+    // buoyancy −ρ0 V g comes from the fluid's pressure and the weight m g from Bullet: they balance at the
+    // density Archimedes predicts only with one g. The gravity effect sets the fluid's in its attach, which
+    // runs before this one (the coupling is added after every other effect).
+    if (sim.gravity() != settings_.gravity)
+        throw std::logic_error("rigid bodies: the bodies' gravity (RigidWorldSettings::gravity) differs from the fluid's");
     replaceSamples(sim);
 }
 

@@ -120,7 +120,7 @@ struct RigidWorldSettings {
     int dimension = 3;
     double particleRadius = 0.025;  // fluid r, m: sampling spacing 2r
     double restDensity = 1000;      // kg/m³, for the mass of bodies given by density ratio
-    Vec3d gravity{0, -9.81, 0};     // m/s², the fluid's
+    Vec3d gravity{0, -9.81, 0};     // m/s², the bodies'; must be the fluid's (attach checks)
     std::vector<TankWall> walls;    // static scene walls, as Bullet colliders
     int substeps = 1;               // Bullet steps per fluid step
     // Bullet's contact takes over when this much gap is left between two surfaces (a body and a wall or
