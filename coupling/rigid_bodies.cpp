@@ -266,7 +266,7 @@ void placeAtStart(Body& b, int dim) {
         // A motor starts at its target speed (its hinge motor would impose it in the first Bullet step
         // anyway): the samples carry their real velocity from the first step on, and the CFL step sees
         // the blade tips (a 1500 RPM paddle turned 0.8 rad in a first step sized for fluid at rest).
-        b.w = spec.motor.axis.normalized() * (spec.motor.rpm * 2 * M_PI / 60);
+        b.w = spec.motor.axis.normalized() * spec.motor.angularSpeed();
         const Vec3d pivot = spec.motor.pivotAtCentre ? b.c : spec.motor.pivot;
         b.v += b.w.cross(b.c - pivot);
     }

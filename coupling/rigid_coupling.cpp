@@ -143,7 +143,7 @@ void RigidCoupling::afterStep(Simulation& sim) {
                 b.rigid->applyCentralForce(btv(force_[k]));
                 b.rigid->applyTorque(btv(moment_[k]));
             }
-            if (b.hinge) b.hinge->enableAngularMotor(true, btScalar(b.s.motor.rpm * 2 * M_PI / 60), btScalar(b.s.motor.maxTorque * h));
+            if (b.hinge) b.hinge->enableAngularMotor(true, btScalar(b.s.motor.angularSpeed()), btScalar(b.s.motor.maxTorque * h));
             if (b.s.motion == BodyMotion::Kinematic) {
                 // Prescribed motion, set at the end of the sub-step; Bullet derives the kinematic body's
                 // contact velocity from the motion-state change.
@@ -267,7 +267,7 @@ TriangleMesh RigidCoupling::worldMesh(std::size_t body) const {
 
 double RigidCoupling::motorSpeed(std::size_t body) const {
     const Body& b = bodies_[body];
-    return b.s.motion == BodyMotion::Motor ? b.s.motor.rpm * 2 * M_PI / 60 : 0.0;
+    return b.s.motion == BodyMotion::Motor ? b.s.motor.angularSpeed() : 0.0;
 }
 
 std::size_t RigidCoupling::movingSampleCount() const {

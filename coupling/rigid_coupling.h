@@ -29,6 +29,7 @@
 #include "fluid/effect.h"
 #include "fluid/types.h"
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,6 +58,7 @@ const char* bodyMotionName(BodyMotion m);
 struct MotorSettings {
     Vec3d axis{0, 1, 0};         // hinge axis in world coordinates at t = 0 (normalised)
     double rpm = 150;            // target angular speed about the axis, 1/min (right-handed)
+    double angularSpeed() const { return rpm * 2 * M_PI / 60; }  // the target speed in rad/s
     double maxTorque = 100;      // most torque the motor applies, N m
     bool pivotAtCentre = true;   // hinge through the centre of mass
     Vec3d pivot{0, 0, 0};        // else this world point, m

@@ -108,7 +108,7 @@ class BadInputTest : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(BadInputTest, FailsWithAClearMessageAndWritesNothingMistakableForOutput) {
     const BadInput& c = GetParam();
-    const fs::path work = fs::temp_directory_path() / ("swirl_bad_input_" + c.name);
+    const fs::path work = test::scratchPath("bad_input_" + c.name);
     fs::remove_all(work);
     fs::create_directories(work);
     fs::path out = work / "out";
@@ -180,7 +180,7 @@ struct CheckpointCase {
 // A short finished run with a checkpoint every 5 steps (the last two are kept).
 CheckpointCase makeCheckpointedRun(const std::string& name, bool copyScene = false) {
     CheckpointCase c;
-    c.work = fs::temp_directory_path() / ("swirl_bad_checkpoint_" + name);
+    c.work = test::scratchPath("bad_checkpoint_" + name);
     fs::remove_all(c.work);
     fs::create_directories(c.work);
     c.out = c.work / "out";

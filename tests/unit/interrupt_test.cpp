@@ -28,7 +28,7 @@ std::vector<std::string> runArgs(const fs::path& out) {
 }
 
 void checkInterruptAndResume(int signal, int expectedExit, const std::string& name) {
-    const fs::path work = fs::temp_directory_path() / ("swirl_interrupt_" + name);
+    const fs::path work = test::scratchPath("interrupt_" + name);
     fs::remove_all(work);
     fs::create_directories(work);
     const fs::path straight = work / "straight", cut = work / "cut";

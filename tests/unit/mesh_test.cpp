@@ -4,6 +4,8 @@
 #include "coupling/surface_sampling.h"
 
 #include <Eigen/Eigenvalues>
+#include "test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -48,7 +50,7 @@ TEST(Mesh, OpenMeshIsReported) {
 }
 
 TEST(Mesh, ObjRoundTripThroughAssimpKeepsTheSolid) {
-    const std::string path = (std::filesystem::temp_directory_path() / "swirl_mesh_test.obj").string();
+    const std::string path = test::scratchPath("mesh_test.obj").string();
     const TriangleMesh box = makeCylinderMesh(0.1, 0.2, 16);
     writeObj(box, path);
     const TriangleMesh back = loadMesh(path);

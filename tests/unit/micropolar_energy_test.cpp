@@ -206,7 +206,7 @@ TEST(MicropolarBounded, MotorTankEnergyStaysWithinTheMotorsWork) {
 // The CLI writes energy.csv as documented (app/output/energy_writer.h): one row per frame, total = kinetic +
 // potential + rotational, and in the closed tank the total never above its first row.
 TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "swirl_energy_csv_test";
+    const std::filesystem::path dir = test::scratchPath("energy_csv_test");
     std::filesystem::remove_all(dir);
     const test::ProcessResult r = test::runSwirl({"run", test::sourcePath("assets/scenes/closed_tank_2d.json"), "--end-time", "0.5",
                                       "--out", dir.string(), "--quiet"},

@@ -306,7 +306,7 @@ TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce3d) {
 // 3D, through assimp: a sphere of half the water's density, loaded from an OBJ file, floats with its
 // centre on the water line (by symmetry the submerged half displaces half its volume).
 TEST(RigidCoupling, HalfDensitySphereMeshFloatsHalfSubmerged3d) {
-    const std::string path = (std::filesystem::temp_directory_path() / "swirl_float_sphere.obj").string();
+    const std::string path = test::scratchPath("float_sphere.obj").string();
     writeObj(makeSphereMesh(0.1, 3), path);
     const double W = 0.6, r = 0.02;
     Json scene = tank3d(W, 0.3, r);
@@ -331,7 +331,7 @@ TEST(RigidCoupling, HalfDensitySphereMeshFloatsHalfSubmerged3d) {
 constexpr double kSettledTorque = 6.89;  // N m, measured 2026-12-13
 constexpr double kSettledThrust = 25.9;  // N, measured 2026-12-13 (motor velocity-driven in the solve)
 TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
-    const std::string path = (std::filesystem::temp_directory_path() / "swirl_test_propeller.obj").string();
+    const std::string path = test::scratchPath("test_propeller.obj").string();
     PropellerSettings ps;
     ps.diameter = 0.3, ps.pitch = 0.25, ps.chord = 0.08, ps.thickness = 0.03, ps.hubRadius = 0.04;
     writeObj(makePropellerMesh(ps), path);

@@ -107,7 +107,7 @@ TEST(StepGuard, TheDiagnosticListsOffendersFirstThenTheirNeighboursOnce) {
 }
 
 TEST(RunGuardCli, AnEngineeredBlowUpStopsWithTheGuardsMessageADiagnosticAndTheEarlierFrames) {
-    const fs::path work = fs::temp_directory_path() / "swirl_guard_blow_up";
+    const fs::path work = test::scratchPath("guard_blow_up");
     fs::remove_all(work);
     fs::create_directories(work);
     const fs::path out = work / "out";
@@ -134,7 +134,7 @@ TEST(RunGuardCli, AnEngineeredBlowUpStopsWithTheGuardsMessageADiagnosticAndTheEa
 }
 
 TEST(RunGuardCli, AFastFreeBlockCountsItsOutflowAndStopsWhenTheTimeStepIsPinnedAtItsMinimum) {
-    const fs::path work = fs::temp_directory_path() / "swirl_guard_time_step";
+    const fs::path work = test::scratchPath("guard_time_step");
     fs::remove_all(work);
     fs::create_directories(work);
     const fs::path out = work / "out";

@@ -2,11 +2,20 @@
 
 #include "app/scene/scene.h"
 
+#include <filesystem>
 #include <string>
+
+#include <unistd.h>
 
 namespace swirl::test {
 
 inline std::string sourcePath(const std::string& relative) { return std::string(SWIRL_SOURCE_DIR) + "/" + relative; }
+
+// A scratch path under the system's temporary directory, private to this test process: two suites run at
+// once (two build trees, ctest -j) never share one.
+inline std::filesystem::path scratchPath(const std::string& name) {
+    return std::filesystem::temp_directory_path() / ("swirl_" + std::to_string(getpid()) + "_" + name);
+}
 
 // Builds a scene from an in-memory JSON document (validated like a file).
 inline BuiltScene buildFromJson(const Json& scene) { return buildScene(resolveScene(scene, "<test>"), "<test>"); }
