@@ -3,7 +3,7 @@
 // Design note. Each body is sampled once, in its own principal frame (centre of mass at the origin,
 // axes along the principal moments), into boundary particles that lie inset inside its surface
 // (surface_sampling.h). Bullet owns the motion; this effect owns the exchange, in this order per step:
-//   1. before the neighbour search: the per-body force sinks are cleared;
+//   1. before the neighbor search: the per-body force sinks are cleared;
 //   2. the fluid step runs; every fluid–boundary pair term that the effects evaluate for a body particle
 //      is recorded with its opposite sign (fluid/boundary_reactions.h), and after the density solve the
 //      pressure impulses of both DFSPH solves are added (DfsphSolver::addPressureReactions). The force on

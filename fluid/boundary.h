@@ -1,5 +1,5 @@
 // Akinci et al. 2012 boundary particles: one layer of samples on the wall surface, each with the volume
-//   ψ_b = 1 / Σ_k W_bk   (sum over boundary neighbours k, b included),
+//   ψ_b = 1 / Σ_k W_bk   (sum over boundary neighbors k, b included),
 // which makes a densely sampled wall contribute as much to a fluid particle's density as the missing fluid
 // would, and keeps unevenly sampled walls (edges, corners) from over- or under-counting.
 //

@@ -12,12 +12,12 @@
 // surface is never pulled) by solving Δt² A κ = b:
 //   - "jacobi" (the paper's Alg. 2/3): κ_i = b_i α_i / Δt² with the DFSPH factor
 //       α_i = 1 / ( |Σ_j V ∇W_ij + Σ_b ψ_b ∇W_ib|² + Σ_j |V ∇W_ij|² )  ≈ 1 / A_ii   (m²),
-//     repeated until the mean error is below tolerance. Each iteration is two neighbour passes.
+//     repeated until the mean error is below tolerance. Each iteration is two neighbor passes.
 //   - "cg": preconditioned conjugate gradients on the same system, restricted to the particles whose
 //     predicted error is above −1 % (the others are free surface with κ = 0, as air cells are in a grid
 //     solver; slightly expanded interior particles stay in with b = 0 so the pressure field has no holes),
 //     with α as the Jacobi preconditioner. Inside the set the error is signed, so the solve also undoes
-//     expansion (it stops on the mean |error|; see cg_stop_on_compression for the faster variant). Each iteration is the same two neighbour passes, but the error of
+//     expansion (it stops on the mean |error|; see cg_stop_on_compression for the faster variant). Each iteration is the same two neighbor passes, but the error of
 //     smooth, column-sized modes falls in O(√cond) instead of O(cond) iterations: a 50-particle-deep
 //     column at Δt = 5 ms needs tens of Jacobi iterations per step and diverges when they are capped.
 //     When the solve is done, particles that the new pressure compressed join the set and the solve
@@ -54,7 +54,7 @@ public:
     void attach(ParticleStore& fluid, PressureIteration iteration);
     // Rigid bodies are present: the CG solve treats them implicitly (registers its scratch field).
     void enableBodyCoupling(ParticleStore& fluid, const BoundaryReactions& bodies);
-    // α_i from the current neighbourhoods (Alg. 1, line 4 of the paper).
+    // α_i from the current neighborhoods (Alg. 1, line 4 of the paper).
     void computeFactors(Simulation& sim);
     // Makes Dρ/Dt ≈ 0 with the current velocities (Alg. 2); uses the previous step's Δt.
     void solveDivergence(Simulation& sim, StepReport& report);
@@ -66,7 +66,7 @@ public:
     // Δt. Call after solveDensity, before the positions move (∇W_ib is the solves' own).
     void addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const;
 
-    // The two neighbour passes of one CG iteration of either solve, q = Δt² D M p on the active set of the
+    // The two neighbor passes of one CG iteration of either solve, q = Δt² D M p on the active set of the
     // last solve (M p goes to the solver's scratch), exactly as solveDensity/solveDivergence run them
     // without implicit bodies. For benchmarks and tests: the solves themselves need no caller for it.
     // Requires the CG iteration and a solve before it (the active set and scratch fields are its own).
@@ -86,7 +86,7 @@ private:
     // returns the mean of max(b_i, 0), the solve's error measure.
     double divergencePass(Simulation& sim, double dt, bool reuseResidual);
     // Error pass for the density solve: b_i = ρ̃_i + Δt (D v)_i − 1. With `reuseResidual`, active
-    // particles take their CG residual instead of a neighbour loop.
+    // particles take their CG residual instead of a neighbor loop.
     double densityPass(Simulation& sim, double dt, bool reuseResidual);
     // Warm start, then the chosen iteration until the mean error is below `tolerance` (after at least
     // minIterations) or maxIterations is reached. Returns the number of iterations after the warm start;
@@ -107,7 +107,7 @@ private:
     // Σ_b ψ_b (u_k + Ω_k × r_b)·∇W_ib at fluid particle i, with the solve's pass data.
     Real bodyResponseDivergence(const DfsphPassData& d, std::size_t i) const;
     BoundaryReactions* bodySink_ = nullptr;  // the coupling's bodies, for the responses (not owned)
-    Field<std::uint8_t>* nearBody_ = nullptr;  // scratch: has a responsive body's sample as neighbour
+    Field<std::uint8_t>* nearBody_ = nullptr;  // scratch: has a responsive body's sample as neighbor
     std::unique_ptr<BoundaryReactions> responseSink_;
     std::vector<Vec3d> bodyForce_, bodyMoment_, bodyLinear_, bodyAngular_;
 

@@ -15,7 +15,7 @@ class Simulation;
 enum class StageHook : unsigned {  // in the order Simulation::step runs them
     None = 0,
     BeforeNeighborhood = 1u << 0,  // move boundaries, emit particles (before the search sees them)
-    AfterNeighborhood = 1u << 1,   // after the neighbour search, before the densities (wall ghosts)
+    AfterNeighborhood = 1u << 1,   // after the neighbor search, before the densities (wall ghosts)
     Accelerations = 1u << 2,       // add non-pressure accelerations to "a"
     BeforePressure = 1u << 3,      // act on the predicted v* = v + Δt a before the density solve (XSPH smooths
                                    // v*; micropolar integrates ω and applies its bounded transfer)

@@ -63,12 +63,12 @@ public:
         return sigma_ * (isInner * inner + (Real(1) - isInner) * outer);
     }
 
-    // f(|x|²) such that ∇W(x) = f · x. Stored per neighbour pair by the neighbourhood search, so that the
+    // f(|x|²) such that ∇W(x) = f · x. Stored per neighbor pair by the neighborhood search, so that the
     // solver loops need three multiplications per pair instead of a square root, a division and a
     // branch.
     Real gradFactor(Real r2) const {
         // dW/dq / (r h): for q ≤ ½ this is σ'(3q − 2)/h², for q > ½ it is −σ'(1 − q)²/(q h²). Written
-        // with selects rather than branches so that the loop over a neighbour list vectorises.
+        // with selects rather than branches so that the loop over a neighbor list vectorises.
         const Real q = std::sqrt(r2) * invH_;
         const Real c = gradSigma_ * invH_ * invH_;
         const Real f = Real(1) - q;

@@ -24,7 +24,7 @@ GridSpec GridSpec::covering(const Aabb& box, double cellSize, int dimension) {
         g.origin[2] = -0.5 * cellSize;
     }
     if (double(g.dims[0]) * g.dims[1] * g.dims[2] > 2.0e9)
-        throw std::runtime_error("simulation domain too large for the neighbourhood grid: more than 2e9 cells");
+        throw std::runtime_error("simulation domain too large for the neighborhood grid: more than 2e9 cells");
     return g;
 }
 
@@ -69,7 +69,7 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
                    const CubicSplineKernel* kernel, NeighborList& out, const Real* weights, Real* kernelSum,
                    bool storeKernelValues) {
     storeKernelValues = storeKernelValues && kernel;
-    static_assert(NeighborList::kChunkSize == kChunk, "neighbour lists are chunked like the particle loops");
+    static_assert(NeighborList::kChunkSize == kChunk, "neighbor lists are chunked like the particle loops");
     const Real r2 = radius * radius;
     const std::size_t chunks = chunkCount(nq);
     if (out.ids_.size() < chunks) out.ids_.resize(chunks);

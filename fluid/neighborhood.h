@@ -1,19 +1,19 @@
-// Neighbourhood search on a uniform grid with a counting sort.
+// Neighborhood search on a uniform grid with a counting sort.
 //
 // Design note. The grid covers the simulation domain with cells of edge h (the support radius), indexed
 // row-major (x fastest). Each build counts particles per cell, prefix-sums, and scatters particle ids and
 // a copy of their positions into cell order; this is a stable counting sort, so the result does not
-// depend on threads. Because the x-neighbours of a cell are adjacent in row-major order, the 3 × 3 × 3
+// depend on threads. Because the x-neighbors of a cell are adjacent in row-major order, the 3 × 3 × 3
 // block around a particle is 9 contiguous runs of the sorted arrays (3 in 2D), scanned as streams.
 //
 // Particles outside the domain are clamped into the border cells. Clamping is monotone and moves a cell
-// index by no more than it moves its neighbours', so neighbours stay within ±1 cell and the search stays
+// index by no more than it moves its neighbors', so neighbors stay within ±1 cell and the search stays
 // exact; it only gets slower if many particles leave the domain.
 //
-// Neighbour lists are compact (offsets + ids). They are built per fixed chunk of query particles into
+// Neighbor lists are compact (offsets + ids). They are built per fixed chunk of query particles into
 // buffers owned by the search (kept between steps, so a step does not allocate once sizes settle) and
 // concatenated in chunk order. The store itself is re-ordered along a Morton curve of cell coordinates
-// every few steps (mortonOrder), so that neighbours are also neighbours in memory.
+// every few steps (mortonOrder), so that neighbors are also neighbors in memory.
 #pragma once
 
 #include "fluid/kernel.h"
@@ -104,7 +104,7 @@ private:
     std::vector<Index> cellOfParticle_;
 };
 
-// Compact neighbour lists, stored in the per-chunk buffers they were built in (no concatenation copy).
+// Compact neighbor lists, stored in the per-chunk buffers they were built in (no concatenation copy).
 // With a kernel, each pair also carries f_ij with ∇W_ij = f_ij (x_i − x_j), valid until positions change.
 class NeighborList {
 public:
@@ -132,9 +132,9 @@ private:
 };
 
 // Lists, for each query point, the grid particles closer than `radius`. With `excludeSelf` the query
-// points are the grid's own particles and i is not its own neighbour. With a kernel, also stores the
+// points are the grid's own particles and i is not its own neighbor. With a kernel, also stores the
 // gradient factor of each pair and, if `kernelSum` is given, writes kernelSum[i] = Σ_j w_j W_ij over the
-// neighbours found (w_j = weights[j] by grid particle id, or 1 without weights): the density sum comes
+// neighbors found (w_j = weights[j] by grid particle id, or 1 without weights): the density sum comes
 // for free with the distances. Buffers are reused between calls, so a step does not allocate once
 // sizes settle. With `storeKernelValues` (and a kernel) each pair also keeps W_ij, for effects that
 // smooth with W (XSPH, micropolar) and would otherwise take a square root per pair again.

@@ -31,7 +31,7 @@ struct PressureSolverSettings {
     double warmStartFactor = 0.5;  // share of last step's stiffness applied first (0 disables), 1
     bool stopOnCompressionOnly = false;  // CG: stop on the mean compression instead of the mean |error|
     bool implicitBodies = true;          // CG: dynamic rigid bodies respond to the pressure within the solve
-    // Particles with fewer neighbours (fluid + boundary) are free-surface spray: the divergence solve
+    // Particles with fewer neighbors (fluid + boundary) are free-surface spray: the divergence solve
     // leaves them alone, as in the reference implementation (20 in 3D, 7 in 2D).
     int minNeighborsDivergence3d = 20;
     int minNeighborsDivergence2d = 7;

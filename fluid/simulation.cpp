@@ -222,7 +222,7 @@ void Simulation::updateNeighborhoods() {
 }
 
 void Simulation::computeDensities() {
-    // ρ_i = m (W_ii + Σ_j W_ij) + ρ0 Σ_b ψ_b W_ib; the sums were taken by the neighbour search.
+    // ρ_i = m (W_ii + Σ_j W_ij) + ρ0 Σ_b ψ_b W_ib; the sums were taken by the neighbor search.
     Real* rho = density_->data();
     const Real* fluidSum = fluidKernelSum_->data();
     const Real* boundarySum = boundaryKernelSum_->data();
@@ -238,7 +238,7 @@ void Simulation::computeTimeStep(double untilTime) {
     // A lone particle outside the domain has left the scene (over an open tank's walls or through one; the guard
     // counts it, or stops a closed scene) and interacts with nothing. Following it as it falls on would shrink the
     // step for the rest of the run (measured: one particle through a propeller basin's floor at t = 5.5 s took the
-    // step from 4 ms to 0.3 ms by t = 9.5 s). Fluid outside with neighbours is still fluid, and is followed.
+    // step from 4 ms to 0.3 ms by t = 9.5 s). Fluid outside with neighbors is still fluid, and is followed.
     const Aabb& domain = settings_.domain;
     const double vmax2 = reducer_.max(fluid_.size(), 0.0, [&](std::size_t i) {
         const bool gone = fluidNeighbors_.count(i) == 0 && boundaryNeighbors_.count(i) == 0 &&

@@ -1,4 +1,4 @@
-// The fluid simulation: particle stores, neighbourhoods, the DFSPH solver and the effects a scene names.
+// The fluid simulation: particle stores, neighborhoods, the DFSPH solver and the effects a scene names.
 // simulation.cpp holds the step pipeline.
 #pragma once
 
@@ -69,7 +69,7 @@ public:
     std::size_t addBoundaryParticles(const std::vector<Vec3>& x, const std::vector<Vec3>& v = {},
                                      bool moving = false);
     void addEffect(std::unique_ptr<Effect> effect);
-    // Boundary volumes, effect fields, the pipeline and the first neighbour search.
+    // Boundary volumes, effect fields, the pipeline and the first neighbor search.
     void initialize();
 
     // One DFSPH step. The step never goes past `untilTime` (s), so frames land on their times.
@@ -105,11 +105,11 @@ public:
     // Gravity vector if a gravity effect is present (for potential energy), else zero.
     Vec3d gravity() const { return gravity_; }
     void setGravity(const Vec3d& g) { gravity_ = g; }
-    // An effect that smooths with W asks for it in attach(): the neighbour lists then keep W_ij per pair
+    // An effect that smooths with W asks for it in attach(): the neighbor lists then keep W_ij per pair
     // (4 bytes a pair), which the search computes anyway for the densities.
     void requestKernelValues() { storeKernelValues_ = true; }
 
-    // Emitters and sinks (BeforeNeighborhood stage only: the neighbour lists are rebuilt right after).
+    // Emitters and sinks (BeforeNeighborhood stage only: the neighbor lists are rebuilt right after).
     // New particles get x, v and every other field's initial value (density ρ0, no pressure, ω = 0).
     void emitFluidParticles(const Vec3* x, const Vec3* v, std::size_t n);
     // Removes the fluid particles flagged in `remove` (one flag per particle).
@@ -130,7 +130,7 @@ public:
     void setBoundaryWork(double joules) { boundaryWork_ = joules; }
     double boundaryWork() const { return boundaryWork_; }
     // J (J/m in 2D): kinetic + potential energy of the particles emitted less that of the particles sunk in
-    // this step so far (emitters and sinks act before the neighbour search).
+    // this step so far (emitters and sinks act before the neighbor search).
     double exchangedEnergy() const { return exchangedEnergy_; }
     // Energy (J) and power (W) that sliding walls (lids) gave the fluid in this step through XSPH and ν Δv, which
     // those effects report when an effect asked for the accounting (the bounded micropolar mode).
@@ -154,12 +154,12 @@ public:
     void setWallGhosts(const WallGhosts* ghosts) { wallGhosts_ = ghosts; }
     const WallGhosts* wallGhosts() const { return wallGhosts_; }
 
-    // Neighbour search (with the kernel sums) and densities for the current positions (also called by
+    // Neighbor search (with the kernel sums) and densities for the current positions (also called by
     // tests; computeDensities needs the sums of the last updateNeighborhoods).
     void updateNeighborhoods();
     void computeDensities();
 
-    // The arrays the SPH operators of fluid/sph_operators.h read, for the current neighbourhoods.
+    // The arrays the SPH operators of fluid/sph_operators.h read, for the current neighborhoods.
     OperatorContext operators() const;
 
     Diagnostics diagnostics();
@@ -167,7 +167,7 @@ public:
 
     // Checkpoints. restoreState goes after initialize() and after the persistent fields of fluid() and
     // boundary() were copied back (fluid().resize first when the count changed); it rebuilds the boundary
-    // grid for the restored positions. The neighbour lists need nothing: every step searches anew.
+    // grid for the restored positions. The neighbor lists need nothing: every step searches anew.
     SimulationState saveState() const;
     void restoreState(const SimulationState& state);
 
@@ -192,7 +192,7 @@ private:
     Field<Vec3>* v_ = nullptr;
     Field<Vec3>* a_ = nullptr;
     Field<Real>* density_ = nullptr;
-    Field<Real>* fluidKernelSum_ = nullptr;     // scratch: Σ_j W_ij, from the neighbour search
+    Field<Real>* fluidKernelSum_ = nullptr;     // scratch: Σ_j W_ij, from the neighbor search
     Field<Real>* boundaryKernelSum_ = nullptr;  // scratch: Σ_b ψ_b W_ib
 
     static constexpr double kCellFraction = 1.0;  // grid cell edge / support radius

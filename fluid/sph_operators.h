@@ -1,4 +1,4 @@
-// SPH differential operators for one particle, over the neighbour lists and their stored kernel-gradient
+// SPH differential operators for one particle, over the neighbor lists and their stored kernel-gradient
 // factors (∇W_ij = f_ij x_ij, x_ij = x_i − x_j). Boundary particles enter with their own field values
 // (body velocity, body angular velocity; zero for static walls) and mass ψ_b ρ0.
 //

@@ -43,7 +43,7 @@ GuardViolation StepGuard::check(const Simulation& sim) {
     std::vector<std::size_t> nonFinite, outside, compressed;
     std::size_t densest = 0, fastest = 0, fastestConnected = 0;
     double maxRho = -1, maxSpeed2 = -1, maxConnectedSpeed2 = -1;
-    // A particle with no neighbour at all is spray in ballistic flight: it exerts no force, so however fast it
+    // A particle with no neighbor at all is spray in ballistic flight: it exerts no force, so however fast it
     // was thrown it cannot feed an instability, and the speed guard leaves it out (the CFL step still follows
     // it). Measured: single particles squeezed out of a lid's corner or from under a sinking box at 9–36 m/s
     // stopped two shipped scenes whose fluid stayed well inside the limit.
@@ -150,7 +150,7 @@ GuardViolation StepGuard::check(const Simulation& sim) {
     return g;
 }
 
-std::vector<std::size_t> withNeighbours(const Simulation& sim, const std::vector<std::size_t>& offenders) {
+std::vector<std::size_t> withNeighbors(const Simulation& sim, const std::vector<std::size_t>& offenders) {
     std::vector<std::size_t> out;
     std::unordered_set<std::size_t> seen;
     for (std::size_t i : offenders)

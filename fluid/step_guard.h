@@ -20,9 +20,9 @@ struct StepGuardSettings {
     // few particles through in a splash is worth a look but not a lost run; one that leaks a visible
     // amount is broken. In scenes of fewer than 1000 particles a single leaked particle stops the run.
     double maxLeakFraction = 0.001;
-    // Per-particle compression (ρ − ρ0)/ρ0 of the last neighbour search. A converged DFSPH step keeps the
+    // Per-particle compression (ρ − ρ0)/ρ0 of the last neighbor search. A converged DFSPH step keeps the
     // mean below 0.01 %; the worst single particle reached 9–24 % on the shipped dam breaks, floating bodies
-    // and propeller and 21 % under a 10 ρ0 disc landing in the stress suite. 50 % means neighbours at ~80 %
+    // and propeller and 21 % under a 10 ρ0 disc landing in the stress suite. 50 % means neighbors at ~80 %
     // of the lattice spacing, which only an exploding solve produces (78 % in the r = 5 mm pool explosion). Must persist for this many steps in a row,
     // so one violent impact step is not mistaken for a blow-up.
     double maxCompressionPercent = 50.0;
@@ -36,7 +36,7 @@ struct StepGuardSettings {
     // ν_t/Θ, a solver that diverged) drives particles far beyond them long before anything is NaN.
     double maxSpeed = 0;
     int speedSteps = 10;
-    // Most offending particles listed in a violation (the diagnostic file adds their neighbours).
+    // Most offending particles listed in a violation (the diagnostic file adds their neighbors).
     std::size_t maxOffenders = 1000;
 };
 
@@ -83,8 +83,8 @@ private:
     double maxCompressionSeen_ = 0;
 };
 
-// The offending particles followed by their fluid neighbours of the last neighbour search (each once).
-std::vector<std::size_t> withNeighbours(const Simulation& sim, const std::vector<std::size_t>& offenders);
+// The offending particles followed by their fluid neighbors of the last neighbor search (each once).
+std::vector<std::size_t> withNeighbors(const Simulation& sim, const std::vector<std::size_t>& offenders);
 
 // "NaN/Inf", "left the domain", ... for messages.
 const char* guardKindName(GuardKind kind);

@@ -7,7 +7,7 @@
 // corner region outside the fluid is filled too.
 //
 // Design note: what the ghosts carry.
-// - Ghosts are neighbours in the viscous Laplacian ν Δv and in the micropolar transfer terms (∇×v, ∇×ω)
+// - Ghosts are neighbors in the viscous Laplacian ν Δv and in the micropolar transfer terms (∇×v, ∇×ω)
 //   only, with the mass m and density ρ_i of their source. They do not enter the density or the pressure
 //   solve: the Akinci wall samples keep doing that (they are calibrated for the rest density at the wall,
 //   fluid/boundary.h), and the ghosts replace those samples in the viscous terms of the walls they mirror
@@ -57,7 +57,7 @@ public:
     // the ghosts take (one flag per boundary sample, or empty).
     void configure(std::vector<MirrorWall> walls, std::vector<std::uint8_t> replaced, const GridSpec& spec);
 
-    // Ghost positions for the fluid positions x (n of them) and the fluid → ghost neighbour lists (with
+    // Ghost positions for the fluid positions x (n of them) and the fluid → ghost neighbor lists (with
     // kernel-gradient factors), in parallel, deterministic.
     void rebuild(const Vec3* x, std::size_t n, const CubicSplineKernel& kernel);
 

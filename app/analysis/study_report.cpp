@@ -156,7 +156,7 @@ void writeBenchTable(const StudyRecord& s, std::ostringstream& md) {
         switch (b.which) {
             case Bench::DamBreak:
                 measures = "front x/L (front = rightmost particle that is not spray, i.e. has ≥ 7 fluid + boundary "
-                           "neighbours, + r) against the experiment of Koshizuka & Oka (1996, "
+                           "neighbors, + r) against the experiment of Koshizuka & Oka (1996, "
                            "assets/reference), RMS and max over their measured times";
                 break;
             case Bench::Column:

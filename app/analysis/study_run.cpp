@@ -66,16 +66,16 @@ double maxCoordinate(Simulation& sim, int axis) {
 }
 
 // The surge front: the rightmost particle that is part of the flow, not spray. Spray is what the divergence
-// solve leaves alone: fewer fluid + boundary neighbours than a free-surface particle has (7 in 2D, 20 in 3D;
+// solve leaves alone: fewer fluid + boundary neighbors than a free-surface particle has (7 in 2D, 20 in 3D;
 // fluid/settings.h). A single particle thrown ahead would otherwise be "the front".
 double surgeFront(Simulation& sim) {
-    const int minNeighbours = sim.dimension() == 2 ? sim.settings().pressure.minNeighborsDivergence2d
+    const int minNeighbors = sim.dimension() == 2 ? sim.settings().pressure.minNeighborsDivergence2d
                                                    : sim.settings().pressure.minNeighborsDivergence3d;
     const auto& x = sim.fluid().get<Vec3>("x");
     const NeighborList& nf = sim.fluidNeighbors();
     const NeighborList& nb = sim.boundaryNeighbors();
     const double front = sim.reducer().max(sim.fluid().size(), -1e300, [&](std::size_t i) {
-        return int(nf.count(i) + nb.count(i)) >= minNeighbours ? double(x[i][0]) : -1e300;
+        return int(nf.count(i) + nb.count(i)) >= minNeighbors ? double(x[i][0]) : -1e300;
     });
     return front > -1e299 ? front : maxCoordinate(sim, 0);
 }

@@ -40,7 +40,7 @@ void EnergyWriter::writeFrame(Simulation& sim, int frame) {
     const double rotational =
         w ? r.sum(n, [&](std::size_t i) { return 0.5 * m * theta * w[i].cast<double>().squaredNorm(); }) : 0.0;
     const OperatorContext ops = sim.operators();
-    // The neighbour lists are those of the last step's search (positions have moved by Δt v since).
+    // The neighbor lists are those of the last step's search (positions have moved by Δt v since).
     auto curl = [&](std::size_t i) -> Vec3d { return differenceCurl(ops, i, v, nullptr, false).cast<double>(); };
     const double enstrophy = n && sim.stepCount() > 0 ? r.sum(n, [&](std::size_t i) { return m * curl(i).squaredNorm(); }) : 0.0;
     double regionKinetic = 0, regionCurl = 0;

@@ -6,7 +6,7 @@
 //
 // Columns (J are J/m in 2D):
 //   frame, time_s, kinetic_J = Σ ½ m |v|², potential_J = −Σ m g·x, rotational_J = Σ ½ m Θ |ω|²,
-//   total_J (their sum), enstrophy_kg_per_s2 = Σ m |∇×v|² (difference curl over fluid neighbours),
+//   total_J (their sum), enstrophy_kg_per_s2 = Σ m |∇×v|² (difference curl over fluid neighbors),
 //   body_work_J (∫ work of moving bodies on the fluid since t = 0), transfer_scale (the bounded micropolar
 //   s of the last step; 1 in paper mode or without micropolar), transfer_injected_J (Σ over the run of what
 //   the transfer added), region_kinetic_J, region_mean_curl_per_s (0 without a region), outside_particles and

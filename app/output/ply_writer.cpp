@@ -97,7 +97,7 @@ std::string encodeParticleSubsetPly(const Simulation& sim, const std::vector<std
             std::memcpy(p, &f, sizeof f);
             p += sizeof f;
         }
-        const float flag = k < offenderCount ? 1.0f : 0.0f;  // 1: offending particle, 0: a neighbour of one
+        const float flag = k < offenderCount ? 1.0f : 0.0f;  // 1: offending particle, 0: a neighbor of one
         std::memcpy(p, &flag, sizeof flag);
     }
     return bytes;

@@ -61,14 +61,14 @@ std::string formatDuration(double s) {
     return buf;
 }
 
-// What the user just started, before the first step: memory from the allocated stores plus the neighbour
+// What the user just started, before the first step: memory from the allocated stores plus the neighbor
 // lists the first search will build, and time from the step count at the CFL step of the scene's speed
 // scale (app/run/run_limits.h), at the per-particle cost measured on the benchmark scenes (docs/performance.md). An
 // order-of-magnitude figure; the progress line's ETA takes over once steps run.
 void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
     const int dim = sim.dimension();
     const double n = double(sim.fluid().size());
-    // ~33 fluid and ~10 boundary neighbours per particle in 3D (11 and 4 in 2D), 8 bytes each (id + ∇W factor).
+    // ~33 fluid and ~10 boundary neighbors per particle in 3D (11 and 4 in 2D), 8 bytes each (id + ∇W factor).
     const double pairs = n * (dim == 3 ? 43.0 : 15.0);
     const double bytes = double(sim.memoryBytes()) + 8.0 * pairs;
     const double speed = sceneSpeedScale(sim, rigid);
@@ -88,7 +88,7 @@ void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double 
     const double dt = sim.stableStep(speed);
     const double steps = endTime / dt;
     // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
-    // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbours, more iterations).
+    // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbors, more iterations).
     const double usPerParticleStep = dim == 3 ? 2.0 : 1.5;
     const double seconds = steps * n * usPerParticleStep * 1e-6;
     std::fprintf(stderr, "swirl: estimate: %.0f MB, ~%.0f steps, ~%s on 2 cores (the progress line's ETA refines it)\n",

@@ -119,19 +119,19 @@ std::string describeViolation(const GuardViolation& g, const Simulation& sim) {
     return std::string(where) + g.quantity + "; " + hint;
 }
 
-// diagnostic.ply: the offending particles (offender = 1) and their neighbours, written atomically; a failure
+// diagnostic.ply: the offending particles (offender = 1) and their neighbors, written atomically; a failure
 // to write it is reported but does not replace the guard's message or exit code.
 void writeDiagnostic(const Simulation& sim, const GuardViolation& g, const std::string& outDir) {
     try {
         ensureWritableDirectory(outDir);
-        const std::vector<std::size_t> particles = withNeighbours(sim, g.offenders);
+        const std::vector<std::size_t> particles = withNeighbors(sim, g.offenders);
         char comment[256];
         std::snprintf(comment, sizeof comment, "%s at step %ld, t = %.9g s, particle %zu", guardKindName(g.kind), g.step,
                       g.time, g.particle);
         const std::string path = (std::filesystem::path(outDir) / "diagnostic.ply").string();
         writeFileAtomically(path, encodeParticleSubsetPly(sim, particles, g.offenders.size(), comment));
         std::cerr << "swirl: wrote " << path << ": " << g.offenders.size() << " offending particles (offender = 1) and "
-                  << particles.size() - g.offenders.size() << " neighbours\n";
+                  << particles.size() - g.offenders.size() << " neighbors\n";
     } catch (const std::exception& e) {
         std::cerr << "swirl: could not write the diagnostic file: " << e.what() << "\n";
     }

@@ -181,14 +181,14 @@ std::vector<ParamSpec> buildRegistry() {
                        "discrete ∇×ω of the linear transfer: symmetric (Price 2010, the paper's; conserves momentum) "
                        "or difference (the authors' library; zero for uniform ω at a free surface)"));
     p.push_back(leaf("effects.micropolar.walls_in_curl", T::Boolean, true, "", -inf, inf,
-                     "whether wall and body samples (and no-slip ghosts) enter both curls; false: fluid neighbours "
+                     "whether wall and body samples (and no-slip ghosts) enter both curls; false: fluid neighbors "
                      "only, as the authors' library"));
     p.push_back(object("effects.vorticity_confinement", T::OptionalObject,
                        "vorticity confinement (Macklin & Müller 2013), the paper's VCSPH comparator"));
     p.push_back(leaf("effects.vorticity_confinement.epsilon", T::Number, 0.1, "m/s", 0, 1e3,
                      "confinement strength ε (paper Fig. 2: 0.1)"));
     p.push_back(leaf("effects.vorticity_confinement.walls_in_curl", T::Boolean, false, "", -inf, inf,
-                     "whether wall samples enter ω = ∇×v with their velocity (default: fluid neighbours only, as "
+                     "whether wall samples enter ω = ∇×v with their velocity (default: fluid neighbors only, as "
                      "Macklin & Müller; with walls the wall's shear sheet is confined and drives fluid against a "
                      "moving wall)"));
     p.push_back(object("effects.no_slip_walls", T::OptionalObject,

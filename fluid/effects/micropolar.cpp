@@ -8,7 +8,7 @@
 
 namespace swirl {
 
-// The three neighbour sums of one particle (m_j = m applied after the fluid loop).
+// The three neighbor sums of one particle (m_j = m applied after the fluid loop).
 struct Micropolar::PairSums {
     Vec3 linear = Vec3::Zero();  // symmetric: Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij; difference: Σ V_j (ω_i − ω_j) × ∇W_ij
     Vec3 curl = Vec3::Zero();    // Σ m_j (v_i − v_j) × ∇W_ij
@@ -80,7 +80,7 @@ Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) 
 // Wall and body samples: mass ψ_b ρ0, density ρ0, their own v_b and Ω_b. Bodies receive the opposite of the
 // linear transfer force (through `transferSink`, which bounded mode scales by s). The spin their velocity gives
 // the fluid through the curl is not handed back as a torque: explicitly, that torque (ν_t m |∇×v| per
-// neighbour, 125 N m/m on a 60 RPM paddle at ν_t = 0.3 against 1.5 N m/m of pressure torque, measured) makes
+// neighbor, 125 N m/m on a 60 RPM paddle at ν_t = 0.3 against 1.5 N m/m of pressure torque, measured) makes
 // the motor pump 50 times the classical work into the fluid (docs/micropolar.md, section 5).
 void Micropolar::boundaryPairSums(const Context& c, std::size_t i, PairSums& s, BoundaryReactions* transferSink) const {
     const Vec3 xi = c.x[i], vi = c.v[i], wi = c.w[i];
@@ -93,7 +93,7 @@ void Micropolar::boundaryPairSums(const Context& c, std::size_t i, PairSums& s, 
     for (Index n = 0, cnt = c.bn.count(i); n < cnt; ++n) {
         const Index b = nb[n];
         // Static walls smooth ω towards their zero spin. Moving bodies do not enter the smoothing: a spinning
-        // body would pump spin into its neighbours at the rate η/Δt' (measured: a 60 RPM paddle gave the fluid
+        // body would pump spin into its neighbors at the rate η/Δt' (measured: a 60 RPM paddle gave the fluid
         // 530 J/m of ½ Θ |ω|² in 2 s with no torque back), and handing that torque to the body explicitly is
         // unstable for any body much lighter than the spin of the fluid around it (Θ = 2 m²).
         if (smoothing && std::size_t(b) < c.movingBegin)
@@ -155,7 +155,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
     const OperatorContext ops = sim.operators();
 
     // 1/ρ per particle, so that the pair loop neither divides nor loads more than ω_j and 1/ρ_j for the
-    // ω_j/ρ_j² of the curl and the m/ρ_j of the ω-XSPH sum (16 bytes per neighbour instead of 28).
+    // ω_j/ρ_j² of the curl and the m/ρ_j of the ω-XSPH sum (16 bytes per neighbor instead of 28).
     Real* invRho = inverseDensity_->data();
     forEachParticle(n, [&](std::size_t i) { invRho[i] = Real(1) / rho[i]; });
     const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'

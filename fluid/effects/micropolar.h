@@ -20,9 +20,9 @@
 //   static walls; a rigid body's velocity and angular velocity when the coupling layer sets them).
 // - Laplacians (only when ν or ζ are set): paper Section 4.
 // - XSPH on ω (Section 5, η) is folded into α as the rate (η/Δt') Σ_j (m_j/ρ_j)(ω_j − ω_i) W_ij with Δt'
-//   the previous step's size, so that the whole model is one neighbour loop (as in the authors'
+//   the previous step's size, so that the whole model is one neighbor loop (as in the authors'
 //   implementation); boundaries enter with Ω_b (a no-spin wall for static walls). After v += Δt a,
-//   ω += Δt α (no neighbour loop).
+//   ω += Δt α (no neighbor loop).
 //
 // Stability note (derived, tested, measured; keep it in mind when choosing ν_t). Because the two curls
 // are adjoint, the transfer's power is exactly P = Σ m v·a + Σ m Θ ω·α = 2 ν_t Σ m (ω·c − |ω|²), c ≈ ∇×v
@@ -111,7 +111,7 @@ public:
     StageHook hooks() const override { return StageHook::Accelerations | StageHook::BeforePressure; }
     void attach(Simulation& sim) override;
     double diffusivity() const override { return std::max(s_.viscosity, s_.rotationalViscosity / s_.microinertia); }
-    // Linear transfer (+ ν Δv) and the angular acceleration α of eq. (7) with the ω-XSPH rate: one neighbour
+    // Linear transfer (+ ν Δv) and the angular acceleration α of eq. (7) with the ω-XSPH rate: one neighbor
     // loop. Paper mode adds the transfer to "a"; bounded mode keeps it apart until the step size is known.
     void addAccelerations(Simulation& sim) override;
     // Paper: ω += Δt α. Bounded: the scale s from the energy budget, then v += s Δt a_t, ω += Δt (s α_t + α_r).

@@ -23,7 +23,7 @@ public:
     std::string name() const override { return "no-slip ghosts"; }
     StageHook hooks() const override { return StageHook::AfterNeighborhood; }
     void attach(Simulation& sim) override;
-    // Ghost positions and the fluid → ghost neighbour lists for this step's positions.
+    // Ghost positions and the fluid → ghost neighbor lists for this step's positions.
     void afterNeighborhood(Simulation& sim) override;
 
     const WallGhosts& ghosts() const { return ghosts_; }

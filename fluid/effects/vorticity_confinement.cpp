@@ -28,7 +28,7 @@ void VorticityConfinement::addAccelerations(Simulation& sim) {
     const Real m = sim.particleMass();
     const Real eps = Real(s_.epsilon);
     forEachParticle(n, [&](std::size_t i) {
-        // ∇|ω| by the difference gradient Σ_j V_j (|ω_j| − |ω_i|) ∇W_ij (fluid neighbours only: the wall has
+        // ∇|ω| by the difference gradient Σ_j V_j (|ω_j| − |ω_i|) ∇W_ij (fluid neighbors only: the wall has
         // no vorticity of its own to point at).
         const Vec3 xi = x[i];
         Vec3 g = Vec3::Zero();

@@ -2,8 +2,8 @@
 //   ω_i = (∇×v)_i (positive curl: Fedkiw's convention), N_i = ∇|ω|_i / |∇|ω|_i|, a_i += ε (N_i × ω_i).
 // N points toward the vortex centre, so N × ω accelerates the flow along its rotation and adds kinetic
 // energy (the paper's Fig. 4; a test checks the sign, since −curl would damp instead).
-// Two neighbour passes: the curl, then the gradient of its magnitude and the force. ω is taken over the
-// fluid neighbours only unless wallsInCurl is set (see there).
+// Two neighbor passes: the curl, then the gradient of its magnitude and the force. ω is taken over the
+// fluid neighbors only unless wallsInCurl is set (see there).
 #pragma once
 
 #include "fluid/effect.h"

@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
         std::printf("load average        %s (before) / %s (after)\n", loadBefore.c_str(), loadAverage().c_str());
         std::printf("fluid fields        %zu B per particle:", sim.fluid().memoryBytes() / std::max<std::size_t>(1, sim.fluid().size()));
         for (const std::string& f : sim.fluid().fieldNames()) std::printf(" %s", f.c_str());
-        std::printf("\nneighbour pairs     %.1f fluid, %.1f boundary per fluid particle\n",
+        std::printf("\nneighbor pairs      %.1f fluid, %.1f boundary per fluid particle\n",
                     double(sim.fluidNeighbors().totalPairs()) / double(sim.fluid().size()),
                     double(sim.boundaryNeighbors().totalPairs()) / double(sim.fluid().size()));
         std::printf("\n%-26s %10s %10s %7s\n", "stage", "ms/step", "total s", "share");
@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
             std::printf("%-26s %10.2f %10.3f %6.1f%%\n", st.name.c_str(), 1000 * st.seconds / steps, st.seconds,
                         total > 0 ? 100 * st.seconds / total : 0.0);
         // fluid, boundary, threads, steps, ms/step, µs per particle-step, density iterations, density solve ms,
-        // ns per particle and density iteration (solve time over iterations + 1: the warm start and the first error pass are one neighbour pass each, an iteration two),
+        // ns per particle and density iteration (solve time over iterations + 1: the warm start and the first error pass are one neighbor pass each, an iteration two),
         // simulation bytes per particle, peak RSS bytes per particle, load average, CPU µs per particle-step
         double densityMs = 0;
         for (auto& st : sim.timer().stages())

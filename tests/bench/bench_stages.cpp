@@ -6,10 +6,10 @@
 //   NeighborSearch      Simulation::updateNeighborhoods (grid build, both searches, kernel sums)
 //   Densities           Simulation::computeDensities (from the sums the search took)
 //   DfsphFactor         DfsphSolver::computeFactors (α)
-//   DensityIteration    DfsphSolver::applySystem after solveDensity: the two neighbour passes of one CG
+//   DensityIteration    DfsphSolver::applySystem after solveDensity: the two neighbor passes of one CG
 //                       iteration on the density solve's active set (q = Δt² D M p)
 //   DivergenceIteration the same on the divergence solve's active set
-//   Micropolar          Micropolar::addAccelerations (transfer terms + ω-XSPH rate; one neighbour loop)
+//   Micropolar          Micropolar::addAccelerations (transfer terms + ω-XSPH rate; one neighbor loop)
 //   Xsph                Xsph::beforePressure
 //   BodyReplacement     RigidCoupling::replaceSamples + Simulation::refreshMovingBoundary (propeller bench)
 //   VdbSurface          buildSurface (OpenVDB level set) of the moving dam break
@@ -106,7 +106,7 @@ void DfsphFactor(benchmark::State& state) {
     perParticle(state, sim.fluid().size());
 }
 
-// One CG iteration's neighbour passes on the active set that `solve` leaves; the direction is the density
+// One CG iteration's neighbor passes on the active set that `solve` leaves; the direction is the density
 // solve's κ (non-zero inside the fluid, zero at the free surface, like a CG direction).
 template <bool Divergence>
 void SolverIteration(benchmark::State& state) {

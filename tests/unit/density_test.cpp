@@ -67,7 +67,7 @@ INSTANTIATE_TEST_SUITE_P(Dimensions, LatticeDensity, ::testing::Values(2, 3),
 
 TEST(BoundaryVolume, FlatWallSampleVolumeIsInverseKernelSum) {
     // On an infinite plane sampled at spacing 2r, ψ = 1 / Σ_k W_bk is the same for every interior sample,
-    // and smaller at edges and corners of a box than in the middle of a face (more neighbours there).
+    // and smaller at edges and corners of a box than in the middle of a face (more neighbors there).
     BuiltScene s = filledTank(3);
     const auto& sim = *s.simulation;
     const auto& psi = sim.boundary().get<Real>("volume");

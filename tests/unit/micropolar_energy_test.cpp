@@ -26,7 +26,7 @@ Micropolar& micropolarOf(Simulation& sim) {
     throw std::logic_error("no micropolar effect");
 }
 
-// Σ m (½|v|² − g·x) (+ ½ Θ Σ m |ω|² with micropolar) and Σ m |∇×v|² (difference curl, fluid neighbours).
+// Σ m (½|v|² − g·x) (+ ½ Θ Σ m |ω|² with micropolar) and Σ m |∇×v|² (difference curl, fluid neighbors).
 struct Sample {
     double time = 0, energy = 0, kinetic = 0, enstrophy = 0;
 };
@@ -40,7 +40,7 @@ Sample sample(Simulation& sim, double theta) {
     for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
         s.kinetic += 0.5 * m * v[i].cast<double>().squaredNorm();
         s.energy -= m * sim.gravity().dot(x[i].cast<double>());
-        if (sim.stepCount() > 0)  // the neighbour lists exist once a step has searched
+        if (sim.stepCount() > 0)  // the neighbor lists exist once a step has searched
             s.enstrophy += m * differenceCurl(ops, i, v.data(), nullptr, false).cast<double>().squaredNorm();
     }
     s.energy += s.kinetic;

@@ -32,7 +32,7 @@ void expectMatchesBruteForceOnGrid(const std::vector<Vec3>& x, const std::vector
         for (std::size_t j = 0; j < targets.size(); ++j)
             if ((!excludeSelf || j != i) && (x[i] - targets[j]).squaredNorm() < h * h) expected.insert(Index(j));
         std::set<Index> found(list.begin(i), list.end(i));
-        ASSERT_EQ(found.size(), list.count(i)) << "duplicate neighbour of " << i;
+        ASSERT_EQ(found.size(), list.count(i)) << "duplicate neighbor of " << i;
         ASSERT_EQ(found, expected) << "particle " << i;
         // The stored gradient factor reproduces the kernel gradient of each pair.
         const Real* f = list.gradFactors(i);
@@ -45,7 +45,7 @@ void expectMatchesBruteForceOnGrid(const std::vector<Vec3>& x, const std::vector
         }
         pairs += expected.size();
     }
-    EXPECT_GT(pairs, x.size());  // the test has neighbours to find
+    EXPECT_GT(pairs, x.size());  // the test has neighbors to find
 }
 
 // On grids with cells of h (3^d block) and of h/2 (5^d block with row pruning, the production grid).
@@ -103,7 +103,7 @@ TEST_P(NeighborSearchTest, StaysExactForParticlesOutsideTheGrid) {
     expectMatchesBruteForce(x, x, spec, h, true);
 }
 
-TEST_P(NeighborSearchTest, FindsNeighboursInAnotherSet) {
+TEST_P(NeighborSearchTest, FindsNeighborsInAnotherSet) {
     const int dim = GetParam();
     const Real h = 0.1f;
     const auto x = randomPoints(800, dim, 1.0, 5);

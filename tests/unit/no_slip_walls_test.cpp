@@ -118,7 +118,7 @@ void expectGhostsMatchBruteForce(int dimension, std::size_t n, unsigned seed) {
         EXPECT_EQ(g.microrotation(Index(k), w), expectedW) << "ghost " << k;
     }
 
-    // The neighbour lists hold exactly the ghosts within h of each fluid particle.
+    // The neighbor lists hold exactly the ghosts within h of each fluid particle.
     const NeighborList& nl = g.neighbors();
     for (std::size_t i = 0; i < n; ++i) {
         std::vector<Index> brute;

@@ -94,10 +94,10 @@ TEST(StepGuard, ATimeStepPinnedAtItsMinimumStopsAfterManySteps) {
     EXPECT_EQ(g.particle, 11u);
 }
 
-TEST(StepGuard, TheDiagnosticListsOffendersFirstThenTheirNeighboursOnce) {
+TEST(StepGuard, TheDiagnosticListsOffendersFirstThenTheirNeighborsOnce) {
     BuiltScene s = smallTank();
-    s.simulation->step();  // the neighbour lists come from the step's search
-    const std::vector<std::size_t> p = withNeighbours(*s.simulation, {40, 41});
+    s.simulation->step();  // the neighbor lists come from the step's search
+    const std::vector<std::size_t> p = withNeighbors(*s.simulation, {40, 41});
     ASSERT_GT(p.size(), 2u);
     EXPECT_EQ(p[0], 40u);
     EXPECT_EQ(p[1], 41u);
@@ -159,11 +159,11 @@ TEST(RunGuardCli, AFastFreeBlockCountsItsOutflowAndStopsWhenTheTimeStepIsPinnedA
     if (!HasFailure()) fs::remove_all(work);
 }
 
-// The speed guard is for a fluid that runs away, not for spray: a particle with no neighbour at all moves
+// The speed guard is for a fluid that runs away, not for spray: a particle with no neighbor at all moves
 // ballistically and exerts no force, so it cannot feed an instability however fast it was thrown (shipped
 // scenes had single particles squeezed out at 9–36 m/s). The same speed on a particle inside the fluid stops
 // the run after speedSteps checks.
-TEST(StepGuard, ASpeedBlowUpCountsParticlesWithNeighboursAndNotLoneSpray) {
+TEST(StepGuard, ASpeedBlowUpCountsParticlesWithNeighborsAndNotLoneSpray) {
     const Json scene = {
         // No re-sorting, so that particle k keeps its index through the step.
         {"simulation", {{"dimension", 2}, {"particle_radius", 0.02}, {"end_time", 0.1}, {"fps", 20}, {"sort_every", 0}}},
