@@ -369,6 +369,45 @@ int DfsphSolver::solveJacobi(Simulation& sim, Field<Real>& total, double toleran
     return it;
 }
 
+// Which particles touch a body that responds (walls and fixed bodies are skipped in the loops).
+void DfsphSolver::markParticlesNearBodies(const DfsphPassData& d, std::size_t n) {
+    std::uint8_t* near = nearBody_->data();
+    const auto& resp = bodySink_->responses();
+    forEachParticle(n, [&](std::size_t i) {
+        std::uint8_t touches = 0;
+        const Index* nbr = d.bn.begin(i);
+        for (Index k = 0, c = d.bn.count(i); k < c && !touches; ++k) {
+            const std::int32_t body = bodySink_->bodyOf(nbr[k]);
+            touches = body != BoundaryReactions::kNoBody && resp[body].responds();
+        }
+        near[i] = touches;
+    });
+}
+
+// q = Δt² D M p on the active set (with the responding bodies' velocity change when implicit); M p is kept in
+// mp, it is the velocity change of this direction. Returns p·q.
+double DfsphSolver::applySystem(Simulation& sim, const DfsphPassData& d, bool implicitBodies, const Real* p, Vec3* mp,
+                                Real* q, const std::uint8_t* active, Real dt2) {
+    const std::size_t n = sim.fluid().size();
+    multiplyPressureGradient(d, n, p, mp);
+    if (!implicitBodies) {
+        multiplyDivergence(d, n, mp, active, dt2, q);
+        return sim.reducer().sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); });
+    }
+    computeBodyResponse(sim, p);
+    const std::uint8_t* near = nearBody_->data();
+    return sim.reducer().sum(n, [&](std::size_t i) {
+        if (!active[i]) {
+            q[i] = 0;
+            return double(p[i]) * double(q[i]);
+        }
+        Real div = d.divergence(i, mp, nullptr);
+        if (near[i]) div += bodyResponseDivergence(d, i);
+        q[i] = dt2 * div;
+        return double(p[i]) * double(q[i]);
+    });
+}
+
 template <class Pass>
 int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                         int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack) {
@@ -385,24 +424,10 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     const double dt2 = dt * dt;
     const Real precond = Real(1.0 / dt2);  // z = α r / Δt² ≈ (Δt² A_ii)⁻¹ r
     const Real dtR = Real(dt);
-    auto& red = sim.reducer();
     bodySink_ = sim.boundaryReactions();
     const bool implicitBodies =
         sim.settings().pressure.implicitBodies && bodySink_ && bodySink_->anyResponsive() && nearBody_;
-    if (implicitBodies) {
-        // Which particles touch a body that responds (walls and fixed bodies are skipped in the loops).
-        std::uint8_t* near = nearBody_->data();
-        const auto& resp = bodySink_->responses();
-        forEachParticle(n, [&](std::size_t i) {
-            std::uint8_t touches = 0;
-            const Index* nbr = d.bn.begin(i);
-            for (Index k = 0, c = d.bn.count(i); k < c && !touches; ++k) {
-                const std::int32_t body = bodySink_->bodyOf(nbr[k]);
-                touches = body != BoundaryReactions::kNoBody && resp[body].responds();
-            }
-            near[i] = touches;
-        });
-    }
+    if (implicitBodies) markParticlesNearBodies(d, n);
 
     error = pass(false);
     int it = 0;
@@ -434,25 +459,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             // q = Δt² D M p on the active set; M p is kept, it is the velocity change of this direction.
             // r·z is summed in the sweep that updates r (one sweep fewer; the same sums in the same chunk
             // order, so the same bits).
-            multiplyPressureGradient(d, n, p, mp);
-            double pq = 0;
-            if (implicitBodies) {
-                computeBodyResponse(sim, p);
-                const std::uint8_t* near = nearBody_->data();
-                pq = red.sum(n, [&](std::size_t i) {
-                    if (!active[i]) {
-                        q[i] = 0;
-                        return double(p[i]) * double(q[i]);
-                    }
-                    Real div = d.divergence(i, mp, nullptr);
-                    if (near[i]) div += bodyResponseDivergence(d, i);
-                    q[i] = Real(dt2) * div;
-                    return double(p[i]) * double(q[i]);
-                });
-            } else {
-                multiplyDivergence(d, n, mp, active, Real(dt2), q);
-                pq = red.sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); });
-            }
+            const double pq = applySystem(sim, d, implicitBodies, p, mp, q, active, Real(dt2));
             if (!(pq > 0)) break;
             const Real a = Real(rz / pq);
             // The residual is the remaining predicted error of each active particle (the prediction is

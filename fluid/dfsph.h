@@ -106,6 +106,9 @@ private:
     void computeBodyResponse(Simulation& sim, const Real* p);
     // Σ_b ψ_b (u_k + Ω_k × r_b)·∇W_ib at fluid particle i, with the solve's pass data.
     Real bodyResponseDivergence(const DfsphPassData& d, std::size_t i) const;
+    void markParticlesNearBodies(const DfsphPassData& d, std::size_t n);
+    double applySystem(Simulation& sim, const DfsphPassData& d, bool implicitBodies, const Real* p, Vec3* mp, Real* q,
+                       const std::uint8_t* active, Real dt2);
     BoundaryReactions* bodySink_ = nullptr;  // the coupling's bodies, for the responses (not owned)
     Field<std::uint8_t>* nearBody_ = nullptr;  // scratch: has a responsive body's sample as neighbor
     std::unique_ptr<BoundaryReactions> responseSink_;

@@ -76,6 +76,17 @@ public:
     void restoreState(const std::vector<double>& state);  // throws std::invalid_argument on a wrong size
 
 private:
+    struct Scan;
+    Scan scan(const Simulation& sim) const;
+    GuardViolation violation(const Simulation& sim, GuardKind kind, std::size_t particle, std::string quantity,
+                             std::vector<std::size_t> offenders) const;
+    GuardViolation quiet(const Simulation& sim) const;
+    GuardViolation nonFiniteViolation(const Simulation& sim, const Scan& s) const;
+    GuardViolation checkLeak(const Simulation& sim, const Scan& s);
+    GuardViolation checkCompression(const Simulation& sim, const Scan& s);
+    GuardViolation checkTimeStep(const Simulation& sim, const Scan& s);
+    GuardViolation checkSpeed(const Simulation& sim, const Scan& s);
+
     StepGuardSettings settings_;
     int compressedSteps_ = 0, pinnedSteps_ = 0, fastSteps_ = 0;
     std::size_t outsideNow_ = 0, outsideMax_ = 0, firstLeaver_ = 0;
