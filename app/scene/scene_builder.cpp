@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <set>
 
 namespace swirl {
@@ -125,12 +126,9 @@ std::unique_ptr<NoSlipWalls> makeNoSlipWalls(const Context& ctx, const Json& e, 
     return std::make_unique<NoSlipWalls>(std::move(ns));
 }
 
-}  // namespace
-
-BuiltScene buildScene(const Json& scene, const std::string& file) {
+// simulation.*: resolution, time stepping and the pressure solver (the domain comes with the fluid).
+FluidSettings readSimulationSettings(const Context& ctx, const Json& scene) {
     const Json& sim = scene["simulation"];
-    Context ctx{file, sim["dimension"].get<int>()};
-
     FluidSettings fs;
     fs.dimension = ctx.dimension;
     fs.particleRadius = sim["particle_radius"].get<double>();
@@ -160,10 +158,11 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         ctx.fail("simulation.pressure.min_iterations", "is larger than max_iterations");
     if (fs.pressure.minDivergenceIterations > fs.pressure.maxDivergenceIterations)
         ctx.fail("simulation.pressure.min_divergence_iterations", "is larger than max_divergence_iterations");
+    return fs;
+}
 
-    const double r = fs.particleRadius, spacing = fs.spacing();
-
-    // Tanks and obstacles.
+// boundaries[]: tanks and obstacles.
+std::vector<Wall> readBoundaries(const Context& ctx, const Json& scene) {
     std::vector<Wall> walls;
     for (std::size_t i = 0; i < scene["boundaries"].size(); ++i) {
         const Json& b = scene["boundaries"][i];
@@ -174,7 +173,15 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             ctx.fail(path + ".lid_velocity", "only a closed tank (inside: true, open_top: false) has a lid");
         walls.push_back({ctx.box(b, path), b["inside"].get<bool>(), b["open_top"].get<bool>(), lid});
     }
+    return walls;
+}
 
+// rigid_bodies[]: the Bullet world and its bodies (null without bodies).
+std::unique_ptr<RigidCoupling> readBodies(const Context& ctx, const Json& scene, const FluidSettings& fs,
+                                          const std::vector<Wall>& walls) {
+    const std::string& file = ctx.file;
+    const Json& sim = scene["simulation"];
+    const double r = fs.particleRadius;
     // Rigid bodies: an effect like the others, built only when the scene has bodies (no Bullet world
     // otherwise). Built before the fluid so that lattice points inside bodies can be removed.
     std::unique_ptr<RigidCoupling> rigid;
@@ -287,27 +294,36 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             throw SceneError(file + ": " + where + ": " + what);
         }
     }
+    return rigid;
+}
 
-    // A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
-    auto startsInWall = [&](const Wall& w, const Vec3d& p) {
-        if (!w.inside) return w.box.expanded(0.5 * r).contains(p);
-        Aabb interior = w.box.expanded(-0.5 * r);
-        if (w.openTop) interior.max[1] = 1e300;
-        return !interior.contains(p);
-    };
+// A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
+bool startsInWall(const Wall& w, const Vec3d& p, double r) {
+    if (!w.inside) return w.box.expanded(0.5 * r).contains(p);
+    Aabb interior = w.box.expanded(-0.5 * r);
+    if (w.openTop) interior.max[1] = 1e300;
+    return !interior.contains(p);
+}
 
-    // Fluid lattice: particle centres at min + r + 2r·k, as many as fit in the block.
+// The fluid's starting particles, and the lattice points left out.
+struct FluidLattice {
     std::vector<Vec3> x, v;
-    std::size_t removed = 0, insideBodies = 0;
-    const Json& blocks = scene["fluid"]["blocks"];
+    std::size_t removed = 0;       // inside walls or obstacles, or outside tanks
+    std::size_t insideBodies = 0;  // inside rigid bodies
+    Aabb bounds;                   // of the blocks
+};
+
+// fluid.blocks[]: particle centres at min + r + 2r·k, as many as fit in the block.
+FluidLattice readFluidBlocks(const Context& ctx, const Json& blocks, const FluidSettings& fs,
+                             const std::vector<Wall>& walls, const RigidCoupling* rigid) {
+    const double r = fs.particleRadius, spacing = fs.spacing();
+    FluidLattice out;
     if (blocks.empty()) ctx.fail("fluid.blocks", "the scene has no fluid block; add one with min and max corners");
-    Aabb bounds;
-    bool haveBounds = false;
     for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
         const std::string path = "fluid.blocks[" + std::to_string(bi) + "]";
         const Aabb blk = ctx.box(blocks[bi], path);
         const Vec3d vel = ctx.vec(blocks[bi]["velocity"], path + ".velocity");
-        if (haveBounds) bounds.extend(blk); else bounds = blk, haveBounds = true;
+        if (bi > 0) out.bounds.extend(blk); else out.bounds = blk;
         int n[3] = {1, 1, 1};
         for (int a = 0; a < ctx.dimension; ++a) n[a] = int(std::floor((blk.max[a] - blk.min[a]) / spacing + 1e-6));
         if (std::size_t(n[0]) * n[1] * n[2] == 0 || n[0] == 0 || n[1] == 0 || n[2] == 0)
@@ -319,24 +335,30 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
                     Vec3d p(blk.min[0] + r + i * spacing, blk.min[1] + r + j * spacing,
                             ctx.dimension == 3 ? blk.min[2] + r + k * spacing : 0.0);
                     bool keep = true;
-                    for (const Wall& w : walls) keep &= !startsInWall(w, p);
+                    for (const Wall& w : walls) keep &= !startsInWall(w, p, r);
                     if (!keep) {
-                        ++removed;
+                        ++out.removed;
                         continue;
                     }
                     // At least r/2 clear of a body's surface, as for walls.
                     if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
-                        ++insideBodies;
+                        ++out.insideBodies;
                         continue;
                     }
-                    x.push_back(p.cast<Real>());
-                    v.push_back(vel.cast<Real>());
+                    out.x.push_back(p.cast<Real>());
+                    out.v.push_back(vel.cast<Real>());
                 }
     }
-    if (x.empty())
+    if (out.x.empty())
         ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body; nothing to simulate");
+    return out;
+}
 
-    // Domain: given, or everything the scene contains plus 4r.
+// simulation.domain: given, or everything the scene contains (`bounds`: the blocks) plus 4r. Returns
+// whether the domain is closed (BuiltScene::closedDomain).
+bool readDomain(const Context& ctx, const Json& scene, const std::vector<Wall>& walls, Aabb bounds, FluidSettings& fs) {
+    const Json& sim = scene["simulation"];
+    const Json& blocks = scene["fluid"]["blocks"];
     bool closedDomain = true;
     if (sim.contains("domain")) {
         fs.domain = ctx.box(sim["domain"], "simulation.domain");
@@ -358,29 +380,33 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             closedDomain &= enclosed;
         }
         for (const Wall& w : walls) bounds.extend(w.box);
-        fs.domain = bounds.expanded(4 * r);
+        fs.domain = bounds.expanded(4 * fs.particleRadius);
     }
     if (ctx.dimension == 2) fs.domain.min[2] = -fs.supportRadius(), fs.domain.max[2] = fs.supportRadius();
+    return closedDomain;
+}
 
+// name, simulation.end_time and .fps, outputs.*: what the runner writes.
+BuiltScene readOutputs(const Context& ctx, const Json& scene) {
+    const Json& sim = scene["simulation"];
     BuiltScene out;
     out.name = scene["name"].get<std::string>();
     out.endTime = sim["end_time"].get<double>();
     out.fps = sim["fps"].get<double>();
     out.writeParticles = scene["outputs"].contains("particles");
     out.outputs = scene["outputs"];
-    out.removedFluidParticles = removed;
-    out.closedDomain = closedDomain;
-    out.removedInsideBodies = insideBodies;
     out.writeBodies = scene["outputs"].contains("bodies");
     out.writeBodyMeshes = out.writeBodies && scene["outputs"]["bodies"]["meshes"].get<bool>();
     out.checkpointEvery = scene["outputs"]["checkpoint_every"].get<long>();
     out.writeEnergy = scene["outputs"].contains("energy");
     if (out.writeEnergy && scene["outputs"]["energy"].contains("region"))
         out.energy.region = ctx.box(scene["outputs"]["energy"]["region"], "outputs.energy.region");
-    out.simulation = std::make_unique<Simulation>(fs);
-    Simulation& s = *out.simulation;
-    s.addFluidParticles(x, v);
+    return out;
+}
 
+// The Akinci samples of every tank and obstacle, in the order of boundaries[].
+std::vector<SampledWall> addWallSamples(const Context& ctx, const std::vector<Wall>& walls, Simulation& s) {
+    const double r = s.settings().particleRadius, spacing = s.settings().spacing();
     const double offset = akinciWallOffset(r, ctx.dimension);
     std::vector<SampledWall> sampled;
     for (const Wall& w : walls) {
@@ -394,64 +420,135 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             if (samples[k][1] >= Real(bw.box.max[1] - 1e-6)) velocities[k] = w.lidVelocity.cast<Real>();
         sampled.push_back({s.addBoundaryParticles(samples, velocities), samples.size(), bw.box});
     }
-    if (rigid) rigid->addBoundaryParticles(s);
+    return sampled;
+}
 
-    // Effects, in the order the scene names them.
-    for (auto it = scene["effects"].begin(); it != scene["effects"].end(); ++it) {
+// What an effect's factory may read besides its own block.
+struct EffectInputs {
+    const Context& ctx;
+    const Json& scene;
+    const std::vector<Wall>& walls;
+    const std::vector<SampledWall>& sampled;
+    const Simulation& sim;  // settings, fluid and wall samples in place; no effects yet
+};
+
+// effects.NAME: builds the effect from its (resolved) block `e` at JSON path `path`.
+using EffectFactory = std::unique_ptr<Effect> (*)(const EffectInputs& in, const Json& e, const std::string& path);
+
+std::unique_ptr<Effect> makeGravity(const EffectInputs& in, const Json& e, const std::string& path) {
+    return std::make_unique<Gravity>(in.ctx.vec(e["g"], path + ".g"));
+}
+
+std::unique_ptr<Effect> makeXsph(const EffectInputs&, const Json& e, const std::string&) {
+    return std::make_unique<Xsph>(e["epsilon"].get<double>());
+}
+
+std::unique_ptr<Effect> makeViscosity(const EffectInputs&, const Json& e, const std::string&) {
+    return std::make_unique<Viscosity>(e["nu"].get<double>());
+}
+
+std::unique_ptr<Effect> makeVorticityConfinement(const EffectInputs&, const Json& e, const std::string&) {
+    VorticityConfinementSettings vs;
+    vs.epsilon = e["epsilon"].get<double>();
+    vs.wallsInCurl = e["walls_in_curl"].get<bool>();
+    return std::make_unique<VorticityConfinement>(vs);
+}
+
+std::unique_ptr<Effect> makeEmitter(const EffectInputs& in, const Json& e, const std::string& path) {
+    const Context& ctx = in.ctx;
+    const double r = in.sim.settings().particleRadius;
+    EmitterSettings es;
+    es.centre = ctx.vec(e["centre"], path + ".centre");
+    es.direction = ctx.vec(e["direction"], path + ".direction");
+    if (!(es.direction.norm() > 0)) ctx.fail(path + ".direction", "the direction must not be zero");
+    const Json& hs = e["half_size"];
+    es.halfExtents = Vec3d(hs[0].get<double>(), hs.size() > 1 ? hs[1].get<double>() : 0.0, 0);
+    if (!(es.halfExtents.x() >= r) || (ctx.dimension == 3 && !(es.halfExtents.y() >= r)))
+        ctx.fail(path + ".half_size", "the inflow must be at least one particle (2r) wide");
+    es.speed = e["speed"].get<double>();
+    es.startTime = e["start"].get<double>();
+    es.endTime = e["end"].get<double>();
+    if (!(es.endTime > es.startTime)) ctx.fail(path + ".end", "must be later than start");
+    return std::make_unique<Emitter>(es, in.scene["simulation"]["end_time"].get<double>());
+}
+
+std::unique_ptr<Effect> makeSink(const EffectInputs& in, const Json& e, const std::string& path) {
+    return std::make_unique<Sink>(in.ctx.box(e, path));
+}
+
+std::unique_ptr<Effect> makeNoSlip(const EffectInputs& in, const Json& e, const std::string& path) {
+    return makeNoSlipWalls(in.ctx, e, path, in.walls, in.sampled, in.sim.boundary());
+}
+
+std::unique_ptr<Effect> makeMicropolar(const EffectInputs& in, const Json& mp, const std::string& path) {
+    const Context& ctx = in.ctx;
+    MicropolarSettings ms;
+    ms.transferCoefficient = mp["transfer"].get<double>();
+    ms.microinertia = mp["inertia"].get<double>();
+    ms.omegaSmoothing = mp["omega_xsph"].get<double>();
+    ms.viscosity = mp["viscosity"].get<double>();
+    ms.rotationalViscosity = mp["rotational_viscosity"].get<double>();
+    ms.torque = ctx.vec(mp["torque"], path + ".torque");
+    ms.mode = mp["mode"].get<std::string>() == "paper" ? MicropolarMode::Paper : MicropolarMode::Bounded;
+    ms.curl = mp["curl"].get<std::string>() == "difference" ? MicropolarCurl::Difference : MicropolarCurl::Symmetric;
+    ms.wallsInCurl = mp["walls_in_curl"].get<bool>();
+    ms.restitution = mp["restitution"].get<double>();
+    // Second law (paper Section 3.2): μ ≥ 0 and μ_t ≥ −μ.
+    if (ms.transferCoefficient < -ms.viscosity)
+        ctx.fail(path + ".transfer", "the second law of thermodynamics needs transfer ≥ −viscosity (ν_t ≥ −ν); got ν_t = " +
+                                         mp["transfer"].dump() + " m²/s with ν = " + mp["viscosity"].dump() + " m²/s");
+    if (ms.viscosity > 0 && in.scene["effects"].contains("viscosity"))
+        ctx.fail(path + ".viscosity", "ν is set both here and in effects.viscosity; set it in one place");
+    return std::make_unique<Micropolar>(ms);
+}
+
+// One factory per effect the registry knows (effects.* in scene_schema.cpp).
+const std::map<std::string, EffectFactory>& effectFactories() {
+    static const std::map<std::string, EffectFactory> factories = {
+        {"gravity", makeGravity},
+        {"xsph", makeXsph},
+        {"viscosity", makeViscosity},
+        {"vorticity_confinement", makeVorticityConfinement},
+        {"emitter", makeEmitter},
+        {"sink", makeSink},
+        {"no_slip_walls", makeNoSlip},
+        {"micropolar", makeMicropolar},
+    };
+    return factories;
+}
+
+// Effects, in the order the scene names them: the stages run them in that order, and floating-point
+// results depend on it.
+void addEffects(const EffectInputs& in, Simulation& s) {
+    const Json& effects = in.scene["effects"];
+    for (auto it = effects.begin(); it != effects.end(); ++it) {
         const std::string path = "effects." + it.key();
-        if (it.key() == "gravity")
-            s.addEffect(std::make_unique<Gravity>(ctx.vec(it.value()["g"], path + ".g")));
-        else if (it.key() == "xsph")
-            s.addEffect(std::make_unique<Xsph>(it.value()["epsilon"].get<double>()));
-        else if (it.key() == "viscosity")
-            s.addEffect(std::make_unique<Viscosity>(it.value()["nu"].get<double>()));
-        else if (it.key() == "vorticity_confinement") {
-            VorticityConfinementSettings vs;
-            vs.epsilon = it.value()["epsilon"].get<double>();
-            vs.wallsInCurl = it.value()["walls_in_curl"].get<bool>();
-            s.addEffect(std::make_unique<VorticityConfinement>(vs));
-        }
-        else if (it.key() == "emitter") {
-            const Json& e = it.value();
-            EmitterSettings es;
-            es.centre = ctx.vec(e["centre"], path + ".centre");
-            es.direction = ctx.vec(e["direction"], path + ".direction");
-            if (!(es.direction.norm() > 0)) ctx.fail(path + ".direction", "the direction must not be zero");
-            const Json& hs = e["half_size"];
-            es.halfExtents = Vec3d(hs[0].get<double>(), hs.size() > 1 ? hs[1].get<double>() : 0.0, 0);
-            if (!(es.halfExtents.x() >= r) || (ctx.dimension == 3 && !(es.halfExtents.y() >= r)))
-                ctx.fail(path + ".half_size", "the inflow must be at least one particle (2r) wide");
-            es.speed = e["speed"].get<double>();
-            es.startTime = e["start"].get<double>();
-            es.endTime = e["end"].get<double>();
-            if (!(es.endTime > es.startTime)) ctx.fail(path + ".end", "must be later than start");
-            s.addEffect(std::make_unique<Emitter>(es, sim["end_time"].get<double>()));
-        } else if (it.key() == "sink") {
-            s.addEffect(std::make_unique<Sink>(ctx.box(it.value(), path)));
-        } else if (it.key() == "no_slip_walls") {
-            s.addEffect(makeNoSlipWalls(ctx, it.value(), path, walls, sampled, s.boundary()));
-        } else if (it.key() == "micropolar") {
-            const Json& mp = it.value();
-            MicropolarSettings ms;
-            ms.transferCoefficient = mp["transfer"].get<double>();
-            ms.microinertia = mp["inertia"].get<double>();
-            ms.omegaSmoothing = mp["omega_xsph"].get<double>();
-            ms.viscosity = mp["viscosity"].get<double>();
-            ms.rotationalViscosity = mp["rotational_viscosity"].get<double>();
-            ms.torque = ctx.vec(mp["torque"], path + ".torque");
-            ms.mode = mp["mode"].get<std::string>() == "paper" ? MicropolarMode::Paper : MicropolarMode::Bounded;
-            ms.curl = mp["curl"].get<std::string>() == "difference" ? MicropolarCurl::Difference : MicropolarCurl::Symmetric;
-            ms.wallsInCurl = mp["walls_in_curl"].get<bool>();
-            ms.restitution = mp["restitution"].get<double>();
-            // Second law (paper Section 3.2): μ ≥ 0 and μ_t ≥ −μ.
-            if (ms.transferCoefficient < -ms.viscosity)
-                ctx.fail(path + ".transfer", "the second law of thermodynamics needs transfer ≥ −viscosity (ν_t ≥ −ν); got ν_t = " +
-                                                 mp["transfer"].dump() + " m²/s with ν = " + mp["viscosity"].dump() + " m²/s");
-            if (ms.viscosity > 0 && scene["effects"].contains("viscosity"))
-                ctx.fail(path + ".viscosity", "ν is set both here and in effects.viscosity; set it in one place");
-            s.addEffect(std::make_unique<Micropolar>(ms));
-        }
+        const auto factory = effectFactories().find(it.key());
+        if (factory == effectFactories().end()) in.ctx.fail(path, "no effect of that name is built");  // the registry refuses it first
+        s.addEffect(factory->second(in, it.value(), path));
     }
+}
+
+}  // namespace
+
+BuiltScene buildScene(const Json& scene, const std::string& file) {
+    const Context ctx{file, scene["simulation"]["dimension"].get<int>()};
+    FluidSettings fs = readSimulationSettings(ctx, scene);
+    const std::vector<Wall> walls = readBoundaries(ctx, scene);
+    std::unique_ptr<RigidCoupling> rigid = readBodies(ctx, scene, fs, walls);  // before the fluid: see readBodies
+    const FluidLattice fluid = readFluidBlocks(ctx, scene["fluid"]["blocks"], fs, walls, rigid.get());
+    const bool closedDomain = readDomain(ctx, scene, walls, fluid.bounds, fs);
+
+    BuiltScene out = readOutputs(ctx, scene);
+    out.removedFluidParticles = fluid.removed;
+    out.removedInsideBodies = fluid.insideBodies;
+    out.closedDomain = closedDomain;
+    out.simulation = std::make_unique<Simulation>(fs);
+    Simulation& s = *out.simulation;
+    s.addFluidParticles(fluid.x, fluid.v);
+    const std::vector<SampledWall> sampled = addWallSamples(ctx, walls, s);
+    if (rigid) rigid->addBoundaryParticles(s);
+    addEffects({ctx, scene, walls, sampled, s}, s);
     // Rigid coupling runs after the other effects in each stage it joins (it reads what they recorded).
     if (rigid) {
         out.rigid = rigid.get();
