@@ -1,14 +1,64 @@
 #include "app/scene/scene.h"
 
+#include <algorithm>
 #include <cctype>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 namespace swirl {
 
+namespace {
+
+// Json::parse with a check that no object names a key twice: nlohmann keeps the last silently, so
+// `"gravity": {...}, "gravity": {...}` would drop the first without a word. `where` starts the message
+// ("FILE" or "FILE: --set '...'"), `base` is the JSON path of the parsed text in the scene ("" for a file).
+Json parseWithoutDuplicateKeys(const std::string& text, const std::string& where, const std::string& base) {
+    struct Level {
+        bool object;
+        std::string path;            // of this object or array
+        std::set<std::string> keys;  // object: the keys so far
+        std::string key;             // object: the current key
+        std::size_t elements = 0;    // array: the elements so far
+    };
+    std::vector<Level> levels;
+    const auto join = [](const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; };
+    // The path of the value that starts now (an array counts it as its next element).
+    const auto childPath = [&]() -> std::string {
+        if (levels.empty()) return base;
+        Level& top = levels.back();
+        if (top.object) return join(top.path, top.key);
+        return top.path + "[" + std::to_string(top.elements++) + "]";
+    };
+    const Json::parser_callback_t check = [&](int, Json::parse_event_t event, Json& parsed) {
+        switch (event) {
+            case Json::parse_event_t::object_start: levels.push_back({true, childPath(), {}, {}}); break;
+            case Json::parse_event_t::array_start: levels.push_back({false, childPath(), {}, {}}); break;
+            case Json::parse_event_t::object_end:
+            case Json::parse_event_t::array_end: levels.pop_back(); break;
+            case Json::parse_event_t::key: {
+                Level& top = levels.back();
+                top.key = parsed.get<std::string>();
+                if (!top.keys.insert(top.key).second)
+                    throw SceneError(where + ": " + join(top.path, top.key) + ": duplicate key (" +
+                                     (top.path.empty() ? "the top level" : top.path) +
+                                     " names it twice; JSON would keep the last silently)");
+                break;
+            }
+            case Json::parse_event_t::value:
+                if (!levels.empty() && !levels.back().object) ++levels.back().elements;
+                break;
+        }
+        return true;
+    };
+    return Json::parse(text, check);
+}
+
+}  // namespace
+
 Json parseSceneText(const std::string& text, const std::string& file) {
     try {
-        return Json::parse(text);
+        return parseWithoutDuplicateKeys(text, file, "");
     } catch (const Json::parse_error& e) {
         // nlohmann's message names the line and column ("... at line 3, column 5: ...").
         std::string what = e.what();
@@ -38,7 +88,7 @@ void applyOverride(Json& scene, const std::string& assignment, const std::string
     const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
     Json value;
     try {
-        value = Json::parse(text);
+        value = parseWithoutDuplicateKeys(text, file + ": --set '" + assignment + "'", path);
     } catch (const Json::parse_error&) {
         value = text;  // a bare word is a string: --set outputs.particles.format=ply
     } catch (const Json::out_of_range&) {

@@ -154,3 +154,48 @@ TEST(SceneFormatDoc, ParameterTableMatchesTheRegistry) {
     ASSERT_TRUE(found) << path << " has no <!-- params:begin --> marker";
     EXPECT_EQ(table, formatParameters(true)) << path << " is stale: run scripts/update_params_table.sh";
 }
+
+// Issue 20: defects a new user hit.
+namespace {
+
+std::string errorOfText(const std::string& text) {
+    try {
+        parseSceneText(text, "scene.json");
+    } catch (const SceneError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(SceneErrors, DuplicateKeyNamesTheFileAndTheJsonPath) {
+    EXPECT_NE(errorOfText(R"({"effects": {"gravity": {"g": [0, -9.81]}, "gravity": {"g": [0, -1]}}})")
+                  .find("scene.json: effects.gravity: duplicate key"), std::string::npos);
+    EXPECT_NE(errorOfText(R"({"name": "a", "name": "b"})").find("scene.json: name: duplicate key"), std::string::npos);
+    EXPECT_NE(errorOfText(R"({"fluid": {"blocks": [{"min": [0, 0]}, {"min": [0, 0], "max": [1, 1], "min": [1, 1]}]}})")
+                  .find("scene.json: fluid.blocks[1].min: duplicate key"), std::string::npos);
+    EXPECT_NE(errorOfText(R"({"a": [[1, 2], {"x": 1}, [{"y": 1, "y": 2}]]})").find("scene.json: a[2][0].y: duplicate key"),
+              std::string::npos);
+    // The same key in different objects is no duplicate.
+    EXPECT_EQ(errorOfText(R"({"fluid": {"blocks": [{"min": [0, 0]}, {"min": [1, 1]}]}, "min": 1})"), "");
+    // Syntax errors still name the line and column.
+    EXPECT_NE(errorOfText("{\n  \"a\": 1,\n  \"b\" 2\n}").find("scene.json: malformed JSON: parse error at line 3, column"),
+              std::string::npos);
+}
+
+TEST(SceneErrors, DuplicateKeyInASetValueNamesTheOverrideAndThePath) {
+    Json s = minimalScene();
+    try {
+        applyOverride(s, R"(effects.gravity={"g": [0, -1], "g": [0, -2]})", "scene.json");
+        FAIL() << "no error";
+    } catch (const SceneError& e) {
+        EXPECT_NE(std::string(e.what()).find("scene.json: --set 'effects.gravity={\"g\": [0, -1], \"g\": [0, -2]}': "
+                                             "effects.gravity.g: duplicate key"),
+                  std::string::npos)
+            << e.what();
+    }
+    applyOverride(s, R"(effects.gravity={"g": [0, -1]})", "scene.json");  // without a duplicate: fine
+    EXPECT_EQ(s["effects"]["gravity"]["g"][1], -1);
+}
+
