@@ -52,8 +52,8 @@ struct BuiltScene {
     bool closedDomain = false;
 };
 
-// Builds the simulation a resolved scene describes. Inconsistent scenes (a 3-vector in a 2D scene, a
-// block with min > max, no fluid, time_step.min > max) throw SceneError naming the JSON path.
+// Builds the simulation a resolved scene describes. Inconsistent scenes (a vector with z != 0 in a 2D
+// scene, a block with min > max, no fluid, time_step.min > max) throw SceneError naming the JSON path.
 BuiltScene buildScene(const Json& resolved, const std::string& file);
 
 }  // namespace swirl

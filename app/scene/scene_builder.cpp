@@ -29,10 +29,13 @@ struct Context {
     [[noreturn]] void fail(const std::string& path, const std::string& what) const {
         throw SceneError(file + ": " + path + ": " + what);
     }
+    // Points, velocities, accelerations and directions. In 2D, [x, y] or [x, y, 0]: a third number is
+    // allowed but must be 0, since every default of the registry is written with three numbers
+    // ("g": [0, -9.81, 0]) and a resolved 2D scene carries them; a non-zero z would be dropped silently.
     Vec3d vec(const Json& v, const std::string& path) const {
         if (dimension == 3 && v.size() != 3) fail(path, "expected 3 numbers in a 3D scene, got " + std::to_string(v.size()));
         if (dimension == 2 && v.size() == 3 && v[2].get<double>() != 0.0)
-            fail(path, "a 2D scene lives in the z = 0 plane: give 2 numbers (or z = 0)");
+            fail(path, "a 2D scene lives in the z = 0 plane: z must be 0 in 2D, got " + v.dump() + " (give 2 numbers [x, y])");
         return Vec3d(v[0].get<double>(), v[1].get<double>(), v.size() == 3 ? v[2].get<double>() : 0.0);
     }
     Aabb box(const Json& o, const std::string& path) const {
@@ -42,7 +45,7 @@ struct Context {
         if (dimension == 2) b.min[2] = -1, b.max[2] = 1;  // 2D boxes are infinite slabs in z
         return b;
     }
-    // Rotations and angular velocities: always 3 numbers; a 2D scene turns about z only.
+    // Rotations, angular velocities and torques: always 3 numbers; a 2D scene turns about z only.
     Vec3d axial(const Json& v, const std::string& path) const {
         if (v.size() != 3) fail(path, "expected 3 numbers [x, y, z], got " + std::to_string(v.size()));
         const Vec3d a(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
@@ -462,6 +465,7 @@ std::unique_ptr<Effect> makeEmitter(const EffectInputs& in, const Json& e, const
     es.direction = ctx.vec(e["direction"], path + ".direction");
     if (!(es.direction.norm() > 0)) ctx.fail(path + ".direction", "the direction must not be zero");
     const Json& hs = e["half_size"];
+    if (hs.size() != 2) ctx.fail(path + ".half_size", "expected 2 half extents [a, b] along the inflow's in-plane axes, got " + hs.dump());
     es.halfExtents = Vec3d(hs[0].get<double>(), hs.size() > 1 ? hs[1].get<double>() : 0.0, 0);
     if (!(es.halfExtents.x() >= r) || (ctx.dimension == 3 && !(es.halfExtents.y() >= r)))
         ctx.fail(path + ".half_size", "the inflow must be at least one particle (2r) wide");
@@ -488,7 +492,7 @@ std::unique_ptr<Effect> makeMicropolar(const EffectInputs& in, const Json& mp, c
     ms.omegaSmoothing = mp["omega_xsph"].get<double>();
     ms.viscosity = mp["viscosity"].get<double>();
     ms.rotationalViscosity = mp["rotational_viscosity"].get<double>();
-    ms.torque = ctx.vec(mp["torque"], path + ".torque");
+    ms.torque = ctx.axial(mp["torque"], path + ".torque");  // turns ω, which is about z in 2D
     ms.mode = mp["mode"].get<std::string>() == "paper" ? MicropolarMode::Paper : MicropolarMode::Bounded;
     ms.curl = mp["curl"].get<std::string>() == "difference" ? MicropolarCurl::Difference : MicropolarCurl::Symmetric;
     ms.wallsInCurl = mp["walls_in_curl"].get<bool>();

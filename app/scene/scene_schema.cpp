@@ -168,7 +168,7 @@ std::vector<ParamSpec> buildRegistry() {
                      "kinematic viscosity ν of eqs. (6)–(7): adds ν Δv and raises the transfer to ν + ν_t"));
     p.push_back(leaf("effects.micropolar.rotational_viscosity", T::Number, 0.0, "m²/s", 0, 100,
                      "rotational viscosity ζ (ζ Δω)"));
-    p.push_back(vec("effects.micropolar.torque", Json::array({0, 0, 0}), "N m/m³", "external torque density τ"));
+    p.push_back(vec("effects.micropolar.torque", Json::array({0, 0, 0}), "N m/m³", "external torque density τ (2D: [0, 0, τ])"));
     p.push_back(choice("effects.micropolar.mode", "bounded", {"bounded", "paper"},
                        "bounded: the transfer is scaled each step so that it adds at most the energy the last step's "
                        "numerical dissipation removed (never more energy than the scene put in); paper: eqs. (8)–(9) as "

@@ -72,6 +72,7 @@ std::vector<BadInput> cases() {
         {"min_iterations_above_max", {at("min_iterations_above_max", "simulation.pressure.min_iterations", "is larger than max_iterations")}},
         {"dimension_four", {at("dimension_four", "simulation.dimension", "expected an integer in [2, 3], got 4")}},
         {"vector3_in_2d", {at("vector3_in_2d", "fluid.blocks[0].min", "a 2D scene lives in the z = 0 plane")}},
+        {"gravity_z_in_2d", {at("gravity_z_in_2d", "effects.gravity.g", "a 2D scene lives in the z = 0 plane: z must be 0 in 2D, got [0,-9.81,0.5]")}},
         {"duplicate_key", {at("duplicate_key", "effects.gravity", "duplicate key")}},
         {"duplicate_key_in_set", {"bad/valid_small_2d.json: --set 'effects.gravity={\"g\":[0,-1],\"g\":[0,-2]}': effects.gravity.g: duplicate key"},
          "valid_small_2d.json", {"--set", "effects.gravity={\"g\":[0,-1],\"g\":[0,-2]}"}},

@@ -199,3 +199,34 @@ TEST(SceneErrors, DuplicateKeyInASetValueNamesTheOverrideAndThePath) {
     EXPECT_EQ(s["effects"]["gravity"]["g"][1], -1);
 }
 
+TEST(SceneErrors, VectorWithNonZeroZInA2DSceneIsRefused) {
+    Json s = minimalScene();
+    s["effects"]["gravity"]["g"] = {0, -9.81, 0.5};
+    EXPECT_NE(errorOf(s).find("<test>: effects.gravity.g: a 2D scene lives in the z = 0 plane: z must be 0 in 2D, got "
+                              "[0,-9.81,0.5]"),
+              std::string::npos)
+        << errorOf(s);
+    s = minimalScene();
+    s["fluid"]["blocks"][0]["velocity"] = {1, 0, -2};
+    EXPECT_NE(errorOf(s).find("<test>: fluid.blocks[0].velocity: a 2D scene lives in the z = 0 plane: z must be 0 in 2D"),
+              std::string::npos)
+        << errorOf(s);
+    // z = 0 is the plane itself (every default is written so): accepted, and it is what 2 numbers give.
+    s = minimalScene();
+    s["effects"]["gravity"]["g"] = {0, -9.81, 0};
+    EXPECT_EQ(errorOf(s), "");
+}
+
+TEST(SceneErrors, TorqueInA2DSceneTurnsAboutZOnly) {
+    Json s = minimalScene();
+    s["effects"]["micropolar"]["torque"] = {0, 0, 2.0};  // about z: the only torque a 2D ω feels
+    EXPECT_EQ(errorOf(s), "");
+    s["effects"]["micropolar"]["torque"] = {1.0, 0, 0};
+    EXPECT_NE(errorOf(s).find("<test>: effects.micropolar.torque: a 2D scene rotates about z only"), std::string::npos)
+        << errorOf(s);
+    s = minimalScene();
+    s["effects"]["emitter"] = {{"centre", {0.1, 0.1}}, {"half_size", {0.05, 0.05, 0.05}}};
+    EXPECT_NE(errorOf(s).find("<test>: effects.emitter.half_size: expected 2 half extents"), std::string::npos)
+        << errorOf(s);
+}
+
