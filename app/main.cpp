@@ -25,7 +25,14 @@ int checkScene(const std::string& path, const std::vector<std::string>& override
         std::cout << resolved.dump(2) << "\n";
         std::cerr << path << ": ok: " << built.simulation->fluid().size() << " fluid particles, "
                   << built.simulation->boundary().size() << " boundary particles";
-        if (built.removedFluidParticles) std::cerr << " (" << built.removedFluidParticles << " removed from walls)";
+        std::string removed;
+        const auto note = [&](std::size_t n, const char* where) {
+            if (n) removed += (removed.empty() ? "" : ", ") + std::to_string(n) + " removed " + where;
+        };
+        note(built.removedOutsideTanks, "outside the tanks");
+        note(built.removedInsideWalls, "inside walls or obstacles");
+        note(built.removedInsideBodies, "inside rigid bodies");
+        if (!removed.empty()) std::cerr << " (" << removed << ")";
         std::cerr << "\n";
         return kExitSuccess;
     } catch (const std::exception& e) {

@@ -56,6 +56,12 @@ add_test(NAME cli.unknown_key_fails COMMAND swirl check ${PROJECT_SOURCE_DIR}/te
 set_tests_properties(cli.unknown_key_fails PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(cli.check_dam_break_2d cli.params cli.run_hydrostatic_2d cli.unknown_key_fails PROPERTIES LABELS cli)
 
+# Lattice points removed at the start are counted by reason (issue 20: points outside the tank were
+# reported as inside walls): 25 beyond the tank's right face, 4 in the obstacle.
+add_test(NAME cli.check_counts_removed_points_by_reason COMMAND swirl check ${PROJECT_SOURCE_DIR}/tests/data/block_beyond_tank_2d.json)
+set_tests_properties(cli.check_counts_removed_points_by_reason PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "ok: 46 fluid particles, [0-9]+ boundary particles \\(25 removed outside the tanks, 4 removed inside walls or obstacles\\)")
+
 # Rigid bodies from the CLI: a short run must write bodies.csv and the per-frame body files.
 add_test(NAME cli.run_floating_bodies_2d COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/floating_bodies_2d.json
          --end-time 0.08 --set simulation.particle_radius=0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/bodies_out --quiet)

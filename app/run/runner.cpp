@@ -54,7 +54,9 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     s["particle_radius"] = sim.settings().particleRadius;
     s["fluid_particles"] = sim.fluid().size();
     s["boundary_particles"] = sim.boundary().size();
-    s["removed_fluid_particles"] = scene.removedFluidParticles;
+    s["removed_fluid_particles"] = scene.removedOutsideTanks + scene.removedInsideWalls;  // the two below
+    s["removed_outside_tanks"] = scene.removedOutsideTanks;
+    s["removed_inside_walls"] = scene.removedInsideWalls;
     s["removed_inside_bodies"] = scene.removedInsideBodies;
     s["emitted_particles"] = sim.emittedParticles();  // by emitters during the run
     s["sunk_particles"] = sim.removedParticles();     // removed by sinks during the run
@@ -369,9 +371,12 @@ int executeRun(RunSession& rs, const CheckpointFile* resume) {
         std::fprintf(stderr, "swirl: %s: %zu fluid particles, %zu boundary particles, %dD, r = %g m, %d threads\n",
                      scene.name.c_str(), sim.fluid().size(), sim.boundary().size(), sim.dimension(),
                      sim.settings().particleRadius, threads);
-        if (scene.removedFluidParticles)
+        if (scene.removedOutsideTanks)
+            std::fprintf(stderr, "swirl: removed %zu fluid particles outside the tanks (fluid.blocks reach beyond the boundaries they are in)\n",
+                         scene.removedOutsideTanks);
+        if (scene.removedInsideWalls)
             std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside walls or obstacles\n",
-                         scene.removedFluidParticles);
+                         scene.removedInsideWalls);
         if (scene.removedInsideBodies)
             std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside rigid bodies\n",
                          scene.removedInsideBodies);

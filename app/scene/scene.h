@@ -39,8 +39,10 @@ struct BuiltScene {
     double fps = 30;     // 1/s
     bool writeParticles = false;
     Json outputs;  // the resolved `outputs` block: the VDB and preview exporters read their settings here
-    std::size_t removedFluidParticles = 0;  // lattice points inside obstacles or outside tanks
-    std::size_t removedInsideBodies = 0;    // lattice points inside rigid bodies
+    // Lattice points of fluid.blocks left out at the start.
+    std::size_t removedOutsideTanks = 0;    // outside a tank's box: the block reaches beyond the tank
+    std::size_t removedInsideWalls = 0;     // in a tank's wall layer (within r/2 of its faces) or in an obstacle
+    std::size_t removedInsideBodies = 0;    // inside rigid bodies
     RigidCoupling* rigid = nullptr;         // owned by the simulation; null without rigid bodies
     bool writeBodies = false;               // bodies.csv and bodies.0001.json
     bool writeBodyMeshes = false;           // <name>.0001.obj

@@ -308,10 +308,27 @@ bool startsInWall(const Wall& w, const Vec3d& p, double r) {
     return !interior.contains(p);
 }
 
+enum class WallRemoval { None, OutsideTank, InsideWall };
+
+// Why walls leave out a lattice point: it lies outside a tank's box (the block reaches beyond the tank),
+// or in a tank's wall layer (closer than r/2 to its face) or in an obstacle. The point is left out exactly
+// when startsInWall says so for some wall; this only names the reason.
+WallRemoval wallRemoval(const std::vector<Wall>& walls, const Vec3d& p, double r) {
+    WallRemoval why = WallRemoval::None;
+    for (const Wall& w : walls) {
+        Aabb tank = w.box;
+        if (w.openTop) tank.max[1] = 1e300;
+        if (w.inside && !tank.contains(p)) return WallRemoval::OutsideTank;
+        if (startsInWall(w, p, r)) why = WallRemoval::InsideWall;
+    }
+    return why;
+}
+
 // The fluid's starting particles, and the lattice points left out.
 struct FluidLattice {
     std::vector<Vec3> x, v;
-    std::size_t removed = 0;       // inside walls or obstacles, or outside tanks
+    std::size_t outsideTanks = 0;  // outside the tanks
+    std::size_t insideWalls = 0;   // in a tank's wall layer or in an obstacle
     std::size_t insideBodies = 0;  // inside rigid bodies
     Aabb bounds;                   // of the blocks
 };
@@ -337,10 +354,9 @@ FluidLattice readFluidBlocks(const Context& ctx, const Json& blocks, const Fluid
                 for (int k = 0; k < n[2]; ++k) {
                     Vec3d p(blk.min[0] + r + i * spacing, blk.min[1] + r + j * spacing,
                             ctx.dimension == 3 ? blk.min[2] + r + k * spacing : 0.0);
-                    bool keep = true;
-                    for (const Wall& w : walls) keep &= !startsInWall(w, p, r);
-                    if (!keep) {
-                        ++out.removed;
+                    const WallRemoval why = wallRemoval(walls, p, r);
+                    if (why != WallRemoval::None) {
+                        ++(why == WallRemoval::OutsideTank ? out.outsideTanks : out.insideWalls);
                         continue;
                     }
                     // At least r/2 clear of a body's surface, as for walls.
@@ -353,7 +369,10 @@ FluidLattice readFluidBlocks(const Context& ctx, const Json& blocks, const Fluid
                 }
     }
     if (out.x.empty())
-        ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body; nothing to simulate");
+        ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body, or outside the tanks; nothing to "
+                                 "simulate (lattice points: " + std::to_string(out.outsideTanks) + " outside the tanks, " +
+                                 std::to_string(out.insideWalls) + " inside walls or obstacles, " +
+                                 std::to_string(out.insideBodies) + " inside rigid bodies)");
     return out;
 }
 
@@ -544,7 +563,8 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
     const bool closedDomain = readDomain(ctx, scene, walls, fluid.bounds, fs);
 
     BuiltScene out = readOutputs(ctx, scene);
-    out.removedFluidParticles = fluid.removed;
+    out.removedOutsideTanks = fluid.outsideTanks;
+    out.removedInsideWalls = fluid.insideWalls;
     out.removedInsideBodies = fluid.insideBodies;
     out.closedDomain = closedDomain;
     out.simulation = std::make_unique<Simulation>(fs);

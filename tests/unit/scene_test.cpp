@@ -230,3 +230,26 @@ TEST(SceneErrors, TorqueInA2DSceneTurnsAboutZOnly) {
         << errorOf(s);
 }
 
+TEST(SceneFluidBlocks, RemovedLatticePointsAreCountedByTheirReason) {
+    // Block [0, 0.3] × [0, 0.1] at r = 0.01 (15 × 5 points) in a tank [0, 0.2] × [0, 0.4] with an obstacle
+    // [0.1, 0.14] × [0, 0.04]: the 25 points at x > 0.2 are outside the tank; the point x = 0.19 is 0.01 from
+    // the tank's right face, more than r/2: kept; the obstacle holds 2 × 2 points plus its r/2 margin.
+    Json s = minimalScene();
+    s["fluid"]["blocks"][0] = {{"min", {0, 0}}, {"max", {0.3, 0.1}}};
+    s["boundaries"][0]["max"] = {0.2, 0.4};
+    s["boundaries"].push_back({{"min", {0.1, 0.0}}, {"max", {0.14, 0.04}}, {"inside", false}});
+    const BuiltScene b = test::buildFromJson(s);
+    EXPECT_EQ(b.removedOutsideTanks, 25u);
+    EXPECT_EQ(b.removedInsideWalls, 4u);
+    EXPECT_EQ(b.removedInsideBodies, 0u);
+    EXPECT_EQ(b.simulation->fluid().size(), 75u - 25u - 4u);
+}
+
+TEST(SceneFluidBlocks, EveryPointOutsideTheTankIsReportedAsOutside) {
+    Json s = minimalScene();
+    s["fluid"]["blocks"][0] = {{"min", {0.3, 0}}, {"max", {0.4, 0.1}}};  // beside the tank [0, 0.2]²
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("(lattice points: 25 outside the tanks, 0 inside walls or obstacles, 0 inside rigid bodies)"),
+              std::string::npos)
+        << e;
+}
