@@ -39,7 +39,7 @@ struct BuiltScene {
     double fps = 30;     // 1/s
     bool writeParticles = false;
     Json outputs;  // the resolved `outputs` block: the VDB and preview exporters read their settings here
-    // Lattice points of fluid.blocks left out at the start.
+    // Lattice points of fluid.blocks left out at the start (a point two overlapping blocks share is one point).
     std::size_t removedOutsideTanks = 0;    // outside a tank's box: the block reaches beyond the tank
     std::size_t removedInsideWalls = 0;     // in a tank's wall layer (within r/2 of its faces) or in an obstacle
     std::size_t removedInsideBodies = 0;    // inside rigid bodies
@@ -56,6 +56,7 @@ struct BuiltScene {
 
 // Builds the simulation a resolved scene describes. Inconsistent scenes (a vector with z != 0 in a 2D
 // scene, a block with min > max, no fluid, time_step.min > max) throw SceneError naming the JSON path.
+// Overlapping fluid blocks fill their union (readFluidBlocks in scene_builder.cpp).
 BuiltScene buildScene(const Json& resolved, const std::string& file);
 
 }  // namespace swirl

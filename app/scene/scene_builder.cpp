@@ -324,6 +324,36 @@ WallRemoval wallRemoval(const std::vector<Wall>& walls, const Vec3d& p, double r
     return why;
 }
 
+// One block's lattice: particle centres at min + r + 2r·k, k = 0 .. n - 1 along each axis (n = 1 in z in 2D).
+struct BlockLattice {
+    Aabb box;
+    int n[3] = {1, 1, 1};
+    Vec3d point(const int k[3], double r, double spacing, int dimension) const {
+        return Vec3d(box.min[0] + r + k[0] * spacing, box.min[1] + r + k[1] * spacing,
+                     dimension == 3 ? box.min[2] + r + k[2] * spacing : 0.0);
+    }
+};
+
+// Overlapping blocks fill their union: a lattice point of a later block is left out when a lattice point
+// of an earlier block (kept or removed) lies closer than 0.9 · 2r. On a shared lattice (corners a whole
+// number of spacings apart) that drops exactly the points both blocks have, up to rounding. Blocks on
+// different lattices are not refused: whether two blocks share a lattice depends on the particle radius
+// (offsets of 0.1 m share the lattice at r = 0.01 but not at r = 0.02), and a scene should not break under
+// --set simulation.particle_radius. 0.9 lies above √3/2 ≈ 0.87, the farthest a point inside an earlier
+// block's lattice can be from its nearest lattice point, so no later point doubles the density inside
+// it; and below 1, so that blocks that only touch keep their neighbours one spacing apart, as before.
+bool coveredByEarlierBlock(const std::vector<BlockLattice>& earlier, const Vec3d& p, double r, double spacing,
+                           int dimension) {
+    const double reach = 0.9 * spacing;
+    for (const BlockLattice& b : earlier) {
+        int k[3] = {0, 0, 0};
+        for (int a = 0; a < dimension; ++a)  // the nearest lattice point is the nearest along each axis
+            k[a] = int(std::clamp<long>(std::lround((p[a] - b.box.min[a] - r) / spacing), 0, b.n[a] - 1));
+        if ((b.point(k, r, spacing, dimension) - p).squaredNorm() < reach * reach) return true;
+    }
+    return false;
+}
+
 // The fluid's starting particles, and the lattice points left out.
 struct FluidLattice {
     std::vector<Vec3> x, v;
@@ -333,40 +363,55 @@ struct FluidLattice {
     Aabb bounds;                   // of the blocks
 };
 
-// fluid.blocks[]: particle centres at min + r + 2r·k, as many as fit in the block.
+// Adds the lattice points of `block` that no earlier block covers and that start clear of walls and bodies.
+void addBlock(const Context& ctx, const BlockLattice& block, const Vec3d& velocity, const std::vector<BlockLattice>& earlier,
+              const std::vector<Wall>& walls, const RigidCoupling* rigid, double r, double spacing, FluidLattice& out) {
+    std::vector<BlockLattice> overlapping;  // the earlier blocks within a spacing of this one (most scenes: none)
+    for (const BlockLattice& e : earlier)
+        if (((e.box.min.array() - spacing) <= block.box.max.array()).all() &&
+            ((e.box.max.array() + spacing) >= block.box.min.array()).all())
+            overlapping.push_back(e);
+    int k[3];
+    for (k[0] = 0; k[0] < block.n[0]; ++k[0])
+        for (k[1] = 0; k[1] < block.n[1]; ++k[1])
+            for (k[2] = 0; k[2] < block.n[2]; ++k[2]) {
+                const Vec3d p = block.point(k, r, spacing, ctx.dimension);
+                if (!overlapping.empty() && coveredByEarlierBlock(overlapping, p, r, spacing, ctx.dimension)) continue;
+                const WallRemoval why = wallRemoval(walls, p, r);
+                if (why != WallRemoval::None) {
+                    ++(why == WallRemoval::OutsideTank ? out.outsideTanks : out.insideWalls);
+                    continue;
+                }
+                // At least r/2 clear of a body's surface, as for walls.
+                if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
+                    ++out.insideBodies;
+                    continue;
+                }
+                out.x.push_back(p.cast<Real>());
+                out.v.push_back(velocity.cast<Real>());
+            }
+}
+
+// fluid.blocks[]: each block's lattice, as many particles as fit in the block, in the union of the blocks.
 FluidLattice readFluidBlocks(const Context& ctx, const Json& blocks, const FluidSettings& fs,
                              const std::vector<Wall>& walls, const RigidCoupling* rigid) {
     const double r = fs.particleRadius, spacing = fs.spacing();
     FluidLattice out;
     if (blocks.empty()) ctx.fail("fluid.blocks", "the scene has no fluid block; add one with min and max corners");
+    std::vector<BlockLattice> earlier;
     for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
         const std::string path = "fluid.blocks[" + std::to_string(bi) + "]";
-        const Aabb blk = ctx.box(blocks[bi], path);
+        BlockLattice block;
+        block.box = ctx.box(blocks[bi], path);
         const Vec3d vel = ctx.vec(blocks[bi]["velocity"], path + ".velocity");
-        if (bi > 0) out.bounds.extend(blk); else out.bounds = blk;
-        int n[3] = {1, 1, 1};
-        for (int a = 0; a < ctx.dimension; ++a) n[a] = int(std::floor((blk.max[a] - blk.min[a]) / spacing + 1e-6));
+        if (bi > 0) out.bounds.extend(block.box); else out.bounds = block.box;
+        int* n = block.n;
+        for (int a = 0; a < ctx.dimension; ++a) n[a] = int(std::floor((block.box.max[a] - block.box.min[a]) / spacing + 1e-6));
         if (std::size_t(n[0]) * n[1] * n[2] == 0 || n[0] == 0 || n[1] == 0 || n[2] == 0)
             ctx.fail(path, "the block is thinner than one particle diameter (2r = " + std::to_string(spacing) + " m)");
         if (double(n[0]) * n[1] * n[2] > 4.0e9) ctx.fail(path, "the block holds more than 4e9 particles");
-        for (int i = 0; i < n[0]; ++i)
-            for (int j = 0; j < n[1]; ++j)
-                for (int k = 0; k < n[2]; ++k) {
-                    Vec3d p(blk.min[0] + r + i * spacing, blk.min[1] + r + j * spacing,
-                            ctx.dimension == 3 ? blk.min[2] + r + k * spacing : 0.0);
-                    const WallRemoval why = wallRemoval(walls, p, r);
-                    if (why != WallRemoval::None) {
-                        ++(why == WallRemoval::OutsideTank ? out.outsideTanks : out.insideWalls);
-                        continue;
-                    }
-                    // At least r/2 clear of a body's surface, as for walls.
-                    if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
-                        ++out.insideBodies;
-                        continue;
-                    }
-                    out.x.push_back(p.cast<Real>());
-                    out.v.push_back(vel.cast<Real>());
-                }
+        addBlock(ctx, block, vel, earlier, walls, rigid, r, spacing, out);
+        earlier.push_back(block);
     }
     if (out.x.empty())
         ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body, or outside the tanks; nothing to "

@@ -1,7 +1,11 @@
 #include "test_util.h"
 
+#include "app/run/run_limits.h"
+#include "fluid/step_guard.h"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
@@ -252,4 +256,64 @@ TEST(SceneFluidBlocks, EveryPointOutsideTheTankIsReportedAsOutside) {
     EXPECT_NE(e.find("(lattice points: 25 outside the tanks, 0 inside walls or obstacles, 0 inside rigid bodies)"),
               std::string::npos)
         << e;
+}
+
+namespace {
+
+// The scene of the report: two 2D blocks overlapping in [0.1, 0.2]², in a tank, under gravity.
+Json overlappingBlocks(double secondMin) {
+    Json s = Json::parse(R"({
+      "simulation": { "dimension": 2, "particle_radius": 0.01 },
+      "fluid": { "blocks": [ { "min": [0, 0], "max": [0.2, 0.2] } ] },
+      "boundaries": [ { "min": [0, 0], "max": [0.4, 0.4] } ],
+      "effects": { "gravity": {} }
+    })");
+    s["fluid"]["blocks"].push_back({{"min", {secondMin, secondMin}}, {"max", {secondMin + 0.2, secondMin + 0.2}}});
+    return s;
+}
+
+double smallestDistance(const ParticleStore& fluid) {
+    const Vec3* x = fluid.get<Vec3>("x").data();
+    double d = 1e300;
+    for (std::size_t i = 0; i < fluid.size(); ++i)
+        for (std::size_t j = i + 1; j < fluid.size(); ++j) d = std::min(d, double((x[i] - x[j]).norm()));
+    return d;
+}
+
+}  // namespace
+
+TEST(SceneFluidBlocks, OverlappingBlocksGiveTheParticleCountOfTheirUnion) {
+    // 10 × 10 lattice points each at r = 0.01, 5 × 5 of them shared: 175, each once.
+    BuiltScene s = test::buildFromJson(overlappingBlocks(0.1));
+    EXPECT_EQ(s.simulation->fluid().size(), 175u);
+    EXPECT_NEAR(smallestDistance(s.simulation->fluid()), 0.02, 1e-6);  // one lattice spacing, no doubled points
+    // A second block off the first's lattice (by a quarter spacing): its points inside the first are dropped too.
+    BuiltScene off = test::buildFromJson(overlappingBlocks(0.105));
+    EXPECT_EQ(off.simulation->fluid().size(), 175u);
+    EXPECT_GE(smallestDistance(off.simulation->fluid()), 0.9 * 0.02);
+    // Blocks that only touch keep every point, as before.
+    BuiltScene touching = test::buildFromJson(overlappingBlocks(0.2));
+    EXPECT_EQ(touching.simulation->fluid().size(), 200u);
+}
+
+TEST(SceneFluidBlocks, OverlappingBlocksRunStably) {
+    // Before the fix the doubled points blew up at step 13 (swirl run: exit 5, speed blow-up). Now the run
+    // passes the guard swirl run applies, until the upper block has fallen onto the floor.
+    BuiltScene s = test::buildFromJson(overlappingBlocks(0.1));
+    Simulation& sim = *s.simulation;
+    StepGuardSettings gs;
+    gs.closedDomain = s.closedDomain;
+    gs.maxSpeed = blowUpSpeed(sceneSpeedScale(sim, s.rigid));
+    StepGuard guard(gs);
+    while (sim.time() < 0.3) {
+        sim.step(0.3);
+        const GuardViolation v = guard.check(sim);
+        ASSERT_FALSE(v) << "step " << v.step << ", t = " << v.time << " s: " << v.quantity;
+    }
+    // The same union written as three blocks that do not overlap: the same particles.
+    Json split = overlappingBlocks(0.1);
+    split["fluid"]["blocks"] = Json::array({{{"min", {0, 0}}, {"max", {0.2, 0.2}}},
+                                            {{"min", {0.2, 0.1}}, {"max", {0.3, 0.3}}},
+                                            {{"min", {0.1, 0.2}}, {"max", {0.2, 0.3}}}});
+    EXPECT_EQ(test::buildFromJson(split).simulation->fluid().size(), sim.fluid().size());
 }
