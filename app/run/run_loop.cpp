@@ -237,9 +237,12 @@ void RunLoop::announce() const {
     std::fprintf(stderr, "swirl: %s: %zu fluid particles, %zu boundary particles, %dD, r = %g m, %d threads\n",
                  scene_.name.c_str(), sim_.fluid().size(), sim_.boundary().size(), sim_.dimension(),
                  sim_.settings().particleRadius, rs_.threads);
-    if (scene_.removedFluidParticles)
+    if (scene_.removedOutsideTanks)
+        std::fprintf(stderr, "swirl: removed %zu fluid particles outside the tanks (fluid.blocks reach beyond the "
+                     "boundaries they are in)\n", scene_.removedOutsideTanks);
+    if (scene_.removedInsideWalls)
         std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside walls or obstacles\n",
-                     scene_.removedFluidParticles);
+                     scene_.removedInsideWalls);
     if (scene_.removedInsideBodies)
         std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside rigid bodies\n",
                      scene_.removedInsideBodies);

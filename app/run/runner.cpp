@@ -44,7 +44,9 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     s["particle_radius"] = sim.settings().particleRadius;
     s["fluid_particles"] = sim.fluid().size();
     s["boundary_particles"] = sim.boundary().size();
-    s["removed_fluid_particles"] = scene.removedFluidParticles;
+    s["removed_fluid_particles"] = scene.removedOutsideTanks + scene.removedInsideWalls;  // the two below
+    s["removed_outside_tanks"] = scene.removedOutsideTanks;
+    s["removed_inside_walls"] = scene.removedInsideWalls;
     s["removed_inside_bodies"] = scene.removedInsideBodies;
     s["emitted_particles"] = sim.emittedParticles();  // by emitters during the run
     s["sunk_particles"] = sim.removedParticles();     // removed by sinks during the run

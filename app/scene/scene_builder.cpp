@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <set>
 
 namespace swirl {
@@ -28,10 +29,13 @@ struct Context {
     [[noreturn]] void fail(const std::string& path, const std::string& what) const {
         throw SceneError(file + ": " + path + ": " + what);
     }
+    // Points, velocities, accelerations and directions. In 2D, [x, y] or [x, y, 0]: a third number is
+    // allowed but must be 0, since every default of the registry is written with three numbers
+    // ("g": [0, -9.81, 0]) and a resolved 2D scene carries them; a non-zero z would be dropped silently.
     Vec3d vec(const Json& v, const std::string& path) const {
         if (dimension == 3 && v.size() != 3) fail(path, "expected 3 numbers in a 3D scene, got " + std::to_string(v.size()));
         if (dimension == 2 && v.size() == 3 && v[2].get<double>() != 0.0)
-            fail(path, "a 2D scene lives in the z = 0 plane: give 2 numbers (or z = 0)");
+            fail(path, "a 2D scene lives in the z = 0 plane: z must be 0 in 2D, got " + v.dump() + " (give 2 numbers [x, y])");
         return Vec3d(v[0].get<double>(), v[1].get<double>(), v.size() == 3 ? v[2].get<double>() : 0.0);
     }
     Aabb box(const Json& o, const std::string& path) const {
@@ -41,7 +45,7 @@ struct Context {
         if (dimension == 2) b.min[2] = -1, b.max[2] = 1;  // 2D boxes are infinite slabs in z
         return b;
     }
-    // Rotations and angular velocities: always 3 numbers; a 2D scene turns about z only.
+    // Rotations, angular velocities and torques: always 3 numbers; a 2D scene turns about z only.
     Vec3d axial(const Json& v, const std::string& path) const {
         if (v.size() != 3) fail(path, "expected 3 numbers [x, y, z], got " + std::to_string(v.size()));
         const Vec3d a(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
@@ -125,12 +129,9 @@ std::unique_ptr<NoSlipWalls> makeNoSlipWalls(const Context& ctx, const Json& e, 
     return std::make_unique<NoSlipWalls>(std::move(ns));
 }
 
-}  // namespace
-
-BuiltScene buildScene(const Json& scene, const std::string& file) {
+// simulation.*: resolution, time stepping and the pressure solver (the domain comes with the fluid).
+FluidSettings readSimulationSettings(const Context& ctx, const Json& scene) {
     const Json& sim = scene["simulation"];
-    Context ctx{file, sim["dimension"].get<int>()};
-
     FluidSettings fs;
     fs.dimension = ctx.dimension;
     fs.particleRadius = sim["particle_radius"].get<double>();
@@ -160,10 +161,11 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         ctx.fail("simulation.pressure.min_iterations", "is larger than max_iterations");
     if (fs.pressure.minDivergenceIterations > fs.pressure.maxDivergenceIterations)
         ctx.fail("simulation.pressure.min_divergence_iterations", "is larger than max_divergence_iterations");
+    return fs;
+}
 
-    const double r = fs.particleRadius, spacing = fs.spacing();
-
-    // Tanks and obstacles.
+// boundaries[]: tanks and obstacles.
+std::vector<Wall> readBoundaries(const Context& ctx, const Json& scene) {
     std::vector<Wall> walls;
     for (std::size_t i = 0; i < scene["boundaries"].size(); ++i) {
         const Json& b = scene["boundaries"][i];
@@ -174,7 +176,15 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             ctx.fail(path + ".lid_velocity", "only a closed tank (inside: true, open_top: false) has a lid");
         walls.push_back({ctx.box(b, path), b["inside"].get<bool>(), b["open_top"].get<bool>(), lid});
     }
+    return walls;
+}
 
+// rigid_bodies[]: the Bullet world and its bodies (null without bodies).
+std::unique_ptr<RigidCoupling> readBodies(const Context& ctx, const Json& scene, const FluidSettings& fs,
+                                          const std::vector<Wall>& walls) {
+    const std::string& file = ctx.file;
+    const Json& sim = scene["simulation"];
+    const double r = fs.particleRadius;
     // Rigid bodies: an effect like the others, built only when the scene has bodies (no Bullet world
     // otherwise). Built before the fluid so that lattice points inside bodies can be removed.
     std::unique_ptr<RigidCoupling> rigid;
@@ -282,56 +292,135 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             throw SceneError(file + ": " + where + ": " + (e.setting == BodyError::Setting::None ? e.what() : e.problem));
         }
     }
+    return rigid;
+}
 
-    // A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
-    auto startsInWall = [&](const Wall& w, const Vec3d& p) {
-        if (!w.inside) return w.box.expanded(0.5 * r).contains(p);
-        Aabb interior = w.box.expanded(-0.5 * r);
-        if (w.openTop) interior.max[1] = 1e300;
-        return !interior.contains(p);
-    };
+// A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
+bool startsInWall(const Wall& w, const Vec3d& p, double r) {
+    if (!w.inside) return w.box.expanded(0.5 * r).contains(p);
+    Aabb interior = w.box.expanded(-0.5 * r);
+    if (w.openTop) interior.max[1] = 1e300;
+    return !interior.contains(p);
+}
 
-    // Fluid lattice: particle centres at min + r + 2r·k, as many as fit in the block.
+enum class WallRemoval { None, OutsideTank, InsideWall };
+
+// Why walls leave out a lattice point: it lies outside a tank's box (the block reaches beyond the tank),
+// or in a tank's wall layer (closer than r/2 to its face) or in an obstacle. The point is left out exactly
+// when startsInWall says so for some wall; this only names the reason.
+WallRemoval wallRemoval(const std::vector<Wall>& walls, const Vec3d& p, double r) {
+    WallRemoval why = WallRemoval::None;
+    for (const Wall& w : walls) {
+        Aabb tank = w.box;
+        if (w.openTop) tank.max[1] = 1e300;
+        if (w.inside && !tank.contains(p)) return WallRemoval::OutsideTank;
+        if (startsInWall(w, p, r)) why = WallRemoval::InsideWall;
+    }
+    return why;
+}
+
+// One block's lattice: particle centres at min + r + 2r·k, k = 0 .. n - 1 along each axis (n = 1 in z in 2D).
+struct BlockLattice {
+    Aabb box;
+    int n[3] = {1, 1, 1};
+    Vec3d point(const int k[3], double r, double spacing, int dimension) const {
+        return Vec3d(box.min[0] + r + k[0] * spacing, box.min[1] + r + k[1] * spacing,
+                     dimension == 3 ? box.min[2] + r + k[2] * spacing : 0.0);
+    }
+};
+
+// Overlapping blocks fill their union: a lattice point of a later block is left out when a lattice point
+// of an earlier block (kept or removed) lies closer than 0.9 · 2r. On a shared lattice (corners a whole
+// number of spacings apart) that drops exactly the points both blocks have, up to rounding. Blocks on
+// different lattices are not refused: whether two blocks share a lattice depends on the particle radius
+// (offsets of 0.1 m share the lattice at r = 0.01 but not at r = 0.02), and a scene should not break under
+// --set simulation.particle_radius. 0.9 lies above √3/2 ≈ 0.87, the farthest a point inside an earlier
+// block's lattice can be from its nearest lattice point, so no later point doubles the density inside
+// it; and below 1, so that blocks that only touch keep their neighbours one spacing apart, as before.
+bool coveredByEarlierBlock(const std::vector<BlockLattice>& earlier, const Vec3d& p, double r, double spacing,
+                           int dimension) {
+    const double reach = 0.9 * spacing;
+    for (const BlockLattice& b : earlier) {
+        int k[3] = {0, 0, 0};
+        for (int a = 0; a < dimension; ++a)  // the nearest lattice point is the nearest along each axis
+            k[a] = int(std::clamp<long>(std::lround((p[a] - b.box.min[a] - r) / spacing), 0, b.n[a] - 1));
+        if ((b.point(k, r, spacing, dimension) - p).squaredNorm() < reach * reach) return true;
+    }
+    return false;
+}
+
+// The fluid's starting particles, and the lattice points left out.
+struct FluidLattice {
     std::vector<Vec3> x, v;
-    std::size_t removed = 0, insideBodies = 0;
-    const Json& blocks = scene["fluid"]["blocks"];
+    std::size_t outsideTanks = 0;  // outside the tanks
+    std::size_t insideWalls = 0;   // in a tank's wall layer or in an obstacle
+    std::size_t insideBodies = 0;  // inside rigid bodies
+    Aabb bounds;                   // of the blocks
+};
+
+// Adds the lattice points of `block` that no earlier block covers and that start clear of walls and bodies.
+void addBlock(const Context& ctx, const BlockLattice& block, const Vec3d& velocity, const std::vector<BlockLattice>& earlier,
+              const std::vector<Wall>& walls, const RigidCoupling* rigid, double r, double spacing, FluidLattice& out) {
+    std::vector<BlockLattice> overlapping;  // the earlier blocks within a spacing of this one (most scenes: none)
+    for (const BlockLattice& e : earlier)
+        if (((e.box.min.array() - spacing) <= block.box.max.array()).all() &&
+            ((e.box.max.array() + spacing) >= block.box.min.array()).all())
+            overlapping.push_back(e);
+    int k[3];
+    for (k[0] = 0; k[0] < block.n[0]; ++k[0])
+        for (k[1] = 0; k[1] < block.n[1]; ++k[1])
+            for (k[2] = 0; k[2] < block.n[2]; ++k[2]) {
+                const Vec3d p = block.point(k, r, spacing, ctx.dimension);
+                if (!overlapping.empty() && coveredByEarlierBlock(overlapping, p, r, spacing, ctx.dimension)) continue;
+                const WallRemoval why = wallRemoval(walls, p, r);
+                if (why != WallRemoval::None) {
+                    ++(why == WallRemoval::OutsideTank ? out.outsideTanks : out.insideWalls);
+                    continue;
+                }
+                // At least r/2 clear of a body's surface, as for walls.
+                if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
+                    ++out.insideBodies;
+                    continue;
+                }
+                out.x.push_back(p.cast<Real>());
+                out.v.push_back(velocity.cast<Real>());
+            }
+}
+
+// fluid.blocks[]: each block's lattice, as many particles as fit in the block, in the union of the blocks.
+FluidLattice readFluidBlocks(const Context& ctx, const Json& blocks, const FluidSettings& fs,
+                             const std::vector<Wall>& walls, const RigidCoupling* rigid) {
+    const double r = fs.particleRadius, spacing = fs.spacing();
+    FluidLattice out;
     if (blocks.empty()) ctx.fail("fluid.blocks", "the scene has no fluid block; add one with min and max corners");
-    Aabb bounds;
-    bool haveBounds = false;
+    std::vector<BlockLattice> earlier;
     for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
         const std::string path = "fluid.blocks[" + std::to_string(bi) + "]";
-        const Aabb blk = ctx.box(blocks[bi], path);
+        BlockLattice block;
+        block.box = ctx.box(blocks[bi], path);
         const Vec3d vel = ctx.vec(blocks[bi]["velocity"], path + ".velocity");
-        if (haveBounds) bounds.extend(blk); else bounds = blk, haveBounds = true;
-        int n[3] = {1, 1, 1};
-        for (int a = 0; a < ctx.dimension; ++a) n[a] = int(std::floor((blk.max[a] - blk.min[a]) / spacing + 1e-6));
+        if (bi > 0) out.bounds.extend(block.box); else out.bounds = block.box;
+        int* n = block.n;
+        for (int a = 0; a < ctx.dimension; ++a) n[a] = int(std::floor((block.box.max[a] - block.box.min[a]) / spacing + 1e-6));
         if (std::size_t(n[0]) * n[1] * n[2] == 0 || n[0] == 0 || n[1] == 0 || n[2] == 0)
             ctx.fail(path, "the block is thinner than one particle diameter (2r = " + std::to_string(spacing) + " m)");
         if (double(n[0]) * n[1] * n[2] > 4.0e9) ctx.fail(path, "the block holds more than 4e9 particles");
-        for (int i = 0; i < n[0]; ++i)
-            for (int j = 0; j < n[1]; ++j)
-                for (int k = 0; k < n[2]; ++k) {
-                    Vec3d p(blk.min[0] + r + i * spacing, blk.min[1] + r + j * spacing,
-                            ctx.dimension == 3 ? blk.min[2] + r + k * spacing : 0.0);
-                    bool keep = true;
-                    for (const Wall& w : walls) keep &= !startsInWall(w, p);
-                    if (!keep) {
-                        ++removed;
-                        continue;
-                    }
-                    // At least r/2 clear of a body's surface, as for walls.
-                    if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
-                        ++insideBodies;
-                        continue;
-                    }
-                    x.push_back(p.cast<Real>());
-                    v.push_back(vel.cast<Real>());
-                }
+        addBlock(ctx, block, vel, earlier, walls, rigid, r, spacing, out);
+        earlier.push_back(block);
     }
-    if (x.empty())
-        ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body; nothing to simulate");
+    if (out.x.empty())
+        ctx.fail("fluid.blocks", "every fluid particle lies inside a wall, obstacle or body, or outside the tanks; nothing to "
+                                 "simulate (lattice points: " + std::to_string(out.outsideTanks) + " outside the tanks, " +
+                                 std::to_string(out.insideWalls) + " inside walls or obstacles, " +
+                                 std::to_string(out.insideBodies) + " inside rigid bodies)");
+    return out;
+}
 
-    // Domain: given, or everything the scene contains plus 4r.
+// simulation.domain: given, or everything the scene contains (`bounds`: the blocks) plus 4r. Returns
+// whether the domain is closed (BuiltScene::closedDomain).
+bool readDomain(const Context& ctx, const Json& scene, const std::vector<Wall>& walls, Aabb bounds, FluidSettings& fs) {
+    const Json& sim = scene["simulation"];
+    const Json& blocks = scene["fluid"]["blocks"];
     bool closedDomain = true;
     if (sim.contains("domain")) {
         fs.domain = ctx.box(sim["domain"], "simulation.domain");
@@ -353,29 +442,33 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             closedDomain &= enclosed;
         }
         for (const Wall& w : walls) bounds.extend(w.box);
-        fs.domain = bounds.expanded(4 * r);
+        fs.domain = bounds.expanded(4 * fs.particleRadius);
     }
     if (ctx.dimension == 2) fs.domain.min[2] = -fs.supportRadius(), fs.domain.max[2] = fs.supportRadius();
+    return closedDomain;
+}
 
+// name, simulation.end_time and .fps, outputs.*: what the runner writes.
+BuiltScene readOutputs(const Context& ctx, const Json& scene) {
+    const Json& sim = scene["simulation"];
     BuiltScene out;
     out.name = scene["name"].get<std::string>();
     out.endTime = sim["end_time"].get<double>();
     out.fps = sim["fps"].get<double>();
     out.writeParticles = scene["outputs"].contains("particles");
     out.outputs = scene["outputs"];
-    out.removedFluidParticles = removed;
-    out.closedDomain = closedDomain;
-    out.removedInsideBodies = insideBodies;
     out.writeBodies = scene["outputs"].contains("bodies");
     out.writeBodyMeshes = out.writeBodies && scene["outputs"]["bodies"]["meshes"].get<bool>();
     out.checkpointEvery = scene["outputs"]["checkpoint_every"].get<long>();
     out.writeEnergy = scene["outputs"].contains("energy");
     if (out.writeEnergy && scene["outputs"]["energy"].contains("region"))
         out.energy.region = ctx.box(scene["outputs"]["energy"]["region"], "outputs.energy.region");
-    out.simulation = std::make_unique<Simulation>(fs);
-    Simulation& s = *out.simulation;
-    s.addFluidParticles(x, v);
+    return out;
+}
 
+// The Akinci samples of every tank and obstacle, in the order of boundaries[].
+std::vector<SampledWall> addWallSamples(const Context& ctx, const std::vector<Wall>& walls, Simulation& s) {
+    const double r = s.settings().particleRadius, spacing = s.settings().spacing();
     const double offset = akinciWallOffset(r, ctx.dimension);
     std::vector<SampledWall> sampled;
     for (const Wall& w : walls) {
@@ -389,64 +482,137 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
             if (samples[k][1] >= Real(bw.box.max[1] - 1e-6)) velocities[k] = w.lidVelocity.cast<Real>();
         sampled.push_back({s.addBoundaryParticles(samples, velocities), samples.size(), bw.box});
     }
-    if (rigid) rigid->addBoundaryParticles(s);
+    return sampled;
+}
 
-    // Effects, in the order the scene names them.
-    for (auto it = scene["effects"].begin(); it != scene["effects"].end(); ++it) {
+// What an effect's factory may read besides its own block.
+struct EffectInputs {
+    const Context& ctx;
+    const Json& scene;
+    const std::vector<Wall>& walls;
+    const std::vector<SampledWall>& sampled;
+    const Simulation& sim;  // settings, fluid and wall samples in place; no effects yet
+};
+
+// effects.NAME: builds the effect from its (resolved) block `e` at JSON path `path`.
+using EffectFactory = std::unique_ptr<Effect> (*)(const EffectInputs& in, const Json& e, const std::string& path);
+
+std::unique_ptr<Effect> makeGravity(const EffectInputs& in, const Json& e, const std::string& path) {
+    return std::make_unique<Gravity>(in.ctx.vec(e["g"], path + ".g"));
+}
+
+std::unique_ptr<Effect> makeXsph(const EffectInputs&, const Json& e, const std::string&) {
+    return std::make_unique<Xsph>(e["epsilon"].get<double>());
+}
+
+std::unique_ptr<Effect> makeViscosity(const EffectInputs&, const Json& e, const std::string&) {
+    return std::make_unique<Viscosity>(e["nu"].get<double>());
+}
+
+std::unique_ptr<Effect> makeVorticityConfinement(const EffectInputs&, const Json& e, const std::string&) {
+    VorticityConfinementSettings vs;
+    vs.epsilon = e["epsilon"].get<double>();
+    vs.wallsInCurl = e["walls_in_curl"].get<bool>();
+    return std::make_unique<VorticityConfinement>(vs);
+}
+
+std::unique_ptr<Effect> makeEmitter(const EffectInputs& in, const Json& e, const std::string& path) {
+    const Context& ctx = in.ctx;
+    const double r = in.sim.settings().particleRadius;
+    EmitterSettings es;
+    es.centre = ctx.vec(e["centre"], path + ".centre");
+    es.direction = ctx.vec(e["direction"], path + ".direction");
+    if (!(es.direction.norm() > 0)) ctx.fail(path + ".direction", "the direction must not be zero");
+    const Json& hs = e["half_size"];
+    if (hs.size() != 2) ctx.fail(path + ".half_size", "expected 2 half extents [a, b] along the inflow's in-plane axes, got " + hs.dump());
+    es.halfExtents = Vec3d(hs[0].get<double>(), hs.size() > 1 ? hs[1].get<double>() : 0.0, 0);
+    if (!(es.halfExtents.x() >= r) || (ctx.dimension == 3 && !(es.halfExtents.y() >= r)))
+        ctx.fail(path + ".half_size", "the inflow must be at least one particle (2r) wide");
+    es.speed = e["speed"].get<double>();
+    es.startTime = e["start"].get<double>();
+    es.endTime = e["end"].get<double>();
+    if (!(es.endTime > es.startTime)) ctx.fail(path + ".end", "must be later than start");
+    return std::make_unique<Emitter>(es, in.scene["simulation"]["end_time"].get<double>());
+}
+
+std::unique_ptr<Effect> makeSink(const EffectInputs& in, const Json& e, const std::string& path) {
+    return std::make_unique<Sink>(in.ctx.box(e, path));
+}
+
+std::unique_ptr<Effect> makeNoSlip(const EffectInputs& in, const Json& e, const std::string& path) {
+    return makeNoSlipWalls(in.ctx, e, path, in.walls, in.sampled, in.sim.boundary());
+}
+
+std::unique_ptr<Effect> makeMicropolar(const EffectInputs& in, const Json& mp, const std::string& path) {
+    const Context& ctx = in.ctx;
+    MicropolarSettings ms;
+    ms.transferCoefficient = mp["transfer"].get<double>();
+    ms.microinertia = mp["inertia"].get<double>();
+    ms.omegaSmoothing = mp["omega_xsph"].get<double>();
+    ms.viscosity = mp["viscosity"].get<double>();
+    ms.rotationalViscosity = mp["rotational_viscosity"].get<double>();
+    ms.torque = ctx.axial(mp["torque"], path + ".torque");  // turns ω, which is about z in 2D
+    ms.mode = mp["mode"].get<std::string>() == "paper" ? MicropolarMode::Paper : MicropolarMode::Bounded;
+    ms.curl = mp["curl"].get<std::string>() == "difference" ? MicropolarCurl::Difference : MicropolarCurl::Symmetric;
+    ms.wallsInCurl = mp["walls_in_curl"].get<bool>();
+    ms.restitution = mp["restitution"].get<double>();
+    // Second law (paper Section 3.2): μ ≥ 0 and μ_t ≥ −μ.
+    if (ms.transferCoefficient < -ms.viscosity)
+        ctx.fail(path + ".transfer", "the second law of thermodynamics needs transfer ≥ −viscosity (ν_t ≥ −ν); got ν_t = " +
+                                         mp["transfer"].dump() + " m²/s with ν = " + mp["viscosity"].dump() + " m²/s");
+    if (ms.viscosity > 0 && in.scene["effects"].contains("viscosity"))
+        ctx.fail(path + ".viscosity", "ν is set both here and in effects.viscosity; set it in one place");
+    return std::make_unique<Micropolar>(ms);
+}
+
+// One factory per effect the registry knows (effects.* in scene_schema.cpp).
+const std::map<std::string, EffectFactory>& effectFactories() {
+    static const std::map<std::string, EffectFactory> factories = {
+        {"gravity", makeGravity},
+        {"xsph", makeXsph},
+        {"viscosity", makeViscosity},
+        {"vorticity_confinement", makeVorticityConfinement},
+        {"emitter", makeEmitter},
+        {"sink", makeSink},
+        {"no_slip_walls", makeNoSlip},
+        {"micropolar", makeMicropolar},
+    };
+    return factories;
+}
+
+// Effects, in the order the scene names them: the stages run them in that order, and floating-point
+// results depend on it.
+void addEffects(const EffectInputs& in, Simulation& s) {
+    const Json& effects = in.scene["effects"];
+    for (auto it = effects.begin(); it != effects.end(); ++it) {
         const std::string path = "effects." + it.key();
-        if (it.key() == "gravity")
-            s.addEffect(std::make_unique<Gravity>(ctx.vec(it.value()["g"], path + ".g")));
-        else if (it.key() == "xsph")
-            s.addEffect(std::make_unique<Xsph>(it.value()["epsilon"].get<double>()));
-        else if (it.key() == "viscosity")
-            s.addEffect(std::make_unique<Viscosity>(it.value()["nu"].get<double>()));
-        else if (it.key() == "vorticity_confinement") {
-            VorticityConfinementSettings vs;
-            vs.epsilon = it.value()["epsilon"].get<double>();
-            vs.wallsInCurl = it.value()["walls_in_curl"].get<bool>();
-            s.addEffect(std::make_unique<VorticityConfinement>(vs));
-        }
-        else if (it.key() == "emitter") {
-            const Json& e = it.value();
-            EmitterSettings es;
-            es.centre = ctx.vec(e["centre"], path + ".centre");
-            es.direction = ctx.vec(e["direction"], path + ".direction");
-            if (!(es.direction.norm() > 0)) ctx.fail(path + ".direction", "the direction must not be zero");
-            const Json& hs = e["half_size"];
-            es.halfExtents = Vec3d(hs[0].get<double>(), hs.size() > 1 ? hs[1].get<double>() : 0.0, 0);
-            if (!(es.halfExtents.x() >= r) || (ctx.dimension == 3 && !(es.halfExtents.y() >= r)))
-                ctx.fail(path + ".half_size", "the inflow must be at least one particle (2r) wide");
-            es.speed = e["speed"].get<double>();
-            es.startTime = e["start"].get<double>();
-            es.endTime = e["end"].get<double>();
-            if (!(es.endTime > es.startTime)) ctx.fail(path + ".end", "must be later than start");
-            s.addEffect(std::make_unique<Emitter>(es, sim["end_time"].get<double>()));
-        } else if (it.key() == "sink") {
-            s.addEffect(std::make_unique<Sink>(ctx.box(it.value(), path)));
-        } else if (it.key() == "no_slip_walls") {
-            s.addEffect(makeNoSlipWalls(ctx, it.value(), path, walls, sampled, s.boundary()));
-        } else if (it.key() == "micropolar") {
-            const Json& mp = it.value();
-            MicropolarSettings ms;
-            ms.transferCoefficient = mp["transfer"].get<double>();
-            ms.microinertia = mp["inertia"].get<double>();
-            ms.omegaSmoothing = mp["omega_xsph"].get<double>();
-            ms.viscosity = mp["viscosity"].get<double>();
-            ms.rotationalViscosity = mp["rotational_viscosity"].get<double>();
-            ms.torque = ctx.vec(mp["torque"], path + ".torque");
-            ms.mode = mp["mode"].get<std::string>() == "paper" ? MicropolarMode::Paper : MicropolarMode::Bounded;
-            ms.curl = mp["curl"].get<std::string>() == "difference" ? MicropolarCurl::Difference : MicropolarCurl::Symmetric;
-            ms.wallsInCurl = mp["walls_in_curl"].get<bool>();
-            ms.restitution = mp["restitution"].get<double>();
-            // Second law (paper Section 3.2): μ ≥ 0 and μ_t ≥ −μ.
-            if (ms.transferCoefficient < -ms.viscosity)
-                ctx.fail(path + ".transfer", "the second law of thermodynamics needs transfer ≥ −viscosity (ν_t ≥ −ν); got ν_t = " +
-                                                 mp["transfer"].dump() + " m²/s with ν = " + mp["viscosity"].dump() + " m²/s");
-            if (ms.viscosity > 0 && scene["effects"].contains("viscosity"))
-                ctx.fail(path + ".viscosity", "ν is set both here and in effects.viscosity; set it in one place");
-            s.addEffect(std::make_unique<Micropolar>(ms));
-        }
+        const auto factory = effectFactories().find(it.key());
+        if (factory == effectFactories().end()) in.ctx.fail(path, "no effect of that name is built");  // the registry refuses it first
+        s.addEffect(factory->second(in, it.value(), path));
     }
+}
+
+}  // namespace
+
+BuiltScene buildScene(const Json& scene, const std::string& file) {
+    const Context ctx{file, scene["simulation"]["dimension"].get<int>()};
+    FluidSettings fs = readSimulationSettings(ctx, scene);
+    const std::vector<Wall> walls = readBoundaries(ctx, scene);
+    std::unique_ptr<RigidCoupling> rigid = readBodies(ctx, scene, fs, walls);  // before the fluid: see readBodies
+    const FluidLattice fluid = readFluidBlocks(ctx, scene["fluid"]["blocks"], fs, walls, rigid.get());
+    const bool closedDomain = readDomain(ctx, scene, walls, fluid.bounds, fs);
+
+    BuiltScene out = readOutputs(ctx, scene);
+    out.removedOutsideTanks = fluid.outsideTanks;
+    out.removedInsideWalls = fluid.insideWalls;
+    out.removedInsideBodies = fluid.insideBodies;
+    out.closedDomain = closedDomain;
+    out.simulation = std::make_unique<Simulation>(fs);
+    Simulation& s = *out.simulation;
+    s.addFluidParticles(fluid.x, fluid.v);
+    const std::vector<SampledWall> sampled = addWallSamples(ctx, walls, s);
+    if (rigid) rigid->addBoundaryParticles(s);
+    addEffects({ctx, scene, walls, sampled, s}, s);
     // Rigid coupling runs after the other effects in each stage it joins (it reads what they recorded).
     if (rigid) {
         out.rigid = rigid.get();

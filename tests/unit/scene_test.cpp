@@ -1,7 +1,11 @@
 #include "test_util.h"
 
+#include "app/run/run_limits.h"
+#include "fluid/step_guard.h"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
@@ -153,4 +157,163 @@ TEST(SceneFormatDoc, ParameterTableMatchesTheRegistry) {
     }
     ASSERT_TRUE(found) << path << " has no <!-- params:begin --> marker";
     EXPECT_EQ(table, formatParameters(true)) << path << " is stale: run scripts/update_params_table.sh";
+}
+
+// Issue 20: defects a new user hit.
+namespace {
+
+std::string errorOfText(const std::string& text) {
+    try {
+        parseSceneText(text, "scene.json");
+    } catch (const SceneError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEST(SceneErrors, DuplicateKeyNamesTheFileAndTheJsonPath) {
+    EXPECT_NE(errorOfText(R"({"effects": {"gravity": {"g": [0, -9.81]}, "gravity": {"g": [0, -1]}}})")
+                  .find("scene.json: effects.gravity: duplicate key"), std::string::npos);
+    EXPECT_NE(errorOfText(R"({"name": "a", "name": "b"})").find("scene.json: name: duplicate key"), std::string::npos);
+    EXPECT_NE(errorOfText(R"({"fluid": {"blocks": [{"min": [0, 0]}, {"min": [0, 0], "max": [1, 1], "min": [1, 1]}]}})")
+                  .find("scene.json: fluid.blocks[1].min: duplicate key"), std::string::npos);
+    EXPECT_NE(errorOfText(R"({"a": [[1, 2], {"x": 1}, [{"y": 1, "y": 2}]]})").find("scene.json: a[2][0].y: duplicate key"),
+              std::string::npos);
+    // The same key in different objects is no duplicate.
+    EXPECT_EQ(errorOfText(R"({"fluid": {"blocks": [{"min": [0, 0]}, {"min": [1, 1]}]}, "min": 1})"), "");
+    // Syntax errors still name the line and column.
+    EXPECT_NE(errorOfText("{\n  \"a\": 1,\n  \"b\" 2\n}").find("scene.json: malformed JSON: parse error at line 3, column"),
+              std::string::npos);
+}
+
+TEST(SceneErrors, DuplicateKeyInASetValueNamesTheOverrideAndThePath) {
+    Json s = minimalScene();
+    try {
+        applyOverride(s, R"(effects.gravity={"g": [0, -1], "g": [0, -2]})", "scene.json");
+        FAIL() << "no error";
+    } catch (const SceneError& e) {
+        EXPECT_NE(std::string(e.what()).find("scene.json: --set 'effects.gravity={\"g\": [0, -1], \"g\": [0, -2]}': "
+                                             "effects.gravity.g: duplicate key"),
+                  std::string::npos)
+            << e.what();
+    }
+    applyOverride(s, R"(effects.gravity={"g": [0, -1]})", "scene.json");  // without a duplicate: fine
+    EXPECT_EQ(s["effects"]["gravity"]["g"][1], -1);
+}
+
+TEST(SceneErrors, VectorWithNonZeroZInA2DSceneIsRefused) {
+    Json s = minimalScene();
+    s["effects"]["gravity"]["g"] = {0, -9.81, 0.5};
+    EXPECT_NE(errorOf(s).find("<test>: effects.gravity.g: a 2D scene lives in the z = 0 plane: z must be 0 in 2D, got "
+                              "[0,-9.81,0.5]"),
+              std::string::npos)
+        << errorOf(s);
+    s = minimalScene();
+    s["fluid"]["blocks"][0]["velocity"] = {1, 0, -2};
+    EXPECT_NE(errorOf(s).find("<test>: fluid.blocks[0].velocity: a 2D scene lives in the z = 0 plane: z must be 0 in 2D"),
+              std::string::npos)
+        << errorOf(s);
+    // z = 0 is the plane itself (every default is written so): accepted, and it is what 2 numbers give.
+    s = minimalScene();
+    s["effects"]["gravity"]["g"] = {0, -9.81, 0};
+    EXPECT_EQ(errorOf(s), "");
+}
+
+TEST(SceneErrors, TorqueInA2DSceneTurnsAboutZOnly) {
+    Json s = minimalScene();
+    s["effects"]["micropolar"]["torque"] = {0, 0, 2.0};  // about z: the only torque a 2D ω feels
+    EXPECT_EQ(errorOf(s), "");
+    s["effects"]["micropolar"]["torque"] = {1.0, 0, 0};
+    EXPECT_NE(errorOf(s).find("<test>: effects.micropolar.torque: a 2D scene rotates about z only"), std::string::npos)
+        << errorOf(s);
+    s = minimalScene();
+    s["effects"]["emitter"] = {{"centre", {0.1, 0.1}}, {"half_size", {0.05, 0.05, 0.05}}};
+    EXPECT_NE(errorOf(s).find("<test>: effects.emitter.half_size: expected 2 half extents"), std::string::npos)
+        << errorOf(s);
+}
+
+TEST(SceneFluidBlocks, RemovedLatticePointsAreCountedByTheirReason) {
+    // Block [0, 0.3] × [0, 0.1] at r = 0.01 (15 × 5 points) in a tank [0, 0.2] × [0, 0.4] with an obstacle
+    // [0.1, 0.14] × [0, 0.04]: the 25 points at x > 0.2 are outside the tank; the point x = 0.19 is 0.01 from
+    // the tank's right face, more than r/2: kept; the obstacle holds 2 × 2 points plus its r/2 margin.
+    Json s = minimalScene();
+    s["fluid"]["blocks"][0] = {{"min", {0, 0}}, {"max", {0.3, 0.1}}};
+    s["boundaries"][0]["max"] = {0.2, 0.4};
+    s["boundaries"].push_back({{"min", {0.1, 0.0}}, {"max", {0.14, 0.04}}, {"inside", false}});
+    const BuiltScene b = test::buildFromJson(s);
+    EXPECT_EQ(b.removedOutsideTanks, 25u);
+    EXPECT_EQ(b.removedInsideWalls, 4u);
+    EXPECT_EQ(b.removedInsideBodies, 0u);
+    EXPECT_EQ(b.simulation->fluid().size(), 75u - 25u - 4u);
+}
+
+TEST(SceneFluidBlocks, EveryPointOutsideTheTankIsReportedAsOutside) {
+    Json s = minimalScene();
+    s["fluid"]["blocks"][0] = {{"min", {0.3, 0}}, {"max", {0.4, 0.1}}};  // beside the tank [0, 0.2]²
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("(lattice points: 25 outside the tanks, 0 inside walls or obstacles, 0 inside rigid bodies)"),
+              std::string::npos)
+        << e;
+}
+
+namespace {
+
+// The scene of the report: two 2D blocks overlapping in [0.1, 0.2]², in a tank, under gravity.
+Json overlappingBlocks(double secondMin) {
+    Json s = Json::parse(R"({
+      "simulation": { "dimension": 2, "particle_radius": 0.01 },
+      "fluid": { "blocks": [ { "min": [0, 0], "max": [0.2, 0.2] } ] },
+      "boundaries": [ { "min": [0, 0], "max": [0.4, 0.4] } ],
+      "effects": { "gravity": {} }
+    })");
+    s["fluid"]["blocks"].push_back({{"min", {secondMin, secondMin}}, {"max", {secondMin + 0.2, secondMin + 0.2}}});
+    return s;
+}
+
+double smallestDistance(const ParticleStore& fluid) {
+    const Vec3* x = fluid.get<Vec3>("x").data();
+    double d = 1e300;
+    for (std::size_t i = 0; i < fluid.size(); ++i)
+        for (std::size_t j = i + 1; j < fluid.size(); ++j) d = std::min(d, double((x[i] - x[j]).norm()));
+    return d;
+}
+
+}  // namespace
+
+TEST(SceneFluidBlocks, OverlappingBlocksGiveTheParticleCountOfTheirUnion) {
+    // 10 × 10 lattice points each at r = 0.01, 5 × 5 of them shared: 175, each once.
+    BuiltScene s = test::buildFromJson(overlappingBlocks(0.1));
+    EXPECT_EQ(s.simulation->fluid().size(), 175u);
+    EXPECT_NEAR(smallestDistance(s.simulation->fluid()), 0.02, 1e-6);  // one lattice spacing, no doubled points
+    // A second block off the first's lattice (by a quarter spacing): its points inside the first are dropped too.
+    BuiltScene off = test::buildFromJson(overlappingBlocks(0.105));
+    EXPECT_EQ(off.simulation->fluid().size(), 175u);
+    EXPECT_GE(smallestDistance(off.simulation->fluid()), 0.9 * 0.02);
+    // Blocks that only touch keep every point, as before.
+    BuiltScene touching = test::buildFromJson(overlappingBlocks(0.2));
+    EXPECT_EQ(touching.simulation->fluid().size(), 200u);
+}
+
+TEST(SceneFluidBlocks, OverlappingBlocksRunStably) {
+    // Before the fix the doubled points blew up at step 13 (swirl run: exit 5, speed blow-up). Now the run
+    // passes the guard swirl run applies, until the upper block has fallen onto the floor.
+    BuiltScene s = test::buildFromJson(overlappingBlocks(0.1));
+    Simulation& sim = *s.simulation;
+    StepGuardSettings gs;
+    gs.closedDomain = s.closedDomain;
+    gs.maxSpeed = blowUpSpeed(sceneSpeedScale(sim, s.rigid));
+    StepGuard guard(gs);
+    while (sim.time() < 0.3) {
+        sim.step(0.3);
+        const GuardViolation v = guard.check(sim);
+        ASSERT_FALSE(v) << "step " << v.step << ", t = " << v.time << " s: " << v.quantity;
+    }
+    // The same union written as three blocks that do not overlap: the same particles.
+    Json split = overlappingBlocks(0.1);
+    split["fluid"]["blocks"] = Json::array({{{"min", {0, 0}}, {"max", {0.2, 0.2}}},
+                                            {{"min", {0.2, 0.1}}, {"max", {0.3, 0.3}}},
+                                            {{"min", {0.1, 0.2}}, {"max", {0.2, 0.3}}}});
+    EXPECT_EQ(test::buildFromJson(split).simulation->fluid().size(), sim.fluid().size());
 }
