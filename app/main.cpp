@@ -97,6 +97,16 @@ Command addSample(CLI::App& app) {
     c->add_option("--vortex-threshold", sample->vortexThreshold,
                   "weakest vortex reported, as a share of the strongest |psi| (default 0.002)");
     c->add_option("--grid", sample->grid, "cells per side of the resampled field (default 128)")->check(CLI::Range(8, 2048));
+    c->add_option("--max-u-l2", sample->maxUL2,
+                  "with --reynolds: fail (exit 6) when the L2 error of u along x = 0.5 exceeds this (lid speeds)")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--max-u-error", sample->maxUMax, "with --reynolds: fail (exit 6) when the largest error of u exceeds this")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--max-v-l2", sample->maxVL2,
+                  "with --reynolds: fail (exit 6) when the L2 error of v along y = 0.5 exceeds this (lid speeds)")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--max-v-error", sample->maxVMax, "with --reynolds: fail (exit 6) when the largest error of v exceeds this")
+        ->check(CLI::NonNegativeNumber);
     return {c, [sample] { return sampleCavity(*sample); }};
 }
 

@@ -27,6 +27,7 @@ add_executable(swirl_tests
   unit/interrupt_test.cpp
   unit/study_test.cpp
   unit/time_step_test.cpp
+  unit/sample_cli_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
@@ -64,12 +65,16 @@ add_test(NAME cli.bodies_csv_written COMMAND ${CMAKE_COMMAND} -E cat ${CMAKE_CUR
 set_tests_properties(cli.run_floating_bodies_2d PROPERTIES FIXTURES_SETUP body_frames LABELS cli)
 set_tests_properties(cli.bodies_csv_written PROPERTIES FIXTURES_REQUIRED body_frames LABELS cli)
 
-# A short cavity run, then `swirl sample` on its last frame against Ghia et al. (1982).
+# A short cavity run, then `swirl sample` on its last frame against Ghia et al. (1982), failing (exit 6) above
+# its limits. At t = 0.5 s the vortex is still spinning up, so these are regression pins, not accuracy figures
+# (those are validation.cavity's and LidDrivenCavity.Re100CentrelinesFollowGhia's): measured u L2 0.117 / max
+# 0.242, v L2 0.091 / max 0.191 (the same with 1, 2 and 3 threads), limits about 10 % above.
 add_test(NAME cli.run_cavity COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json --end-time 0.5
          --set simulation.particle_radius=0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out --quiet)
 add_test(NAME cli.sample_cavity COMMAND swirl sample ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json
          ${CMAKE_CURRENT_BINARY_DIR}/cavity_out/particles.0002.ply --reynolds 100 --set simulation.particle_radius=0.01
-         --reference ${PROJECT_SOURCE_DIR}/assets/reference --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out)
+         --reference ${PROJECT_SOURCE_DIR}/assets/reference --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out
+         --max-u-l2 0.13 --max-u-error 0.27 --max-v-l2 0.10 --max-v-error 0.21)
 set_tests_properties(cli.run_cavity PROPERTIES FIXTURES_SETUP cavity_frames LABELS cli)
 set_tests_properties(cli.sample_cavity PROPERTIES FIXTURES_REQUIRED cavity_frames LABELS cli)
 

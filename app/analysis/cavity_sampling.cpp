@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <stdexcept>
 
 namespace swirl {
 
@@ -84,26 +85,59 @@ void writeField(const ParticleData& data, const CubicSplineKernel& kernel, const
     std::printf(" (field.csv, velocity.png, vortices.json)\n");
 }
 
-// Centre-line errors against Ghia, Ghia & Shin (1982), Tables I and II, at Reynolds number o.reynolds.
-void writeGhiaErrors(const ParticleData& data, const CubicSplineKernel& kernel, const CavityGeometry& c,
+// One error against its limit (negative: none).
+struct LimitCheck {
+    const char* what;    // the error, as printed
+    const char* option;  // the option that set the limit
+    double error, limit;
+    bool exceeded() const { return limit >= 0 && !(error <= limit); }  // a NaN error fails too
+};
+
+// Centre-line errors against Ghia, Ghia & Shin (1982), Tables I and II, at Reynolds number o.reynolds; returns
+// false when one exceeds its limit (each named on stderr).
+bool writeGhiaErrors(const ParticleData& data, const CubicSplineKernel& kernel, const CavityGeometry& c,
                      const CavitySampleOptions& o) {
     const ReferenceProfile gu = readGhiaProfile(o.referenceDir + "/ghia1982_table1_u_vertical_centerline.csv", o.reynolds);
     const ReferenceProfile gv = readGhiaProfile(o.referenceDir + "/ghia1982_table2_v_horizontal_centerline.csv", o.reynolds);
     const ProfileError eu = compareCentreline(data, kernel, gu, true, c.origin, c.size, o.lidSpeed);
     const ProfileError ev = compareCentreline(data, kernel, gv, false, c.origin, c.size, o.lidSpeed);
+    const LimitCheck checks[] = {{"u(x = 0.5) L2", "--max-u-l2", eu.l2, o.maxUL2},
+                                 {"u(x = 0.5) max", "--max-u-error", eu.max, o.maxUMax},
+                                 {"v(y = 0.5) L2", "--max-v-l2", ev.l2, o.maxVL2},
+                                 {"v(y = 0.5) max", "--max-v-error", ev.max, o.maxVMax}};
+    Json limits = Json::object();
+    Json exceeded = Json::array();
+    for (const LimitCheck& c : checks) {
+        if (c.limit >= 0) limits[c.option + 2] = c.limit;
+        if (c.exceeded()) exceeded.push_back(c.option + 2);
+    }
     Json errors = {{"reynolds", o.reynolds},
                    {"source", "Ghia, Ghia & Shin, J. Comput. Phys. 48 (1982) 387, Tables I and II"},
                    {"u_vertical_centreline", {{"l2", eu.l2}, {"max", eu.max}}},
                    {"v_horizontal_centreline", {{"l2", ev.l2}, {"max", ev.max}}}};
+    if (o.anyLimit()) {
+        errors["limits"] = limits;
+        errors["exceeded"] = exceeded;
+    }
     writeFileAtomically(o.outDir + "/ghia_errors.json", errors.dump(2) + "\n");
     std::printf("Ghia Re = %d: u(x = 0.5) L2 %.4f max %.4f; v(y = 0.5) L2 %.4f max %.4f\n", o.reynolds, eu.l2, eu.max,
                 ev.l2, ev.max);
+    std::fflush(stdout);
+    for (const LimitCheck& c : checks)
+        if (c.exceeded())
+            std::fprintf(stderr, "swirl sample: validation failed: %s error %.4f exceeds %s %.4f\n", c.what, c.error,
+                         c.option, c.limit);
+    if (o.anyLimit() && exceeded.empty())
+        std::printf("Ghia Re = %d: every error within its limit\n", o.reynolds);
+    return exceeded.empty();
 }
 
 }  // namespace
 
 int sampleCavity(const CavitySampleOptions& o) {
     try {
+        if (o.anyLimit() && o.reynolds <= 0)
+            throw std::invalid_argument("--max-u-l2, --max-u-error, --max-v-l2 and --max-v-error need --reynolds");
         const Json scene = loadScene(o.scene, o.overrides);
         const CavityGeometry cavity = readCavityGeometry(scene, o.scene);
         const double r = scene["simulation"]["particle_radius"].get<double>();
@@ -112,7 +146,7 @@ int sampleCavity(const CavitySampleOptions& o) {
         ensureWritableDirectory(o.outDir);
         writeCentrelines(data, kernel, cavity, o);
         writeField(data, kernel, cavity, o);
-        if (o.reynolds > 0) writeGhiaErrors(data, kernel, cavity, o);
+        if (o.reynolds > 0 && !writeGhiaErrors(data, kernel, cavity, o)) return kExitValidationFailed;
         return kExitSuccess;
     } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";
