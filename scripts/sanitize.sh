@@ -11,7 +11,7 @@ case "$kind" in
   asan)
     dir=build-asan sanitize=address,undefined
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-    filter=(-LE validation) ;;
+    filter=(-LE "validation|stress_long") ;;
   tsan)
     dir=build-tsan sanitize=thread
     # TBB's scheduler synchronises inside libtbb, which is not instrumented: its hand-offs are suppressed so

@@ -5,4 +5,5 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 scripts/build.sh
 cd build
-ctest --output-on-failure -j "$(nproc)" -LE validation "$@"
+# The long runs are left out: labels validation (the cavity against Ghia) and stress_long (docs/testing.md).
+ctest --output-on-failure -j "$(nproc)" -LE "validation|stress_long" "$@"

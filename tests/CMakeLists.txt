@@ -38,15 +38,17 @@ include(GoogleTest)
 gtest_discover_tests(swirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # Stress suite (tests/stress): the short runs (label stress_short) are in the default run; the full runs
-# (label stress_validation) are left out by scripts/test.sh's -LE validation. ctest -L stress runs both.
-# One label each: gtest_discover_tests splits a list given to PROPERTIES.
+# (label stress_long) are left out by scripts/test.sh's -LE "validation|stress_long". ctest -L stress runs both.
+# One label each: gtest_discover_tests splits a list given to PROPERTIES. No other label may contain
+# "validation" or "stress_long" (ctest -L and -LE take regular expressions: the default run leaves out every
+# label they match).
 add_executable(swirl_stress_tests stress/stress_test.cpp)
 target_link_libraries(swirl_stress_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
 target_compile_options(swirl_stress_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 target_compile_definitions(swirl_stress_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressShort.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_short)
-gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressFull.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_validation)
+gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressFull.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_long)
 
 # The CLI as a user runs it: bad scenes must fail with a clear message and a non-zero exit.
 add_test(NAME cli.check_dam_break_2d COMMAND swirl check ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_2d.json)
@@ -125,3 +127,8 @@ set_tests_properties(validation.cavity PROPERTIES LABELS validation TIMEOUT 1440
 add_test(NAME layers.includes_point_down COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
 set_tests_properties(layers.includes_point_down PROPERTIES LABELS unit)
+
+# The long-run labels select what docs/testing.md says and the default run leaves both out (tests/cli/check_labels.cmake).
+add_test(NAME labels.long_runs_are_apart_from_the_default_run COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND}
+         -DBUILD=${PROJECT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_labels.cmake)
+set_tests_properties(labels.long_runs_are_apart_from_the_default_run PROPERTIES LABELS unit)

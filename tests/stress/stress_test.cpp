@@ -1,6 +1,6 @@
 // Stress suite: hard cases stepped in-process with per-step checks. StressShort runs in the
 // default suite (each case at its scene's resolution, seconds of wall time); StressFull runs them longer and
-// finer (label stress_validation, excluded from the default run).
+// finer (label stress_long, excluded from the default run).
 //
 // Per step: no NaN/Inf; no fluid particle outside the domain (in an open-top tank, where splashes may leave over
 // the walls: none under the floor); no fluid particle centre deeper than one particle radius r inside a disc or box body (a
@@ -38,7 +38,7 @@ const double kLeakFraction = StepGuardSettings{}.maxLeakFraction;
 struct StressCase {
     std::string scene;   // tests/stress/<scene>.json, or a path from the source root (with a '/')
     double shortEnd;     // s, default suite, at the scene's resolution
-    double fullEnd;      // s, stress_validation label
+    double fullEnd;      // s, stress_long label
     // Overrides of the full run: by default half the particle radius of the 1 cm scenes, at Δt_max = 2 ms.
     std::vector<std::string> fullOverrides = {"simulation.particle_radius=0.005", "simulation.time_step.max=0.002"};
     // A failure found and not yet fixed: the full run is skipped with this text (ctest lists it as skipped)
