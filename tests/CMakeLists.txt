@@ -27,6 +27,7 @@ add_executable(swirl_tests
   unit/interrupt_test.cpp
   unit/study_test.cpp
   unit/time_step_test.cpp
+  unit/output_content_test.cpp
   unit/sample_cli_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
@@ -80,9 +81,15 @@ add_test(NAME cli.sample_cavity COMMAND swirl sample ${PROJECT_SOURCE_DIR}/asset
 set_tests_properties(cli.run_cavity PROPERTIES FIXTURES_SETUP cavity_frames LABELS cli)
 set_tests_properties(cli.sample_cavity PROPERTIES FIXTURES_REQUIRED cavity_frames LABELS cli)
 
-# The default demo's outputs (VDB surface, previews, contact sheet) at a coarse resolution, first frame only.
-add_test(NAME cli.run_dam_break_3d_outputs COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json
-         --end-time 0 --set simulation.particle_radius=0.02 --out ${CMAKE_CURRENT_BINARY_DIR}/dam_break_3d_out --quiet)
+# The default demo's outputs (VDB surface, previews, contact sheet) at a coarse resolution, first frame only:
+# the run must exit 0 and leave each file, whole, with its format's signature (tests/cli/expect_outputs.cmake;
+# what the files hold is checked by tests/unit/output_content_test.cpp).
+set(dam3d_out ${CMAKE_CURRENT_BINARY_DIR}/dam_break_3d_out)
+add_test(NAME cli.run_dam_break_3d_outputs COMMAND ${CMAKE_COMMAND} -DSWIRL=$<TARGET_FILE:swirl>
+         "-DARGS=run|${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json|--end-time|0|--set|simulation.particle_radius=0.02|--out|${dam3d_out}|--quiet|--summary|${dam3d_out}/summary.json"
+         -DDIR=${dam3d_out} "-DFILES=particles.0001.ply|fluid.0001.vdb|preview.0001.png|preview_sheet.png"
+         "-DSUMMARY_MATCH=\"frames_written\": 1,|\"nan_detected\": false"
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_outputs.cmake)
 set_tests_properties(cli.run_dam_break_3d_outputs PROPERTIES LABELS cli)
 
 add_executable(bench_scene bench/bench_scene.cpp)

@@ -3,6 +3,7 @@
 #include "app/output/preview.h"
 #include "app/output/file_util.h"
 #include "app/output/vdb_export.h"
+#include "cli_process.h"
 #include "test_util.h"
 
 #include <openvdb/io/File.h>
@@ -309,10 +310,16 @@ TEST(VdbSettings, RegistryDefaultsEqualTheSurfaceSettingsAPreviewUsesWithoutOutp
 }
 
 TEST(VdbSettings, OmegaWithoutMicropolarIsASceneErrorNamingThePath) {
-    const std::string cmd = std::string(SWIRL_BINARY) + " run " + test::sourcePath("assets/scenes/hydrostatic_2d.json") +
-                            " --end-time 0 --quiet --set outputs.vdb.omega=true --out " +
-                            (fs::temp_directory_path() / "swirl_vdb_omega").string() + " 2>&1 | grep -q 'outputs.vdb.omega: '";
-    EXPECT_EQ(std::system(cmd.c_str()), 0);
+    // The exit status and the message are checked apart: a pipe into grep would report grep's status only.
+    const fs::path dir = freshDir("omega_without_micropolar");
+    const test::ProcessResult r =
+        test::runSwirl({"run", test::sourcePath("assets/scenes/hydrostatic_2d.json"), "--end-time", "0", "--quiet",
+                        "--set", "outputs.vdb.omega=true", "--out", (dir / "out").string()},
+                       dir / "log.txt");
+    EXPECT_EQ(r.exitCode, 2) << r.output;  // kExitBadInput: a scene error, nothing simulated
+    EXPECT_NE(r.output.find("outputs.vdb.omega: "), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir / "out" / "fluid.0001.vdb"));
+    fs::remove_all(dir);
 }
 
 TEST(Preview, RendersTheSurfaceAndMeshesWhereTheCameraLooks) {
