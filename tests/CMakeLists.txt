@@ -27,6 +27,8 @@ add_executable(swirl_tests
   unit/interrupt_test.cpp
   unit/study_test.cpp
   unit/time_step_test.cpp
+  unit/output_content_test.cpp
+  unit/sample_cli_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
@@ -37,15 +39,17 @@ include(GoogleTest)
 gtest_discover_tests(swirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # Stress suite (tests/stress): the short runs (label stress_short) are in the default run; the full runs
-# (label stress_validation) are left out by scripts/test.sh's -LE validation. ctest -L stress runs both.
-# One label each: gtest_discover_tests splits a list given to PROPERTIES.
+# (label stress_long) are left out by scripts/test.sh's -LE "validation|stress_long". ctest -L stress runs both.
+# One label each: gtest_discover_tests splits a list given to PROPERTIES. No other label may contain
+# "validation" or "stress_long" (ctest -L and -LE take regular expressions: the default run leaves out every
+# label they match).
 add_executable(swirl_stress_tests stress/stress_test.cpp)
 target_link_libraries(swirl_stress_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
 target_compile_options(swirl_stress_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 target_compile_definitions(swirl_stress_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressShort.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_short)
-gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressFull.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_validation)
+gtest_discover_tests(swirl_stress_tests TEST_FILTER "Cases/StressFull.*" DISCOVERY_TIMEOUT 60 PROPERTIES LABELS stress_long)
 
 # The CLI as a user runs it: bad scenes must fail with a clear message and a non-zero exit.
 add_test(NAME cli.check_dam_break_2d COMMAND swirl check ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_2d.json)
@@ -70,18 +74,28 @@ add_test(NAME cli.bodies_csv_written COMMAND ${CMAKE_COMMAND} -E cat ${CMAKE_CUR
 set_tests_properties(cli.run_floating_bodies_2d PROPERTIES FIXTURES_SETUP body_frames LABELS cli)
 set_tests_properties(cli.bodies_csv_written PROPERTIES FIXTURES_REQUIRED body_frames LABELS cli)
 
-# A short cavity run, then `swirl sample` on its last frame against Ghia et al. (1982).
+# A short cavity run, then `swirl sample` on its last frame against Ghia et al. (1982), failing (exit 6) above
+# its limits. At t = 0.5 s the vortex is still spinning up, so these are regression pins, not accuracy figures
+# (those are validation.cavity's and LidDrivenCavity.Re100CentrelinesFollowGhia's): measured u L2 0.117 / max
+# 0.242, v L2 0.091 / max 0.191 (the same with 1, 2 and 3 threads), limits about 10 % above.
 add_test(NAME cli.run_cavity COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json --end-time 0.5
          --set simulation.particle_radius=0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out --quiet)
 add_test(NAME cli.sample_cavity COMMAND swirl sample ${PROJECT_SOURCE_DIR}/assets/scenes/cavity_2d.json
          ${CMAKE_CURRENT_BINARY_DIR}/cavity_out/particles.0002.ply --reynolds 100 --set simulation.particle_radius=0.01
-         --reference ${PROJECT_SOURCE_DIR}/assets/reference --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out)
+         --reference ${PROJECT_SOURCE_DIR}/assets/reference --out ${CMAKE_CURRENT_BINARY_DIR}/cavity_out
+         --max-u-l2 0.13 --max-u-error 0.27 --max-v-l2 0.10 --max-v-error 0.21)
 set_tests_properties(cli.run_cavity PROPERTIES FIXTURES_SETUP cavity_frames LABELS cli)
 set_tests_properties(cli.sample_cavity PROPERTIES FIXTURES_REQUIRED cavity_frames LABELS cli)
 
-# The default demo's outputs (VDB surface, previews, contact sheet) at a coarse resolution, first frame only.
-add_test(NAME cli.run_dam_break_3d_outputs COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json
-         --end-time 0 --set simulation.particle_radius=0.02 --out ${CMAKE_CURRENT_BINARY_DIR}/dam_break_3d_out --quiet)
+# The default demo's outputs (VDB surface, previews, contact sheet) at a coarse resolution, first frame only:
+# the run must exit 0 and leave each file, whole, with its format's signature (tests/cli/expect_outputs.cmake;
+# what the files hold is checked by tests/unit/output_content_test.cpp).
+set(dam3d_out ${CMAKE_CURRENT_BINARY_DIR}/dam_break_3d_out)
+add_test(NAME cli.run_dam_break_3d_outputs COMMAND ${CMAKE_COMMAND} -DSWIRL=$<TARGET_FILE:swirl>
+         "-DARGS=run|${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json|--end-time|0|--set|simulation.particle_radius=0.02|--out|${dam3d_out}|--quiet|--summary|${dam3d_out}/summary.json"
+         -DDIR=${dam3d_out} "-DFILES=particles.0001.ply|fluid.0001.vdb|preview.0001.png|preview_sheet.png"
+         "-DSUMMARY_MATCH=\"frames_written\": 1,|\"nan_detected\": false"
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_outputs.cmake)
 set_tests_properties(cli.run_dam_break_3d_outputs PROPERTIES LABELS cli)
 
 add_executable(bench_scene bench/bench_scene.cpp)
@@ -126,3 +140,8 @@ set_tests_properties(validation.cavity PROPERTIES LABELS validation TIMEOUT 1440
 add_test(NAME layers.includes_point_down COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.cmake)
 set_tests_properties(layers.includes_point_down PROPERTIES LABELS unit)
+
+# The long-run labels select what docs/testing.md says and the default run leaves both out (tests/cli/check_labels.cmake).
+add_test(NAME labels.long_runs_are_apart_from_the_default_run COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND}
+         -DBUILD=${PROJECT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_labels.cmake)
+set_tests_properties(labels.long_runs_are_apart_from_the_default_run PROPERTIES LABELS unit)
