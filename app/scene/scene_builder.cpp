@@ -265,8 +265,10 @@ std::unique_ptr<RigidCoupling> readBodies(const Context& ctx, const Json& scene,
             if (b.contains("motor")) {
                 if (type != "motor") ctx.fail(path + ".motor", "only bodies of type \"motor\" take a motor block");
                 const Json& m = b["motor"];
-                rb.motor.axis = ctx.vec(m["axis"], path + ".motor.axis");
-                if (!(rb.motor.axis.norm() > 0)) ctx.fail(path + ".motor.axis", "the axis must not be zero");
+                if (ctx.dimension == 3) {  // in 2D the hinge turns about z whatever the axis says (below)
+                    rb.motor.axis = ctx.vec(m["axis"], path + ".motor.axis");
+                    if (!(rb.motor.axis.norm() > 0)) ctx.fail(path + ".motor.axis", "the axis must not be zero");
+                }
                 rb.motor.rpm = m["rpm"].get<double>();
                 rb.motor.maxTorque = m["max_torque"].get<double>();
             }

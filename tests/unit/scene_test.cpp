@@ -317,3 +317,13 @@ TEST(SceneFluidBlocks, OverlappingBlocksRunStably) {
                                             {{"min", {0.1, 0.2}}, {"max", {0.2, 0.3}}}});
     EXPECT_EQ(test::buildFromJson(split).simulation->fluid().size(), sim.fluid().size());
 }
+
+// A 2D motor turns about z; the axis a user writes for it, [0, 0, 1] included, must not trip the 2D vector
+// check (z must be 0 for positions and velocities, not for a hinge axis).
+TEST(SceneBodies, A2DMotorAcceptsTheZAxis) {
+    Json s = minimalScene();
+    s["rigid_bodies"] = Json::array({{{"name", "paddle"}, {"shape", "box"}, {"type", "motor"},
+                                      {"position", {0.15, 0.15}}, {"size", {0.02, 0.06}}, {"density", 1000},
+                                      {"motor", {{"axis", {0, 0, 1}}, {"rpm", 60}}}}});
+    EXPECT_EQ(errorOf(s), "");
+}
