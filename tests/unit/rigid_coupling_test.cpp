@@ -1,8 +1,18 @@
 // Two-way rigid coupling: the forces the fluid exerts on bodies against hydrostatics and Archimedes,
 // momentum exchange, and bodies that come to rest where physics says they should.
 //
-// The 2D scenes run at r = 0.01 m (a few thousand particles) so the suite stays fast; the tolerances are
-// the (5 % on forces, 10 % of the height on drafts) and the measured values are in the comments.
+// The 2D scenes run at r = 0.01 m (a few thousand particles), the 3D ones at r = 0.02 m and 0.015 m, so the
+// suite stays fast. Every tolerance carries its reason on its line, of one of three kinds:
+//   - physical: what physics and the discretisation allow (the error measured at this r and at r/2 where the
+//     argument needs it), so that a wrong model fails however stable it is;
+//   - round-off: an identity that holds exactly but for floating point (pair forces, Newton's second law in
+//     Bullet), bounded from the round-off measured in it;
+//   - regression pin: the value measured on the reference build (Release: -O3 -march=native, GCC 12, AMD EPYC
+//     with AVX-512) within about twice the spread measured across three builds (Release, RelWithDebInfo -O2,
+//     Release with SWIRL_NATIVE=OFF), so that a change of the coupling's numbers fails although the physics
+//     check still passes. A change that moves a pin on purpose re-measures it on the three builds.
+// The measured values, per build, and the old tolerances are in docs/testing.md ("Coupling tolerances"); each
+// test prints its values as "measured: KEY = VALUE" lines.
 #include "coupling/rigid_coupling.h"
 #include "test_util.h"
 
@@ -11,12 +21,33 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string>
 
 using namespace swirl;
 
 namespace {
 
 constexpr double g = 9.81, rho0 = 1000;
+
+// round-off bounds, each about twice the largest value measured over the three builds (see where they are used).
+constexpr double kMomentumTolerance = 4e-7;      // fluid + body momentum drift over |P(0)|; measured ≤ 1.8e-7
+constexpr double kMotorBalanceTolerance = 6e-7;  // (motor torque − fluid torque) over the torque; measured ≤ 2.6e-7
+constexpr double kNewtonTolerance = 2.5e-7;      // newtonResidual; measured ≤ 1.06e-7
+
+// Prints a measured value (the figures of docs/testing.md come from these lines) and records it in the
+// test's XML report.
+void measured(const std::string& key, double value) {
+    std::printf("measured: %s = %.9g\n", key.c_str(), value);
+    char text[32];
+    std::snprintf(text, sizeof text, "%.9g", value);
+    ::testing::Test::RecordProperty(key, text);
+}
+
+// A regression pin: `value` within `tolerance` of `pinned`, the value the reference build measured.
+void expectPinned(const std::string& key, double value, double pinned, double tolerance) {
+    measured(key, value);
+    EXPECT_NEAR(value, pinned, tolerance) << key << ": regression pin (docs/testing.md, Coupling tolerances)";
+}
 
 Json tank2d(double width, double height, double waterDepth, double waterWidth, double r = 0.01) {
     Json s;
@@ -34,8 +65,10 @@ Json box(const std::string& name, const std::string& type, double cx, double cy,
 }
 
 struct Averages {
-    Vec3d force{0, 0, 0};
-    Vec3d position{0, 0, 0};
+    Vec3d force{0, 0, 0};           // mean fluid force, N (N/m in 2D)
+    Vec3d position{0, 0, 0};        // mean centre of mass, m
+    Vec3d velocityChange{0, 0, 0};  // v(until) − v(from), m/s
+    double time = 0;                // until − from, s
 };
 
 // Runs to `until` (s) and returns the body's fluid force and position averaged over [from, until].
@@ -44,15 +77,24 @@ Averages settle(BuiltScene& s, std::size_t body, double from, double until) {
     while (sim.time() < from - 1e-9) sim.step(from);
     s.rigid->restartAverages();
     Averages a;
-    double t = 0;
+    const Vec3d v0 = s.rigid->states()[body].linearVelocity;
     while (sim.time() < until - 1e-9) {
         sim.step(until);
         a.position += s.rigid->states()[body].centreOfMass * sim.dt();
-        t += sim.dt();
+        a.time += sim.dt();
     }
     a.force = s.rigid->states()[body].meanFluidForce;
-    a.position /= t;
+    a.position /= a.time;
+    a.velocityChange = s.rigid->states()[body].linearVelocity - v0;
     return a;
+}
+
+// Newton's second law for a free body over the averaging window, as a fraction of its weight:
+// (mean fluid force − weight − m Δv / T) / weight. Zero but for round-off when nothing but the fluid and
+// gravity acts on it (no contact): the force the coupling reports is the force Bullet applied.
+double newtonResidual(const BodyState& st, const Averages& a) {
+    const double weight = st.mass * g;
+    return (a.force.y() - weight - st.mass * a.velocityChange.y() / a.time) / weight;
 }
 
 // Fluid area per particle (m², unit depth) as the simulation counts it.
@@ -60,8 +102,7 @@ double fluidArea(const Simulation& sim) { return sim.fluid().size() * double(sim
 
 }  // namespace
 
-// A box held under water feels ρ g V upwards (Archimedes; the fluid is at rest around it). Measured:
-// 196.1 N/m against 196.2 N/m.
+// A box held under water feels ρ g V upwards (Archimedes; the fluid is at rest around it).
 TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce2d) {
     Json scene = tank2d(1.0, 1.0, 0.6, 1.0);
     scene["rigid_bodies"] = Json::array({box("block", "static", 0.5, 0.3, 0.2, 0.1)});
@@ -70,9 +111,14 @@ TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce2d) {
     EXPECT_GT(s.removedInsideBodies, 0u);
     const Averages a = settle(s, 0, 1.0, 2.0);
     const double expected = rho0 * g * 0.2 * 0.1;
-    std::printf("measured: vertical force %.2f N/m, rho g V = %.2f N/m\n", a.force.y(), expected);
-    EXPECT_NEAR(a.force.y() / expected, 1.0, 0.05) << a.force.transpose();
-    EXPECT_LT(std::abs(a.force.x()), 0.05 * expected);
+    const double ratio = a.force.y() / expected;
+    // physical: the discretisation error is +0.6 to +1.0 % at r = 1 cm (three builds), +0.11 % at r = 5 mm.
+    EXPECT_NEAR(ratio, 1.0, 0.015) << a.force.transpose();
+    // regression pin: measured 1.00609 on Release, spread 0.0041 across builds.
+    expectPinned("archimedes2d.ratio", ratio, 1.00609, 0.0082);
+    // physical: zero by the scene's symmetry; the residue is the settling flow's (|Fx| ≤ 1.9e-3 of ρ g V measured).
+    measured("archimedes2d.sideways", a.force.x() / expected);
+    EXPECT_LT(std::abs(a.force.x() / expected), 0.004);
 }
 
 // A body that closes one side of a tank carries the hydrostatic wall load ρ g H² / 2 per metre of width.
@@ -85,13 +131,15 @@ TEST(RigidCoupling, StaticWallCarriesHydrostaticLoad2d) {
     // The water depth the lattice actually holds (particles removed next to the body lower it a little).
     const double depth = fluidArea(*s.simulation) / 0.8;
     const double expected = 0.5 * rho0 * g * depth * depth;
-    std::printf("measured: wall force %.2f N/m, rho g H^2 / 2 = %.2f N/m\n", a.force.x(), expected);
-    EXPECT_NEAR(a.force.x() / expected, 1.0, 0.05) << a.force.transpose() << " expected " << expected;
+    const double ratio = a.force.x() / expected;
+    // physical: −0.14 to −0.27 % at r = 1 cm (three builds), −0.20 % at r = 5 mm; about twice the largest.
+    EXPECT_NEAR(ratio, 1.0, 0.006) << a.force.transpose() << " expected " << expected;
+    // regression pin: measured 0.99733 on Release, spread 0.0013 across builds.
+    expectPinned("wall2d.ratio", ratio, 0.99733, 0.0027);
 }
 
 // A box of half the water's density (width/height 1.5, upright-stable) floats at draft h ρ_b/ρ_f.
 // The draft is measured against the water level that the particle count and the displaced area give.
-// Measured: draft 0.0993 m against 0.1 m (0.4 % of h).
 TEST(RigidCoupling, FloatingBoxSettlesAtArchimedesDraft2d) {
     const double w = 0.3, h = 0.2, W = 1.0;
     Json scene = tank2d(W, 0.8, 0.4, W);
@@ -103,12 +151,22 @@ TEST(RigidCoupling, FloatingBoxSettlesAtArchimedesDraft2d) {
     // level = A/W + d w/W and bottom = y − h/2, with d = level − bottom.
     const double A = fluidArea(*s.simulation);
     const double draft = (A / W - a.position.y() + h / 2) / (1 - w / W);
-    std::printf("measured: draft %.4f m (Archimedes %.4f m), buoyancy %.2f N/m\n", draft, 0.5 * h, a.force.y());
-    EXPECT_NEAR(draft, 0.5 * h, 0.1 * h) << "centre y " << a.position.y();
-    EXPECT_NEAR(a.force.y(), 500 * w * h * g, 0.05 * 500 * w * h * g);  // buoyancy balances weight
+    const BodyState& st = s.rigid->states()[0];
+    // physical: +1.1 to +1.4 % of h at r = 1 cm (three builds), +1.1 % at r = 5 mm (the level from the particle
+    // count carries its own error); about twice the largest.
+    EXPECT_NEAR(draft / h, 0.5, 0.03) << "centre y " << a.position.y();
+    // regression pin: measured 0.51295 on Release, spread 0.0029 across builds.
+    expectPinned("float2d.draft_over_h", draft / h, 0.51295, 0.0057);
+    // round-off: Newton's second law in Bullet's single precision (measured −4.1e-8 of the weight on all three):
+    // the fluid force the coupling reports is the force that moved the body.
+    measured("float2d.newton_residual", newtonResidual(st, a));
+    EXPECT_LT(std::abs(newtonResidual(st, a)), kNewtonTolerance);
+    // physical: floating at rest, the buoyancy balances the weight but for m Δv / T, the body's mean acceleration
+    // over the 2 s (measured within 8.5e-4 of its weight); about twice that.
+    measured("float2d.force_over_weight", a.force.y() / (st.mass * g));
+    EXPECT_NEAR(a.force.y() / (st.mass * g), 1.0, 0.002);
 
     // No fluid particle deeper than r inside the body.
-    const BodyState& st = s.rigid->states()[0];
     const Eigen::Matrix3d R = st.orientation.toRotationMatrix();
     const auto& x = s.simulation->fluid().get<Vec3>("x");
     const double r = s.simulation->settings().particleRadius;
@@ -125,8 +183,7 @@ TEST(RigidCoupling, FloatingBoxSettlesAtArchimedesDraft2d) {
 
 // Resting on a floor or on another body, a heavy box keeps a film of fluid particles under it: the
 // film cannot drain through a gap thinner than a particle, and the incompressible solve carries part of
-// the weight through it. "At rest": over the last 0.5 s the body moves less than r, stays within
-// h/2 + 3r of the floor (a film of at most 1.5 particles; measured 1.5 r) and tilts less than 5°.
+// the weight through it. "At rest" is judged over the last 0.5 s: the height range, tilt and mean speed.
 // Before the pressure solve treated bodies implicitly (dfsph.h), the stacked pair below was kicked
 // apart by the film between them.
 struct RestCheck {
@@ -155,8 +212,7 @@ RestCheck watchRest(BuiltScene& s, std::size_t body, double from, double until) 
 
 // A 2 ρ0 box sinks and comes to rest on Bullet's contact one particle diameter above the floor
 // (simulation.rigid_contact_gap: the fluid cannot resolve a thinner film), so the water under it carries only
-// its buoyancy and the contact the rest of its weight. Measured: rest height h/2 + 2.000 r, fluid force 1.05 of
-// ρ0 g V.
+// its buoyancy and the contact the rest of its weight.
 TEST(RigidCoupling, HeavyBoxRestsOnBulletContactOneParticleDiameterAboveTheFloor2d) {
     const double h = 0.1, w = 0.15, r = 0.01;
     Json scene = tank2d(1.0, 0.8, 0.4, 1.0, r);
@@ -170,16 +226,33 @@ TEST(RigidCoupling, HeavyBoxRestsOnBulletContactOneParticleDiameterAboveTheFloor
     const RestCheck c = watchRest(s, 0, 2.0, 2.5);
     const double buoyancy = rho0 * g * w * h;  // N per metre of depth
     const double fluidUp = s.rigid->states()[0].meanFluidForce.y();
-    std::printf("measured: rest height %.4f m (h/2 + 2r = %.3f), range %.2g m, tilt %.2f deg, mean speed %.3g m/s, "
-                "fluid force %.1f N/m = %.3f of rho0 g V\n",
-                c.meanY, h / 2 + 2 * r, c.rangeY, c.maxTiltDeg, c.meanSpeed, fluidUp, fluidUp / buoyancy);
-    EXPECT_NEAR(c.meanY, h / 2 + 2 * r, 0.25 * r);
-    EXPECT_LT(c.rangeY, r);
-    EXPECT_LT(c.maxTiltDeg, 5.0);
-    EXPECT_LT(c.meanSpeed, 0.02);  // m/s
-    // Archimedes within the 5 % of the force tests, plus what the film under it adds: it does not carry the box.
-    EXPECT_GT(fluidUp, 0.95 * buoyancy);
-    EXPECT_LT(fluidUp, 1.25 * buoyancy);
+    // physical (by construction): Bullet's contact holds the box at the contact gap 2r (measured 2r + 4e-8 r to
+    // 9e-8 r); the bound is three float ulps of the height (7.5e-7 r each), so a change of the gap or of the
+    // contact's softness fails.
+    expectPinned("heavy2d.gap_over_r", (c.meanY - h / 2) / r, 2.0, 2e-6);
+    // physical: at rest on the contact, the height range and tilt are Bullet's float resolution (measured 1–2 ulps
+    // of the height, 7.5e-7 r each, and 1 ulp of the orientation, 4e-6 deg): bounds of ~13 and ~25 ulps. The mean
+    // speed is the film's creep, measured 2.0e-4 to 8.8e-4 m/s; about twice the largest.
+    measured("heavy2d.range_over_r", c.rangeY / r);
+    EXPECT_LT(c.rangeY, 1e-5 * r);
+    measured("heavy2d.tilt_deg", c.maxTiltDeg);
+    EXPECT_LT(c.maxTiltDeg, 1e-4);
+    measured("heavy2d.mean_speed", c.meanSpeed);
+    EXPECT_LT(c.meanSpeed, 2e-3);  // m/s
+    // The fluid's force: the film under the box (one particle thick) carries the water's pressure to it, so
+    // the force is Archimedes' if the film's pressure is hydrostatic. What the film holds is not reproducible:
+    // 1.05 ρ0 g V on Release, 0.74 on -O2, 0.99 without -march=native (a film at 101 %, 93 % and 100 % of the
+    // hydrostatic pressure under the box), so the force is not pinned. physical: the mean pressure under the box,
+    // (F + p_top w) / w against ρ0 g times the depth of its bottom (the sides carry no vertical pressure), is
+    // hydrostatic within 15 % (about twice the spread, 8 %), and F stays below the weight 2 ρ0 g V (the contact,
+    // not the fluid, holds the box).
+    const double level = (fluidArea(sim) + w * h) / 1.0;  // the water line over the 1 m tank, box submerged
+    const double bottomDepth = level - (c.meanY - h / 2), topDepth = level - (c.meanY + h / 2);
+    const double filmPressure = (fluidUp + rho0 * g * topDepth * w) / (rho0 * g * bottomDepth * w);
+    measured("heavy2d.fluid_over_buoyancy", fluidUp / buoyancy);
+    measured("heavy2d.film_pressure_over_hydrostatic", filmPressure);
+    EXPECT_NEAR(filmPressure, 1.0, 0.15);
+    EXPECT_LT(fluidUp, 2.0 * buoyancy);
     EXPECT_EQ(sim.diagnostics().nonFinite, 0u);
 }
 
@@ -196,63 +269,161 @@ TEST(RigidCoupling, StackedBodiesComeToRest2d) {
     while (sim.time() < 2.0) sim.step(2.0);
     const double lowerY = s.rigid->states()[0].centreOfMass.y();
     const RestCheck top = watchRest(s, 1, 2.0, 2.5);
-    EXPECT_GE(lowerY, h / 2 - 0.5 * r);
-    EXPECT_LE(lowerY, h / 2 + 3 * r);
-    // On the lower box: one height above it, plus at most one more film.
-    EXPECT_GE(top.meanY - lowerY, h - 0.5 * r);
-    EXPECT_LE(top.meanY - lowerY, h + 3 * r);
-    EXPECT_LT(top.rangeY, r);
-    EXPECT_LT(top.maxTiltDeg, 5.0);
-    EXPECT_LT(top.meanSpeed, 0.02);
+    // physical (by construction): each box rests on Bullet's contact, the gap 2r above the floor and above the
+    // lower box; the stack's contacts give by up to 7.3e-5 r (lower) and 3.9e-4 r (upper) measured across
+    // builds; twice the largest.
+    expectPinned("stacked2d.lower_gap_over_r", (lowerY - h / 2) / r, 2.0, 1.5e-4);
+    expectPinned("stacked2d.top_gap_over_r", (top.meanY - lowerY - h) / r, 2.0, 8e-4);
+    // physical: at rest; the upper box creeps on its film more than the single box (measured range ≤ 1.9e-4 r,
+    // tilt ≤ 1.9e-3 deg, mean speed ≤ 1.4e-3 m/s across builds); about twice the largest.
+    measured("stacked2d.range_over_r", top.rangeY / r);
+    EXPECT_LT(top.rangeY, 4e-4 * r);
+    measured("stacked2d.tilt_deg", top.maxTiltDeg);
+    EXPECT_LT(top.maxTiltDeg, 4e-3);
+    measured("stacked2d.mean_speed", top.meanSpeed);
+    EXPECT_LT(top.meanSpeed, 3e-3);  // m/s
 }
 
-// Zero gravity, no walls: a body pushed into a blob of fluid. Every fluid–body force is a pair force,
-// so the fluid's and the body's momenta change by opposite amounts. Pressure only: the fluid–fluid
-// terms of XSPH and the SPH Laplacian weigh pairs by m/ρ_j, which is not antisymmetric where densities
-// differ (a free surface), so they would blur what this test checks.
-TEST(RigidCoupling, FluidAndBodyMomentumIsConservedWithoutGravity2d) {
+// Momentum exchange. Zero gravity, no walls: a 1000 kg/m³ box (0.1 m square, 10 kg/m) pushed at 1 m/s into
+// fluid. Every fluid–body term is a pair force whose reaction the body receives (fluid/boundary_reactions.h),
+// so fluid + body momentum stays what it was, for each effect that reports reactions: pressure (both DFSPH
+// solves), XSPH, viscosity ν Δv, and the micropolar model's linear transfer and its ν Δv.
+//
+// The fluid–fluid terms of XSPH and of the SPH Laplacian weigh pairs by m/ρ_j, which is not antisymmetric
+// where densities differ (a free surface): in a block of fluid they change the momentum by themselves
+// (measured 3.3e-3 (XSPH) and 6.1e-3 (viscosity) of the body's momentum change), which would hide an error of
+// the reactions. Those effects are therefore checked on a cloud of single particles that never come within
+// a kernel support of each other (the test counts the fluid pairs: zero), so that every momentum change of the
+// fluid is one of a fluid–body pair. Pressure and the micropolar transfer (its symmetric curl is antisymmetric
+// in the pair) are checked in a block.
+//
+// round-off: the drift is the single-precision rounding of the fluid's velocities and of Bullet's body velocity,
+// ~2e-7 kg m/s a step (measured per step), a random walk over the 60–150 steps: measured at most 1.8e-7 of
+// |P(0)| = 10 kg m/s over the six runs and three builds; kMomentumTolerance is 4e-7. A wrong reaction drifts by
+// its error times the share of the body's momentum change (printed) it carries.
+namespace {
+
+struct MomentumRun {
+    double drift = 0;       // |P(t) − P(0)|, fluid + body, kg m/s per metre
+    double initial = 0;     // |P(0)|
+    double bodyChange = 0;  // |m Δv| of the body
+    std::size_t fluidPairs = 0;  // fluid–fluid neighbor pairs, summed over the steps
+};
+
+Json singleParticleBlock(double x, double y, double r) { return {{"min", {x - r, y - r}}, {"max", {x + r, y + r}}}; }
+
+enum class Fluid { Block, Cloud };
+
+// Runs the push to 0.3 s with `effects` on (`spin`: the body's initial angular velocity, rad/s).
+MomentumRun pushIntoFluid(const Json& effects, Fluid fluid, double spin = 0) {
+    const double r = 0.01, until = 0.3;
     Json scene;
     scene["name"] = "momentum";
-    scene["simulation"] = {{"dimension", 2}, {"particle_radius", 0.01},
+    scene["simulation"] = {{"dimension", 2}, {"particle_radius", r},
                            {"domain", {{"min", {-1.0, -1.0}}, {"max", {2.0, 2.0}}}}};
-    scene["fluid"]["blocks"] = Json::array({{{"min", {0.3, 0.0}}, {"max", {0.7, 0.4}}}});
-    scene["effects"] = Json::object();
+    if (fluid == Fluid::Cloud) {
+        // One particle in the body's path and two rows of three beside it, 1.5 r off its faces (within reach of
+        // its samples), 0.15 m apart: more than the 4 r support even after the body has dragged them along.
+        Json blocks = Json::array({singleParticleBlock(0.3, 0.2, r)});
+        for (double x : {0.3, 0.45, 0.6}) {
+            blocks.push_back(singleParticleBlock(x, 0.25 + 1.5 * r, r));
+            blocks.push_back(singleParticleBlock(x, 0.15 - 1.5 * r, r));
+        }
+        scene["fluid"]["blocks"] = blocks;
+    } else {
+        scene["fluid"]["blocks"] = Json::array({{{"min", {0.3, 0.0}}, {"max", {0.7, 0.4}}}});
+    }
+    scene["effects"] = effects;
     Json b = box("pusher", "dynamic", 0.15, 0.2, 0.1, 0.1);
     b["density"] = 1000;
     b["velocity"] = {1.0, 0.0};
+    if (spin != 0) b["angular_velocity"] = {0.0, 0.0, spin};
     scene["rigid_bodies"] = Json::array({b});
     BuiltScene s = test::buildFromJson(scene);
     Simulation& sim = *s.simulation;
-    auto total = [&] {
-        return Vec3d(sim.diagnostics().linearMomentum + s.rigid->states()[0].mass * s.rigid->states()[0].linearVelocity);
-    };
-    const Vec3d p0 = total();
-    double bodyChange = 0;
-    while (sim.time() < 0.3) sim.step(0.3);
-    bodyChange = std::abs(s.rigid->states()[0].linearVelocity.x() - 1.0);
-    EXPECT_GT(bodyChange, 0.05);  // the fluid really slowed the body down
-    std::printf("measured: momentum drift %.3g of %.3g kg m/s, body slowed by %.3f m/s\n", (total() - p0).norm(), p0.norm(), bodyChange);
-    EXPECT_LT((total() - p0).norm(), 1e-3 * p0.norm()) << (total() - p0).transpose();
+    const BodyState& st = s.rigid->states()[0];
+    auto total = [&] { return Vec3d(sim.diagnostics().linearMomentum + st.mass * st.linearVelocity); };
+    const Vec3d p0 = total(), body0 = st.mass * st.linearVelocity;
+    MomentumRun m;
+    while (sim.time() < until - 1e-9) {
+        sim.step(until);
+        for (std::size_t i = 0; i < sim.fluid().size(); ++i) m.fluidPairs += sim.fluidNeighbors().count(i);
+    }
+    m.drift = (total() - p0).norm();
+    m.initial = p0.norm();
+    m.bodyChange = (st.mass * st.linearVelocity - body0).norm();
+    return m;
 }
 
-// A motor-driven paddle turns at its target speed against the water, which brakes it: the fluid torque
-// opposes the rotation and the motor supplies the opposite.
-TEST(RigidCoupling, MotorPaddleTurnsAtTargetSpeedAgainstFluidTorque2d) {
+void expectConserved(const std::string& key, const MomentumRun& m, bool cloud) {
+    std::printf("measured: %s: drift %.3e kg m/s = %.3e of P0, %.3e of the body's change %.4f kg m/s; fluid pairs %zu\n",
+                key.c_str(), m.drift, m.drift / m.initial, m.drift / m.bodyChange, m.bodyChange, m.fluidPairs);
+    measured(key + ".drift_over_p0", m.drift / m.initial);
+    EXPECT_GT(m.bodyChange, 0.05 * m.initial) << key << ": the fluid really slowed the body down";
+    EXPECT_LT(m.drift, kMomentumTolerance * m.initial) << key;
+    if (cloud) {
+        EXPECT_EQ(m.fluidPairs, 0u) << key << ": the cloud's particles must stay out of each other's reach";
+    }
+}
+
+}  // namespace
+
+TEST(RigidCoupling, FluidAndBodyMomentumIsConservedWithoutGravity2d) {
+    expectConserved("momentum.pressure", pushIntoFluid(Json::object(), Fluid::Block), false);
+}
+
+TEST(RigidCoupling, FluidAndBodyMomentumIsConservedWithXsphOnBodies2d) {
+    expectConserved("momentum.xsph", pushIntoFluid({{"xsph", {{"epsilon", 0.1}}}}, Fluid::Cloud), true);
+}
+
+TEST(RigidCoupling, FluidAndBodyMomentumIsConservedWithViscosityOnBodies2d) {
+    expectConserved("momentum.viscosity", pushIntoFluid({{"viscosity", {{"nu", 0.01}}}}, Fluid::Cloud), true);
+    // The micropolar model's own ν Δv (transfer off: that part is the next test's).
+    expectConserved("momentum.micropolar_viscosity",
+                    pushIntoFluid({{"micropolar", {{"transfer", 0.0}, {"viscosity", 0.01}}}}, Fluid::Cloud), true);
+}
+
+// The linear transfer −ρ0 (ν + ν_t) ∇×ω on bodies, in both modes: bounded (the reactions collected apart and
+// handed on scaled by the step's s, BoundaryReactions::addScaled) and paper (straight to the bodies). The body
+// spins at 20 rad/s, so its samples' Ω enters the curl.
+TEST(RigidCoupling, FluidAndBodyMomentumIsConservedWithMicropolarOnBodies2d) {
+    expectConserved("momentum.micropolar_bounded", pushIntoFluid({{"micropolar", {{"transfer", 0.1}}}}, Fluid::Block, 20.0),
+                    false);
+    expectConserved("momentum.micropolar_paper",
+                    pushIntoFluid({{"micropolar", {{"transfer", 0.05}, {"mode", "paper"}}}}, Fluid::Block, 20.0), false);
+}
+
+// A motor-driven paddle against the water, which brakes it: the fluid torque opposes the rotation and the
+// motor supplies the opposite. The speed itself is not checked: a velocity-driven hinge motor below its torque
+// limit holds its target by construction (Bullet's motor constraint sets it each step). What can fail is the
+// balance: at that steady speed the motor's torque is minus the fluid's torque the coupling handed to Bullet,
+// and the motor must not be at its limit (it would then be a free rotor, not at its speed).
+//
+// The torque is pinned over the start, [0, 0.1] s, where the paddle, started at its speed in still water,
+// accelerates the water around it: that is reproducible across builds (0.2 %). Later the wake is chaotic:
+// the mean over [0.5, 1] s differs by 12 % between the three builds and by as much when only the frame times
+// change, so it is not pinned.
+TEST(RigidCoupling, MotorPaddleTorqueBalancesTheFluidTorque2d) {
     Json scene = tank2d(1.0, 1.0, 0.8, 1.0);
     Json p = box("paddle", "motor", 0.5, 0.4, 0.3, 0.05);
     p["density"] = 1000;
     p["motor"] = {{"rpm", 60.0}, {"max_torque", 1000.0}};
     scene["rigid_bodies"] = Json::array({p});
     BuiltScene s = test::buildFromJson(scene);
-    const Averages a = settle(s, 0, 0.5, 1.0);
     const BodyState& st = s.rigid->states()[0];
-    std::printf("measured: paddle %.3f rad/s (target %.3f), fluid torque %.3f N m/m, motor %.3f N m/m\n",
-                st.angularVelocity.z(), 2 * M_PI, st.meanFluidTorque.z(), st.meanMotorTorque);
-    EXPECT_NEAR(st.angularVelocity.z(), 2 * M_PI, 0.05 * 2 * M_PI);
-    EXPECT_NEAR((st.centreOfMass - Vec3d(0.5, 0.4, 0)).norm(), 0, 1e-3);  // the hinge holds it
+    settle(s, 0, 0.0, 0.1);
+    // regression pin: measured 34.033 N m/m on Release, spread 0.062 across builds.
+    expectPinned("paddle2d.startup_torque", -st.meanFluidTorque.z(), 34.033, 0.13);  // N m per metre
+    settle(s, 0, 0.5, 1.0);
+    measured("paddle2d.torque", -st.meanFluidTorque.z());
     EXPECT_LT(st.meanFluidTorque.z(), 0);
-    EXPECT_GT(st.meanMotorTorque, 0);
-    (void)a;
+    // round-off: the axial torques sum to I Δω / T = 0 at constant speed, up to Bullet's single precision
+    // (measured ≤ 2.6e-7 of the torque).
+    measured("paddle2d.balance", (st.meanMotorTorque + st.meanFluidTorque.z()) / st.meanMotorTorque);
+    EXPECT_NEAR(st.meanMotorTorque + st.meanFluidTorque.z(), 0, kMotorBalanceTolerance * st.meanMotorTorque);
+    EXPECT_LT(st.meanMotorTorque, 0.5 * 1000.0);  // physical: below its limit, so it was held at its speed
+    // round-off: the hinge holds the centre (Bullet's single precision at 0.4 m is 3e-8 m; measured 6e-9 m).
+    EXPECT_NEAR((st.centreOfMass - Vec3d(0.5, 0.4, 0)).norm(), 0, 1e-6);
 }
 
 TEST(RigidCoupling, SceneWithoutBodiesBuildsNoBulletWorld) {
@@ -289,9 +460,9 @@ Json tank3d(double size, double waterDepth, double r) {
 
 }  // namespace
 
-// 3D: a box held under water feels ρ g V upwards. Measured at r = 0.02 m: +0.1 % for this box (10 r
-// tall); a box only 6 r tall gets −12 % (−3.4 % at r = 0.01 m): when the inset sample layers of opposite
-// faces are closer than the kernel support, they share ψ and push less. Bodies should be ≳ 8 r thick.
+// 3D: a box held under water feels ρ g V upwards. A box only 6 r tall gets −12 % at r = 0.02 m: when the inset
+// sample layers of opposite faces are closer than the kernel support, they share ψ and push less. Bodies should
+// be ≳ 8 r thick; this one is 10 r tall.
 TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce3d) {
     Json scene = tank3d(0.6, 0.4, 0.02);
     scene["rigid_bodies"] = Json::array({{{"name", "block"}, {"shape", "box"}, {"position", {0.3, 0.2, 0.3}},
@@ -299,8 +470,12 @@ TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce3d) {
     BuiltScene s = test::buildFromJson(scene);
     const Averages a = settle(s, 0, 1.0, 1.5);
     const double expected = rho0 * g * 0.24 * 0.2 * 0.24;
-    std::printf("measured: 3D vertical force %.2f N, rho g V = %.2f N\n", a.force.y(), expected);
-    EXPECT_NEAR(a.force.y() / expected, 1.0, 0.05);
+    const double ratio = a.force.y() / expected;
+    // physical: −0.04 % at r = 2 cm but −3.4 % at r = 1 cm (not monotone in r): the discretisation error in 3D
+    // is a few %, and 5 % holds at both.
+    EXPECT_NEAR(ratio, 1.0, 0.05);
+    // regression pin: measured 0.99955 on Release, spread 0.0048 across builds (+0.43 % without -march=native).
+    expectPinned("archimedes3d.ratio", ratio, 0.99955, 0.0097);
 }
 
 // 3D, through assimp: a sphere of half the water's density, loaded from an OBJ file, floats with its
@@ -308,52 +483,135 @@ TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce3d) {
 TEST(RigidCoupling, HalfDensitySphereMeshFloatsHalfSubmerged3d) {
     const std::string path = test::scratchPath("float_sphere.obj").string();
     writeObj(makeSphereMesh(0.1, 3), path);
-    const double W = 0.6, r = 0.02;
+    const double W = 0.6, r = 0.02, R = 0.1;
     Json scene = tank3d(W, 0.3, r);
     scene["rigid_bodies"] = Json::array({{{"name", "ball"}, {"shape", "mesh"}, {"mesh", path}, {"type", "dynamic"},
                                           {"density", 500.0}, {"position", {0.3, 0.35, 0.3}}}});
     BuiltScene s = test::buildFromJson(scene);
     std::remove(path.c_str());
     const Averages a = settle(s, 0, 2.0, 3.0);
-    const double V = s.rigid->states()[0].volume;
+    const BodyState& st = s.rigid->states()[0];
+    const double V = st.volume;
     // Water level: fluid volume plus the displaced half sphere, over the tank's floor area.
     const double level = (s.simulation->fluid().size() * double(s.simulation->particleVolume()) + 0.5 * V) / (W * W);
-    std::printf("measured: sphere centre %.4f m, water level %.4f m (R = 0.1 m)\n", a.position.y(), level);
-    EXPECT_NEAR(a.position.y(), level, 0.1 * 0.2);  // within 10 % of the height (diameter)
-    EXPECT_NEAR(a.force.y(), 500 * V * g, 0.05 * 500 * V * g);
+    const double offset = (a.position.y() - level) / (2 * R);
+    // physical: the centre sits 5.0 to 5.3 % of the diameter (1 cm, half a particle) below the estimated level at
+    // r = 2 cm (three builds; the sphere is 5 r across); about twice that.
+    EXPECT_NEAR(offset, 0, 0.1);
+    // regression pin: measured −0.05289 on Release, spread 0.0026 across builds.
+    expectPinned("sphere3d.centre_below_level_over_diameter", offset, -0.05289, 0.0053);
+    // round-off: Newton's second law in Bullet (measured 1.02e-7 to 1.06e-7 of the weight).
+    measured("sphere3d.newton_residual", newtonResidual(st, a));
+    EXPECT_LT(std::abs(newtonResidual(st, a)), kNewtonTolerance);
+    // physical: at rest, the buoyancy balances the weight but for m Δv / T (measured within 9.3e-4 of it); about
+    // twice that, as for the 2D box.
+    measured("sphere3d.force_over_weight", a.force.y() / (st.mass * g));
+    EXPECT_NEAR(a.force.y() / (st.mass * g), 1.0, 0.002);
 }
 
-// A 3-blade propeller (our generated mesh, through assimp) on a motor at 150 RPM about +y in a tank:
-// the water brakes it (fluid torque against the rotation, the motor supplies it) and, by its pitch, it
-// screws towards +y (thrust +y) while pushing the water down. Regression values at r = 0.015 m, from
-// t = 0.5 s to 1 s: see the printed line; the tolerance is the sign plus ±30 % on magnitudes, because the
-// settled values still change with resolution and the flow is unsteady.
-constexpr double kSettledTorque = 6.89;  // N m, measured 2026-12-13
-constexpr double kSettledThrust = 25.9;  // N, measured 2026-12-13 (motor velocity-driven in the solve)
-TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
-    const std::string path = test::scratchPath("test_propeller.obj").string();
+// A 3-blade propeller (our generated mesh, through assimp) on a motor at 150 RPM about +y in a tank whose floor
+// and sides are static bodies, so that every force on the water but gravity is measured: the water brakes the
+// propeller (fluid torque against the rotation, the motor supplies it) and, by its pitch, it screws towards +y
+// (thrust +y) while pushing the water down, from t = 0.5 s to 1 s.
+//
+// Torque and thrust are regression pins. Beside them, Newton's third law as the physical cross-check: the
+// water's momentum changes at gravity's rate less the forces it exerts on the propeller and on the walls,
+// so the thrust the propeller reports is what the water passed on to the floor; and its angular momentum about
+// the axis changes at the propeller's torque less the walls'. Both hold but for XSPH: its fluid–fluid terms
+// do not conserve momentum where densities differ (the free surface), and its pair forces are not central
+// (angular momentum); the tolerances come from that measured residual.
+namespace {
+std::string propellerMesh(const char* name) {
+    const std::string path = test::scratchPath(name).string();
     PropellerSettings ps;
     ps.diameter = 0.3, ps.pitch = 0.25, ps.chord = 0.08, ps.thickness = 0.03, ps.hubRadius = 0.04;
     writeObj(makePropellerMesh(ps), path);
-    const double r = 0.015;
-    Json scene = tank3d(0.8, 0.5, r);
-    scene["rigid_bodies"] = Json::array({{{"name", "propeller"}, {"shape", "mesh"}, {"mesh", path}, {"type", "motor"},
-                                          {"density", 1000.0}, {"position", {0.4, 0.25, 0.4}},
-                                          {"surface_offset", 0.0},
-                                          {"motor", {{"axis", {0, 1, 0}}, {"rpm", 150.0}, {"max_torque", 50.0}}}}});
+    return path;
+}
+}  // namespace
+
+TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
+    const std::string path = propellerMesh("test_propeller.obj");
+    const double r = 0.015, L = 0.8, t = 0.12;  // tank edge and wall thickness (8 r), m
+    Json scene = tank3d(L, 0.5, r);
+    scene.erase("boundaries");
+    scene["simulation"]["domain"] = {{"min", {-0.3, -0.3, -0.3}}, {"max", {1.1, 1.1, 1.1}}};
+    auto wall = [](const char* name, const Vec3d& c, const Vec3d& size) {
+        return Json{{"name", name}, {"shape", "box"}, {"type", "static"}, {"position", {c.x(), c.y(), c.z()}},
+                    {"size", {size.x(), size.y(), size.z()}}};
+    };
+    Json bodies = Json::array({{{"name", "propeller"}, {"shape", "mesh"}, {"mesh", path}, {"type", "motor"},
+                                {"density", 1000.0}, {"position", {0.4, 0.25, 0.4}}, {"surface_offset", 0.0},
+                                {"motor", {{"axis", {0, 1, 0}}, {"rpm", 150.0}, {"max_torque", 50.0}}}}});
+    bodies.push_back(wall("floor", {L / 2, -t / 2, L / 2}, {L + 2 * t, t, L + 2 * t}));
+    bodies.push_back(wall("x0", {-t / 2, L / 2, L / 2}, {t, L, L + 2 * t}));
+    bodies.push_back(wall("x1", {L + t / 2, L / 2, L / 2}, {t, L, L + 2 * t}));
+    bodies.push_back(wall("z0", {L / 2, L / 2, -t / 2}, {L, L, t}));
+    bodies.push_back(wall("z1", {L / 2, L / 2, L + t / 2}, {L, L, t}));
+    scene["rigid_bodies"] = bodies;
     BuiltScene s = test::buildFromJson(scene);
     std::remove(path.c_str());
-    const Averages a = settle(s, 0, 0.5, 1.0);
-    const BodyState& st = s.rigid->states()[0];
-    const double thrust = a.force.y() - rho0 * g * st.volume;  // the fluid force less the buoyancy
-    std::printf("measured: propeller %.2f rad/s (target %.2f), fluid torque %.4f N m, motor %.4f N m, thrust %.4f N\n",
-                st.angularVelocity.y(), 150 * 2 * M_PI / 60, st.meanFluidTorque.y(), st.meanMotorTorque, thrust);
-    EXPECT_NEAR(st.angularVelocity.y(), 150 * 2 * M_PI / 60, 0.05 * 150 * 2 * M_PI / 60);
-    EXPECT_LT(st.meanFluidTorque.y(), 0);
+    Simulation& sim = *s.simulation;
+
+    const std::vector<BodyState>& st = s.rigid->states();
+    const BodyState& prop = st[0];
+    // The start, [0, 0.1] s: the propeller, started at its speed in still water, sets the water around it
+    // moving; reproducible across builds. regression pins: measured 10.53275 N m and 31.6858 N on Release,
+    // spreads 0.00058 N m and 0.022 N across builds.
+    settle(s, 0, 0.0, 0.1);
+    expectPinned("propeller3d.startup_torque", -prop.meanFluidTorque.y(), 10.53275, 0.0012);
+    expectPinned("propeller3d.startup_thrust", prop.meanFluidForce.y() - rho0 * g * prop.volume, 31.6858,
+                 0.044);
+
+    const double t0 = 0.5, t1 = 1.0, T = t1 - t0;
+    while (sim.time() < t0 - 1e-9) sim.step(t0);
+    s.rigid->restartAverages();
+    const Vec3d pivot = prop.centreOfMass, axis(0, 1, 0);
+    auto angularMomentum = [&] {  // the water's, about the propeller's axis
+        const auto& x = sim.fluid().get<Vec3>("x");
+        const auto& v = sim.fluid().get<Vec3>("v");
+        double sum = 0;
+        for (std::size_t i = 0; i < x.size(); ++i) sum += axis.dot((x[i].cast<double>() - pivot).cross(v[i].cast<double>()));
+        return double(sim.particleMass()) * sum;
+    };
+    const Vec3d P0 = sim.diagnostics().linearMomentum;
+    const double L0 = angularMomentum();
+    while (sim.time() < t1 - 1e-9) sim.step(t1);
+    const Vec3d dPdt = (sim.diagnostics().linearMomentum - P0) / T;
+    const double dLdt = (angularMomentum() - L0) / T;
+
+    Vec3d wallForce = Vec3d::Zero();  // the water's force on the walls, N
+    double wallTorque = 0;            // and its torque about the axis, N m
+    for (std::size_t k = 1; k < st.size(); ++k) {
+        wallForce += st[k].meanFluidForce;
+        wallTorque += axis.dot(st[k].meanFluidTorque + (st[k].centreOfMass - pivot).cross(st[k].meanFluidForce));
+    }
+    const double torque = -prop.meanFluidTorque.y();                       // N m, braking
+    const double thrust = prop.meanFluidForce.y() - rho0 * g * prop.volume;  // N: the fluid force less the buoyancy
+    EXPECT_GT(torque, 0);
     EXPECT_GT(thrust, 0);
-    EXPECT_NEAR(-st.meanFluidTorque.y(), kSettledTorque, 0.3 * kSettledTorque);
-    EXPECT_NEAR(thrust, kSettledThrust, 0.3 * kSettledThrust);
-    EXPECT_EQ(s.simulation->diagnostics().nonFinite, 0u);
+    // regression pins: measured 6.888 N m and 26.057 N on Release, spreads 0.19 N m (2.7 %) and 0.14 N (0.5 %)
+    // across builds: the wake is unsteady.
+    expectPinned("propeller3d.torque", torque, 6.888, 0.38);
+    expectPinned("propeller3d.thrust", thrust, 26.057, 0.28);
+
+    // Newton's third law (physical cross-check). The residuals are XSPH's (see above): measured 0.07 to 0.16 % of
+    // the thrust (linear) and 3.41 to 3.44 % of the torque (angular) across builds; bounds twice the largest.
+    const double M = sim.fluid().size() * double(sim.particleMass());
+    const Vec3d linearResidual = dPdt - (Vec3d(0, -M * g, 0) - wallForce - prop.meanFluidForce);
+    measured("propeller3d.floor_load_beyond_weight", -wallForce.y() - M * g);  // N: thrust + buoyancy − dP/dt
+    measured("propeller3d.linear_residual_over_thrust", linearResidual.norm() / thrust);
+    EXPECT_LT(linearResidual.norm(), 0.0032 * thrust);
+    const double angularResidual = dLdt - (torque - wallTorque);
+    measured("propeller3d.angular_residual_over_torque", angularResidual / torque);
+    EXPECT_LT(std::abs(angularResidual), 0.07 * torque);
+
+    // round-off: the motor supplies what the fluid takes at constant speed (measured ≤ 2.0e-7 of the torque), and
+    // it is below its limit, so it held its speed (as for the paddle).
+    measured("propeller3d.motor_balance", (prop.meanMotorTorque - torque) / torque);
+    EXPECT_NEAR(prop.meanMotorTorque, torque, kMotorBalanceTolerance * torque);
+    EXPECT_LT(prop.meanMotorTorque, 0.5 * 50.0);
+    EXPECT_EQ(sim.diagnostics().nonFinite, 0u);
 }
 
 // A kinematic body follows its keyframed path (linear between keys, held after the last) and moves the
@@ -365,19 +623,22 @@ TEST(RigidCoupling, KinematicBodyFollowsItsPath2d) {
     scene["rigid_bodies"] = Json::array({b});
     BuiltScene s = test::buildFromJson(scene);
     Simulation& sim = *s.simulation;
+    // round-off: the path is interpolated in double at the step's end time, which lands on 0.2 s and 0.6 s
+    // (measured: exact on all three builds).
     while (sim.time() < 0.2 - 1e-9) sim.step(0.2);
-    EXPECT_NEAR(s.rigid->states()[0].centreOfMass.x(), 0.4, 1e-6);
-    EXPECT_NEAR(s.rigid->states()[0].linearVelocity.x(), 1.0, 1e-6);
+    EXPECT_NEAR(s.rigid->states()[0].centreOfMass.x(), 0.4, 1e-12);
+    EXPECT_NEAR(s.rigid->states()[0].linearVelocity.x(), 1.0, 1e-12);
     EXPECT_LT(s.rigid->states()[0].meanFluidForce.x(), 0.0);
     while (sim.time() < 0.6 - 1e-9) sim.step(0.6);
-    EXPECT_NEAR(s.rigid->states()[0].centreOfMass.x(), 0.6, 1e-6);
-    EXPECT_NEAR(s.rigid->states()[0].linearVelocity.norm(), 0.0, 1e-9);
-    // The samples sit where the body is.
+    EXPECT_NEAR(s.rigid->states()[0].centreOfMass.x(), 0.6, 1e-12);
+    EXPECT_NEAR(s.rigid->states()[0].linearVelocity.norm(), 0.0, 1e-12);
+    // The samples sit where the body is. round-off: their positions are single precision (ulp 6e-8 m at 0.6 m;
+    // the mean's error measured 2.4e-8 m).
     const auto& xb = sim.boundary().get<Vec3>("x");
     double meanX = 0;
     for (std::size_t k = sim.movingBoundaryBegin(); k < xb.size(); ++k) meanX += xb[k].x();
     meanX /= double(xb.size() - sim.movingBoundaryBegin());
-    EXPECT_NEAR(meanX, 0.6, 1e-4);
+    EXPECT_NEAR(meanX, 0.6, 2e-7);
     EXPECT_EQ(sim.diagnostics().nonFinite, 0u);
 }
 
@@ -390,7 +651,10 @@ TEST(RigidCoupling, StaticPlaneCarriesTheWaterAboveIt2d) {
     BuiltScene s = test::buildFromJson(scene);
     const Averages a = settle(s, 0, 1.0, 1.5);
     const double weight = fluidArea(*s.simulation) * rho0 * g;
-    std::printf("measured: shelf force %.2f N/m, water weight %.2f N/m\n", a.force.y(), weight);
-    EXPECT_NEAR(-a.force.y() / weight, 1.0, 0.05);  // pushed down
+    const double ratio = -a.force.y() / weight;  // pushed down
+    // physical: +0.48 to +0.57 % at r = 1 cm (three builds), +0.33 % at r = 5 mm; about twice the largest.
+    EXPECT_NEAR(ratio, 1.0, 0.012);
+    // regression pin: measured 1.00549 on Release, spread 0.0009 across builds.
+    expectPinned("shelf2d.ratio", ratio, 1.00549, 0.0019);
     EXPECT_EQ(s.simulation->diagnostics().outsideDomain, 0u);
 }
