@@ -230,13 +230,15 @@ TEST(RigidCoupling, HeavyBoxRestsOnBulletContactOneParticleDiameterAboveTheFloor
     // 9e-8 r); the bound is three float ulps of the height (7.5e-7 r each), so a change of the gap or of the
     // contact's softness fails.
     expectPinned("heavy2d.gap_over_r", (c.meanY - h / 2) / r, 2.0, 2e-6);
-    // physical: at rest on the contact, the height range and tilt are Bullet's float resolution (measured 1–2 ulps
-    // of the height, 7.5e-7 r each, and 1 ulp of the orientation, 4e-6 deg): bounds of ~13 and ~25 ulps. The mean
-    // speed is the film's creep, measured 2.0e-4 to 8.8e-4 m/s; about twice the largest.
+    // physical: at rest, the height varies by less than 1e-3 r and the tilt by less than 0.01° over the 0.5 s.
+    // Measured: 1–2 float ulps of the height (7.5e-7 r each) and 1 ulp of the orientation (4e-6°) on all three
+    // builds, but not reproducible at that level: a 1 % change of the XSPH reaction gives 2.3e-5 r and 1.5e-4°, so
+    // the resolution is not pinned. The mean speed is the film's creep, measured 2.0e-4 to 8.8e-4 m/s; about twice
+    // the largest.
     measured("heavy2d.range_over_r", c.rangeY / r);
-    EXPECT_LT(c.rangeY, 1e-5 * r);
+    EXPECT_LT(c.rangeY, 1e-3 * r);
     measured("heavy2d.tilt_deg", c.maxTiltDeg);
-    EXPECT_LT(c.maxTiltDeg, 1e-4);
+    EXPECT_LT(c.maxTiltDeg, 0.01);
     measured("heavy2d.mean_speed", c.meanSpeed);
     EXPECT_LT(c.meanSpeed, 2e-3);  // m/s
     // The fluid's force: the film under the box (one particle thick) carries the water's pressure to it, so
@@ -274,12 +276,13 @@ TEST(RigidCoupling, StackedBodiesComeToRest2d) {
     // builds; twice the largest.
     expectPinned("stacked2d.lower_gap_over_r", (lowerY - h / 2) / r, 2.0, 1.5e-4);
     expectPinned("stacked2d.top_gap_over_r", (top.meanY - lowerY - h) / r, 2.0, 8e-4);
-    // physical: at rest; the upper box creeps on its film more than the single box (measured range ≤ 1.9e-4 r,
-    // tilt ≤ 1.9e-3 deg, mean speed ≤ 1.4e-3 m/s across builds); about twice the largest.
+    // physical: at rest, as for the single box (range < 1e-3 r, tilt < 0.01°); the upper box creeps on its film
+    // more (measured range ≤ 1.9e-4 r, tilt ≤ 1.9e-3°, mean speed ≤ 1.4e-3 m/s across builds); the speed bound is
+    // about twice the largest.
     measured("stacked2d.range_over_r", top.rangeY / r);
-    EXPECT_LT(top.rangeY, 4e-4 * r);
+    EXPECT_LT(top.rangeY, 1e-3 * r);
     measured("stacked2d.tilt_deg", top.maxTiltDeg);
-    EXPECT_LT(top.maxTiltDeg, 4e-3);
+    EXPECT_LT(top.maxTiltDeg, 0.01);
     measured("stacked2d.mean_speed", top.meanSpeed);
     EXPECT_LT(top.meanSpeed, 3e-3);  // m/s
 }
