@@ -627,7 +627,7 @@ TEST(RigidCoupling, KinematicBodyFollowsItsPath2d) {
     BuiltScene s = test::buildFromJson(scene);
     Simulation& sim = *s.simulation;
     // round-off: the path is interpolated in double at the step's end time, which lands on 0.2 s and 0.6 s
-    // (measured: exact on all three builds).
+    // (measured: 0 and 1e-16 on Release).
     while (sim.time() < 0.2 - 1e-9) sim.step(0.2);
     EXPECT_NEAR(s.rigid->states()[0].centreOfMass.x(), 0.4, 1e-12);
     EXPECT_NEAR(s.rigid->states()[0].linearVelocity.x(), 1.0, 1e-12);
