@@ -29,6 +29,7 @@ add_executable(swirl_tests
   unit/time_step_test.cpp
   unit/output_content_test.cpp
   unit/sample_cli_test.cpp
+  unit/solver_properties_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
@@ -139,3 +140,8 @@ set_tests_properties(layers.includes_point_down PROPERTIES LABELS unit)
 add_test(NAME labels.long_runs_are_apart_from_the_default_run COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND}
          -DBUILD=${PROJECT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_labels.cmake)
 set_tests_properties(labels.long_runs_are_apart_from_the_default_run PROPERTIES LABELS unit)
+
+# Mutation testing (scripts/mutation_test.sh, docs/testing.md): not a test, not in CI; tens of minutes.
+add_custom_target(mutation_test
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/mutation_test.sh --subset
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL VERBATIM)

@@ -1,0 +1,103 @@
+// Properties of single stages that the scene-level tests do not pin: the size of the viscous acceleration and
+// what the pressure solves' warm start buys. Both were found unguarded by mutation testing (docs/testing.md,
+// "Mutation testing"): ν Δv 5 % too strong and the warm start dropped passed every other test.
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace swirl;
+
+namespace {
+
+// A free 2D block (no walls, no gravity) with the effects given, built and initialised; no divergence solve, and
+// a density solve that may stop before its first iteration.
+BuiltScene freeBlock(double r, double side, const Json& effects) {
+    Json s;
+    s["name"] = "solver_properties";
+    s["simulation"] = {{"dimension", 2}, {"particle_radius", r}, {"domain", {{"min", {-1.0, -1.0}}, {"max", {2.0, 2.0}}}},
+                       {"pressure", {{"divergence_solver", false}, {"min_iterations", 0}}}};
+    s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {side, side}}}});
+    s["effects"] = effects;
+    return test::buildFromJson(s);
+}
+
+}  // namespace
+
+// u = c y² (v = 0) has ν Δu = 2 ν c: one step of the viscosity effect alone (the divergence solve off, the
+// density solve allowed zero iterations, so no pressure acts) must change the interior's velocity by Δt · 2 ν c. The SPH Laplacian of a quadratic on the
+// lattice is 2 % low (the 0.01 h² regulariser and the lattice sum; measured 0.9795 of 2 ν c); a regression
+// pin at ±1 % of that: ν Δv 5 % too strong or too weak fails, and a change of the operator's discretisation has
+// to update it deliberately.
+TEST(Viscosity, AccelerationOfAQuadraticShearFlowIsNuTimesItsLaplacian) {
+    const double r = 0.01, side = 0.4, nu = 0.01, c = 1.0;
+    BuiltScene s = freeBlock(r, side, {{"viscosity", {{"nu", nu}}}});
+    Simulation& sim = *s.simulation;
+    auto& v = sim.fluid().get<Vec3>("v");
+    const auto& x = sim.fluid().get<Vec3>("x");
+    const std::size_t n = sim.fluid().size();
+    std::vector<Vec3> x0(n), v0(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        v[i] = Vec3(Real(c * x[i][1] * x[i][1]), 0, 0);
+        x0[i] = x[i];
+        v0[i] = v[i];
+    }
+    sim.step();
+    // The store may have been re-sorted in the step: match particles by their start position (they moved by
+    // at most |v| Δt < r).
+    const double h = 4 * r;
+    double ratio = 0, worstY = 0;
+    int interior = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec3 p = x[i] - Real(sim.dt()) * v[i];
+        if (p[0] < h + r || p[0] > side - h - r || p[1] < h + r || p[1] > side - h - r) continue;
+        std::size_t j = 0;
+        double best = 1e9;
+        for (std::size_t k = 0; k < n; ++k)
+            if (double d = (x0[k] - p).squaredNorm(); d < best) best = d, j = k;
+        ASSERT_LT(std::sqrt(best), 0.1 * r);
+        const Vec3 a = (v[i] - v0[j]) / Real(sim.dt());
+        ratio += a[0] / (2 * nu * c);
+        worstY = std::max(worstY, std::abs(double(a[1])) / (2 * nu * c));
+        ++interior;
+    }
+    ASSERT_GT(interior, 100);
+    ASSERT_EQ(sim.lastStep().pressureIterations, 0) << "no pressure may act in this step";
+    ratio /= interior;
+    std::printf("measured: a_x / (2 nu c) = %.5f over %d interior particles, |a_y| up to %.2e of it; %d density iterations\n", ratio, interior,
+                worstY, sim.lastStep().pressureIterations);
+    EXPECT_NEAR(ratio, 0.9795, 0.01);
+    EXPECT_LT(worstY, 1e-3);  // a shear along x drives nothing along y (measured: 0)
+}
+
+// The warm start (simulation.pressure.warm_start, a share of last step's pressure applied first) exists to save
+// iterations: in a 2D column at rest (60 × 60 particles, CG, the default 0.01 % tolerance) the density solve
+// after the start's transient needs fewer with it than from zero. Measured over steps 50–150, per step: 22.7
+// from zero, 19.2 with the default 0.5, 12.6 with 1 (the divergence solve stays at its one minimum
+// iteration). The test asks for at least 5 % fewer at 0.5 and 25 % fewer at 1: a warm start that is not
+// applied gives the same count as none.
+TEST(DfsphWarmStart, CutsTheDensitySolveIterationsOfAColumnAtRest) {
+    auto iterations = [](double warmStart) {
+        Json s;
+        s["name"] = "warm_start";
+        s["simulation"] = {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}},
+                           {"pressure", {{"warm_start", warmStart}}}};
+        s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {0.3, 0.3}}}});
+        s["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0}}, {"max", {0.3, 0.4}}}});
+        s["effects"]["gravity"] = {{"g", {0.0, -9.81}}};
+        s["effects"]["xsph"] = {{"epsilon", 0.1}};
+        BuiltScene b = test::buildFromJson(s);
+        Simulation& sim = *b.simulation;
+        long density = 0;
+        for (int k = 0; k < 150; ++k) {
+            sim.step();
+            if (k >= 50) density += sim.lastStep().pressureIterations;
+        }
+        return density / 100.0;
+    };
+    const double none = iterations(0.0), half = iterations(0.5), full = iterations(1.0);
+    std::printf("measured: density iterations per step: no warm start %.2f, 0.5: %.2f, 1: %.2f\n", none, half, full);
+    EXPECT_LT(half, 0.95 * none);
+    EXPECT_LT(full, 0.75 * none);
+}
