@@ -222,6 +222,10 @@ def run_ctest_once(build_dir, jobs, selection, timeout):
     total = int(ran.group(2)) if ran else 0
     if total == 0 and "No tests were found" in out:
         raise SystemExit(f"ctest {' '.join(selection)}: no tests match")
+    if r.returncode != 0 and not failed:
+        # ctest failed without naming a test (an error of ctest itself): say so rather than report a kill.
+        lines = [l for l in out.splitlines() if l.strip()]
+        failed.append(f"(ctest exit {r.returncode}: {lines[-1] if lines else 'no output'})")
     return r.returncode == 0, failed, total
 
 
