@@ -57,6 +57,7 @@ add_library(fluid
   fluid/effects/gravity.cpp
   fluid/effects/xsph.cpp
   fluid/effects/micropolar.cpp
+  fluid/effects/micropolar_body_spin.cpp
   fluid/effects/vorticity_confinement.cpp
   fluid/effects/viscosity.cpp
   fluid/effects/emitter.cpp

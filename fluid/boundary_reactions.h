@@ -72,6 +72,13 @@ public:
         moment_[k] += xb.cast<double>().cross(force);
     }
 
+    // A couple on `body` (N m; no force), such as the micropolar spin exchange's torque. Added once per step
+    // outside the chunk loops, so it goes to the first chunk's accumulator.
+    void addTorque(std::int32_t body, const Vec3d& torque) {
+        if (body == kNoBody || chunks_ == 0) return;
+        moment_[std::size_t(body)] += torque;
+    }
+
     // Adds `scale` times another sink's accumulators (same bodies, reset for the same fluid count), chunk by
     // chunk, so the total stays deterministic.
     void addScaled(const BoundaryReactions& other, double scale) {

@@ -12,6 +12,7 @@ add_executable(swirl_tests
   unit/particle_store_test.cpp
   unit/micropolar_test.cpp
   unit/micropolar_energy_test.cpp
+  unit/micropolar_body_spin_test.cpp
   unit/cavity_test.cpp
   unit/mesh_test.cpp
   unit/cavity_field_test.cpp

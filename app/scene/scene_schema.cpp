@@ -183,6 +183,10 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("effects.micropolar.walls_in_curl", T::Boolean, true, "", -inf, inf,
                      "whether wall and body samples (and no-slip ghosts) enter both curls; false: fluid neighbors "
                      "only, as the authors' library"));
+    p.push_back(leaf("effects.micropolar.body_spin", T::Boolean, false, "", -inf, inf,
+                     "moving rigid bodies enter the ω smoothing with their angular velocity, solved implicitly with "
+                     "the body, which receives the opposite torque; conserves fluid + body angular momentum, but at "
+                     "Θ = 2 m² a 60 RPM paddle then needs ~150× the classical motor work (docs/micropolar.md, section 5)"));
     p.push_back(object("effects.vorticity_confinement", T::OptionalObject,
                        "vorticity confinement (Macklin & Müller 2013), the paper's VCSPH comparator"));
     p.push_back(leaf("effects.vorticity_confinement.epsilon", T::Number, 0.1, "m/s", 0, 1e3,

@@ -12,7 +12,7 @@ namespace swirl {
 struct Micropolar::PairSums {
     Vec3 linear = Vec3::Zero();  // symmetric: Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij; difference: Σ V_j (ω_i − ω_j) × ∇W_ij
     Vec3 curl = Vec3::Zero();    // Σ m_j (v_i − v_j) × ∇W_ij
-    Vec3 smooth = Vec3::Zero();  // Σ (m_j/ρ_j)(ω_j − ω_i) W_ij
+    Vec3 smooth = Vec3::Zero();  // Σ ½ m (1/ρ_i + 1/ρ_j)(ω_j − ω_i) W_ij
 };
 
 // The arrays and constants of one addAccelerations pass, looked up once.
@@ -53,7 +53,8 @@ Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) 
     const Vec3* v = c.v;
     const Vec3* w = c.w;
     const Real* invRho = c.invRho;
-    const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wi * (invRho[i] * invRho[i]);
+    const Real ii = invRho[i];
+    const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wi * (ii * ii);
     const Index* nj = c.fn.begin(i);
     const Real* fj = c.fn.gradFactors(i);
     const Real* Wj = Smoothing ? c.fn.kernelValues(i) : nullptr;
@@ -69,11 +70,11 @@ Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) 
         else
             s.linear += ij * (wi - wj).cross(g);
         s.curl += (vi - v[j]).cross(g);
-        if constexpr (Smoothing) s.smooth += (ij * Wj[n]) * (wj - wi);  // m_j/ρ_j = m/ρ_j: m applied after the loop
+        if constexpr (Smoothing) s.smooth += ((ii + ij) * Wj[n]) * (wj - wi);  // ½ m (1/ρ_i + 1/ρ_j): ½ m after the loop
     }
     s.linear *= c.m;
     s.curl *= c.m;
-    s.smooth *= c.m;
+    s.smooth *= Real(0.5) * c.m;
     return s;
 }
 
@@ -92,10 +93,11 @@ void Micropolar::boundaryPairSums(const Context& c, std::size_t i, PairSums& s, 
     const Real* fb = c.bn.gradFactors(i);
     for (Index n = 0, cnt = c.bn.count(i); n < cnt; ++n) {
         const Index b = nb[n];
-        // Static walls smooth ω towards their zero spin. Moving bodies do not enter the smoothing: a spinning
-        // body would pump spin into its neighbors at the rate η/Δt' (measured: a 60 RPM paddle gave the fluid
-        // 530 J/m of ½ Θ |ω|² in 2 s with no torque back), and handing that torque to the body explicitly is
-        // unstable for any body much lighter than the spin of the fluid around it (Θ = 2 m²).
+        // Static walls smooth ω towards their zero spin. Moving bodies are smoothed with after the explicit
+        // update, implicitly with the body, which receives the opposite torque (micropolar_body_spin.h): an
+        // explicit exchange is unstable for any body much lighter than the spin of the fluid around it
+        // (Θ = 2 m²), and one without the torque pumped spin into the fluid for free (a 60 RPM paddle gave
+        // 530 J/m of ½ Θ |ω|² in 2 s).
         if (smoothing && std::size_t(b) < c.movingBegin)
             s.smooth += (c.psi[b] * c.bn.kernelValues(i)[n]) * (c.wb[b] - wi);
         if (!s_.wallsInCurl) continue;
@@ -278,17 +280,18 @@ void Micropolar::beforePressure(Simulation& sim) {
     const std::size_t n = sim.fluid().size();
     if (s_.mode == MicropolarMode::Paper || s_.viscosity + s_.transferCoefficient == 0) {
         forEachParticle(n, [&](std::size_t i) { w[i] += dt * alpha[i]; });
-        return;
+    } else {
+        const Real s = Real(transferScale(sim));
+        Vec3* v = sim.fluid().get<Vec3>("v").data();
+        const Vec3* at = transferLinear_->data();
+        const Vec3* alphaT = transferAngular_->data();
+        forEachParticle(n, [&](std::size_t i) {
+            v[i] += (s * dt) * at[i];
+            w[i] += dt * (s * alphaT[i] + alpha[i]);
+        });
+        if (BoundaryReactions* r = sim.boundaryReactions()) r->addScaled(transferReactions_, double(s));
     }
-    const Real s = Real(transferScale(sim));
-    Vec3* v = sim.fluid().get<Vec3>("v").data();
-    const Vec3* at = transferLinear_->data();
-    const Vec3* alphaT = transferAngular_->data();
-    forEachParticle(n, [&](std::size_t i) {
-        v[i] += (s * dt) * at[i];
-        w[i] += dt * (s * alphaT[i] + alpha[i]);
-    });
-    if (BoundaryReactions* r = sim.boundaryReactions()) r->addScaled(transferReactions_, double(s));
+    if (s_.bodySpinExchange) bodySpin_.apply(sim, w, s_.omegaSmoothing, s_.microinertia);
 }
 
 std::vector<double> Micropolar::saveState() const {

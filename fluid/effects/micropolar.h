@@ -19,10 +19,14 @@
 // - Boundary particles enter both sums with mass ψ_b ρ0, density ρ0 and their own v_b and Ω_b (zero for
 //   static walls; a rigid body's velocity and angular velocity when the coupling layer sets them).
 // - Laplacians (only when ν or ζ are set): paper Section 4.
-// - XSPH on ω (Section 5, η) is folded into α as the rate (η/Δt') Σ_j (m_j/ρ_j)(ω_j − ω_i) W_ij with Δt'
+// - XSPH on ω (Section 5, η) is folded into α as the rate (η/Δt') Σ_j V_ij (ω_j − ω_i) W_ij with Δt'
 //   the previous step's size, so that the whole model is one neighbor loop (as in the authors'
-//   implementation); boundaries enter with Ω_b (a no-spin wall for static walls). After v += Δt a,
-//   ω += Δt α (no neighbor loop).
+//   implementation). The pair volume is V_ij = ½ m (1/ρ_i + 1/ρ_j), not the paper's m_j/ρ_j: symmetric in
+//   the pair, so the smoothing moves spin between particles and conserves Θ Σ m ω exactly (with m_j/ρ_j a
+//   density difference makes or loses spin: measured, 4 % of what a spinning box gave the fluid came back
+//   from nowhere, tests/unit/micropolar_body_spin_test.cpp). The two agree where ρ_i = ρ_j. Static walls
+//   enter with ψ_b and their zero spin; moving bodies are exchanged with after the update, implicitly
+//   (micropolar_body_spin.h). After v += Δt a, ω += Δt α (no neighbor loop).
 //
 // Stability note (derived, tested, measured; keep it in mind when choosing ν_t). Because the two curls
 // are adjoint, the transfer's power is exactly P = Σ m v·a + Σ m Θ ω·α = 2 ν_t Σ m (ω·c − |ω|²), c ≈ ∇×v
@@ -60,6 +64,7 @@
 #pragma once
 
 #include "fluid/boundary_reactions.h"
+#include "fluid/effects/micropolar_body_spin.h"
 #include "fluid/effect.h"
 #include "fluid/parallel.h"
 #include "fluid/particle_store.h"
@@ -92,6 +97,9 @@ struct MicropolarSettings {
     MicropolarMode mode = MicropolarMode::Bounded;
     MicropolarCurl curl = MicropolarCurl::Symmetric;
     bool wallsInCurl = true;           // wall samples (and no-slip ghosts) enter both curls
+    bool bodySpinExchange = false;     // moving bodies' samples enter the ω smoothing with their Ω, implicitly,
+                                       // and receive the opposite torque (micropolar_body_spin.h); off by
+                                       // default: at Θ = 2 m² it loads a paddle with ~100× its pressure torque
     double restitution = 0.5;          // β, 1: share of the last step's dissipation the bounded transfer may give back
 };
 
@@ -119,6 +127,8 @@ public:
 
     const MicropolarSettings& settings() const { return s_; }
     const MicropolarBudget& lastBudget() const { return last_; }
+    // The spin exchange's torque on each body in the last step, N m (N m/m in 2D); empty without bodies.
+    const std::vector<Vec3d>& lastBodySpinTorques() const { return bodySpin_.lastTorques(); }
     // E = Σ m (½|v|² − g·x + ½ Θ |ω|²) of the fluid, J (J/m in 2D).
     double fluidEnergy(Simulation& sim) const;
 
@@ -149,6 +159,7 @@ private:
     Field<Vec3>* transferAngular_ = nullptr; // scratch, bounded only: α_t = (ν_t/Θ)(∇×v − 2ω), 1/s²
     Field<Real>* inverseDensity_ = nullptr;  // scratch: 1/ρ, m³/kg, so the pair loop does not divide
     BoundaryReactions transferReactions_;    // bounded with bodies: the transfer's reactions before scaling
+    MicropolarBodySpin bodySpin_;            // the ω smoothing at moving bodies, implicit, with their torque
     ChunkReducer<EnergySums> energyReducer_;
     std::vector<double> lidPower_;           // scratch, bounded with ν and a lid: W per particle (grows only)
     // Bounded-mode state carried from one step to the next (checkpointed).

@@ -177,30 +177,34 @@ TEST(MicropolarBounded, ExchangesLinearMomentumPairwiseWhileLimited) {
 }
 
 // A 60 RPM paddle on a motor in a closed tank, ν_t = 0.3: the fluid's energy may rise by the work the
-// paddle does on it (−Σ (F·V + τ·Ω) Δt, reported by the coupling) and by nothing else.
+// paddle does on it (−Σ (F·V + τ·Ω) Δt, reported by the coupling) and by nothing else; with the spin exchange
+// (body_spin) too, whose torque is part of that work.
 TEST(MicropolarBounded, MotorTankEnergyStaysWithinTheMotorsWork) {
-    BuiltScene s = test::buildFromJson(
-        {{"simulation", {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}}}},
-         {"fluid", {{"blocks", Json::array({{{"min", {0, 0}}, {"max", {0.6, 0.3}}}})}}},
-         {"boundaries", Json::array({{{"shape", "box"}, {"min", {0, 0}}, {"max", {0.6, 0.5}}, {"inside", true}}})},
-         {"rigid_bodies", Json::array({{{"name", "paddle"}, {"shape", "box"}, {"size", {0.2, 0.03}}, {"position", {0.3, 0.15}},
-                                        {"type", "motor"}, {"density", 1000}, {"motor", {{"rpm", 60}, {"max_torque", 500}}}}})},
-         {"effects", {{"gravity", {{"g", {0, -9.81}}}}, {"xsph", {{"epsilon", 0.002}}}, {"micropolar", {{"transfer", 0.3}}}}}});
-    Simulation& sim = *s.simulation;
-    Micropolar& mp = micropolarOf(sim);
-    const double e0 = mp.fluidEnergy(sim);
-    double work = 0, worst = -1e300, workEnd = 0;
-    while (sim.time() < 2.0 - 1e-9) {
-        sim.step(2.0);
-        work += sim.boundaryWork();
-        worst = std::max(worst, mp.fluidEnergy(sim) - e0 - work);
-        workEnd = work;
+    for (bool bodySpin : {false, true}) {
+        SCOPED_TRACE(bodySpin ? "body_spin" : "no body_spin");
+        BuiltScene s = test::buildFromJson(
+            {{"simulation", {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}}}},
+             {"fluid", {{"blocks", Json::array({{{"min", {0, 0}}, {"max", {0.6, 0.3}}}})}}},
+             {"boundaries", Json::array({{{"shape", "box"}, {"min", {0, 0}}, {"max", {0.6, 0.5}}, {"inside", true}}})},
+             {"rigid_bodies", Json::array({{{"name", "paddle"}, {"shape", "box"}, {"size", {0.2, 0.03}}, {"position", {0.3, 0.15}},
+                                            {"type", "motor"}, {"density", 1000}, {"motor", {{"rpm", 60}, {"max_torque", 500}}}}})},
+             {"effects", {{"gravity", {{"g", {0, -9.81}}}}, {"xsph", {{"epsilon", 0.002}}}, {"micropolar", {{"transfer", 0.3}, {"body_spin", bodySpin}}}}}});
+        Simulation& sim = *s.simulation;
+        Micropolar& mp = micropolarOf(sim);
+        const double e0 = mp.fluidEnergy(sim);
+        double work = 0, worst = -1e300, workEnd = 0;
+        while (sim.time() < 2.0 - 1e-9) {
+            sim.step(2.0);
+            work += sim.boundaryWork();
+            worst = std::max(worst, mp.fluidEnergy(sim) - e0 - work);
+            workEnd = work;
+        }
+        std::printf("  motor work on the fluid %.3f J/m, final E - E0 %.3f J/m, max (E - E0 - W) %.4f J/m\n", workEnd,
+                    mp.fluidEnergy(sim) - e0, worst);
+        ASSERT_GT(workEnd, 0.1) << "the paddle must have worked on the water";
+        // Round-off and the step-to-step timing of the reported work: 1 % of the work done.
+        EXPECT_LT(worst, 0.01 * workEnd);
     }
-    std::printf("  motor work on the fluid %.3f J/m, final E - E0 %.3f J/m, max (E - E0 - W) %.4f J/m\n", workEnd,
-                mp.fluidEnergy(sim) - e0, worst);
-    ASSERT_GT(workEnd, 0.1) << "the paddle must have worked on the water";
-    // Round-off and the step-to-step timing of the reported work: 1 % of the work done.
-    EXPECT_LT(worst, 0.01 * workEnd);
 }
 
 // The CLI writes energy.csv as documented (app/output/energy_writer.h): one row per frame, total = kinetic +
