@@ -157,7 +157,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
     const OperatorContext ops = sim.operators();
 
     // 1/ρ per particle, so that the pair loop neither divides nor loads more than ω_j and 1/ρ_j for the
-    // ω_j/ρ_j² of the curl and the m/ρ_j of the ω-XSPH sum (16 bytes per neighbor instead of 28).
+    // ω_j/ρ_j² of the curl and the ½ m (1/ρ_i + 1/ρ_j) of the ω-XSPH sum (16 bytes per neighbor instead of 28).
     Real* invRho = inverseDensity_->data();
     forEachParticle(n, [&](std::size_t i) { invRho[i] = Real(1) / rho[i]; });
     const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
