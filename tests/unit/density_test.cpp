@@ -66,7 +66,7 @@ INSTANTIATE_TEST_SUITE_P(Dimensions, LatticeDensity, ::testing::Values(2, 3),
                          [](const auto& info) { return std::to_string(info.param) + "D"; });
 
 TEST(BoundaryVolume, FlatWallSampleVolumeIsInverseKernelSum) {
-    // On an infinite plane sampled at spacing 2r, ψ = 1 / Σ_k W_bk is the same for every interior sample,
+    // ψ_b = 1/Σ_k W_bk (Akinci et al. 2012). On an infinite plane sampled at spacing 2r, ψ = 1 / Σ_k W_bk is the same for every interior sample,
     // and smaller at edges and corners of a box than in the middle of a face (more neighbors there).
     BuiltScene s = filledTank(3);
     const auto& sim = *s.simulation;
@@ -81,4 +81,16 @@ TEST(BoundaryVolume, FlatWallSampleVolumeIsInverseKernelSum) {
     }
     EXPECT_GT(faceMid, 0);
     EXPECT_LT(corner, faceMid);
+    // ψ_b against 1/Σ_k W_bk summed here by brute force over every sample (the solver's sum runs over its cell
+    // grid): float sums of ~50 terms in another order, round-off 1e-6; bound 1e-5.
+    const CubicSplineKernel& W = sim.kernel();
+    double worst = 0;
+    for (std::size_t b = 0; b < sim.boundary().size(); ++b) {
+        double sum = 0;
+        for (std::size_t k = 0; k < sim.boundary().size(); ++k)
+            if ((xb[b] - xb[k]).norm() < W.supportRadius()) sum += double(W.W(xb[b] - xb[k]));
+        worst = std::max(worst, std::abs(double(psi[b]) * sum - 1.0));
+    }
+    std::printf("measured: max |psi * sum W - 1| over %zu samples: %.2e\n", sim.boundary().size(), worst);
+    EXPECT_LT(worst, 1e-5);
 }
