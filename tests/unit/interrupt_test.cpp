@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <fstream>
 #include <csignal>
 #include <thread>
 
@@ -73,4 +75,43 @@ TEST(Interrupt, SigintWritesACheckpointAndResumeFinishesTheRunBitIdentically) {
 
 TEST(Interrupt, SigtermExitsWith143AfterItsCheckpoint) {
     checkInterruptAndResume(SIGTERM, 143, "sigterm");
+}
+
+// A run with `--checkpoint-every` keeps the last two checkpoints (docs/checkpoints.md), and `swirl resume FILE`
+// from the older one rewrites what came after it: the floating-bodies scene (a dynamic box and ball, a motor
+// paddle) to 0.4 s with a checkpoint every 20 steps; in a copy of its output the last particle frame is
+// overwritten and the last bodies.csv row dropped; resuming from the older checkpoint must give both back byte
+// for byte, with no row twice (same binary, one thread).
+TEST(Resume, FromTheOlderKeptCheckpointRewritesTheFramesAndBodiesCsvAfterIt) {
+    const fs::path work = test::scratchPath("resume_older");
+    fs::remove_all(work);
+    fs::create_directories(work);
+    const fs::path straight = work / "straight", copy = work / "copy";
+    const test::ProcessResult run = test::runSwirl(
+        {"run", test::sourcePath("assets/scenes/floating_bodies_2d.json"), "--set", "simulation.particle_radius=0.01",
+         "--end-time", "0.4", "--checkpoint-every", "20", "--threads", "1", "--quiet", "--out", straight.string()},
+        work / "run.txt");
+    ASSERT_EQ(run.exitCode, 0) << run.output;
+    std::vector<std::string> checkpoints, frames;
+    for (const std::string& n : test::listDirectory(straight)) {
+        if (n.rfind("checkpoint.", 0) == 0) checkpoints.push_back(n);
+        if (n.rfind("particles.", 0) == 0) frames.push_back(n);
+    }
+    std::sort(checkpoints.begin(), checkpoints.end());
+    std::sort(frames.begin(), frames.end());
+    ASSERT_EQ(checkpoints.size(), 2u) << "the last two checkpoints are kept";
+    ASSERT_FALSE(frames.empty());
+    fs::copy(straight, copy, fs::copy_options::recursive);
+    const std::string bodies = readAll(straight / "bodies.csv");
+    const std::size_t lastRow = bodies.rfind('\n', bodies.size() - 2);
+    ASSERT_NE(lastRow, std::string::npos);
+    { std::ofstream(copy / "bodies.csv", std::ios::binary | std::ios::trunc) << bodies.substr(0, lastRow + 1); }
+    { std::ofstream(copy / frames.back(), std::ios::binary | std::ios::trunc) << "overwritten"; }
+
+    const test::ProcessResult resumed =
+        test::runSwirl({"resume", (copy / checkpoints.front()).string(), "--quiet"}, work / "resume.txt");
+    ASSERT_EQ(resumed.exitCode, 0) << resumed.output;
+    EXPECT_EQ(readAll(copy / "bodies.csv"), bodies) << "bodies.csv after the resume";
+    EXPECT_EQ(readAll(copy / frames.back()), readAll(straight / frames.back())) << frames.back();
+    fs::remove_all(work);
 }
