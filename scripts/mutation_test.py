@@ -223,7 +223,8 @@ def run_ctest_once(build_dir, jobs, selection, timeout):
     failed = []
     tail = out.split("The following tests FAILED:", 1)
     for line in (tail[1] if len(tail) == 2 else "").splitlines():
-        m = re.match(r"\s*\d+ - (\S+) \((.*)\)", line)
+        # "  12 - NAME (Failed)", or for a parametrised test "  12 - NAME  # GetParam() = 2 (Failed)"
+        m = re.match(r"\s*\d+ - (\S+).*\(([^()]*)\)\s*$", line)
         if m:
             failed.append(m.group(1) + ("" if m.group(2) == "Failed" else f" ({m.group(2)})"))
     ran = re.search(r"tests passed, (\d+) tests failed out of (\d+)", out)
