@@ -101,3 +101,87 @@ TEST(DfsphWarmStart, CutsTheDensitySolveIterationsOfAColumnAtRest) {
     EXPECT_LT(half, 0.95 * none);
     EXPECT_LT(full, 0.75 * none);
 }
+
+// The pressure solver's options, each by what it promises (docs/scene_format.md, simulation.pressure.*), on the
+// 2D column at rest of DfsphWarmStart (60 × 60 particles, r = 5 mm, CG unless said).
+namespace {
+
+BuiltScene restingColumn(const Json& pressure) {
+    Json s;
+    s["name"] = "solver_options";
+    s["simulation"] = {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}}, {"pressure", pressure}};
+    s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {0.3, 0.3}}}});
+    s["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0}}, {"max", {0.3, 0.4}}}});
+    s["effects"]["gravity"] = {{"g", {0.0, -9.81}}};
+    s["effects"]["xsph"] = {{"epsilon", 0.1}};
+    return test::buildFromJson(s);
+}
+
+}  // namespace
+
+// Jacobi adds only non-negative pressure increments (max(0, compression) α/Δt², fluid/dfsph.cpp): the stiffness
+// κ never goes below zero, so a free surface is never pulled in. CG solves the linear system as it is and does
+// produce negative κ at the surface of the same column (measured below), so the property is Jacobi's own.
+TEST(DfsphJacobi, PressureIsNeverNegativeWhereCgGoesBelowZero) {
+    auto lowestKappa = [](const char* iteration) {
+        BuiltScene b = restingColumn({{"iteration", iteration}});
+        Simulation& sim = *b.simulation;
+        double lowest = 0;
+        for (int k = 0; k < 100; ++k) {
+            sim.step();
+            const auto& kappa = sim.fluid().get<Real>("dfsph.kappa");
+            for (std::size_t i = 0; i < sim.fluid().size(); ++i) lowest = std::min(lowest, double(kappa[i]));
+        }
+        return lowest;
+    };
+    const double jacobi = lowestKappa("jacobi"), cg = lowestKappa("cg");
+    std::printf("measured: lowest kappa over 100 steps: jacobi %.3e, cg %.3e\n", jacobi, cg);
+    EXPECT_GE(jacobi, 0.0);
+    EXPECT_LT(cg, 0.0) << "CG is not clamped; if it stops going negative this test no longer tells them apart";
+}
+
+// divergence_solver = false skips the divergence solve (Alg. 2): no divergence iteration runs, and the constant-
+// density solve alone still holds the column: after 0.3 s its fastest particle moves no faster than twice the
+// fastest with both solves (the lattice's start-up settling; measured 0.093 m/s without and 0.063 m/s with), far
+// below the 0.44 m/s of a particle dropping one diameter.
+TEST(DfsphOptions, WithoutTheDivergenceSolveNoneRunsAndTheDensitySolveHoldsTheColumn) {
+    auto run = [](bool divergenceSolver, int& divergenceIterations) {
+        BuiltScene b = restingColumn({{"divergence_solver", divergenceSolver}});
+        Simulation& sim = *b.simulation;
+        divergenceIterations = 0;
+        while (sim.time() < 0.3 - 1e-9) {
+            sim.step(0.3);
+            divergenceIterations += sim.lastStep().divergenceIterations;
+        }
+        return sim.diagnostics().maxSpeed;
+    };
+    int without = 0, with = 0;
+    const double speedWithout = run(false, without), speedWith = run(true, with);
+    std::printf("measured: max speed %.4f m/s without the divergence solve (%d iterations), %.4f m/s with (%d)\n", speedWithout,
+                without, speedWith, with);
+    EXPECT_EQ(without, 0);
+    EXPECT_GT(with, 0);
+    EXPECT_LT(speedWithout, 2 * speedWith);
+}
+
+// cg_stop_on_compression stops the density solve once the mean compression (not the mean |error|) is within
+// tolerance: fewer iterations for the same column (measured over steps 50–150: 19.2 per step against 13.9, 27 %
+// fewer; the test asks for 5 %).
+TEST(DfsphOptions, StopOnCompressionTakesFewerIterations) {
+    auto iterations = [](bool stopOnCompression, double& error) {
+        BuiltScene b = restingColumn({{"cg_stop_on_compression", stopOnCompression}});
+        Simulation& sim = *b.simulation;
+        long count = 0;
+        for (int k = 0; k < 150; ++k) {
+            sim.step();
+            if (k >= 50) count += sim.lastStep().pressureIterations;
+        }
+        error = sim.lastStep().densityErrorPercent;
+        return count / 100.0;
+    };
+    double errorOff = 0, errorOn = 0;
+    const double off = iterations(false, errorOff), on = iterations(true, errorOn);
+    std::printf("measured: density iterations per step %.2f (|error|) vs %.2f (compression only); errors %.4f / %.4f %%\n", off, on,
+                errorOff, errorOn);
+    EXPECT_LT(on, 0.95 * off);
+}
