@@ -3,6 +3,8 @@
 // "Mutation testing"): ν Δv 5 % too strong and the warm start dropped passed every other test.
 #include "test_util.h"
 
+#include "coupling/rigid_coupling.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -184,4 +186,43 @@ TEST(DfsphOptions, StopOnCompressionTakesFewerIterations) {
     std::printf("measured: density iterations per step %.2f (|error|) vs %.2f (compression only); errors %.4f / %.4f %%\n", off, on,
                 errorOff, errorOn);
     EXPECT_LT(on, 0.95 * off);
+}
+
+// implicit_bodies = false (the pressure solve treats bodies explicitly) and rigid_substeps (Bullet steps per fluid
+// step) change how a body is advanced, not where it floats: a half-density 0.1 m box in a 2D tank floats with
+// its centre at the water level (Archimedes: draft h/2), the level from the particle count and the displaced
+// area. Mean centre over [1.5, 2] s within 5 % of h of the level for each variant (the implicit single-step
+// default included; measured −1.9 %, −1.2 %, −2.3 %), and the variants within 2 % of h of each other (measured 0.8 %).
+TEST(RigidOptions, ExplicitCouplingAndSubstepsFloatAHalfDensityBoxAtTheLevel) {
+    auto centreOverLevel = [](const Json& pressure, int substeps) {
+        const double r = 0.01, W = 0.6, h = 0.1;
+        Json s;
+        s["name"] = "rigid_options";
+        s["simulation"] = {{"dimension", 2}, {"particle_radius", r}, {"rigid_substeps", substeps}, {"pressure", pressure}};
+        s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {W, 0.3}}}});
+        s["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0}}, {"max", {W, 0.6}}}});
+        s["effects"]["gravity"] = {{"g", {0.0, -9.81}}};
+        s["effects"]["xsph"] = {{"epsilon", 0.1}};
+        s["rigid_bodies"] = Json::array({{{"name", "box"}, {"shape", "box"}, {"type", "dynamic"}, {"position", {0.3, 0.3}},
+                                          {"size", {h, h}}, {"density", 500}}});
+        BuiltScene b = test::buildFromJson(s);
+        Simulation& sim = *b.simulation;
+        double sum = 0;
+        int samples = 0;
+        while (sim.time() < 2.0 - 1e-9) {
+            sim.step(2.0);
+            if (sim.time() >= 1.5) sum += b.rigid->states()[0].centreOfMass.y(), ++samples;
+        }
+        const double fluidArea = double(sim.fluid().size()) * (2 * r) * (2 * r);
+        const double level = (fluidArea + h * h / 2) / W;
+        return (sum / samples - level) / h;
+    };
+    const double implicitOne = centreOverLevel(Json::object(), 1);
+    const double explicitOne = centreOverLevel({{"implicit_bodies", false}}, 1);
+    const double implicitFour = centreOverLevel(Json::object(), 4);
+    std::printf("measured: (centre - level)/h: implicit %.4f, explicit %.4f, implicit with 4 substeps %.4f\n", implicitOne,
+                explicitOne, implicitFour);
+    for (double d : {implicitOne, explicitOne, implicitFour}) EXPECT_LT(std::abs(d), 0.05);
+    EXPECT_NEAR(explicitOne, implicitOne, 0.02);
+    EXPECT_NEAR(implicitFour, implicitOne, 0.02);
 }
