@@ -194,3 +194,29 @@ TEST(StepGuard, ASpeedBlowUpCountsParticlesWithNeighborsAndNotLoneSpray) {
         }
     }
 }
+
+// The run's start-up warnings (app/run/run_limits.cpp): a time_step.max above 0.2 sqrt(r/g) (6.4 ms at r = 1 cm)
+// and a viscous step limit below time_step.min are named with the setting to change; a scene within both
+// limits prints neither.
+TEST(RunWarningsCli, ATooLongMaximumStepAndATooStiffViscosityAreNamedAndAQuietSceneWarnsOfNothing) {
+    const fs::path work = test::scratchPath("run_warnings");
+    fs::remove_all(work);
+    fs::create_directories(work);
+    // Not --quiet, which prints errors only. The stiff scene may then stop on a guard: only its warning counts.
+    auto run = [&](const std::vector<std::string>& sets, const std::string& name, bool mustFinish = true) {
+        std::vector<std::string> args = {"run", test::sourcePath("assets/scenes/dam_break_2d.json"), "--end-time", "0.002",
+                                         "--out", (work / name).string(), "--set", "simulation.particle_radius=0.01"};
+        for (const std::string& s : sets) args.insert(args.end(), {"--set", s});
+        const test::ProcessResult r = test::runSwirl(args, work / (name + ".txt"));
+        if (mustFinish) EXPECT_EQ(r.exitCode, 0) << r.output;
+        return r.output;
+    };
+    const std::string quiet = run({"simulation.time_step.max=0.005"}, "quiet");
+    EXPECT_EQ(quiet.find("warning:"), std::string::npos) << quiet;
+    const std::string longStep = run({"simulation.time_step.max=0.02"}, "long_step");
+    EXPECT_NE(longStep.find("warning: simulation.time_step.max = 0.02 s is long for r = 0.01 m"), std::string::npos) << longStep;
+    EXPECT_NE(longStep.find("--set simulation.time_step.max="), std::string::npos) << longStep;
+    const std::string stiff = run({"effects.viscosity={\"nu\":10}", "simulation.time_step.min=0.0001"}, "stiff", false);
+    EXPECT_NE(stiff.find("warning: the viscosity needs time steps of at most"), std::string::npos) << stiff;
+    if (!HasFailure()) fs::remove_all(work);
+}
