@@ -45,6 +45,22 @@ find_package(TBB REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
+# Optional: `import swirl` (python/, docs/python.md). The module is a shared library that links the static
+# libraries below, so with pybind11 present every target is compiled position-independent (-fPIC for the
+# libraries; results are unchanged, the code generated for the CLI differs little). Without pybind11 the
+# build and the tests are as before, less the python tests.
+# Debian's interpreter by default, the one python3-numpy serves (a pyenv or conda python3 first on PATH may lack
+# numpy or headers); -DPython3_EXECUTABLE=... picks another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)  # uses the Python3 just found (pybind11's FindPython mode)
+endif()
+if(pybind11_FOUND)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 # ---- fluid: Eigen and TBB only --------------------------------------------------------------------
 add_library(fluid
@@ -147,6 +163,18 @@ add_library(swirl_app INTERFACE)
 target_link_libraries(swirl_app INTERFACE swirl_run swirl_analysis)
 add_executable(swirl app/main.cpp)
 target_link_libraries(swirl PRIVATE swirl_app CLI11::CLI11)
+
+# ---- python: `import swirl` (pybind11), built into build/python/ when pybind11 is found ----------------------
+if(pybind11_FOUND)
+  pybind11_add_module(swirl_python python/swirl_module.cpp python/simulation_bindings.cpp python/session.cpp)
+  set_target_properties(swirl_python PROPERTIES OUTPUT_NAME swirl LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+  target_link_libraries(swirl_python PRIVATE swirl_app)
+  target_compile_options(swirl_python PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
+  message(STATUS "pybind11 ${pybind11_VERSION}: building the Python module swirl (build/python), python tests on")
+else()
+  message(STATUS "pybind11 not found: no Python module and no python tests (install pybind11-dev python3-numpy, "
+                 "scripts/setup.sh)")
+endif()
 
 if(SWIRL_BUILD_TESTS)
   enable_testing()

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs what swirl needs from Debian 12 packages. Idempotent: quick when everything is present.
 # Optional: --with-plots adds gnuplot-nox, which `swirl study accuracy` runs to draw its PNG plots (the study
-# and the tests work without it: the study then writes the gnuplot script and its data only).
+# and the tests work without it: the study then writes the gnuplot script and its data only), and
+# python3-matplotlib for the plot of examples/dam_break_surge.py (it prints its table without it).
+# pybind11-dev, python3-dev and python3-numpy build `import swirl` (python/, docs/python.md) and its tests.
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
@@ -10,10 +12,11 @@ packages=(
   libopenvdb-dev libblosc-dev libboost-iostreams-dev libimath-dev
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev libpng-dev
+  pybind11-dev python3-dev python3-numpy
 )
 for arg in "$@"; do
   case "$arg" in
-    --with-plots) packages+=(gnuplot-nox) ;;
+    --with-plots) packages+=(gnuplot-nox python3-matplotlib) ;;
     *) echo "setup: unknown option $arg (known: --with-plots)" >&2; exit 2 ;;
   esac
 done

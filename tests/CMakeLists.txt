@@ -152,3 +152,15 @@ set_tests_properties(labels.long_runs_are_apart_from_the_default_run PROPERTIES 
 add_custom_target(mutation_test
   COMMAND ${PROJECT_SOURCE_DIR}/scripts/mutation_test.sh --subset
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL VERBATIM)
+
+# The Python module (python/, docs/python.md): unittest suites against build/python, registered only when
+# pybind11 was found (the top-level CMakeLists.txt says which at configure time). Label python: the default
+# run (-LE "validation|stress_long") includes it. They run the CLI too (the same checksums, the same messages).
+if(TARGET swirl_python)
+  foreach(suite views stepping errors bodies)
+    add_test(NAME python.${suite} COMMAND ${Python3_EXECUTABLE} -m unittest -v test_${suite}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.${suite} PROPERTIES LABELS python TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=$<TARGET_FILE_DIR:swirl_python>;PYTHONDONTWRITEBYTECODE=1;SWIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR};SWIRL_BINARY=$<TARGET_FILE:swirl>")
+  endforeach()
+endif()

@@ -83,7 +83,8 @@ private:
     double nextFraction_ = 0;
 };
 
-// The stop message of a guard: what, where, when, and what to try.
+}  // namespace
+
 std::string describeViolation(const GuardViolation& g, const Simulation& sim) {
     char where[320];
     std::snprintf(where, sizeof where,
@@ -118,6 +119,16 @@ std::string describeViolation(const GuardViolation& g, const Simulation& sim) {
     }
     return std::string(where) + g.quantity + "; " + hint;
 }
+
+std::string nonFiniteStepError(const Simulation& sim) {
+    const StepReport& r = sim.lastStep();
+    if (std::isfinite(r.densityErrorPercent) && std::isfinite(r.divergenceErrorPercent) && std::isfinite(r.maxSpeed))
+        return "";
+    return "the simulation produced NaN or Inf at step " + std::to_string(sim.stepCount()) + ", t = " +
+           std::to_string(sim.time()) + " s; try a smaller simulation.time_step.max or cfl";
+}
+
+namespace {
 
 // diagnostic.ply: the offending particles (offender = 1) and their neighbors, written atomically; a failure
 // to write it is reported but does not replace the guard's message or exit code.
@@ -304,10 +315,10 @@ void RunLoop::step(double target) {
         throw std::runtime_error(describeViolation(violation_, sim_));
     }
     if (guard_.firstLeftThisStep() && !opt_.quiet) noteFirstLeaver();
-    if (!std::isfinite(r.densityErrorPercent) || !std::isfinite(r.divergenceErrorPercent) || !std::isfinite(r.maxSpeed)) {
+    const std::string nonFinite = nonFiniteStepError(sim_);
+    if (!nonFinite.empty()) {
         nan_ = true;
-        throw std::runtime_error("the simulation produced NaN or Inf at step " + std::to_string(sim_.stepCount()) +
-                                 ", t = " + std::to_string(sim_.time()) + " s; try a smaller simulation.time_step.max or cfl");
+        throw std::runtime_error(nonFinite);
     }
 }
 

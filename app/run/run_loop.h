@@ -7,6 +7,7 @@
 #include "app/output/frame_outputs.h"
 #include "app/run/checkpoint.h"
 #include "app/run/runner.h"
+#include "fluid/step_guard.h"
 
 #include <memory>
 #include <string>
@@ -25,6 +26,12 @@ struct RunSession {
     long checkpointEvery = 0;  // steps; 0: none
     Json record;               // RunProgress::run
 };
+
+// The stop message of a guard: what, where, when, and what to try (`swirl run` prints it; the Python module
+// raises it).
+std::string describeViolation(const GuardViolation& g, const Simulation& sim);
+// The error of a step whose solver reported NaN or Inf (errors, fastest speed); empty when all is finite.
+std::string nonFiniteStepError(const Simulation& sim);
 
 // Runs the session to its end (continuing `resume` when given); returns the process exit code.
 int runSession(RunSession& session, const CheckpointFile* resume);
