@@ -10,10 +10,9 @@ experiment and their MPS result.
 
     PYTHONPATH=build/python python3 examples/dam_break_surge.py [--radius 0.004] [--plot surge.png]
 
-The front is the rightmost particle that is part of the flow, not spray (the definition of `swirl study accuracy`,
-app/analysis/study_run.cpp): one with at least 7 other fluid particles within the kernel support 4r, plus r (the
-particle's extent). The experiment's front is slower than the simulation (docs/validation.md: 0.30-0.33 L RMS at
-every radius, a model difference, not resolution).
+The front is measured as `swirl study accuracy` measures it (surge_front below); docs/validation.md has the
+study's figures: the simulated front runs ahead of the experiment at every radius (0.30-0.33 L RMS), and at
+the default r = 2 mm it reaches the far wall (Z = 4) at about the last measured time.
 """
 
 import argparse
@@ -43,17 +42,21 @@ def read_reference(path):
     return out
 
 
-def surge_front(sim, min_neighbors=7, candidates=64):
-    """x of the rightmost non-spray particle + r, m. Only the rightmost candidates are checked (all would be
-    n² distances)."""
-    x = sim.x[:, :2].astype(np.float64)  # a view read again at every call: the store re-sorts as it steps
-    r = sim.particle_radius
+def surge_front(sim, min_neighbors=7, candidates=200):
+    """x of the surge front + r (the particle's extent), m: the rightmost particle that is part of the flow, not
+    spray, as `swirl study accuracy` measures it (app/analysis/study_run.cpp): one with at least `min_neighbors`
+    fluid and wall neighbors within the kernel support h = 4r, the count below which the solver treats a particle
+    as spray (fluid/settings.h, 7 in 2D). Only the rightmost candidates are checked (all would be n² distances)."""
+    x = sim.x[:, :2].astype(np.float64)  # views read again at every call: the store re-sorts as it steps
+    walls = sim.boundary_x[:, :2].astype(np.float64)
+    h2 = sim.support_radius ** 2
     order = np.argsort(x[:, 0])[::-1][:candidates]
     for i in order:
-        d2 = ((x - x[i]) ** 2).sum(axis=1)
-        if np.count_nonzero(d2 < (4 * r) ** 2) - 1 >= min_neighbors:
-            return x[i, 0] + r
-    return x[order[0], 0] + r
+        fluid = np.count_nonzero(((x - x[i]) ** 2).sum(axis=1) < h2) - 1
+        wall = np.count_nonzero(((walls - x[i]) ** 2).sum(axis=1) < h2)
+        if fluid + wall >= min_neighbors:
+            return x[i, 0] + sim.particle_radius
+    return x[order[0], 0] + sim.particle_radius
 
 
 def run(radius, t_end, samples):

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """A piston wave-maker driven from Python: a kinematic paddle at the left of a 2D flume follows a stroke that this
 script computes, x(t) = x0 + A (1 - cos(2 pi f t)) / 2, and the script reads back, frame by frame, the fluid's
-force on the paddle (N per metre of depth), the power it puts into the water, and the water height at a gauge.
+force on the paddle (N per metre of depth; at rest the still water's ρ g d²/2 = 441 N/m pushes on its wet face), the
+power it puts into the water, and the water height at a gauge.
 
 The motion is handed over as the body's keyframed `path` (rigid_bodies[].path, linearly interpolated), built
 here before the run: the Python API sets a body's motion through the scene, not while it runs (there is no
@@ -29,7 +30,7 @@ X0 = 0.1       # m, paddle centre at rest
 def paddle_path(end_time, keyframes_per_second=50):
     times = np.arange(0, end_time + 1e-9, 1.0 / keyframes_per_second)
     x = X0 + STROKE * (1 - np.cos(2 * math.pi * FREQ * times)) / 2
-    return [{"time": float(t), "position": [float(p), DEPTH / 2 + 0.1]} for t, p in zip(times, x)]
+    return [{"time": float(t), "position": [float(p), DEPTH / 2 + 0.11]} for t, p in zip(times, x)]
 
 
 def flume(radius, end_time):
@@ -41,7 +42,7 @@ def flume(radius, end_time):
         "fluid": {"blocks": [{"min": [X0 + 0.05, 0], "max": [LENGTH, DEPTH]}]},
         "boundaries": [{"shape": "box", "min": [0, 0], "max": [LENGTH, HEIGHT], "inside": True}],
         "rigid_bodies": [{"name": "paddle", "shape": "box", "size": [0.04, DEPTH + 0.2], "type": "kinematic",
-                          "position": [X0, DEPTH / 2 + 0.1], "path": paddle_path(end_time)}],
+                          "position": [X0, DEPTH / 2 + 0.11], "path": paddle_path(end_time)}],
         "effects": {"gravity": {"g": [0, -9.81]}, "xsph": {"epsilon": 0.05}},
     }
 

@@ -1,5 +1,6 @@
 #include "python/session.h"
 
+#include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
 #include "app/run/checkpoint.h"
 #include "app/run/run_limits.h"
@@ -71,6 +72,11 @@ std::unique_ptr<Session> Session::resume(const std::string& checkpoint, const st
 
 double Session::step(double untilTime) {
     Simulation& sim = this->sim();
+    // A target behind the clock would give a full step past it (Simulation::computeTimeStep).
+    if (!(untilTime > sim.time() + kTimeSlack))
+        throw std::invalid_argument("step(until = " + std::to_string(untilTime) + " s): not after the simulation time " +
+                                    std::to_string(sim.time()) + " s");
+    while (sim.time() >= frames_ / scene_.fps - kTimeSlack) ++frames_;  // frames due now count as written
     const double frameTime = frames_ / scene_.fps;
     sim.step(std::min(untilTime, frameTime));
     stats_.add(sim.lastStep());
@@ -101,6 +107,7 @@ long Session::runTo(double t) {
 int Session::frameNumber() const { return 1 + int(std::floor(sim().time() * scene_.fps + kTimeSlack)); }
 
 std::string Session::writeFrame(const std::string& dir, int frame) const {
+    ensureWritableDirectory(dir);  // as `swirl run` makes its --out
     return writeParticleFrame(sim(), dir, frame >= 1 ? frame : frameNumber());
 }
 

@@ -31,17 +31,21 @@ namespace {
 // alive. Why only until the next step: every sort_every steps the store re-orders all fields in place (row i
 // is then another particle), and emitters and sinks resize them (the memory may move). Read it again after
 // stepping.
-pyb::array fieldView(pyb::object owner, Session& s, const std::string& name) {
-    FieldBase* base = s.sim().fluid().find(name);
+pyb::array storeView(pyb::object owner, ParticleStore& store, const std::string& name) {
+    FieldBase* base = store.find(name);
     if (!base || !base->persistent())
-        throw pyb::key_error("no fluid field '" + name + "' (Simulation.field_names lists them)");
-    const auto n = pyb::ssize_t(s.sim().fluid().size());
+        throw pyb::key_error("no particle field '" + name + "' (Simulation.field_names lists the fluid's)");
+    const auto n = pyb::ssize_t(store.size());
     Real* data = static_cast<Real*>(base->rawData());
     if (base->type() == typeid(Vec3))
         return pyb::array_t<Real>({n, pyb::ssize_t(3)}, {pyb::ssize_t(sizeof(Vec3)), pyb::ssize_t(sizeof(Real))}, data,
                                   owner);
     if (base->type() == typeid(Real)) return pyb::array_t<Real>({n}, {pyb::ssize_t(sizeof(Real))}, data, owner);
     throw pyb::type_error("fluid field '" + name + "' is neither a scalar nor a 3-vector per particle");
+}
+
+pyb::array fieldView(pyb::object owner, Session& s, const std::string& name) {
+    return storeView(owner, s.sim().fluid(), name);
 }
 
 std::vector<std::string> persistentFieldNames(const Session& s) {
@@ -125,6 +129,8 @@ void bindClock(pyb::class_<Session>& c) {
         .def_property_readonly("name", [](const Session& s) { return s.scene().name; })
         .def_property_readonly("dimension", [](const Session& s) { return s.sim().dimension(); })
         .def_property_readonly("particle_radius", [](const Session& s) { return s.sim().settings().particleRadius; }, "m")
+        .def_property_readonly("support_radius", [](const Session& s) { return s.sim().settings().supportRadius(); },
+                               "kernel support h = 4r, m")
         .def_property_readonly("particle_mass", [](const Session& s) { return double(s.sim().particleMass()); }, "kg")
         .def_property_readonly("rest_density", [](const Session& s) { return double(s.sim().restDensity()); }, "kg/m³")
         .def_property_readonly("fluid_count", [](const Session& s) { return s.sim().fluid().size(); })
@@ -175,6 +181,12 @@ void bindFields(pyb::class_<Session>& c) {
     c.def("field", [](pyb::object self, const std::string& name) { return fieldView(self, self.cast<Session&>(), name); },
           "name"_a, "any fluid field by its store name (field_names), as a view");
     c.def_property_readonly("field_names", &persistentFieldNames);
+    c.def_property_readonly("boundary_x", [](pyb::object self) {
+        pyb::array view = storeView(self, self.cast<Session&>().sim().boundary(), "x");
+        // Read-only: the samples' volumes ψ were computed for these positions, and moving walls is the scene's.
+        view.attr("setflags")("write"_a = false);
+        return view;
+    }, "boundary sample positions (walls, then moving bodies' samples), m: a read-only (m, 3) view");
     c.def("pressure", &pressure, "p = κ ρ² / ρ0, Pa: a new array (the store keeps κ)");
 }
 

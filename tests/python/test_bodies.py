@@ -61,7 +61,7 @@ class BodyStates(unittest.TestCase):
 
 class Frames(unittest.TestCase):
     def test_write_frame_writes_the_clis_ply(self):
-        out = support.scratch("frame")
+        out = os.path.join(support.scratch("frame"), "made", "here")  # write_frame makes the directory
         sim = swirl.Scene.load(support.source("assets/scenes/hydrostatic_2d.json"), COARSE)
         first = sim.write_frame(out)
         self.assertEqual(os.path.basename(first), "particles.0001.ply")

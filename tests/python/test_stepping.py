@@ -42,6 +42,15 @@ class SteppingMatchesTheCli(unittest.TestCase):
         self.assertEqual(a.checksum(), b.checksum())
         self.assertEqual(a.last_step["dt"], a.dt)
 
+    def test_a_target_behind_the_clock_is_refused(self):
+        sim = swirl.Scene.load(SCENE, OVERRIDES)
+        sim.run_to(0.01)
+        with self.assertRaises(ValueError):
+            sim.step(until=0.005)
+        self.assertEqual(sim.run_to(0.005), 0)  # already there: nothing to do
+        sim.step(until=0.0105)
+        self.assertAlmostEqual(sim.time, 0.0105, delta=1e-9)
+
     def test_a_checkpoint_written_by_the_cli_resumes_bit_identically_in_python(self):
         out = support.scratch("cli_checkpoint")
         sets = [a for o in OVERRIDES for a in ("--set", o)]

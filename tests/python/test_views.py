@@ -40,6 +40,10 @@ class FieldViews(unittest.TestCase):
         self.assertTrue(np.shares_memory(sim.kappa, sim.field("dfsph.kappa")))
         for name in ("x", "v", "density", "dfsph.kappa"):
             self.assertIn(name, sim.field_names)
+        self.assertEqual(sim.boundary_x.shape[1], 3)
+        self.assertGreater(len(sim.boundary_x), 0)  # the tank's wall samples
+        self.assertFalse(sim.boundary_x.flags.writeable)
+        self.assertAlmostEqual(sim.support_radius, 4 * sim.particle_radius)
 
     def test_writing_a_velocity_through_the_view_moves_the_fluid(self):
         sim = swirl.Scene.from_dict(zero_gravity_box())
