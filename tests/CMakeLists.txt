@@ -163,4 +163,14 @@ if(TARGET swirl_python)
     set_tests_properties(python.${suite} PROPERTIES LABELS python TIMEOUT 600 ENVIRONMENT
       "PYTHONPATH=$<TARGET_FILE_DIR:swirl_python>;PYTHONDONTWRITEBYTECODE=1;SWIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR};SWIRL_BINARY=$<TARGET_FILE:swirl>")
   endforeach()
+  # The examples run, coarse and short, so that they keep working with the module (about a second each; the
+  # exit code is the check: an exception in a script fails it).
+  set(examples_out ${CMAKE_CURRENT_BINARY_DIR}/python_examples)
+  file(MAKE_DIRECTORY ${examples_out})
+  add_test(NAME python.example_dam_break_surge COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/dam_break_surge.py
+           --radius 0.004 --plot ${examples_out}/dam_break_surge.png)
+  add_test(NAME python.example_wave_maker COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/wave_maker.py
+           --radius 0.02 --end-time 0.2 --frames-out ${examples_out}/wave_maker)
+  set_tests_properties(python.example_dam_break_surge python.example_wave_maker PROPERTIES LABELS python
+    WORKING_DIRECTORY ${examples_out} ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:swirl_python>;PYTHONDONTWRITEBYTECODE=1")
 endif()
