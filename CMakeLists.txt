@@ -170,7 +170,7 @@ if(pybind11_FOUND)
   set_target_properties(swirl_python PROPERTIES OUTPUT_NAME swirl LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
   target_link_libraries(swirl_python PRIVATE swirl_app)
   target_compile_options(swirl_python PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
-  message(STATUS "pybind11 ${pybind11_VERSION}: building the Python module swirl (build/python), python tests on")
+  message(STATUS "pybind11 ${pybind11_VERSION}: building the Python module swirl (build/python) and its tests (label python)")
 else()
   message(STATUS "pybind11 not found: no Python module and no python tests (install pybind11-dev python3-numpy, "
                  "scripts/setup.sh)")

@@ -157,6 +157,13 @@ add_custom_target(mutation_test
 # pybind11 was found (the top-level CMakeLists.txt says which at configure time). Label python: the default
 # run (-LE "validation|stress_long") includes it. They run the CLI too (the same checksums, the same messages).
 if(TARGET swirl_python)
+  # The module builds without numpy (pybind11 loads its API at run time), but its fields and tests need it.
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy" RESULT_VARIABLE numpy_missing OUTPUT_QUIET ERROR_QUIET)
+  if(numpy_missing)
+    message(STATUS "numpy not importable by ${Python3_EXECUTABLE}: the python tests are not registered (install python3-numpy)")
+  endif()
+endif()
+if(TARGET swirl_python AND NOT numpy_missing)
   foreach(suite views stepping errors bodies)
     add_test(NAME python.${suite} COMMAND ${Python3_EXECUTABLE} -m unittest -v test_${suite}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
