@@ -2,7 +2,9 @@
 and PYTHONPATH to the module's build folder, tests/CMakeLists.txt), running the CLI, reading its PLY frames,
 and the FNV-1a 64 checksum of fluid/checksum.h."""
 
+import atexit
 import os
+import shutil
 import subprocess
 import tempfile
 
@@ -30,8 +32,10 @@ def cli_error(*args):
 
 
 def scratch(name):
-    """A fresh directory of its own for one test."""
-    return tempfile.mkdtemp(prefix="swirl_py_" + name + "_")
+    """A fresh directory of its own for one test, removed when the test process ends."""
+    path = tempfile.mkdtemp(prefix="swirl_py_" + name + "_")
+    atexit.register(shutil.rmtree, path, ignore_errors=True)
+    return path
 
 
 def read_ply(path):
