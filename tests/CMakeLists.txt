@@ -152,3 +152,32 @@ set_tests_properties(labels.long_runs_are_apart_from_the_default_run PROPERTIES 
 add_custom_target(mutation_test
   COMMAND ${PROJECT_SOURCE_DIR}/scripts/mutation_test.sh --subset
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL VERBATIM)
+
+# The Python module (python/, docs/python.md): unittest suites against build/python, registered only when
+# pybind11 was found (the top-level CMakeLists.txt says which at configure time). Label python: the default
+# run (-LE "validation|stress_long") includes it. They run the CLI too (the same checksums, the same messages).
+if(TARGET swirl_python)
+  # The module builds without numpy (pybind11 loads its API at run time), but its fields and tests need it.
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy" RESULT_VARIABLE numpy_missing OUTPUT_QUIET ERROR_QUIET)
+  if(numpy_missing)
+    message(STATUS "numpy not importable by ${Python3_EXECUTABLE}: the python tests are not registered (install python3-numpy)")
+  endif()
+endif()
+if(TARGET swirl_python AND NOT numpy_missing)
+  foreach(suite views stepping errors bodies)
+    add_test(NAME python.${suite} COMMAND ${Python3_EXECUTABLE} -m unittest -v test_${suite}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.${suite} PROPERTIES LABELS python TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=$<TARGET_FILE_DIR:swirl_python>;PYTHONDONTWRITEBYTECODE=1;SWIRL_SOURCE_DIR=${PROJECT_SOURCE_DIR};SWIRL_BINARY=$<TARGET_FILE:swirl>")
+  endforeach()
+  # The examples run, coarse and short, so that they keep working with the module (about a second each; the
+  # exit code is the check: an exception in a script fails it).
+  set(examples_out ${CMAKE_CURRENT_BINARY_DIR}/python_examples)
+  file(MAKE_DIRECTORY ${examples_out})
+  add_test(NAME python.example_dam_break_surge COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/dam_break_surge.py
+           --radius 0.004 --plot ${examples_out}/dam_break_surge.png)
+  add_test(NAME python.example_wave_maker COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/wave_maker.py
+           --radius 0.02 --end-time 0.2 --frames-out ${examples_out}/wave_maker)
+  set_tests_properties(python.example_dam_break_surge python.example_wave_maker PROPERTIES LABELS python
+    WORKING_DIRECTORY ${examples_out} ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:swirl_python>;PYTHONDONTWRITEBYTECODE=1")
+endif()
