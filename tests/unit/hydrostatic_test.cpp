@@ -22,7 +22,7 @@ using namespace swirl;
 namespace {
 
 struct ColumnResult {
-    double lastDensityErrorPercent = 0, tolerancePercent = 0;
+    double recomputedCompressionPercent = 0, tolerancePercent = 0;  // mean max(0, ρ/ρ0 − 1) from the positions
     bool lastCapped = false;
     double worstLayerPressureError = 0;  // max over depth layers of |p̄ − ρ g d̄| / (ρ g d̄)
     double maxSpeedBulk = 0;     // particles deeper than 4r (a full kernel support below the surface)
@@ -35,9 +35,18 @@ ColumnResult settleColumn(const std::string& scene, double seconds) {
     Simulation& sim = *s.simulation;
     while (sim.time() < seconds) sim.step(seconds);
     ColumnResult r;
-    r.lastDensityErrorPercent = sim.lastStep().densityErrorPercent;
     r.lastCapped = sim.lastStep().pressureCapped;
     r.tolerancePercent = sim.settings().pressure.maxDensityErrorPercent;
+    // The density of the positions the step ended at, summed afresh (not the solver's own prediction, which
+    // meets its tolerance by construction whenever it is not capped).
+    sim.updateNeighborhoods();
+    sim.computeDensities();
+    {
+        const auto& rho = sim.fluid().get<Real>("density");
+        double compression = 0;
+        for (std::size_t i = 0; i < sim.fluid().size(); ++i) compression += std::max(0.0, double(rho[i]) / sim.restDensity() - 1);
+        r.recomputedCompressionPercent = 100 * compression / double(sim.fluid().size());
+    }
     const double H = scene.find("2d") != std::string::npos ? 0.5 : 0.3;
     const double g = 9.81, rho0 = sim.restDensity();
     r.referenceSpeed = std::sqrt(g * H);
@@ -71,9 +80,12 @@ ColumnResult settleColumn(const std::string& scene, double seconds) {
 }
 
 void expectHydrostatic(const ColumnResult& r) {
-    EXPECT_TRUE(r.lastCapped || r.lastDensityErrorPercent <= r.tolerancePercent)
-        << "density error " << r.lastDensityErrorPercent << " %";
     EXPECT_FALSE(r.lastCapped);
+    std::printf("  recomputed mean compression %.4f %% (solver tolerance %.4f %%)\n", r.recomputedCompressionPercent,
+                r.tolerancePercent);
+    // The positions' own density meets the solve's tolerance (measured: half of it in 2D and 3D); the solver's
+    // predicted error is not checked, since below the iteration cap it meets the tolerance by construction.
+    EXPECT_LT(r.recomputedCompressionPercent, r.tolerancePercent);
     EXPECT_LT(r.worstLayerPressureError, 0.15);
     EXPECT_LT(r.maxSpeedBulk, 0.03 * r.referenceSpeed);
     EXPECT_LT(r.maxSpeedSurface, 0.05 * r.referenceSpeed);
