@@ -130,6 +130,7 @@ add_library(swirl_output
   app/output/body_writer.cpp
   app/output/energy_writer.cpp
   app/output/vdb_export.cpp
+  app/output/zhu_bridson_surface.cpp
   app/output/preview.cpp
   app/output/frame_outputs.cpp
 )

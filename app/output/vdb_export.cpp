@@ -1,6 +1,7 @@
 #include "app/output/vdb_export.h"
 
 #include "app/output/file_util.h"
+#include "app/output/zhu_bridson_surface.h"
 
 #include <openvdb/io/Stream.h>
 #include <openvdb/util/logging.h>
@@ -103,6 +104,8 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
     if (!outputs.contains("vdb")) return s;
     const Json& o = outputs["vdb"];
     s.enabled = true;
+    s.surface.method = o["surface_method"].get<std::string>();
+    s.surface.smoothingRadius = o["smoothing_radius"].get<double>();
     s.surface.voxelSize = o["voxel_size"].get<double>();
     s.surface.radiusScale = o["radius_scale"].get<double>();
     s.surface.smoothingIterations = o["smoothing_iterations"].get<int>();
@@ -120,6 +123,7 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
 openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s) {
     initOpenVdb();
     const double dx = s.voxelSizeFor(p.radius);
+    if (s.method == "zhu_bridson") return buildZhuBridsonSurface(p, dx, s.halfWidth, s.smoothingRadiusFor(p.radius));
     const double sphereRadius = s.radiusScale * p.radius;
     const double erosion = std::max(0.0, (meanLatticeFaceHeight(s.radiusScale) - 1) * p.radius);
     const float band = float(s.halfWidth * dx);

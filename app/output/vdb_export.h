@@ -34,12 +34,17 @@ ParticleView viewOf(const Simulation& sim);
 // smoothed by mean-curvature flow. A lone droplet keeps a sphere of radius ≈ 1.18 r.
 // Defaults equal the registry's (outputs.vdb.*; scene_schema.cpp), so a preview without outputs.vdb builds the
 // same surface.
+// method "zhu_bridson" instead builds φ from the SPH field (app/output/zhu_bridson_surface.h) with smoothing
+// radius R; radiusScale and smoothingIterations then do not apply.
 struct SurfaceSettings {
+    std::string method = "spheres";  // "spheres" (the union above) or "zhu_bridson"
+    double smoothingRadius = 0;      // R, m; 0: 4r (two lattice spacings)
     double voxelSize = 0;        // m; 0: the particle radius r
     double radiusScale = 2.0;    // sphere radius over r before the erosion
     int smoothingIterations = 1; // mean-curvature flow steps after the erosion
     double halfWidth = 3.0;      // narrow-band half width, voxels
     double voxelSizeFor(double r) const { return voxelSize > 0 ? voxelSize : r; }
+    double smoothingRadiusFor(double r) const { return smoothingRadius > 0 ? smoothingRadius : 4 * r; }
 };
 
 struct VdbSettings {

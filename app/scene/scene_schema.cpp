@@ -244,6 +244,11 @@ std::vector<ParamSpec> buildRegistry() {
     // OpenVDB exports and previews (app/output/vdb_export.h, app/output/preview.h); SurfaceSettings repeats these defaults.
     p.push_back(object("outputs.vdb", T::OptionalObject,
                        "OpenVDB per frame, fluid.0001.vdb: level set `surface`, optional grids and points"));
+    p.push_back(choice("outputs.vdb.surface_method", "spheres", {"spheres", "zhu_bridson"},
+                       "level set from a union of particle spheres, or from the SPH field: distance to the "
+                       "kernel-weighted mean position (Zhu & Bridson 2005), flat on calm water"));
+    p.push_back(leaf("outputs.vdb.smoothing_radius", T::Number, 0.0, "m", 0, 10,
+                     "zhu_bridson: kernel radius R of the weighted mean position (0: 4r, two lattice spacings)"));
     p.push_back(leaf("outputs.vdb.voxel_size", T::Number, 0.0, "m", 0, 10, "surface voxel size (0: the particle radius r)"));
     p.push_back(leaf("outputs.vdb.radius_scale", T::Number, 2.0, "", 1.5, 10,
                      "spheres of radius scale·r are unioned (≥ 1.75 closes the lattice gaps), then eroded so a flat "

@@ -1,6 +1,7 @@
 // VDB export benchmark: time per frame and file size, per million particles, for the surface alone and for the
 // surface with every grid and the points (the mesh separately). Prints a Markdown table for docs/performance.md.
 //   bench_vdb_export [--particles N] [--frame particles.NNNN.ply --radius R] [--repeats K] [--threads T]
+//                    [--method spheres|zhu_bridson] [--surface-only]
 // Default input: a resting cube of N = 1,000,000 particles (100³, r = 5 mm) with a shear flow, and the same
 // particles with every layer above half height thrown up as spray (random jitter of 20 r), the hard case for
 // the narrow band.
@@ -125,7 +126,8 @@ void surfaceBreakdown(const Input& in) {
 int main(int argc, char** argv) {
     std::size_t n = 1000000;
     int repeats = 3, threads = 0;
-    std::string framePath;
+    std::string framePath, method = "spheres";
+    bool surfaceOnlyRows = false;
     double frameRadius = 0;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--particles") && i + 1 < argc) n = std::size_t(std::atof(argv[++i]));
@@ -133,8 +135,10 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--radius") && i + 1 < argc) frameRadius = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::max(1, std::atoi(argv[++i]));
         else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--method") && i + 1 < argc) method = argv[++i];
+        else if (!std::strcmp(argv[i], "--surface-only")) surfaceOnlyRows = true;
         else {
-            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method M] [--surface-only]\n", argv[0]);
             return 2;
         }
     }
@@ -159,6 +163,7 @@ int main(int argc, char** argv) {
 
     VdbSettings surfaceOnly;
     surfaceOnly.enabled = true;
+    surfaceOnly.surface.method = method;
     VdbSettings full = surfaceOnly;
     full.velocity = full.omega = full.density = full.points = true;
     VdbSettings mesh = surfaceOnly;
@@ -168,15 +173,17 @@ int main(int argc, char** argv) {
                 threads > 0 ? threads : tbb::info::default_concurrency(), repeats, fs::temp_directory_path().c_str());
     std::printf("| input | particles | export | ms per frame | MB per frame | ms per M particles | MB per M particles |\n");
     std::printf("|---|---|---|---|---|---|---|\n");
-    for (const Input& in : inputs) surfaceBreakdown(in);
+    if (method == "spheres")
+        for (const Input& in : inputs) surfaceBreakdown(in);
     std::printf("\n");
     for (const Input& in : inputs) {
         const double millions = in.data.x.size() / 1e6;
         const std::pair<const char*, const VdbSettings*> rows[] = {
             {"surface", &surfaceOnly}, {"surface + vel, omega, density + points", &full}, {"surface + PLY mesh", &mesh}};
         for (auto& [label, s] : rows) {
+            if (surfaceOnlyRows && s != &surfaceOnly) continue;
             const Result r = measure(in, *s, repeats, dir);
-            std::printf("| %s | %zu | %s | %.0f | %.2f | %.0f | %.2f |\n", in.name.c_str(), in.data.x.size(), label, r.ms,
+            std::printf("| %s | %zu | %s (%s) | %.0f | %.2f | %.0f | %.2f |\n", in.name.c_str(), in.data.x.size(), label, method.c_str(), r.ms,
                         r.bytes / 1e6, r.ms / millions, r.bytes / 1e6 / millions);
             std::fflush(stdout);
         }

@@ -303,6 +303,8 @@ TEST(VdbSettings, RegistryDefaultsEqualTheSurfaceSettingsAPreviewUsesWithoutOutp
     })");
     const VdbSettings s = vdbSettingsFrom(resolveScene(scene, "<test>")["outputs"]);
     const SurfaceSettings d;
+    EXPECT_EQ(s.surface.method, d.method);
+    EXPECT_EQ(s.surface.smoothingRadius, d.smoothingRadius);
     EXPECT_EQ(s.surface.voxelSize, d.voxelSize);
     EXPECT_EQ(s.surface.radiusScale, d.radiusScale);
     EXPECT_EQ(s.surface.smoothingIterations, d.smoothingIterations);
