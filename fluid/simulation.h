@@ -102,6 +102,13 @@ public:
     const StageTimer& timer() const { return timer_; }
     ChunkReducer<double>& reducer() { return reducer_; }
     const std::vector<std::unique_ptr<Effect>>& effects() const { return effects_; }
+    // The first effect of type E, or null when the scene does not name one.
+    template <class E>
+    E* findEffect() const {
+        for (const auto& e : effects_)
+            if (auto* p = dynamic_cast<E*>(e.get())) return p;
+        return nullptr;
+    }
     // Gravity vector if a gravity effect is present (for potential energy), else zero.
     Vec3d gravity() const { return gravity_; }
     void setGravity(const Vec3d& g) { gravity_ = g; }

@@ -18,8 +18,7 @@ const char* kHeader =
 
 EnergyWriter::EnergyWriter(std::string outDir, const EnergyOutputSettings& s, Simulation& sim)
     : dir_(std::move(outDir)), s_(s), csv_(kHeader) {
-    for (const auto& e : sim.effects())
-        if (auto* m = dynamic_cast<const Micropolar*>(e.get())) micropolar_ = m;
+    micropolar_ = sim.findEffect<const Micropolar>();
 }
 
 void EnergyWriter::afterStep(const Simulation& sim) {

@@ -60,13 +60,6 @@ BuiltScene& scene(const std::string& key) {
     return scenes.emplace(key, std::move(s)).first->second;
 }
 
-template <class E>
-E* findEffect(Simulation& sim) {
-    for (auto& e : sim.effects())
-        if (auto* p = dynamic_cast<E*>(e.get())) return p;
-    return nullptr;
-}
-
 void perParticle(benchmark::State& state, std::size_t n) {
     state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(n));
     state.counters["particles"] = double(n);
@@ -135,7 +128,7 @@ void DivergenceIteration(benchmark::State& state) { SolverIteration<true>(state)
 void MicropolarTerms(benchmark::State& state) {
     Simulation& sim = *scene("micropolar").simulation;
     auto limit = threads(state);
-    Micropolar* mp = findEffect<Micropolar>(sim);
+    Micropolar* mp = sim.findEffect<Micropolar>();
     if (!mp) return state.SkipWithError("the micropolar bench scene has no micropolar effect");
     sim.updateNeighborhoods();
     sim.computeDensities();
@@ -153,7 +146,7 @@ void MicropolarTerms(benchmark::State& state) {
 void XsphFilter(benchmark::State& state) {
     Simulation& sim = *scene("xsph").simulation;
     auto limit = threads(state);
-    Xsph* x = findEffect<Xsph>(sim);
+    Xsph* x = sim.findEffect<Xsph>();
     if (!x) return state.SkipWithError("the xsph scene has no xsph effect");
     sim.updateNeighborhoods();
     sim.computeDensities();

@@ -23,8 +23,7 @@ constexpr double kBoxInertia = kBoxMass * (0.01 + 0.01) / 12.0;  // kg m²/m abo
 constexpr double kTheta = 2.0;                                    // m²
 
 Micropolar& micropolarOf(Simulation& sim) {
-    for (auto& e : sim.effects())
-        if (auto* m = dynamic_cast<Micropolar*>(e.get())) return *m;
+    if (Micropolar* m = sim.findEffect<Micropolar>()) return *m;
     throw std::logic_error("no micropolar effect");
 }
 

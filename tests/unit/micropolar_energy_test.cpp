@@ -21,8 +21,7 @@ using namespace swirl;
 namespace {
 
 Micropolar& micropolarOf(Simulation& sim) {
-    for (auto& e : sim.effects())
-        if (auto* m = dynamic_cast<Micropolar*>(e.get())) return *m;
+    if (Micropolar* m = sim.findEffect<Micropolar>()) return *m;
     throw std::logic_error("no micropolar effect");
 }
 

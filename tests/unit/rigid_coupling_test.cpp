@@ -210,6 +210,17 @@ RestCheck watchRest(BuiltScene& s, std::size_t body, double from, double until) 
     return c;
 }
 
+// physical: a body at rest keeps its height within 1e-3 r and its tilt within 0.01°, and creeps on its film
+// slower than `maxMeanSpeed` (m/s); the measured values are printed under `key`.
+void expectAtRest(const std::string& key, const RestCheck& c, double r, double maxMeanSpeed) {
+    measured(key + ".range_over_r", c.rangeY / r);
+    EXPECT_LT(c.rangeY, 1e-3 * r) << key;
+    measured(key + ".tilt_deg", c.maxTiltDeg);
+    EXPECT_LT(c.maxTiltDeg, 0.01) << key;
+    measured(key + ".mean_speed", c.meanSpeed);
+    EXPECT_LT(c.meanSpeed, maxMeanSpeed) << key;
+}
+
 // A 2 ρ0 box sinks and comes to rest on Bullet's contact one particle diameter above the floor
 // (simulation.rigid_contact_gap: the fluid cannot resolve a thinner film), so the water under it carries only
 // its buoyancy and the contact the rest of its weight.
@@ -235,12 +246,7 @@ TEST(RigidCoupling, HeavyBoxRestsOnBulletContactOneParticleDiameterAboveTheFloor
     // builds, but not reproducible at that level: a 1 % change of the XSPH reaction gives 2.3e-5 r and 1.5e-4°, so
     // the resolution is not pinned. The mean speed is the film's creep, measured 2.0e-4 to 8.8e-4 m/s; about twice
     // the largest.
-    measured("heavy2d.range_over_r", c.rangeY / r);
-    EXPECT_LT(c.rangeY, 1e-3 * r);
-    measured("heavy2d.tilt_deg", c.maxTiltDeg);
-    EXPECT_LT(c.maxTiltDeg, 0.01);
-    measured("heavy2d.mean_speed", c.meanSpeed);
-    EXPECT_LT(c.meanSpeed, 2e-3);  // m/s
+    expectAtRest("heavy2d", c, r, 2e-3);
     // The fluid's force: the film under the box (one particle thick) carries the water's pressure to it, so
     // the force is Archimedes' if the film's pressure is hydrostatic. What the film holds is not reproducible:
     // 1.05 ρ0 g V on Release, 0.74 on -O2, 0.99 without -march=native (a film at 101 %, 93 % and 100 % of the
@@ -279,12 +285,7 @@ TEST(RigidCoupling, StackedBodiesComeToRest2d) {
     // physical: at rest, as for the single box (range < 1e-3 r, tilt < 0.01°); the upper box creeps on its film
     // more (measured range ≤ 1.9e-4 r, tilt ≤ 1.9e-3°, mean speed ≤ 1.4e-3 m/s across builds); the speed bound is
     // about twice the largest.
-    measured("stacked2d.range_over_r", top.rangeY / r);
-    EXPECT_LT(top.rangeY, 1e-3 * r);
-    measured("stacked2d.tilt_deg", top.maxTiltDeg);
-    EXPECT_LT(top.maxTiltDeg, 0.01);
-    measured("stacked2d.mean_speed", top.meanSpeed);
-    EXPECT_LT(top.meanSpeed, 3e-3);  // m/s
+    expectAtRest("stacked2d", top, r, 3e-3);
 }
 
 // Momentum exchange. Zero gravity, no walls: a 1000 kg/m³ box (0.1 m square, 10 kg/m) pushed at 1 m/s into

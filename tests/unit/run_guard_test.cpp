@@ -208,7 +208,9 @@ TEST(RunWarningsCli, ATooLongMaximumStepAndATooStiffViscosityAreNamedAndAQuietSc
                                          "--out", (work / name).string(), "--set", "simulation.particle_radius=0.01"};
         for (const std::string& s : sets) args.insert(args.end(), {"--set", s});
         const test::ProcessResult r = test::runSwirl(args, work / (name + ".txt"));
-        if (mustFinish) EXPECT_EQ(r.exitCode, 0) << r.output;
+        if (mustFinish) {
+            EXPECT_EQ(r.exitCode, 0) << r.output;
+        }
         return r.output;
     };
     const std::string quiet = run({"simulation.time_step.max=0.005"}, "quiet");

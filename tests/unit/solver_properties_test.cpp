@@ -25,6 +25,29 @@ BuiltScene freeBlock(double r, double side, const Json& effects) {
     return test::buildFromJson(s);
 }
 
+// A 2D column at rest: 60 × 60 particles of r = 5 mm in a 0.3 m box, gravity, XSPH; `pressure` as given (CG
+// unless it says otherwise).
+BuiltScene restingColumn(const Json& pressure) {
+    Json s;
+    s["name"] = "solver_options";
+    s["simulation"] = {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}}, {"pressure", pressure}};
+    s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {0.3, 0.3}}}});
+    s["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0}}, {"max", {0.3, 0.4}}}});
+    s["effects"]["gravity"] = {{"g", {0.0, -9.81}}};
+    s["effects"]["xsph"] = {{"epsilon", 0.1}};
+    return test::buildFromJson(s);
+}
+
+// Density-solve iterations per step over steps 50–150 (after the start's transient) of a fresh run.
+double meanDensityIterations(Simulation& sim) {
+    long count = 0;
+    for (int k = 0; k < 150; ++k) {
+        sim.step();
+        if (k >= 50) count += sim.lastStep().pressureIterations;
+    }
+    return count / 100.0;
+}
+
 }  // namespace
 
 // u = c y² (v = 0) has ν Δu = 2 ν c: one step of the viscosity effect alone (the divergence solve off, the
@@ -81,22 +104,8 @@ TEST(Viscosity, AccelerationOfAQuadraticShearFlowIsNuTimesItsLaplacian) {
 // applied gives the same count as none.
 TEST(DfsphWarmStart, CutsTheDensitySolveIterationsOfAColumnAtRest) {
     auto iterations = [](double warmStart) {
-        Json s;
-        s["name"] = "warm_start";
-        s["simulation"] = {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}},
-                           {"pressure", {{"warm_start", warmStart}}}};
-        s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {0.3, 0.3}}}});
-        s["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0}}, {"max", {0.3, 0.4}}}});
-        s["effects"]["gravity"] = {{"g", {0.0, -9.81}}};
-        s["effects"]["xsph"] = {{"epsilon", 0.1}};
-        BuiltScene b = test::buildFromJson(s);
-        Simulation& sim = *b.simulation;
-        long density = 0;
-        for (int k = 0; k < 150; ++k) {
-            sim.step();
-            if (k >= 50) density += sim.lastStep().pressureIterations;
-        }
-        return density / 100.0;
+        BuiltScene b = restingColumn({{"warm_start", warmStart}});
+        return meanDensityIterations(*b.simulation);
     };
     const double none = iterations(0.0), half = iterations(0.5), full = iterations(1.0);
     std::printf("measured: density iterations per step: no warm start %.2f, 0.5: %.2f, 1: %.2f\n", none, half, full);
@@ -105,21 +114,7 @@ TEST(DfsphWarmStart, CutsTheDensitySolveIterationsOfAColumnAtRest) {
 }
 
 // The pressure solver's options, each by what it promises (docs/scene_format.md, simulation.pressure.*), on the
-// 2D column at rest of DfsphWarmStart (60 × 60 particles, r = 5 mm, CG unless said).
-namespace {
-
-BuiltScene restingColumn(const Json& pressure) {
-    Json s;
-    s["name"] = "solver_options";
-    s["simulation"] = {{"dimension", 2}, {"particle_radius", 0.005}, {"time_step", {{"max", 0.002}}}, {"pressure", pressure}};
-    s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {0.3, 0.3}}}});
-    s["boundaries"] = Json::array({{{"shape", "box"}, {"min", {0.0, 0.0}}, {"max", {0.3, 0.4}}}});
-    s["effects"]["gravity"] = {{"g", {0.0, -9.81}}};
-    s["effects"]["xsph"] = {{"epsilon", 0.1}};
-    return test::buildFromJson(s);
-}
-
-}  // namespace
+// 2D column at rest of restingColumn (CG unless said).
 
 // Jacobi adds only non-negative pressure increments (max(0, compression) α/Δt², fluid/dfsph.cpp): the stiffness
 // κ never goes below zero, so a free surface is never pulled in. CG solves the linear system as it is and does
@@ -172,14 +167,9 @@ TEST(DfsphOptions, WithoutTheDivergenceSolveNoneRunsAndTheDensitySolveHoldsTheCo
 TEST(DfsphOptions, StopOnCompressionTakesFewerIterations) {
     auto iterations = [](bool stopOnCompression, double& error) {
         BuiltScene b = restingColumn({{"cg_stop_on_compression", stopOnCompression}});
-        Simulation& sim = *b.simulation;
-        long count = 0;
-        for (int k = 0; k < 150; ++k) {
-            sim.step();
-            if (k >= 50) count += sim.lastStep().pressureIterations;
-        }
-        error = sim.lastStep().densityErrorPercent;
-        return count / 100.0;
+        const double mean = meanDensityIterations(*b.simulation);
+        error = b.simulation->lastStep().densityErrorPercent;
+        return mean;
     };
     double errorOff = 0, errorOn = 0;
     const double off = iterations(false, errorOff), on = iterations(true, errorOn);

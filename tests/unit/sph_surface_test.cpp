@@ -108,16 +108,21 @@ std::size_t segments(const openvdb::FloatGrid& g) {
     return parts.size();
 }
 
+// Records and prints the calm pool's measures for `method` (the figures of docs/outputs.md come from these lines).
+void reportFlatness(const char* method, const Flatness& f, double depth) {
+    ::testing::Test::RecordProperty("rms_over_r", std::to_string(f.rms / kRadius));
+    ::testing::Test::RecordProperty("area_ratio", std::to_string(f.areaRatio));
+    ::testing::Test::RecordProperty("mean_height_error", std::to_string(f.meanHeight / depth - 1));
+    std::printf("%s: RMS %.4f r, area ratio %.5f, mean height %.5f m (%.3f %% of depth)\n", method, f.rms / kRadius,
+                f.areaRatio, f.meanHeight, 100 * (f.meanHeight / depth - 1));
+}
+
 }  // namespace
 
 TEST(SphSurface, CalmPoolIsFlatWithinTheIssueTargets) {
     const Flatness f = calmPool("zhu_bridson");
     const double depth = 0.30;
-    RecordProperty("rms_over_r", std::to_string(f.rms / kRadius));
-    RecordProperty("area_ratio", std::to_string(f.areaRatio));
-    RecordProperty("mean_height_error", std::to_string(f.meanHeight / depth - 1));
-    std::printf("zhu_bridson: RMS %.4f r, area ratio %.5f, mean height %.5f m (%.3f %% of depth)\n", f.rms / kRadius,
-                f.areaRatio, f.meanHeight, 100 * (f.meanHeight / depth - 1));
+    reportFlatness("zhu_bridson", f, depth);
     EXPECT_LE(f.rms / kRadius, 0.03);                   // issue 18's target
     EXPECT_LE(f.areaRatio, 1.003);                      // issue 18's target
     EXPECT_NEAR(f.meanHeight / depth, 1.0, 0.005);      // issue 18's target: within 0.5 % of the depth
@@ -127,11 +132,7 @@ TEST(SphSurface, UnionOfSpheresOnTheCalmPoolKeepsItsLatticeRipple) {
     // Today's method, measured for comparison (docs/outputs.md); bounds are the measured values with margin.
     const Flatness f = calmPool("spheres");
     const double depth = 0.30;
-    RecordProperty("rms_over_r", std::to_string(f.rms / kRadius));
-    RecordProperty("area_ratio", std::to_string(f.areaRatio));
-    RecordProperty("mean_height_error", std::to_string(f.meanHeight / depth - 1));
-    std::printf("spheres: RMS %.4f r, area ratio %.5f, mean height %.5f m (%.3f %% of depth)\n", f.rms / kRadius,
-                f.areaRatio, f.meanHeight, 100 * (f.meanHeight / depth - 1));
+    reportFlatness("spheres", f, depth);
     EXPECT_LE(f.rms / kRadius, 1.0);
     EXPECT_LE(f.areaRatio, 2.0);
     EXPECT_NEAR(f.meanHeight / depth, 1.0, 0.05);
