@@ -3,6 +3,8 @@
 # Optional: --with-plots adds gnuplot-nox, which `swirl study accuracy` runs to draw its PNG plots (the study
 # and the tests work without it: the study then writes the gnuplot script and its data only), and
 # python3-matplotlib for the plot of examples/dam_break_surge.py (it prints its table without it).
+# Optional: --with-blender adds blender (Debian 12: 3.4.1, Cycles without OpenImageDenoise) for
+# scripts/render_blender.py and the `blender`-labelled ctest (docs/gallery.md); it is large, so not by default.
 # pybind11-dev, python3-dev and python3-numpy build `import swirl` (python/, docs/python.md) and its tests.
 set -euo pipefail
 packages=(
@@ -17,7 +19,8 @@ packages=(
 for arg in "$@"; do
   case "$arg" in
     --with-plots) packages+=(gnuplot-nox python3-matplotlib) ;;
-    *) echo "setup: unknown option $arg (known: --with-plots)" >&2; exit 2 ;;
+    --with-blender) packages+=(blender) ;;
+    *) echo "setup: unknown option $arg (known: --with-plots, --with-blender)" >&2; exit 2 ;;
   esac
 done
 missing=()

@@ -182,3 +182,30 @@ if(TARGET swirl_python AND NOT numpy_missing)
   set_tests_properties(python.example_dam_break_surge python.example_wave_maker PROPERTIES LABELS python
     WORKING_DIRECTORY ${examples_out} ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:swirl_python>;PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# Blender reads what we write (scripts/render_blender.py --check, docs/gallery.md): a coarse dam-break frame with
+# every volume grid (surface, vel, omega-free, density) loads, and Volume to Mesh gives a closed surface (every
+# edge has two faces). Optional: registered only with -DSWIRL_BLENDER_TESTS=ON and a blender on the PATH
+# (scripts/setup.sh --with-blender), label blender, so the default run (-LE "validation|stress_long") is the
+# same with or without Blender installed. Run: ctest -L blender.
+option(SWIRL_BLENDER_TESTS "register the blender-labelled tests when blender is found" OFF)
+if(SWIRL_BLENDER_TESTS)
+  find_program(BLENDER_EXECUTABLE blender)
+  if(BLENDER_EXECUTABLE)
+    set(blender_out ${CMAKE_CURRENT_BINARY_DIR}/blender_out)
+    foreach(method spheres zhu_bridson)
+      add_test(NAME blender.write_frame_${method} COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json
+               --end-time 0 --set simulation.particle_radius=0.02 --set outputs.vdb.surface_method=${method}
+               --set outputs.vdb.velocity=true --set outputs.vdb.density=true --out ${blender_out}/${method} --quiet)
+      add_test(NAME blender.reads_every_grid_and_meshes_a_closed_surface_${method}
+               COMMAND ${BLENDER_EXECUTABLE} -b --factory-startup --python ${PROJECT_SOURCE_DIR}/scripts/render_blender.py
+               -- --check ${blender_out}/${method}/fluid.0001.vdb --grids surface vel density)
+      set_tests_properties(blender.write_frame_${method} PROPERTIES FIXTURES_SETUP blender_frame_${method} LABELS blender)
+      set_tests_properties(blender.reads_every_grid_and_meshes_a_closed_surface_${method} PROPERTIES
+        FIXTURES_REQUIRED blender_frame_${method} LABELS blender TIMEOUT 300
+        PASS_REGULAR_EXPRESSION "check: closed")
+    endforeach()
+  else()
+    message(STATUS "SWIRL_BLENDER_TESTS=ON but no blender found: the blender tests are not registered")
+  endif()
+endif()

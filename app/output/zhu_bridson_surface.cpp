@@ -2,6 +2,7 @@
 
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/FastSweeping.h>
+#include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
@@ -11,6 +12,8 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <array>
+#include <memory>
 #include <cmath>
 
 namespace swirl {
@@ -41,19 +44,25 @@ public:
     // Calls f(i, |x_i − x|² / R², x_i − x) for every particle within R of x.
     template <class F>
     void forEachNear(const V3& x, F&& f) const {
-        const Coord c = cellOf(x);
-        for (int a = -1; a <= 1; ++a)
-            for (int b = -1; b <= 1; ++b)
-                for (int d = -1; d <= 1; ++d) {
-                    const auto it = std::lower_bound(cells_.begin(), cells_.end(), c + Coord(a, b, d));
-                    if (it == cells_.end() || *it != c + Coord(a, b, d)) continue;
+        forEachInBox(x, x, [&](std::uint32_t i) {
+            const V3 d = position(i) - x;
+            const double s2 = d.lengthSqr() / (R_ * R_);
+            if (s2 < 1) f(i, s2, d);
+        });
+    }
+    // Calls f(i) for every particle in the cells that meet the box [lo − R, hi + R] (a superset of those within R
+    // of the box). The cells are sorted by (x, y, z), so each (x, y) column's run is found by one binary search.
+    template <class F>
+    void forEachInBox(const V3& lo, const V3& hi, F&& f) const {
+        const Coord a = cellOf(lo) - Coord(1), b = cellOf(hi) + Coord(1);
+        for (int cx = a.x(); cx <= b.x(); ++cx)
+            for (int cy = a.y(); cy <= b.y(); ++cy) {
+                auto it = std::lower_bound(cells_.begin(), cells_.end(), Coord(cx, cy, a.z()));
+                for (; it != cells_.end() && it->x() == cx && it->y() == cy && it->z() <= b.z(); ++it) {
                     const std::size_t ci = std::size_t(it - cells_.begin());
-                    for (std::size_t k = begin_[ci]; k < begin_[ci + 1]; ++k) {
-                        const V3 dx = position(order_[k]) - x;
-                        const double s2 = dx.lengthSqr() / (R_ * R_);
-                        if (s2 < 1) f(order_[k], s2, dx);
-                    }
+                    for (std::size_t k = begin_[ci]; k < begin_[ci + 1]; ++k) f(order_[k]);
                 }
+            }
     }
 
 private:
@@ -115,28 +124,68 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
     return mask;
 }
 
+// Σ_j k_j and Σ_j k_j (x_j − o) at the 8³ voxels of one leaf of origin o (world, m).
+struct LeafSums {
+    static constexpr int N = openvdb::FloatTree::LeafNodeType::DIM;
+    std::array<double, N * N * N> k{};
+    std::array<V3, N * N * N> moment{};
+};
+
+// Scatters every particle that can reach the leaf into the voxels within R of it: each (particle, voxel) pair
+// within R is visited once, where gathering per voxel tests the (3R)³ cells around it (about 6× as many pairs
+// for R = 4r, voxel r). Summation order is the cell index's, so the result is reproducible.
+void scatterIntoLeaf(const CellIndex& cells, const Coord& origin, double dx, double R, LeafSums& s) {
+    constexpr int N = LeafSums::N;
+    const V3 o = V3(origin.x(), origin.y(), origin.z()) * dx;
+    const double Rv = R / dx, Rv2 = Rv * Rv;  // in voxels
+    cells.forEachInBox(o, o + V3((N - 1) * dx), [&](std::uint32_t j) {
+        const V3 xj = cells.position(j), d = xj - o, pv = d / dx;  // pv: leaf-local index coordinates
+        int lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::max(0, int(std::ceil(pv[a] - Rv)));
+            hi[a] = std::min(N - 1, int(std::floor(pv[a] + Rv)));
+            if (lo[a] > hi[a]) return;
+        }
+        for (int a = lo[0]; a <= hi[0]; ++a) {
+            const double sa = (a - pv[0]) * (a - pv[0]);
+            for (int b = lo[1]; b <= hi[1]; ++b) {
+                const double sab = sa + (b - pv[1]) * (b - pv[1]);
+                if (sab >= Rv2) continue;
+                for (int c = lo[2]; c <= hi[2]; ++c) {
+                    const double w = kernel((sab + (c - pv[2]) * (c - pv[2])) / Rv2);
+                    if (w == 0) continue;
+                    const int v = (a * N + b) * N + c;  // OpenVDB's leaf offset order
+                    s.k[v] += w;
+                    s.moment[v] += w * d;
+                }
+            }
+        }
+    });
+}
+
 // φ(x) = |x − x̄(x)| − r̄ (the header's formula) at every mask voxel, clamped to ±band; +band where no particle
-// is within R (the distance there exceeds R − r̄ > 0).
-openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& cells, const openvdb::MaskGrid& mask, double rbar, float band) {
+// is within R (the distance there exceeds R − r̄ > 0). Leaves run in parallel (TBB), one scatter per leaf.
+openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& cells, const openvdb::MaskGrid& mask, double R, double rbar,
+                                     float band) {
     auto grid = openvdb::FloatGrid::create(band);
     grid->setTransform(mask.transform().copy());
     grid->tree().topologyUnion(mask.tree());
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
-    const openvdb::math::Transform& xf = grid->transform();
+    const double dx = grid->voxelSize()[0];
     tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
-        for (auto leaf = range.begin(); leaf; ++leaf)
+        auto sums = std::make_unique<LeafSums>();
+        for (auto leaf = range.begin(); leaf; ++leaf) {
+            *sums = LeafSums{};
+            const Coord o = leaf->origin();
+            scatterIntoLeaf(cells, o, dx, R, *sums);
             for (auto v = leaf->beginValueOn(); v; ++v) {
-                const V3 x = xf.indexToWorld(v.getCoord());
-                double sum = 0;
-                V3 moment(0.0);
-                cells.forEachNear(x, [&](std::uint32_t, double s2, const V3& d) {
-                    const double w = kernel(s2);
-                    sum += w;
-                    moment += w * d;
-                });
-                const double phi = sum > 0 ? (moment / sum).length() - rbar : band;
+                const openvdb::Index i = v.pos();
+                const Coord c = v.getCoord() - o;
+                const V3 local = V3(c.x(), c.y(), c.z()) * dx;  // x − o
+                const double phi = sums->k[i] > 0 ? (sums->moment[i] / sums->k[i] - local).length() - rbar : band;
                 v.setValue(float(std::clamp(phi, -double(band), double(band))));
             }
+        }
     });
     return grid;
 }
@@ -154,6 +203,66 @@ void trimToBand(openvdb::FloatGrid& grid, float band) {
     openvdb::tools::changeLevelSetBackground(grid.tree(), band);
     openvdb::tools::signedFloodFill(grid.tree());
     openvdb::tools::pruneLevelSet(grid.tree());
+}
+
+// The particles' own volume Σ m / ρ_i (m³) per segment: a particle belongs to the segment whose φ < 0 at its
+// centre, found among the segments whose active bounding box's 8³ blocks hold the centre.
+std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::vector<openvdb::FloatGrid::Ptr>& segs) {
+    std::vector<std::pair<Coord, std::uint32_t>> blocks;  // (block of 8³ voxels, segment), sorted
+    for (std::uint32_t s = 0; s < segs.size(); ++s) {
+        const openvdb::CoordBBox b = segs[s]->evalActiveVoxelBoundingBox();
+        for (int x = b.min().x() >> 3; x <= b.max().x() >> 3; ++x)
+            for (int y = b.min().y() >> 3; y <= b.max().y() >> 3; ++y)
+                for (int z = b.min().z() >> 3; z <= b.max().z() >> 3; ++z) blocks.push_back({Coord(x, y, z), s});
+    }
+    std::sort(blocks.begin(), blocks.end());
+    std::vector<int> owner(p.size, -1);
+    const openvdb::math::Transform& xf = segs.front()->transform();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Coord ijk = xf.worldToIndexCellCentered(V3(p.position[i][0], p.position[i][1], p.position[i][2]));
+            const Coord block(ijk.x() >> 3, ijk.y() >> 3, ijk.z() >> 3);
+            auto it = std::lower_bound(blocks.begin(), blocks.end(), std::make_pair(block, std::uint32_t(0)));
+            for (; it != blocks.end() && it->first == block; ++it)
+                if (segs[it->second]->tree().getValue(ijk) < 0) {
+                    owner[i] = int(it->second);
+                    break;
+                }
+        }
+    });
+    std::vector<double> volume(segs.size(), 0.0);
+    for (std::size_t i = 0; i < p.size; ++i)
+        if (owner[i] >= 0) volume[std::size_t(owner[i])] += p.mass / (p.density ? double(p.density[i]) : p.restDensity);
+    return volume;
+}
+
+// Offsets each connected surface along its normal, φ_s − δ_s with δ_s = (V_particles − V_s) / A_s (one Newton
+// step of V(δ) ≈ V_s + A_s δ; |δ_s| ≤ maxOffset, m), so that each body of water, each sheet and each drop
+// encloses the volume of its own particles. The kernel average rounds every convex edge and corner over about R
+// (a resting block loses 3.6 %) and blows a lone particle up to a sphere of r̄ = 1.5 r (1.8× its volume); a
+// constraint per segment, not over the whole fluid, keeps the spray's excess from sinking the pool's surface.
+// Needs a sign-filled grid whose band is at least maxOffset wider than the final one.
+void conserveVolumePerSegment(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset) {
+    std::vector<openvdb::FloatGrid::Ptr> segs;
+    openvdb::tools::segmentSDF(grid, segs);
+    if (segs.empty() || segs.front()->empty()) return;
+    const std::vector<double> target = particleVolumePerSegment(p, segs);
+    std::vector<float> offset(segs.size(), 0.f);
+    tbb::parallel_for(std::size_t(0), segs.size(), [&](std::size_t s) {
+        if (target[s] <= 0 || segs[s]->activeVoxelCount() == 0) return;  // no particle inside: left as it is
+        segs[s]->setGridClass(openvdb::GRID_LEVEL_SET);
+        openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> measure(*segs[s]);
+        double area = measure.area(), volume = measure.volume();
+        if (area > 0) offset[s] = float(std::clamp((target[s] - volume) / area, -maxOffset, maxOffset));
+    });
+    // The union of the offset segments: each active voxel takes the least φ_s − δ_s of the segments that hold it.
+    const float bg = grid.background();
+    for (auto v = grid.beginValueOn(); v; ++v) v.setValue(bg);
+    auto acc = grid.getAccessor();
+    for (std::size_t s = 0; s < segs.size(); ++s)
+        for (auto v = segs[s]->cbeginValueOn(); v; ++v)
+            if (acc.isValueOn(v.getCoord()))
+                acc.setValue(v.getCoord(), std::min(acc.getValue(v.getCoord()), *v - offset[s]));
 }
 
 }  // namespace
@@ -181,13 +290,18 @@ openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx,
     } else {
         const CellIndex cells(p, R);
         const auto xf = openvdb::math::Transform::createLinearTransform(dx);
-        // Outwards the mask must reach r̄ (a lone drop) or r (a face) plus the band beyond a seed's voxel.
-        const int voxels = int(std::ceil((std::max(rbar, p.radius) + halfWidth * dx) / dx)) + 1;
+        // The largest volume offset (m): a lone particle's is −0.26 r (r̄ = 1.5 r down to the radius of (2r)³).
+        const double maxOffset = 0.5 * p.radius;
+        const float wideBand = float(band + maxOffset);  // so that the offset band still spans ±band
+        // Outwards the mask must reach r̄ (a lone drop) or r (a face) plus the wide band beyond a seed's voxel.
+        const int voxels = int(std::ceil((std::max(rbar, p.radius) + wideBand) / dx)) + 1;
         const auto mask = bandMask(p, cells, *xf, Rr, voxels);
-        const auto raw = rasterisePhi(cells, *mask, rbar, band);
+        const auto raw = rasterisePhi(cells, *mask, R, rbar, wideBand);
         // φ is not a distance (|∇φ| ≈ 0.5–1 near a face, flat −r̄ inside): fast sweeping (Zhao 2005) solves
         // |∇φ| = 1 from the zero crossing over the active voxels, without moving the crossing.
         grid = openvdb::tools::sdfToSdf(*raw, 0.f, 1);
+        trimToBand(*grid, wideBand);
+        conserveVolumePerSegment(*grid, p, maxOffset);
         trimToBand(*grid, band);
     }
     grid->setName("surface");

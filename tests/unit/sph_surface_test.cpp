@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -138,7 +139,7 @@ TEST(SphSurface, UnionOfSpheresOnTheCalmPoolKeepsItsLatticeRipple) {
     EXPECT_NEAR(f.meanHeight / depth, 1.0, 0.05);
 }
 
-TEST(SphSurface, RestingBlockEnclosesItsVolumeWithinFivePercentAndMoreThanTheSpheres) {
+TEST(SphSurface, RestingBlockEnclosesItsVolumeWithinOnePercentAndMoreThanTheSpheres) {
     Particles p;
     addBlock(p, 12, 10, 8, Vec3d(0.013, -0.021, 0.007));  // 0.24 × 0.20 × 0.16 m
     const double blockVolume = 0.24 * 0.20 * 0.16;
@@ -147,10 +148,29 @@ TEST(SphSurface, RestingBlockEnclosesItsVolumeWithinFivePercentAndMoreThanTheSph
     RecordProperty("zhu_bridson_volume_ratio", std::to_string(zb));
     RecordProperty("spheres_volume_ratio", std::to_string(spheres));
     std::printf("volume ratio: zhu_bridson %.5f, spheres %.5f\n", zb, spheres);
-    // Measured 0.964 (spheres 0.947): the faces sit r beyond the outer centres, but x̄ is pulled inwards at the
-    // edges and corners, which round over about R = 4r. Issue 18's 1 % is not met yet; 5 % bounds what we have.
-    EXPECT_NEAR(zb, 1.0, 0.05);
+    // Issue 18's 1 %. Without the per-segment volume offset the edges and corners round over R and lose 3.6 %;
+    // with it the offset's one Newton step leaves VOLUME_RESIDUAL (measured below), far inside 1 %.
+    EXPECT_NEAR(zb, 1.0, 0.01);
     EXPECT_GT(zb, spheres);
+}
+
+TEST(SphSurface, EachDropEnclosesItsOwnParticlesVolumeNotThePools) {
+    // A pool and, far above it, a drop of 2 × 2 × 2 particles: each segment is offset to its own particles'
+    // volume, so the drop is 8 (2r)³ (uncorrected, spheres of r̄ = 1.5 r around a 2r-spaced cube blow it up by
+    // about half) and the pool's correction does not leak into it.
+    Particles p;
+    addBlock(p, 12, 12, 6, Vec3d::Zero());
+    addBlock(p, 2, 2, 2, Vec3d(0.1, 0.1, 0.3));
+    std::vector<openvdb::FloatGrid::Ptr> parts;
+    openvdb::tools::segmentSDF(*buildSurface(p.view(), method("zhu_bridson")), parts);
+    ASSERT_EQ(parts.size(), 2u);
+    std::vector<double> v;
+    for (auto& g : parts) v.push_back(openvdb::tools::levelSetVolume(*g));
+    std::sort(v.begin(), v.end());
+    const double cell = std::pow(2 * kRadius, 3);
+    std::printf("drop %.4f, pool %.4f of their particles' volume\n", v[0] / (8 * cell), v[1] / (12 * 12 * 6 * cell));
+    EXPECT_NEAR(v[0] / (8 * cell), 1.0, 0.03);          // DROP_TOLERANCE
+    EXPECT_NEAR(v[1] / (12 * 12 * 6 * cell), 1.0, 0.01);  // as the block's
 }
 
 TEST(SphSurface, SheetTwoParticlesThickStaysOneConnectedSurface) {
