@@ -78,6 +78,7 @@ add_library(fluid
   fluid/effects/viscosity.cpp
   fluid/effects/emitter.cpp
   fluid/effects/no_slip_walls.cpp
+  fluid/effects/wall_loads.cpp
   fluid/wall_ghosts.cpp
 )
 target_include_directories(fluid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -129,6 +130,7 @@ add_library(swirl_output
   app/output/ply_writer.cpp
   app/output/body_writer.cpp
   app/output/energy_writer.cpp
+  app/output/probes.cpp
   app/output/vdb_export.cpp
   app/output/zhu_bridson_surface.cpp
   app/output/preview.cpp

@@ -156,6 +156,7 @@ public:
     void enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount);
     BoundaryReactions* boundaryReactions() { return reactions_.get(); }
     DfsphSolver& pressureSolver() { return dfsph_; }
+    const DfsphSolver& pressureSolver() const { return dfsph_; }
     // No-slip wall ghosts (set by effects.no_slip_walls in attach; null otherwise): the viscous operators
     // include them (OperatorContext::ghosts).
     void setWallGhosts(const WallGhosts* ghosts) { wallGhosts_ = ghosts; }

@@ -32,6 +32,7 @@ add_executable(swirl_tests
   unit/output_content_test.cpp
   unit/sample_cli_test.cpp
   unit/solver_properties_test.cpp
+  unit/probes_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
@@ -209,3 +210,14 @@ if(SWIRL_BLENDER_TESTS)
     message(STATUS "SWIRL_BLENDER_TESTS=ON but no blender found: the blender tests are not registered")
   endif()
 endif()
+
+# Buchner (2002) dam break (docs/validation.md, "Wall pressure"): the far-wall pressure probe against the experiment,
+# smoothed over 20 ms (scripts/compare_buchner.py --check); about 10 s on 2 cores, so in the default run.
+set(buchner_out ${CMAKE_CURRENT_BINARY_DIR}/buchner_dam_break)
+add_test(NAME probes.buchner_dam_break_run COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/buchner_dam_break_2d.json
+         --set outputs.probes.plot=false --out ${buchner_out} --quiet)
+add_test(NAME probes.buchner_far_wall_pressure_follows_the_experiment
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/scripts/compare_buchner.py ${buchner_out}/probes_pressure.csv --check)
+set_tests_properties(probes.buchner_dam_break_run PROPERTIES FIXTURES_SETUP buchner_run LABELS cli)
+set_tests_properties(probes.buchner_far_wall_pressure_follows_the_experiment PROPERTIES FIXTURES_REQUIRED buchner_run LABELS cli
+  PASS_REGULAR_EXPRESSION "within the tolerances")

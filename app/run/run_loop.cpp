@@ -2,6 +2,7 @@
 
 #include "app/output/body_writer.h"
 #include "app/output/energy_writer.h"
+#include "app/output/probes.h"
 #include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
 #include "app/run/run_limits.h"
@@ -178,9 +179,10 @@ private:
     BuiltScene& scene_;
     Simulation& sim_;
     const int frames_;  // frames in the whole run, the one at t = 0 included
-    StageTimer::Id writeStage_{}, bodyStage_{}, energyStage_{}, checkpointStage_{};
+    StageTimer::Id writeStage_{}, bodyStage_{}, energyStage_{}, probeStage_{}, checkpointStage_{};
     std::unique_ptr<BodyWriter> bodyWriter_;
     std::unique_ptr<EnergyWriter> energyWriter_;
+    std::unique_ptr<ProbeWriter> probeWriter_;
     std::vector<PreviewMesh> bodyMeshes_;  // the previews draw the bodies where they are now
     RunStatistics stats_;
     Progress progress_;
@@ -217,6 +219,10 @@ RunLoop::RunLoop(RunSession& rs)
     if (scene_.writeEnergy) {
         energyWriter_ = std::make_unique<EnergyWriter>(rs_.outDir, scene_.energy, sim_);
         energyStage_ = sim_.timer().add("write energy");
+    }
+    if (scene_.probes.any()) {
+        probeWriter_ = std::make_unique<ProbeWriter>(rs_.outDir, scene_.probes, sim_);
+        probeStage_ = sim_.timer().add("probes");
     }
     t0_ = std::chrono::steady_clock::now();
 }
@@ -276,6 +282,7 @@ bool RunLoop::restore(const CheckpointFile& resume) {
     sim_.timer().restore(p.timers);
     if (bodyWriter_) bodyWriter_->csv() = p.bodiesCsv;
     if (energyWriter_) energyWriter_->resume(frame_);
+    if (probeWriter_) probeWriter_->resume(sim_.time());
     rs_.exporters->thumbnails() = p.thumbnails;
     if (!opt_.quiet)
         std::fprintf(stderr, "swirl: resuming from %s: step %ld, t = %.6g s, %d frames written\n", resume.path.c_str(),
@@ -305,10 +312,12 @@ void RunLoop::advance() {
 
 // One step and the checks after it: the guards, outflow, a solver that returned NaN.
 void RunLoop::step(double target) {
+    const double stepStart = sim_.time();
     sim_.step(target);
     const StepReport& r = sim_.lastStep();
     stats_.add(r);
     if (energyWriter_) energyWriter_->afterStep(sim_);
+    if (probeWriter_) sim_.timer().time(probeStage_, [&] { probeWriter_->afterStep(sim_, stepStart); });
     violation_ = guard_.check(sim_);
     if (violation_) {
         nan_ = violation_.kind == GuardKind::NonFinite;
@@ -336,6 +345,7 @@ void RunLoop::writeFrame() {
     if (scene_.writeParticles) sim_.timer().time(writeStage_, [&] { writeParticleFrame(sim_, dir, frame_); });
     if (bodyWriter_) sim_.timer().time(bodyStage_, [&] { bodyWriter_->writeFrame(*scene_.rigid, frame_, sim_.time()); });
     if (energyWriter_) sim_.timer().time(energyStage_, [&] { energyWriter_->writeFrame(sim_, frame_); });
+    if (probeWriter_) sim_.timer().time(probeStage_, [&] { probeWriter_->write(); });
     if (scene_.rigid && rs_.exporters->any()) {
         bodyMeshes_.clear();
         for (std::size_t k = 0; k < scene_.rigid->states().size(); ++k) {
@@ -379,6 +389,7 @@ std::string RunLoop::writeCheckpoint() {
 void RunLoop::stopBySignal() {
     progress_.finish();
     checkpointPath_ = writeCheckpoint();
+    if (probeWriter_) probeWriter_->write();  // the samples up to the checkpoint, which a resume keeps
     exitCode_ = stopSignal_ == SIGINT ? kExitInterrupted : kExitTerminated;
     std::fprintf(stderr,
                  "swirl: %s at step %ld, t = %.6g s: wrote checkpoint %s (%.1f MB in %.2f s); the %d frames written "
@@ -391,6 +402,7 @@ void RunLoop::stopBySignal() {
 void RunLoop::finishOutputs() {
     progress_.update(sim_, rs_.endTime, frame_, frames_, wall(), true);
     rs_.exporters->finish(rs_.outDir);
+    if (probeWriter_) sim_.timer().time(probeStage_, [&] { probeWriter_->finish(); });
 }
 
 // A guard, NaN or write failure: say what, keep what was written, point at the last checkpoint.
@@ -398,6 +410,13 @@ void RunLoop::reportFailure(const std::exception& e) {
     progress_.finish();
     std::cerr << "error: " << e.what() << "\n";
     if (violation_) writeDiagnostic(sim_, violation_, rs_.outDir);
+    if (probeWriter_) {
+        try {
+            probeWriter_->write();  // the samples up to the failing step: what led to it
+        } catch (const std::exception& w) {
+            std::cerr << "error: " << w.what() << "\n";
+        }
+    }
     if (frame_ > 0 && writesFrames())
         std::cerr << "swirl: the " << frame_ - ((nan_ || violation_) ? 0 : 1) << " frames written so far are kept in "
                   << rs_.outDir << "\n";

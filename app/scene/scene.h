@@ -3,6 +3,7 @@
 #pragma once
 
 #include "app/scene/scene_schema.h"
+#include "fluid/effects/wall_loads.h"
 #include "fluid/simulation.h"
 
 #include <memory>
@@ -18,6 +19,41 @@ class RigidCoupling;
 struct EnergyOutputSettings {
     std::optional<Aabb> region;  // m: the box of region_kinetic_J and region_mean_curl_per_s
 };
+
+// outputs.probes (app/output/probes.h).
+struct PressureProbe {
+    std::string name;
+    Vec3d position{0, 0, 0};  // m: a point in the fluid, or (size > 0) the centre of a sensor face on a wall
+    Vec3d normal{0, 0, 0};    // the face's normal, out of the wall into the fluid (any length; needed when size > 0)
+    double size = 0;          // m: edge of the sensor face (0: a point in the fluid)
+    bool onWall() const { return size > 0; }
+};
+struct WaveGauge {
+    std::string name;
+    Vec3d foot{0, 0, 0};  // m: the lowest point of the gauge's vertical line
+    double height = 0;    // m: its length upwards
+};
+struct ForceProbe {
+    std::string name;
+    Aabb box;                     // m: the boundary samples inside
+    Vec3d momentPoint{0, 0, 0};   // m
+};
+struct ProbeSettings {
+    std::vector<PressureProbe> pressure;
+    double pressureRateHz = 0;
+    std::vector<WaveGauge> gauges;
+    double gaugeRateHz = 0;
+    std::vector<ForceProbe> forces;
+    double forceRateHz = 0;
+    std::string experimentCsv;  // overlaid on the plots ("" for none)
+    bool plot = true;
+    bool any() const { return !pressure.empty() || !gauges.empty() || !forces.empty(); }
+};
+
+// The boundary regions whose loads the probes read (the WallLoads effect's, in this order): every force probe's
+// box, then the slab of wall samples behind each wall pressure sensor (PressureProbe::onWall): the face, `size`
+// along each tangent, from r in front of the wall's surface to the sample layer `akinciWallOffset` + r behind it.
+std::vector<LoadRegion> probeLoadRegions(const ProbeSettings& s, int dimension, double particleRadius);
 
 // Reads and parses a scene file; a missing file or malformed JSON throws SceneError naming the file
 // (and line/column for syntax errors).
@@ -48,6 +84,7 @@ struct BuiltScene {
     bool writeBodyMeshes = false;           // <name>.0001.obj
     bool writeEnergy = false;               // energy.csv (outputs.energy)
     EnergyOutputSettings energy;
+    ProbeSettings probes;                   // outputs.probes (none: nothing sampled)
     long checkpointEvery = 0;               // steps between checkpoints (outputs.checkpoint_every; 0: none)
     // The fluid has no way out: it starts inside closed tanks, or the scene gives simulation.domain. Fluid
     // outside the domain is then a leak, which stops the run (fluid/step_guard.h); otherwise it is outflow.

@@ -10,6 +10,7 @@
 #include "fluid/effects/no_slip_walls.h"
 #include "fluid/effects/viscosity.h"
 #include "fluid/effects/vorticity_confinement.h"
+#include "fluid/effects/wall_loads.h"
 #include "fluid/effects/xsph.h"
 
 #include <algorithm>
@@ -450,6 +451,83 @@ bool readDomain(const Context& ctx, const Json& scene, const std::vector<Wall>& 
     return closedDomain;
 }
 
+// outputs.probes: names unique within the scene (they become CSV columns), sensor faces with a normal.
+ProbeSettings readProbes(const Context& ctx, const Json& o) {
+    ProbeSettings p;
+    p.plot = o["plot"].get<bool>();
+    if (const std::string e = o["experiment"].get<std::string>(); !e.empty()) {
+        const std::filesystem::path ep(e);
+        // Absolute: gnuplot reads it from the output directory.
+        p.experimentCsv = std::filesystem::absolute(ep.is_absolute() ? ep : std::filesystem::path(ctx.file).parent_path() / ep)
+                              .lexically_normal().string();
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(p.experimentCsv, ec))
+            ctx.fail("outputs.probes.experiment", "file " + p.experimentCsv + " not found (paths are relative to the scene file)");
+    }
+    std::set<std::string> names;
+    auto named = [&](const Json& e, const std::string& path) {
+        const std::string name = e["name"].get<std::string>();
+        if (name.empty() || name.find_first_of(",\"' \t") != std::string::npos)
+            ctx.fail(path + ".name", "a probe name must be non-empty, without commas, quotes or spaces (it is a CSV column)");
+        if (!names.insert(name).second) ctx.fail(path + ".name", "another probe is already called \"" + name + "\"");
+        return name;
+    };
+    if (o.contains("pressure")) {
+        p.pressureRateHz = o["pressure"]["rate"].get<double>();
+        const Json& points = o["pressure"]["points"];
+        for (std::size_t k = 0; k < points.size(); ++k) {
+            const std::string path = "outputs.probes.pressure.points[" + std::to_string(k) + "]";
+            PressureProbe q{named(points[k], path), ctx.vec(points[k]["position"], path + ".position"),
+                            ctx.vec(points[k]["normal"], path + ".normal"), points[k]["size"].get<double>()};
+            if (q.size > 0 && q.normal.norm() == 0) ctx.fail(path + ".normal", "a sensor face (size > 0) needs its normal");
+            p.pressure.push_back(q);
+        }
+    }
+    if (o.contains("gauges")) {
+        p.gaugeRateHz = o["gauges"]["rate"].get<double>();
+        const Json& lines = o["gauges"]["lines"];
+        for (std::size_t k = 0; k < lines.size(); ++k) {
+            const std::string path = "outputs.probes.gauges.lines[" + std::to_string(k) + "]";
+            p.gauges.push_back({named(lines[k], path), ctx.vec(lines[k]["position"], path + ".position"),
+                                lines[k]["height"].get<double>()});
+        }
+    }
+    if (o.contains("forces")) {
+        p.forceRateHz = o["forces"]["rate"].get<double>();
+        const Json& regions = o["forces"]["regions"];
+        if (regions.size() > std::size_t(WallLoads::kMaxRegions))
+            ctx.fail("outputs.probes.forces.regions", "at most " + std::to_string(WallLoads::kMaxRegions) + " force probes");
+        for (std::size_t k = 0; k < regions.size(); ++k) {
+            const std::string path = "outputs.probes.forces.regions[" + std::to_string(k) + "]";
+            p.forces.push_back({named(regions[k], path), ctx.box(regions[k], path),
+                                ctx.vec(regions[k]["moment_point"], path + ".moment_point")});
+        }
+    }
+    return p;
+}
+
+// Force probes and wall pressure sensors read the pressure solves' boundary terms between the solve and the
+// position update (the WallLoads effect); a sensor face with no wall sample behind it is an error.
+void addProbeLoads(const Context& ctx, const ProbeSettings& probes, Simulation& s) {
+    std::vector<LoadRegion> regions = probeLoadRegions(probes, ctx.dimension, s.settings().particleRadius);
+    if (regions.empty()) return;
+    if (regions.size() > std::size_t(WallLoads::kMaxRegions))
+        ctx.fail("outputs.probes", "at most " + std::to_string(WallLoads::kMaxRegions) + " force probes and wall pressure sensors together");
+    const auto& xb = s.boundary().get<Vec3>("x");
+    std::size_t region = probes.forces.size();
+    for (std::size_t k = 0; k < probes.pressure.size(); ++k) {
+        if (!probes.pressure[k].onWall()) continue;
+        bool covered = false;
+        for (std::size_t b = 0; b < s.boundary().size() && !covered; ++b) covered = regions[region].box.contains(xb[b].cast<double>());
+        if (!covered)
+            ctx.fail("outputs.probes.pressure.points[" + std::to_string(k) + "]",
+                     "size > 0 makes \"" + probes.pressure[k].name + "\" a wall sensor, but no wall or body surface lies under its face; "
+                     "put position on a wall's surface with normal pointing into the fluid, or set size 0 for a point in the fluid");
+        ++region;
+    }
+    s.addEffect(std::make_unique<WallLoads>(std::move(regions)));
+}
+
 // name, simulation.end_time and .fps, outputs.*: what the runner writes.
 BuiltScene readOutputs(const Context& ctx, const Json& scene) {
     const Json& sim = scene["simulation"];
@@ -465,6 +543,7 @@ BuiltScene readOutputs(const Context& ctx, const Json& scene) {
     out.writeEnergy = scene["outputs"].contains("energy");
     if (out.writeEnergy && scene["outputs"]["energy"].contains("region"))
         out.energy.region = ctx.box(scene["outputs"]["energy"]["region"], "outputs.energy.region");
+    if (scene["outputs"].contains("probes")) out.probes = readProbes(ctx, scene["outputs"]["probes"]);
     return out;
 }
 
@@ -597,6 +676,30 @@ void addEffects(const EffectInputs& in, Simulation& s) {
 
 }  // namespace
 
+std::vector<LoadRegion> probeLoadRegions(const ProbeSettings& s, int dimension, double particleRadius) {
+    std::vector<LoadRegion> regions;
+    for (const ForceProbe& f : s.forces) regions.push_back({OrientedBox::of(f.box), f.momentPoint, SampleClock{s.forceRateHz}});
+    const double r = particleRadius, offset = akinciWallOffset(r, dimension);
+    for (const PressureProbe& p : s.pressure) {
+        if (!p.onWall()) continue;
+        const Vec3d n = p.normal.normalized();
+        OrientedBox face;
+        face.axis[0] = n;
+        if (dimension == 2) {
+            face.axis[1] = Vec3d(-n.y(), n.x(), 0);
+            face.axis[2] = Vec3d::UnitZ();
+        } else {
+            const Vec3d helper = std::abs(n.x()) < 0.9 ? Vec3d::UnitX() : Vec3d::UnitY();
+            face.axis[1] = n.cross(helper).normalized();
+            face.axis[2] = n.cross(face.axis[1]);
+        }
+        face.centre = p.position - 0.5 * offset * n;
+        face.half = Vec3d(0.5 * offset + r, 0.5 * p.size, dimension == 2 ? r : 0.5 * p.size);
+        regions.push_back({face, p.position, SampleClock{s.pressureRateHz}});
+    }
+    return regions;
+}
+
 BuiltScene buildScene(const Json& scene, const std::string& file) {
     const Context ctx{file, scene["simulation"]["dimension"].get<int>()};
     FluidSettings fs = readSimulationSettings(ctx, scene);
@@ -621,6 +724,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         out.rigid = rigid.get();
         s.addEffect(std::move(rigid));
     }
+    addProbeLoads(ctx, out.probes, s);
     s.initialize();
     return out;
 }

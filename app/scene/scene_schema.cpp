@@ -241,6 +241,39 @@ std::vector<ParamSpec> buildRegistry() {
                        "a box over which kinetic energy and mean |∇×v| are also written (e.g. the far third of a basin)"));
     p.push_back(vec("outputs.energy.region.min", Json(), "m", "lower corner"));
     p.push_back(vec("outputs.energy.region.max", Json(), "m", "upper corner"));
+    // Probes (app/output/probes.h).
+    p.push_back(object("outputs.probes", T::OptionalObject,
+                       "pressure points, wave gauges and wall force sensors, each set sampled at its own rate into "
+                       "probes_SET.csv and plotted (app/output/probes.h)"));
+    p.push_back(leaf("outputs.probes.plot", T::Boolean, true, "", -inf, inf,
+                     "draw probes_SET.png with gnuplot at the end of the run (when gnuplot is installed)"));
+    p.push_back(leaf("outputs.probes.experiment", T::String, "", "", -inf, inf,
+                     "CSV with a time_s column and columns named after probes, overlaid on the plots as points"));
+    p.push_back(object("outputs.probes.pressure", T::OptionalObject, "pressure probes, probes_pressure.csv (Pa)"));
+    p.push_back(leaf("outputs.probes.pressure.rate", T::Number, 200.0, "1/s", 0, 1e6, "samples per simulated second", true));
+    p.push_back(object("outputs.probes.pressure.points", T::ObjectArray, "the probes"));
+    p.push_back(leaf("outputs.probes.pressure.points[].name", T::String, Json(), "", -inf, inf, "column name in the CSV"));
+    p.push_back(vec("outputs.probes.pressure.points[].position", Json(), "m", "a point in the fluid, or the centre of a wall sensor's face on the wall's surface"));
+    p.push_back(vec("outputs.probes.pressure.points[].normal", Json::array({0, 0, 0}), "",
+                    "a wall sensor's normal, out of the wall into the fluid (needed when size > 0)"));
+    p.push_back(leaf("outputs.probes.pressure.points[].size", T::Number, 0.0, "m", 0, 1e3,
+                     "> 0: a wall sensor reading the wall load over a face of this edge (segment in 2D, square in 3D); 0: a point in the fluid"));
+    p.push_back(object("outputs.probes.gauges", T::OptionalObject, "wave gauges, probes_gauges.csv (m)"));
+    p.push_back(leaf("outputs.probes.gauges.rate", T::Number, 100.0, "1/s", 0, 1e6, "samples per simulated second", true));
+    p.push_back(object("outputs.probes.gauges.lines", T::ObjectArray, "the gauges: vertical lines"));
+    p.push_back(leaf("outputs.probes.gauges.lines[].name", T::String, Json(), "", -inf, inf, "column name in the CSV"));
+    p.push_back(vec("outputs.probes.gauges.lines[].position", Json(), "m", "the gauge's foot, the lowest point of its line"));
+    p.push_back(leaf("outputs.probes.gauges.lines[].height", T::Number, Json(), "m", 0, 1e4,
+                     "length of the line upwards; the gauge reads the water height above its foot", true));
+    p.push_back(object("outputs.probes.forces", T::OptionalObject,
+                       "pressure force and moment on the boundary inside boxes, probes_forces.csv (N, N m; per metre in 2D)"));
+    p.push_back(leaf("outputs.probes.forces.rate", T::Number, 200.0, "1/s", 0, 1e6, "samples per simulated second", true));
+    p.push_back(object("outputs.probes.forces.regions", T::ObjectArray, "the boxes (a wall panel, a static body)"));
+    p.push_back(leaf("outputs.probes.forces.regions[].name", T::String, Json(), "", -inf, inf, "column prefix in the CSV"));
+    p.push_back(vec("outputs.probes.forces.regions[].min", Json(), "m", "lower corner"));
+    p.push_back(vec("outputs.probes.forces.regions[].max", Json(), "m", "upper corner"));
+    p.push_back(vec("outputs.probes.forces.regions[].moment_point", Json::array({0, 0, 0}), "m",
+                    "the point moments are taken about"));
     // OpenVDB exports and previews (app/output/vdb_export.h, app/output/preview.h); SurfaceSettings repeats these defaults.
     p.push_back(object("outputs.vdb", T::OptionalObject,
                        "OpenVDB per frame, fluid.0001.vdb: level set `surface`, optional grids and points"));

@@ -97,6 +97,19 @@ std::vector<BadInput> cases() {
         {"omega_vdb_without_micropolar", {at("omega_vdb_without_micropolar", "outputs.vdb.omega", "")}},
         {"bad_override_index", {"bad/valid_small_2d.json: --set 'fluid.blocks[3].max=[1,1]': fluid.blocks has no element 3"},
          "valid_small_2d.json", {"--set", "fluid.blocks[3].max=[1,1]"}},
+        // Probes (outputs.probes): names are CSV columns, a wall sensor needs a wall, the experiment a file.
+        {"probe_duplicate_name", {at("valid_small_2d", "outputs.probes.gauges.lines[0].name", "another probe is already called \"a\"")},
+         "valid_small_2d.json", {"--set", "outputs.probes={\"pressure\":{\"points\":[{\"name\":\"a\",\"position\":[0.1,0.1]}]},"
+                                          "\"gauges\":{\"lines\":[{\"name\":\"a\",\"position\":[0.1,0],\"height\":0.3}]}}"}},
+        {"probe_name_with_comma", {at("valid_small_2d", "outputs.probes.forces.regions[0].name", "a probe name must be non-empty, without commas")},
+         "valid_small_2d.json", {"--set", "outputs.probes.forces.regions=[{\"name\":\"x,y\",\"min\":[0,0],\"max\":[1,1]}]"}},
+        {"probe_face_without_normal", {at("valid_small_2d", "outputs.probes.pressure.points[0].normal", "a sensor face (size > 0) needs its normal")},
+         "valid_small_2d.json", {"--set", "outputs.probes.pressure.points=[{\"name\":\"a\",\"position\":[0.1,0],\"size\":0.04}]"}},
+        {"probe_wall_sensor_off_wall", {at("valid_small_2d", "outputs.probes.pressure.points[0]",
+                                           "size > 0 makes \"a\" a wall sensor, but no wall or body surface lies under its face")},
+         "valid_small_2d.json", {"--set", "outputs.probes.pressure.points=[{\"name\":\"a\",\"position\":[0.2,0.2],\"normal\":[0,1],\"size\":0.04}]"}},
+        {"probe_experiment_missing", {at("valid_small_2d", "outputs.probes.experiment", "file "), "bad/no_such.csv not found (paths are relative to the scene file)"},
+         "valid_small_2d.json", {"--set", "outputs.probes.experiment=\"no_such.csv\""}},
         // Output failures: a valid scene where its outputs cannot go.
         {"out_dir_parent_is_file", {"cannot create output directory ", "/regular_file/out: Not a directory"},
          "valid_small_2d.json", {}, 2, Setup::OutParentIsFile},
