@@ -29,7 +29,9 @@ Session::Session(Json resolved, const std::string& file, std::string scenePath, 
       scenePath_(std::move(scenePath)),
       overrides_(std::move(overrides)),
       scene_(buildScene(resolved_, file)),
-      guard_(runGuardSettings(scene_)) {}
+      guard_(runGuardSettings(scene_)) {
+    if (scene_.probes.any()) probes_ = std::make_unique<ProbeWriter>("", scene_.probes, sim());
+}
 
 std::unique_ptr<Session> Session::fromFile(const std::string& path, const std::vector<std::string>& overrides) {
     Json resolved = loadScene(path, overrides);
@@ -77,9 +79,10 @@ double Session::step(double untilTime) {
         throw std::invalid_argument("step(until = " + std::to_string(untilTime) + " s): not after the simulation time " +
                                     std::to_string(sim.time()) + " s");
     while (sim.time() >= frames_ / scene_.fps - kTimeSlack) ++frames_;  // frames due now count as written
-    const double frameTime = frames_ / scene_.fps;
+    const double frameTime = frames_ / scene_.fps, stepStart = sim.time();
     sim.step(std::min(untilTime, frameTime));
     stats_.add(sim.lastStep());
+    if (probes_) probes_->afterStep(sim, stepStart);
     // The checks of RunLoop::step, with its messages.
     const GuardViolation violation = guard_.check(sim);
     if (violation) throw RunError(describeViolation(violation, sim));
@@ -109,6 +112,15 @@ int Session::frameNumber() const { return 1 + int(std::floor(sim().time() * scen
 std::string Session::writeFrame(const std::string& dir, int frame) const {
     ensureWritableDirectory(dir);  // as `swirl run` makes its --out
     return writeParticleFrame(sim(), dir, frame >= 1 ? frame : frameNumber());
+}
+
+void Session::writeProbes(const std::string& dir, bool plot) const {
+    if (!probes_) throw std::invalid_argument("write_probes: the scene has no outputs.probes");
+    ensureWritableDirectory(dir);
+    ProbeWriter copy = *probes_;
+    copy.setDirectory(dir);
+    if (plot) copy.finish();
+    else copy.write();
 }
 
 std::string Session::writeCheckpoint(const std::string& dir, double endTime) const {

@@ -3,6 +3,7 @@
 // writes checkpoints that `swirl resume` reads. No pybind11 here: swirl_module.cpp binds it.
 #pragma once
 
+#include "app/output/probes.h"
 #include "app/run/run_statistics.h"
 #include "app/scene/scene.h"
 #include "fluid/step_guard.h"
@@ -45,6 +46,10 @@ public:
     // Writes dir/checkpoint.<step>.swck (keeping the two newest there) that `swirl resume` and resume() read;
     // `endTime` < 0 records the scene's end time as the run's. Returns the path.
     std::string writeCheckpoint(const std::string& dir, double endTime) const;
+    // The scene's outputs.probes, sampled after every step (null without probes). writeProbes writes their CSVs
+    // (and, with `plot`, the gnuplot script and PNGs) into `dir` as `swirl run` does at its end.
+    const ProbeWriter* probes() const { return probes_.get(); }
+    void writeProbes(const std::string& dir, bool plot) const;
 
     Simulation& sim() { return *scene_.simulation; }
     const Simulation& sim() const { return *scene_.simulation; }
@@ -63,6 +68,7 @@ private:
     StepGuard guard_;
     RunStatistics stats_;
     int frames_ = 1;  // frames `swirl run` would have written so far (the one at t = 0 included)
+    std::unique_ptr<ProbeWriter> probes_;
 };
 
 }  // namespace swirl::py

@@ -190,13 +190,40 @@ void bindFields(pyb::class_<Session>& c) {
     c.def("pressure", &pressure, "p = κ ρ² / ρ0, Pa: a new array (the store keeps κ)");
 }
 
+pyb::dict probeSamples(const Session& s) {
+    pyb::dict pressure, gauges, forces, out;
+    if (const ProbeWriter* p = s.probes()) {
+        const ProbeSettings& ps = p->settings();
+        for (std::size_t k = 0; k < ps.pressure.size(); ++k) pressure[pyb::str(ps.pressure[k].name)] = p->lastPressures()[k];
+        for (std::size_t k = 0; k < ps.gauges.size(); ++k) gauges[pyb::str(ps.gauges[k].name)] = p->lastGaugeHeights()[k];
+        for (std::size_t k = 0; k < ps.forces.size(); ++k) {
+            const RegionLoad& l = p->lastLoad(k);
+            pyb::dict f;
+            f["force"] = pyb::make_tuple(l.force.x(), l.force.y(), l.force.z());
+            f["moment"] = pyb::make_tuple(l.moment.x(), l.moment.y(), l.moment.z());
+            forces[pyb::str(ps.forces[k].name)] = f;
+        }
+    }
+    out["pressure"] = pressure;
+    out["gauges"] = gauges;
+    out["forces"] = forces;
+    return out;
+}
+
 void bindOutputs(pyb::class_<Session>& c) {
     c.def_property_readonly("bodies", &bodies, "the rigid bodies' states after the last step, one dict each")
         .def("body", &body, "name"_a)
         .def("write_frame", &Session::writeFrame, "directory"_a, "frame"_a = 0,
              "particles.NNNN.ply as `swirl run` writes it (frame 0: the number of the current time); returns the path")
         .def("write_checkpoint", &Session::writeCheckpoint, "directory"_a, "end_time"_a = -1.0,
-             "directory/checkpoint.<step>.swck, which `swirl resume` and Scene.resume continue; returns the path");
+             "directory/checkpoint.<step>.swck, which `swirl resume` and Scene.resume continue; returns the path")
+        .def("probes", &probeSamples,
+             "the latest sample of each of the scene's outputs.probes, taken at its own rate as `swirl run` takes it: "
+             "{'pressure': {name: Pa}, 'gauges': {name: m}, 'forces': {name: {'force': (x, y, z), 'moment': (x, y, z)}}} "
+             "(N and N m; per metre in 2D); empty dicts without probes")
+        .def("write_probes", &Session::writeProbes, "directory"_a, "plot"_a = true,
+             "probes_pressure.csv, probes_gauges.csv, probes_forces.csv of every sample so far (and with plot, "
+             "probes.gp and the PNGs when gnuplot is installed) into directory, as `swirl run` writes them");
 }
 
 }  // namespace

@@ -166,7 +166,7 @@ if(TARGET swirl_python)
   endif()
 endif()
 if(TARGET swirl_python AND NOT numpy_missing)
-  foreach(suite views stepping errors bodies)
+  foreach(suite views stepping errors bodies probes)
     add_test(NAME python.${suite} COMMAND ${Python3_EXECUTABLE} -m unittest -v test_${suite}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python.${suite} PROPERTIES LABELS python TIMEOUT 600 ENVIRONMENT

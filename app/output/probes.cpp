@@ -107,6 +107,11 @@ ProbeWriter::ProbeWriter(std::string outDir, ProbeSettings s, Simulation& sim) :
     }
 }
 
+const RegionLoad& ProbeWriter::lastLoad(std::size_t force) const {
+    if (!loads_ || force >= s_.forces.size()) throw std::out_of_range("no force probe " + std::to_string(force));
+    return loads_->loads()[force];
+}
+
 void ProbeWriter::afterStep(Simulation& sim, double stepStart) {
     const double t = sim.time();
     if (!pressure_.empty() && SampleClock{s_.pressureRateHz}.dueAtEndOf(stepStart, t)) samplePressures(sim);

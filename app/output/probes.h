@@ -51,9 +51,15 @@ public:
     // A resumed run: keeps the rows of existing CSVs up to `time` (s).
     void resume(double time);
 
-    // For tests and the Python module: the latest sample of each probe (Pa, m, N).
+    // Where write() and finish() put the files (the Python module writes where it is told).
+    void setDirectory(std::string dir) { dir_ = std::move(dir); }
+
+    // For tests and the Python module: the latest sample of each probe (Pa, m; a force probe's load in the
+    // scene's WallLoads effect, in the order of ProbeSettings::forces), and the settings.
     const std::vector<double>& lastPressures() const { return lastPressure_; }
     const std::vector<double>& lastGaugeHeights() const { return lastGauge_; }
+    const RegionLoad& lastLoad(std::size_t force) const;
+    const ProbeSettings& settings() const { return s_; }
 
 private:
     struct Column {
