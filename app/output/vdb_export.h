@@ -37,7 +37,7 @@ ParticleView viewOf(const Simulation& sim);
 // method "zhu_bridson" instead builds φ from the SPH field (app/output/zhu_bridson_surface.h) with smoothing
 // radius R; radiusScale and smoothingIterations then do not apply.
 struct SurfaceSettings {
-    std::string method = "spheres";  // "spheres" (the union above) or "zhu_bridson"
+    std::string method = "zhu_bridson";  // "zhu_bridson" (app/output/zhu_bridson_surface.h) or "spheres" (the union above)
     double smoothingRadius = 0;      // R, m; 0: 4r (two lattice spacings)
     double voxelSize = 0;        // m; 0: the particle radius r
     double radiusScale = 2.0;    // sphere radius over r before the erosion

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <memory>
 #include <cmath>
 
@@ -255,14 +256,15 @@ void conserveVolumePerSegment(openvdb::FloatGrid& grid, const ParticleView& p, d
         double area = measure.area(), volume = measure.volume();
         if (area > 0) offset[s] = float(std::clamp((target[s] - volume) / area, -maxOffset, maxOffset));
     });
-    // The union of the offset segments: each active voxel takes the least φ_s − δ_s of the segments that hold it.
-    const float bg = grid.background();
-    for (auto v = grid.beginValueOn(); v; ++v) v.setValue(bg);
-    auto acc = grid.getAccessor();
+    // The union of the offset segments: each active voxel that a segment holds takes the least φ_s − δ_s of those
+    // that hold it; the others (deep inside a body of water, where a segment's band does not reach) keep φ.
+    auto shifted = openvdb::FloatGrid::create(std::numeric_limits<float>::max());
+    auto sAcc = shifted->getAccessor();
     for (std::size_t s = 0; s < segs.size(); ++s)
         for (auto v = segs[s]->cbeginValueOn(); v; ++v)
-            if (acc.isValueOn(v.getCoord()))
-                acc.setValue(v.getCoord(), std::min(acc.getValue(v.getCoord()), *v - offset[s]));
+            sAcc.setValue(v.getCoord(), std::min(sAcc.getValue(v.getCoord()), *v - offset[s]));
+    for (auto v = grid.beginValueOn(); v; ++v)
+        if (sAcc.isValueOn(v.getCoord())) v.setValue(sAcc.getValue(v.getCoord()));
 }
 
 }  // namespace

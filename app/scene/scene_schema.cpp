@@ -277,7 +277,7 @@ std::vector<ParamSpec> buildRegistry() {
     // OpenVDB exports and previews (app/output/vdb_export.h, app/output/preview.h); SurfaceSettings repeats these defaults.
     p.push_back(object("outputs.vdb", T::OptionalObject,
                        "OpenVDB per frame, fluid.0001.vdb: level set `surface`, optional grids and points"));
-    p.push_back(choice("outputs.vdb.surface_method", "spheres", {"spheres", "zhu_bridson"},
+    p.push_back(choice("outputs.vdb.surface_method", "zhu_bridson", {"zhu_bridson", "spheres"},
                        "level set from a union of particle spheres, or from the SPH field: distance to the "
                        "kernel-weighted mean position (Zhu & Bridson 2005), flat on calm water"));
     p.push_back(leaf("outputs.vdb.smoothing_radius", T::Number, 0.0, "m", 0, 10,

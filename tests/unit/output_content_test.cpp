@@ -210,7 +210,8 @@ TEST(OutputContent, UniformlyMovingBlockInZeroGravityKeepsItsVelocityDensityEner
 
     // The VDB surface: its zero crossing along the block's centre line lies at the faces, x = v t and
     // side + v t (the level set puts a flat face r beyond the outermost centres, where the block's face is),
-    // within one voxel (r; measured 0.43 r inside on this 10-particle block); inside it is negative.
+    // within one voxel (r; measured 0.49 r beyond the faces with the default zhu_bridson surface, 0.43 r inside
+    // them with spheres, on this 10-particle block); inside it is negative.
     openvdb::initialize();
     openvdb::io::File file((dir / "out" / "fluid.0002.vdb").string());
     ASSERT_NO_THROW(file.open());
