@@ -101,18 +101,27 @@ double fullLatticeSum(double Rr) {
     return sum;
 }
 
-// Seeds the band: the voxels of particles whose kernel sum is below 90 % of the full lattice's, i.e. those
-// missing neighbours on some side (the outer layer of a resting block has about half; interior ones 100 %
-// up to compression), then dilated by `voxels` so that the mask covers the surface's band on both sides.
+// Seeds the band: the voxels of particles missing neighbours on some side, then dilated by `voxels` so that the
+// mask covers the surface's band on both sides. A particle seeds when its kernel sum is below 90 % of the full
+// lattice's (a resting block's faces have about 80 %, its edges and spray less) or when the kernel-weighted mean
+// of its neighbours lies more than 0.2 r from it: in a settled pool the packing is denser than the lattice
+// (nearest neighbours at 1.6–1.9 r), so the top layer's sum reaches 91–93 % of the lattice's while its mean
+// neighbour sits about 0.4 r below it; interior particles' means lie within 0.1 r.
 openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, const openvdb::math::Transform& xf,
                                 double Rr, int voxels) {
     const double threshold = 0.9 * fullLatticeSum(Rr);
+    const double shift2 = std::pow(0.2 * p.radius, 2);
     std::vector<char> seed(p.size, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             double sum = 0;
-            cells.forEachNear(cells.position(i), [&](std::uint32_t, double s2, const V3&) { sum += kernel(s2); });
-            seed[i] = sum < threshold;
+            V3 moment(0.0);
+            cells.forEachNear(cells.position(i), [&](std::uint32_t, double s2, const V3& d) {
+                const double w = kernel(s2);
+                sum += w;
+                moment += w * d;
+            });
+            seed[i] = sum < threshold || (moment / sum).lengthSqr() > shift2;
         }
     });
     auto mask = openvdb::MaskGrid::create(false);
