@@ -221,3 +221,15 @@ add_test(NAME probes.buchner_far_wall_pressure_follows_the_experiment
 set_tests_properties(probes.buchner_dam_break_run PROPERTIES FIXTURES_SETUP buchner_run LABELS cli)
 set_tests_properties(probes.buchner_far_wall_pressure_follows_the_experiment PROPERTIES FIXTURES_REQUIRED buchner_run LABELS cli
   PASS_REGULAR_EXPRESSION "within the tolerances")
+
+# SPHERIC benchmark 2 (Kleefsman et al. 2005; docs/validation.md, "SPHERIC benchmark 2"): the 3D dam break hitting a
+# box, 82k particles for 6 s (about 10 minutes on 2 cores), its pressure sensors and gauges against the experiment
+# (scripts/compare_spheric2.py --check). Label validation: `ctest -L validation`.
+set(spheric2_out ${CMAKE_CURRENT_BINARY_DIR}/validate_spheric2)
+add_test(NAME validation.spheric2_run COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/spheric2_dam_break_3d.json
+         --out ${spheric2_out} --quiet --summary ${spheric2_out}/summary.json)
+add_test(NAME validation.spheric2_sensors_follow_the_experiment
+         COMMAND python3 ${PROJECT_SOURCE_DIR}/scripts/compare_spheric2.py ${spheric2_out} --check)
+set_tests_properties(validation.spheric2_run PROPERTIES FIXTURES_SETUP spheric2_run LABELS validation TIMEOUT 7200)
+set_tests_properties(validation.spheric2_sensors_follow_the_experiment PROPERTIES FIXTURES_REQUIRED spheric2_run
+  LABELS validation PASS_REGULAR_EXPRESSION "within the tolerances")

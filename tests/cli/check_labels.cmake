@@ -1,5 +1,5 @@
-# The long-run labels stay apart (ctest -L / -LE take regular expressions): `-L validation` selects the cavity
-# validation only, `-L stress_long` the full stress runs only, and the default run's -LE "validation|stress_long"
+# The long-run labels stay apart (ctest -L / -LE take regular expressions): `-L validation` selects the
+# validations only (the cavity, SPHERIC 2), `-L stress_long` the full stress runs only, and the default run's -LE "validation|stress_long"
 # (scripts/test.sh) leaves out both and nothing else of theirs. cmake -DCTEST=<ctest> -DBUILD=<dir> -P this
 function(list_tests out)
   execute_process(COMMAND "${CTEST}" -N ${ARGN} WORKING_DIRECTORY "${BUILD}" OUTPUT_VARIABLE text RESULT_VARIABLE rc)
