@@ -42,6 +42,40 @@ double sampleThickness(const Simulation& sim) {
     return (1 / sum) / std::pow(s, sim.dimension() - 1);
 }
 
+// The gauge readings (m above the foot) from the fluid's fill c(y) = Σ_j V_j W along the line, sampled every
+// ds, the surface being where c falls through ½ (linear between samples).
+// The highest wet point: from the top down to the first c ≥ ½.
+template <class Fill>
+double highestWetPoint(const WaveGauge& g, const Fill& filled, double ds) {
+    const int steps = std::max(1, int(std::ceil(g.height / ds)));
+    const double step = g.height / steps;
+    double above = filled(g.foot + Vec3d(0, g.height, 0));
+    if (above >= 0.5) return g.height;
+    for (int i = steps - 1; i >= 0; --i) {
+        const double c = filled(g.foot + Vec3d(0, i * step, 0));
+        if (c >= 0.5) return i * step + step * (c - 0.5) / (c - above);
+        above = c;
+    }
+    return 0;
+}
+// The water standing on the foot: from `start` above it (one particle diameter: the fill at a wall is about ½
+// wet or dry, the fluid's own kernel being cut by it) up to the first c < ½; 0 when dry there (or a film
+// thinner than `start`).
+template <class Fill>
+double standingWater(const WaveGauge& g, const Fill& filled, double ds, double start) {
+    if (start >= g.height) return 0;
+    double below = filled(g.foot + Vec3d(0, start, 0));
+    if (below < 0.5) return 0;
+    const int steps = std::max(1, int(std::ceil((g.height - start) / ds)));
+    const double step = (g.height - start) / steps;
+    for (int i = 1; i <= steps; ++i) {
+        const double y = start + i * step, c = filled(g.foot + Vec3d(0, y, 0));
+        if (c < 0.5) return y - step + step * (below - 0.5) / (below - c);
+        below = c;
+    }
+    return g.height;
+}
+
 std::string csvNumber(double v) {
     std::ostringstream s;
     s.precision(9);
@@ -171,7 +205,7 @@ void ProbeWriter::sampleGauges(const Simulation& sim) {
     const double m = sim.particleMass();
     const CubicSplineKernel& kernel = sim.kernel();
     const Real h = kernel.supportRadius();
-    const double ds = 0.5 * sim.settings().particleRadius;
+    const double r = sim.settings().particleRadius, ds = 0.5 * r;
     auto filled = [&](const Vec3d& at) {  // Σ_j V_j W(x − x_j): 1 inside the fluid, ½ at its surface
         double c = 0;
         forEachWithin(fluidGrid_, at.cast<Real>(), h, [&](Index j, const Vec3& d) { c += m / rho[j] * kernel.W(d); });
@@ -180,17 +214,8 @@ void ProbeWriter::sampleGauges(const Simulation& sim) {
     std::string row = csvTime(sim.time());
     for (std::size_t k = 0; k < s_.gauges.size(); ++k) {
         const WaveGauge& gauge = s_.gauges[k];
-        const int steps = std::max(1, int(std::ceil(gauge.height / ds)));
-        const double step = gauge.height / steps;
-        double height = 0, above = filled(gauge.foot + Vec3d(0, gauge.height, 0));
-        if (above >= 0.5) height = gauge.height;
-        for (int i = steps - 1; i >= 0 && height == 0; --i) {  // from the top down to the first wet point
-            const double c = filled(gauge.foot + Vec3d(0, i * step, 0));
-            if (c >= 0.5) height = i * step + step * (c - 0.5) / (c - above);
-            above = c;
-        }
-        lastGauge_[k] = height;
-        row += "," + csvNumber(height);
+        lastGauge_[k] = gauge.highest ? highestWetPoint(gauge, filled, ds) : standingWater(gauge, filled, ds, 2 * r);
+        row += "," + csvNumber(lastGauge_[k]);
     }
     gauges_.rows += row + "\n";
 }

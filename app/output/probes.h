@@ -15,8 +15,11 @@
 //     interpolation above would read the row of particles next to the wall, whose κ is 27 % high at rest
 //     (Akinci walls push with κ_i alone; tests/unit/hydrostatic_test.cpp).
 //   gauges (probes_gauges.csv, m): a wave gauge on the vertical line from `position` up `height` metres; it
-//     reads the height above `position` of the highest point where the fluid's kernel sum
-//     Σ_j V_j W(x − x_j) falls through ½ (on a resting lattice, the filled height), 0 when dry.
+//     reads the height above `position` where the fluid's kernel sum Σ_j V_j W(x − x_j) falls through ½ (on
+//     a resting lattice, the filled height): by default (`reading` "contiguous") the water standing on the
+//     foot, read upwards from 2r above it to the first dry point, as a wire gauge in contact from the floor
+//     reads it (spray and jets above an air gap do not count; a film under 2r reads 0); with "highest" the
+//     highest wet point on the line, spray included (a gauge hanging from above).
 //   forces (probes_forces.csv, N and N m; per metre of depth in 2D): the pressure force and moment on the
 //     boundary samples inside a box (fluid/effects/wall_loads.h), e.g. a wall panel or a static body.
 //

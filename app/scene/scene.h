@@ -32,6 +32,9 @@ struct WaveGauge {
     std::string name;
     Vec3d foot{0, 0, 0};  // m: the lowest point of the gauge's vertical line
     double height = 0;    // m: its length upwards
+    // "contiguous": the water standing on the foot, read upwards to the first dry point (a wire gauge on the
+    // floor; spray and jets above an air gap are not water there); "highest": the highest wet point on the line.
+    bool highest = false;
 };
 struct ForceProbe {
     std::string name;

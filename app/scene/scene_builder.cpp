@@ -489,7 +489,7 @@ ProbeSettings readProbes(const Context& ctx, const Json& o) {
         for (std::size_t k = 0; k < lines.size(); ++k) {
             const std::string path = "outputs.probes.gauges.lines[" + std::to_string(k) + "]";
             p.gauges.push_back({named(lines[k], path), ctx.vec(lines[k]["position"], path + ".position"),
-                                lines[k]["height"].get<double>()});
+                                lines[k]["height"].get<double>(), lines[k]["reading"].get<std::string>() == "highest"});
         }
     }
     if (o.contains("forces")) {

@@ -265,6 +265,9 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(vec("outputs.probes.gauges.lines[].position", Json(), "m", "the gauge's foot, the lowest point of its line"));
     p.push_back(leaf("outputs.probes.gauges.lines[].height", T::Number, Json(), "m", 0, 1e4,
                      "length of the line upwards; the gauge reads the water height above its foot", true));
+    p.push_back(choice("outputs.probes.gauges.lines[].reading", "contiguous", {"contiguous", "highest"},
+                       "contiguous: the water standing on the foot, up to the first dry point (spray above an air gap "
+                       "is not counted, as on a wire gauge); highest: the highest wet point on the line"));
     p.push_back(object("outputs.probes.forces", T::OptionalObject,
                        "pressure force and moment on the boundary inside boxes, probes_forces.csv (N, N m; per metre in 2D)"));
     p.push_back(leaf("outputs.probes.forces.rate", T::Number, 200.0, "1/s", 0, 1e6, "samples per simulated second", true));

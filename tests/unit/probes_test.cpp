@@ -131,6 +131,29 @@ TEST(Probes, WaveGaugeReadsTheFilledHeightOfAPoolAtRestWithinThreeQuartersOfARad
     }
 }
 
+// Spray above the water (a 4 × 4 particle blob 0.3 m above a 0.2 m pool, on the gauge's line): the default
+// "contiguous" gauge reads the pool standing on its foot, "highest" the blob's top (at 0.54 m, within a radius).
+TEST(Probes, ContiguousGaugeReadsThePoolUnderSprayAndHighestReadsTheSpray) {
+    Json scene = hydrostaticColumn();
+    scene["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {0.6, 0.2}}},
+                                             {{"min", {0.28, 0.5}}, {"max", {0.32, 0.54}}}});
+    scene["outputs"]["probes"] = {{"plot", false}, {"gauges", {{"rate", 1000}, {"lines", Json::array({
+        {{"name", "contiguous"}, {"position", {0.3, 0.0}}, {"height", 0.8}},
+        {{"name", "highest"}, {"position", {0.3, 0.0}}, {"height", 0.8}, {"reading", "highest"}},
+    })}}}};
+    BuiltScene s = test::buildFromJson(scene);
+    Simulation& sim = *s.simulation;
+    ProbeWriter probes(test::scratchPath("probes_spray").string(), s.probes, sim);
+    const double t0 = sim.time();
+    sim.step(0.001);
+    probes.afterStep(sim, t0);
+    const double r = sim.settings().particleRadius;
+    const auto& h = probes.lastGaugeHeights();
+    std::printf("  contiguous %.4f m, highest %.4f m\n", h[0], h[1]);
+    EXPECT_NEAR(h[0], 0.2, 0.75 * r);
+    EXPECT_NEAR(h[1], 0.54, r);
+}
+
 // Σ F over the floor's samples is the weight of the water (the side walls are vertical and take none of it):
 // measured +0.32 % (the column's residual motion); allowed 0.5 %. The moment about the floor's centre vanishes by
 // symmetry: allowed 0.1 % of the weight times the half width (measured 0.04 %).
