@@ -54,7 +54,7 @@ WINDOWS.update({"H1": (0.0, END), "H2": (0.0, END), "H3": (0.0, END), "H4": (2.0
 # of the r = 11 mm run by 0.7 fails six measures).
 # The top sensors P5-P7 are checked on their impulse and mean |dp| only: their ~2 kPa event is within the raw
 # samples' noise, so their arrival and peak move with it. H3 (behind the box) is checked on its mean only: the
-# splashes over the box cross its line, so its arrival and peak are those of droplets.
+# splashes over the box fall on it, so its arrival is that of droplets.
 TOLERANCES = {
     ("P1", "arrival"): ("diff", -0.05, 0.09, 0.033),  # r = 11 mm: 0.034
     ("P1", "peak"): ("ratio", 0.8, 1.4, 1.088),  # 1.273
@@ -70,11 +70,13 @@ TOLERANCES = {
     ("P5", "mean |dp|"): ("diff", 0.0, 500.0, 302.0),  # 315
     ("P7", "impulse"): ("ratio", 0.6, 1.2, 0.878),  # 0.822
     ("P7", "mean |dp|"): ("diff", 0.0, 400.0, 192.0),  # 210
-    ("H1", "arrival"): ("diff", -0.05, 0.10, 0.054),  # 0.054
-    ("H1", "mean |dh|"): ("diff", 0.0, 0.05, 0.030),  # 0.031
-    ("H2", "arrival"): ("diff", -0.05, 0.10, 0.030),  # 0.040
-    ("H2", "mean |dh|"): ("diff", 0.0, 0.05, 0.036),  # 0.028
-    ("H3", "mean |dh|"): ("diff", 0.0, 0.08, 0.045),  # 0.052
+    # Gauges as the default "contiguous" reading gives them (the values after the comment sign: the "highest"
+    # reading of the first runs, spray included, at r = 10 mm).
+    ("H1", "arrival"): ("diff", -0.05, 0.10, 0.064),  # 0.054
+    ("H1", "mean |dh|"): ("diff", 0.0, 0.05, 0.030),  # 0.030
+    ("H2", "arrival"): ("diff", -0.05, 0.10, 0.030),  # 0.030
+    ("H2", "mean |dh|"): ("diff", 0.0, 0.05, 0.025),  # 0.036
+    ("H3", "mean |dh|"): ("diff", 0.0, 0.08, 0.036),  # 0.045
     ("H4", "arrival"): ("diff", -0.06, 0.05, 0.014),  # -0.016
     ("H4", "peak"): ("diff", -0.12, 0.05, -0.037),  # -0.048
     ("H4", "t_peak"): ("diff", -0.10, 0.60, 0.330),  # 0.380
