@@ -16,46 +16,17 @@ With --check it exits 1 unless the smoothed curve is within the tolerances of TO
 gives the measured figures and why the bounds are what they are).
 """
 import argparse
-import csv
 import math
 import os
 import sys
+
+from probe_series import Interpolator, read_columns, smooth
 
 H, G, RHO = 0.6, 9.81, 1000.0
 EXPERIMENT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "assets", "reference",
                           "buchner2002_P1_pressure.csv")
 # measure: (largest allowed |ours - experiment|, absolute in the measure's own units)
 TOLERANCES = {"arrival": 0.15, "first peak": 0.2, "second peak": 0.2, "mean": 0.08, "mean |dp|": 0.15}
-
-
-def read_columns(path, name):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
-    if not rows or name not in rows[0]:
-        sys.exit(f"compare_buchner: {path} has no column {name}")
-    return [float(r["time_s"]) for r in rows], [float(r[name]) for r in rows]
-
-
-def smooth(t, p, window):
-    if window <= 0:
-        return p
-    out, lo, hi, total = [], 0, 0, 0.0
-    for ti in t:  # a centred running mean over [ti - w/2, ti + w/2]
-        while hi < len(t) and t[hi] <= ti + window / 2 + 1e-12:
-            total += p[hi]
-            hi += 1
-        while t[lo] < ti - window / 2 - 1e-12:
-            total -= p[lo]
-            lo += 1
-        out.append(total / (hi - lo))
-    return out
-
-
-def interpolate(points, T):
-    for (a, pa), (b, pb) in zip(points, points[1:]):
-        if a <= T <= b:
-            return pa if b == a else pa + (pb - pa) * (T - a) / (b - a)
-    return None
 
 
 def measures(T, p, experiment):
@@ -65,8 +36,8 @@ def measures(T, p, experiment):
     m = {"arrival": arrival, "first peak": max(window(2.4, 3.5)), "second peak": max(window(5.0, 6.5)),
          "mean": sum(window(2.4, 6.5)) / len(window(2.4, 6.5))}
     if experiment:
-        d = [abs(v - interpolate(experiment, x)) for x, v in zip(T, p)
-             if 2.4 <= x <= 6.5 and interpolate(experiment, x) is not None]
+        f = Interpolator([x for x, _ in experiment], [v for _, v in experiment])
+        d = [abs(v - f(x)) for x, v in zip(T, p) if 2.4 <= x <= 6.5 and f(x) is not None]
         m["mean |dp|"] = sum(d) / len(d)
     return m
 
@@ -78,8 +49,8 @@ def main():
     ap.add_argument("--window", type=float, default=0.02, help="moving-average window, s")
     ap.add_argument("--check", action="store_true")
     a = ap.parse_args()
-    t, p = read_columns(a.csv, a.probe + "_Pa")
-    te, pe = read_columns(EXPERIMENT, "P1")
+    run, data = read_columns(a.csv, [a.probe]), read_columns(EXPERIMENT, ["P1"])
+    t, p, te, pe = run["time_s"], run[a.probe], data["time_s"], data["P1"]
     scale_t, scale_p = math.sqrt(G / H), RHO * G * H
     T = [x * scale_t for x in t]
     experiment = sorted((x * scale_t, v / scale_p) for x, v in zip(te, pe))

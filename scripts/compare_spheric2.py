@@ -28,9 +28,10 @@ With --check it exits 1 unless every measure in TOLERANCES is within its interva
 pressures are the ones checked); TOLERANCES gives the reported run's values and why the bounds are what they are.
 """
 import argparse
-import csv
 import os
 import sys
+
+from probe_series import Interpolator, read_columns, smooth
 
 EXPERIMENT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "assets", "reference",
                           "kleefsman2005_spheric2.csv")
@@ -82,51 +83,6 @@ TOLERANCES = {
     ("H4", "t_peak"): ("diff", -0.10, 0.60, 0.330),  # 0.380
     ("H4", "mean |dh|"): ("diff", 0.0, 0.045, 0.024),  # 0.027
 }
-
-
-def read_columns(path, names):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
-    if not rows:
-        sys.exit(f"compare_spheric2: {path} has no rows")
-    out = {"time_s": [float(r["time_s"]) for r in rows]}
-    for n in names:
-        col = next((c for c in (n, n + "_Pa", n + "_m") if c in rows[0]), None)
-        if col is None:
-            sys.exit(f"compare_spheric2: {path} has no column {n}")
-        out[n] = [float(r[col]) for r in rows]
-    return out
-
-
-def smooth(t, p, window):
-    if window <= 0:
-        return p
-    out, lo, hi, total = [], 0, 0, 0.0
-    for ti in t:  # a centred running mean over [ti - w/2, ti + w/2]
-        while hi < len(t) and t[hi] <= ti + window / 2 + 1e-12:
-            total += p[hi]
-            hi += 1
-        while t[lo] < ti - window / 2 - 1e-12:
-            total -= p[lo]
-            lo += 1
-        out.append(total / (hi - lo))
-    return out
-
-
-class Interpolator:
-    """Linear interpolation in a time series, for increasing query times."""
-
-    def __init__(self, t, v):
-        self.t, self.v, self.i = t, v, 0
-
-    def __call__(self, x):
-        t, v = self.t, self.v
-        if x < t[0] or x > t[-1]:
-            return None
-        while self.i + 1 < len(t) - 1 and t[self.i + 1] < x:
-            self.i += 1
-        a, b = t[self.i], t[self.i + 1]
-        return v[self.i] if b == a else v[self.i] + (v[self.i + 1] - v[self.i]) * (x - a) / (b - a)
 
 
 def measures(name, t, v, experiment=None):
