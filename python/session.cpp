@@ -117,10 +117,8 @@ std::string Session::writeFrame(const std::string& dir, int frame) const {
 void Session::writeProbes(const std::string& dir, bool plot) const {
     if (!probes_) throw std::invalid_argument("write_probes: the scene has no outputs.probes");
     ensureWritableDirectory(dir);
-    ProbeWriter copy = *probes_;
-    copy.setDirectory(dir);
-    if (plot) copy.finish();
-    else copy.write();
+    if (plot) probes_->finish(dir, true);
+    else probes_->write(dir);
 }
 
 std::string Session::writeCheckpoint(const std::string& dir, double endTime) const {

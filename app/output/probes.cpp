@@ -231,9 +231,9 @@ void ProbeWriter::sampleForces(const Simulation& sim) {
     forces_.rows += row + "\n";
 }
 
-void ProbeWriter::write() const {
+void ProbeWriter::write(const std::string& dir) const {
     for (const Table* t : {&pressure_, &gauges_, &forces_})
-        if (!t->empty()) writeFileAtomically(dir_ + "/" + t->file, t->header() + "\n" + t->rows);
+        if (!t->empty()) writeFileAtomically(dir + "/" + t->file, t->header() + "\n" + t->rows);
 }
 
 void ProbeWriter::resume(double time) {
@@ -251,24 +251,24 @@ void ProbeWriter::resume(double time) {
     }
 }
 
-void ProbeWriter::finish() const {
-    write();
-    writeFileAtomically(dir_ + "/probes.gp", gnuplotScript());
-    if (!s_.plot) return;
+void ProbeWriter::finish(const std::string& dir, bool plot) const {
+    write(dir);
+    writeFileAtomically(dir + "/probes.gp", gnuplotScript());
+    if (!plot) return;
     if (std::system("gnuplot --version >/dev/null 2>&1") != 0) {
-        std::cerr << "swirl: gnuplot not found: wrote " << dir_ << "/probes.gp and the probe CSVs, no plots "
+        std::cerr << "swirl: gnuplot not found: wrote " << dir << "/probes.gp and the probe CSVs, no plots "
                   << "(Debian: apt-get install gnuplot-nox)\n";
         return;
     }
-    const std::string cmd = "cd " + shellQuote(dir_) + " && gnuplot probes.gp >/dev/null 2>&1";
+    const std::string cmd = "cd " + shellQuote(dir) + " && gnuplot probes.gp >/dev/null 2>&1";
     if (std::system(cmd.c_str()) != 0) {
-        std::cerr << "swirl: gnuplot failed on " << dir_ << "/probes.gp; the probe CSVs are written\n";
+        std::cerr << "swirl: gnuplot failed on " << dir << "/probes.gp; the probe CSVs are written\n";
         return;
     }
     namespace fs = std::filesystem;
     for (const Table* t : {&pressure_, &gauges_, &forces_}) {
         if (t->empty()) continue;
-        const std::string png = dir_ + "/" + t->file.substr(0, t->file.size() - 4) + ".png";
+        const std::string png = dir + "/" + t->file.substr(0, t->file.size() - 4) + ".png";
         std::error_code ec;
         if (fs::exists(png + ".tmp", ec)) fs::rename(png + ".tmp", png, ec);
     }

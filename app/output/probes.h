@@ -47,15 +47,15 @@ public:
     ProbeWriter(std::string outDir, ProbeSettings s, Simulation& sim);
     // After every step: takes the samples due at the step's end.
     void afterStep(Simulation& sim, double stepStart);
-    // Rewrites the CSV files (every frame, and at the end).
-    void write() const;
-    // At the end of the run: write(), the gnuplot script, and the plots when asked for and possible.
-    void finish() const;
+    // Rewrites the CSV files in the output directory (every frame, and at the end), or in `dir`.
+    void write() const { write(dir_); }
+    void write(const std::string& dir) const;
+    // At the end of the run: write(), the gnuplot script, and the plots when `plot` (default: the settings')
+    // and gnuplot is installed.
+    void finish() const { finish(dir_, s_.plot); }
+    void finish(const std::string& dir, bool plot) const;
     // A resumed run: keeps the rows of existing CSVs up to `time` (s).
     void resume(double time);
-
-    // Where write() and finish() put the files (the Python module writes where it is told).
-    void setDirectory(std::string dir) { dir_ = std::move(dir); }
 
     // For tests and the Python module: the latest sample of each probe (Pa, m; a force probe's load in the
     // scene's WallLoads effect, in the order of ProbeSettings::forces), and the settings.

@@ -15,13 +15,6 @@ using namespace swirl;
 
 namespace {
 
-std::string readAll(const std::filesystem::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 // Files directly in `dir` (not recursive), sorted so that failures read the same every run.
 std::vector<std::filesystem::path> filesIn(const std::string& dir) {
     std::vector<std::filesystem::path> out;
@@ -38,7 +31,7 @@ std::vector<std::string> replay(const std::string& dir, fuzz::SceneInputResult e
     for (const auto& p : filesIn(dir)) {
         SCOPED_TRACE(p.string());
         fuzz::SceneInputResult r = expected;
-        EXPECT_NO_THROW(r = fuzz::runSceneInput(readAll(p), p.string(), false));
+        EXPECT_NO_THROW(r = fuzz::runSceneInput(test::readFile(p), p.string(), false));
         if (r != expected) others.push_back(p.filename().string());
     }
     return others;
@@ -67,7 +60,7 @@ TEST(FuzzRegression, ShippedScenesAreNotRejected) {
     for (const auto& p : filesIn("assets/scenes")) {
         SCOPED_TRACE(p.string());
         fuzz::SceneInputResult r = fuzz::SceneInputResult::Rejected;
-        EXPECT_NO_THROW(r = fuzz::runSceneInput(readAll(p), p.string()));
+        EXPECT_NO_THROW(r = fuzz::runSceneInput(test::readFile(p), p.string()));
         EXPECT_NE(r, fuzz::SceneInputResult::Rejected);
     }
 }

@@ -17,13 +17,6 @@ using namespace swirl;
 
 namespace {
 
-std::string readAll(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 std::vector<std::string> runArgs(const fs::path& out) {
     return {"run", test::sourcePath("assets/scenes/dam_break_2d.json"), "--set", "simulation.particle_radius=0.005",
             "--end-time", "0.6", "--threads", "1", "--quiet", "--out", out.string()};
@@ -62,7 +55,7 @@ void checkInterruptAndResume(int signal, int expectedExit, const std::string& na
         char frame[32];
         std::snprintf(frame, sizeof frame, "particles.%04d.ply", f);
         ASSERT_TRUE(fs::exists(cut / frame)) << frame;
-        EXPECT_EQ(readAll(cut / frame), readAll(straight / frame)) << frame << " differs from the uninterrupted run's";
+        EXPECT_EQ(test::readFile(cut / frame), test::readFile(straight / frame)) << frame << " differs from the uninterrupted run's";
     }
     fs::remove_all(work);
 }
@@ -102,7 +95,7 @@ TEST(Resume, FromTheOlderKeptCheckpointRewritesTheFramesAndBodiesCsvAfterIt) {
     ASSERT_EQ(checkpoints.size(), 2u) << "the last two checkpoints are kept";
     ASSERT_FALSE(frames.empty());
     fs::copy(straight, copy, fs::copy_options::recursive);
-    const std::string bodies = readAll(straight / "bodies.csv");
+    const std::string bodies = test::readFile(straight / "bodies.csv");
     const std::size_t lastRow = bodies.rfind('\n', bodies.size() - 2);
     ASSERT_NE(lastRow, std::string::npos);
     { std::ofstream(copy / "bodies.csv", std::ios::binary | std::ios::trunc) << bodies.substr(0, lastRow + 1); }
@@ -111,7 +104,7 @@ TEST(Resume, FromTheOlderKeptCheckpointRewritesTheFramesAndBodiesCsvAfterIt) {
     const test::ProcessResult resumed =
         test::runSwirl({"resume", (copy / checkpoints.front()).string(), "--quiet"}, work / "resume.txt");
     ASSERT_EQ(resumed.exitCode, 0) << resumed.output;
-    EXPECT_EQ(readAll(copy / "bodies.csv"), bodies) << "bodies.csv after the resume";
-    EXPECT_EQ(readAll(copy / frames.back()), readAll(straight / frames.back())) << frames.back();
+    EXPECT_EQ(test::readFile(copy / "bodies.csv"), bodies) << "bodies.csv after the resume";
+    EXPECT_EQ(test::readFile(copy / frames.back()), test::readFile(straight / frames.back())) << frames.back();
     fs::remove_all(work);
 }

@@ -82,13 +82,6 @@ const SettledColumn& settled() {
     return c;
 }
 
-std::string readAll(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 std::vector<std::string> lines(const std::string& text) {
     std::vector<std::string> out;
     std::stringstream ss(text);
@@ -196,9 +189,9 @@ TEST(Probes, CliWritesEachSetAtItsRateWithUnitsAndAResumeRewritesTheSameRows) {
          "--quiet", "--out", straight.string()},
         work / "run.txt");
     ASSERT_EQ(run.exitCode, 0) << run.output;
-    const auto pressure = lines(readAll(straight / "probes_pressure.csv"));
-    const auto gauges = lines(readAll(straight / "probes_gauges.csv"));
-    const auto forces = lines(readAll(straight / "probes_forces.csv"));
+    const auto pressure = lines(test::readFile(straight / "probes_pressure.csv"));
+    const auto gauges = lines(test::readFile(straight / "probes_gauges.csv"));
+    const auto forces = lines(test::readFile(straight / "probes_forces.csv"));
     ASSERT_FALSE(pressure.empty());
     EXPECT_EQ(pressure[0], "time_s,P1_Pa,P1_upper_Pa");
     EXPECT_EQ(gauges[0], "time_s,H_x0.3_m,H_far_wall_m");
@@ -215,14 +208,14 @@ TEST(Probes, CliWritesEachSetAtItsRateWithUnitsAndAResumeRewritesTheSameRows) {
     fs::copy(straight, copy, fs::copy_options::recursive);
     // A run cut off after the older checkpoint: the last row of each set is missing.
     for (const char* set : {"probes_pressure.csv", "probes_gauges.csv", "probes_forces.csv"}) {
-        const std::string text = readAll(straight / set);
+        const std::string text = test::readFile(straight / set);
         std::ofstream(copy / set, std::ios::binary | std::ios::trunc) << text.substr(0, text.rfind('\n', text.size() - 2) + 1);
     }
     const test::ProcessResult resumed =
         test::runSwirl({"resume", (copy / checkpoints.front()).string(), "--quiet"}, work / "resume.txt");
     ASSERT_EQ(resumed.exitCode, 0) << resumed.output;
     for (const char* set : {"probes_pressure.csv", "probes_gauges.csv", "probes_forces.csv"})
-        EXPECT_EQ(readAll(copy / set), readAll(straight / set)) << set;
+        EXPECT_EQ(test::readFile(copy / set), test::readFile(straight / set)) << set;
     fs::remove_all(work);
 }
 

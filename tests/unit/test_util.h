@@ -3,6 +3,8 @@
 #include "app/scene/scene.h"
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include <unistd.h>
@@ -15,6 +17,14 @@ inline std::string sourcePath(const std::string& relative) { return std::string(
 // once (two build trees, ctest -j) never share one.
 inline std::filesystem::path scratchPath(const std::string& name) {
     return std::filesystem::temp_directory_path() / ("swirl_" + std::to_string(getpid()) + "_" + name);
+}
+
+// The whole file's bytes ("" when it cannot be read).
+inline std::string readFile(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
 }
 
 // Builds a scene from an in-memory JSON document (validated like a file).
