@@ -531,13 +531,15 @@ void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
     report.pressureCapped = error > tolerance;
 }
 
+double DfsphSolver::divergenceImpulseWeight(const Simulation& sim) const {
+    return sim.settings().pressure.divergenceSolve && sim.dt() > 0 ? divergenceDt_ / sim.dt() : 0.0;
+}
+
 void DfsphSolver::addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const {
     const PassData d(sim);
     const Real* kd = kappa_->data();
     const Real* kv = kappaV_->data();
-    const bool divergence = sim.settings().pressure.divergenceSolve;
-    const double dt = sim.dt();
-    const double wv = divergence ? divergenceDt_ / dt : 0.0;  // the divergence impulse, as a force over this Δt
+    const double wv = divergenceImpulseWeight(sim);  // the divergence impulse, as a force over this Δt
     const double m = sim.particleMass();
     forEachParticle(sim.fluid().size(), [&](std::size_t i) {
         const double k = double(kd[i]) + wv * double(kv[i]);

@@ -75,6 +75,9 @@ public:
     Field<Real>& factor() { return *alpha_; }
     // Δt the last divergence solve applied its κ over (s): the pressure reactions scale by it (checkpoints).
     double divergenceStep() const { return divergenceDt_; }
+    // w = Δt_div / Δt when the divergence solve ran (0 without it, or before the first step): the stiffness both
+    // solves applied over the step is k_i = κ_i + w κ^v_i (the pressure reactions, wall loads and probes use it).
+    double divergenceImpulseWeight(const Simulation& sim) const;
     void setDivergenceStep(double dt) { divergenceDt_ = dt; }
     // Total κ of the last constant-density solve (m²/s²); pressure p = κ ρ² / ρ0.
     Field<Real>& densityStiffness() { return *kappa_; }

@@ -169,8 +169,7 @@ void ProbeWriter::samplePressures(const Simulation& sim) {
     const Real* kd = F.get<Real>("dfsph.kappa").data();
     const Real* kv = F.get<Real>("dfsph.kappa_v").data();
     const Real* psi = sim.boundary().get<Real>("volume").data();
-    const double wv = sim.settings().pressure.divergenceSolve && sim.dt() > 0
-                          ? sim.pressureSolver().divergenceStep() / sim.dt() : 0.0;
+    const double wv = sim.pressureSolver().divergenceImpulseWeight(sim);
     const double m = sim.particleMass(), rho0 = sim.restDensity();
     const Vec3d g = sim.gravity();
     const CubicSplineKernel& kernel = sim.kernel();

@@ -60,7 +60,7 @@ void WallLoads::accumulate(Simulation& sim) {
     const Real* kd = sim.fluid().get<Real>("dfsph.kappa").data();
     const Real* kv = sim.fluid().get<Real>("dfsph.kappa_v").data();
     // The divergence solve's impulse, as a force over this step (DfsphSolver::addPressureReactions).
-    const double wv = sim.settings().pressure.divergenceSolve ? sim.pressureSolver().divergenceStep() / sim.dt() : 0.0;
+    const double wv = sim.pressureSolver().divergenceImpulseWeight(sim);
     const double m = sim.particleMass();
     forEachChunk(n, [&](std::size_t begin, std::size_t end) {
         Vec3d* acc = partial_.data() + (begin / kChunk) * regions * 2;
