@@ -99,10 +99,17 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
             std::size_t candidates = 0;
             for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
             if (buf.size() < n + candidates) {
-                // Grows rarely (buffers are kept between steps); the slack lets the
-                // scan below write every candidate before deciding to keep it.
-                const std::size_t size = std::max(2 * buf.size(), n + candidates + 4096);
+                // Grows rarely (buffers are kept between steps). The size is the chunk's pairs so far
+                // extrapolated to the whole chunk, plus 6 %, plus room for one particle's candidates (the scan
+                // below writes every candidate before deciding to keep it): doubling left the buffers 1.5×
+                // larger than their pairs on average (170 MB of 683 at 1M particles).
+                // (reserve first: resize alone would double the capacity.)
+                const std::size_t done = i - b;
+                const std::size_t projected = done ? n * (e - b) / done : 0;
+                const std::size_t size = std::max(projected + projected / 16, n) + 2 * candidates + 256;
+                buf.reserve(size);
                 buf.resize(size);
+                d2buf.reserve(size);
                 d2buf.resize(size);
             }
             Index* o = buf.data() + n;
@@ -127,7 +134,10 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
             Real* g = d2buf.data();
             if (storeKernelValues) {
                 std::vector<Real>& wv = out.w_[c];
-                if (wv.size() < d2buf.size()) wv.resize(d2buf.size());
+                if (wv.size() < d2buf.size()) {
+                    wv.reserve(d2buf.size());
+                    wv.resize(d2buf.size());
+                }
                 Real* wp = wv.data();
                 for (std::size_t k = 0; k < n; ++k) wp[k] = kern.WFromSquared(g[k]);
             }

@@ -10,6 +10,7 @@ void ParticleStore::resize(std::size_t n) {
 }
 
 void ParticleStore::reserve(std::size_t n) {
+    reserved_ = std::max(reserved_, n);
     for (auto& [name, field] : fields_) field->reserve(n);
 }
 

@@ -12,6 +12,7 @@
 
 #include "fluid/types.h"
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -87,6 +88,8 @@ private:
 class ParticleStore {
 public:
     std::size_t size() const { return size_; }
+    // Particles the fields hold room for without reallocating (the largest reserve, or the size).
+    std::size_t capacity() const { return std::max(size_, reserved_); }
     // New particles take each field's initial value. Within the reserved capacity, no field reallocates.
     void resize(std::size_t n);
     void reserve(std::size_t n);
@@ -150,6 +153,7 @@ private:
     }
 
     std::size_t size_ = 0;
+    std::size_t reserved_ = 0;
     std::map<std::string, std::unique_ptr<FieldBase>> fields_;
     std::vector<unsigned char> permuteScratch_;
 };

@@ -349,11 +349,30 @@ void Simulation::restoreState(const SimulationState& s) {
     boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size());
 }
 
-std::size_t Simulation::memoryBytes() const {
-    return fluid_.memoryBytes() + boundary_.memoryBytes() + fluidGrid_.memoryBytes() + boundaryGrid_.memoryBytes() +
-           fluidNeighbors_.memoryBytes() + boundaryNeighbors_.memoryBytes() +
-           sortOrder_.capacity() * sizeof(Index) + sortKeys_.capacity() * sizeof(std::uint64_t) +
-           volumeSubset_.capacity() * sizeof(Index) + (reactions_ ? reactions_->memoryBytes() : 0);
+std::size_t Simulation::pendingMemoryBytes(std::size_t fluidParticlesAtPeak) const {
+    const double now = double(fluid_.size()), peak = std::max(now, double(fluidParticlesAtPeak));
+    const double pairsPerParticle = dimension() == 3 ? 28.0 : 10.0;
+    const double bytesPerPair = (storeKernelValues_ ? 3 : 2) * 4.0;
+    const double slack = 1.1;  // the search's growth margin (fluid/neighborhood.cpp)
+    const double listBytesPerParticle = pairsPerParticle * bytesPerPair * slack + 2 * 2 * sizeof(Index);  // + start, count
+    const double gridBytesPerParticle = 2 * sizeof(Index) + 3 * sizeof(Real);
+    const bool searched = fluidNeighbors_.totalPairs() > 0;
+    double bytes = (searched ? peak - now : peak) * (listBytesPerParticle + gridBytesPerParticle);
+    if (fluidGrid_.memoryBytes() == 0) bytes += double(gridSpec_.cellCount() + 1) * sizeof(Index);
+    // The fields of particles still to come; their reserved capacity is allocated but not yet resident.
+    if (now > 0 && peak > now) bytes += double(fluid_.memoryBytes()) / double(fluid_.capacity()) * (peak - now);
+    return std::size_t(bytes);
+}
+
+Simulation::MemoryBreakdown Simulation::memoryBreakdown() const {
+    MemoryBreakdown m;
+    m.fluidFields = fluid_.memoryBytes();
+    m.boundaryFields = boundary_.memoryBytes();
+    m.grids = fluidGrid_.memoryBytes() + boundaryGrid_.memoryBytes();
+    m.neighborLists = fluidNeighbors_.memoryBytes() + boundaryNeighbors_.memoryBytes();
+    m.other = sortOrder_.capacity() * sizeof(Index) + sortKeys_.capacity() * sizeof(std::uint64_t) +
+              volumeSubset_.capacity() * sizeof(Index) + (reactions_ ? reactions_->memoryBytes() : 0);
+    return m;
 }
 
 }  // namespace swirl

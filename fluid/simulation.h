@@ -171,7 +171,20 @@ public:
     OperatorContext operators() const;
 
     Diagnostics diagnostics();
-    std::size_t memoryBytes() const;
+    // Bytes allocated (capacity, not only what is used) by the particle fields, the two search grids, the
+    // neighbor lists and the rest (sort order and keys, subsets, body reactions); memoryBytes() is their sum.
+    struct MemoryBreakdown {
+        std::size_t fluidFields = 0, boundaryFields = 0, grids = 0, neighborLists = 0, other = 0;
+        std::size_t total() const { return fluidFields + boundaryFields + grids + neighborLists + other; }
+    };
+    MemoryBreakdown memoryBreakdown() const;
+    std::size_t memoryBytes() const { return memoryBreakdown().total(); }
+    // Bytes the run will still allocate and touch when it holds `fluidParticlesAtPeak` fluid particles (more
+    // than now where an emitter adds them): the neighbor lists and the fluid grid if no search has run yet
+    // (pairs per fluid particle as measured on the shipped scenes, 28 in 3D and 10 in 2D, 8 or 12 B each with
+    // the kernel values stored, plus the buffers' slack), and the fields of the particles still to come. With
+    // the resident memory of the process before the run this is the pre-run estimate (app/run/run_limits.h).
+    std::size_t pendingMemoryBytes(std::size_t fluidParticlesAtPeak) const;
 
     // Checkpoints. restoreState goes after initialize() and after the persistent fields of fluid() and
     // boundary() were copied back (fluid().resize first when the count changed); it rebuilds the boundary

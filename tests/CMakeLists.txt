@@ -33,6 +33,7 @@ add_executable(swirl_tests
   unit/sample_cli_test.cpp
   unit/solver_properties_test.cpp
   unit/probes_test.cpp
+  unit/run_estimate_test.cpp
 )
 target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)

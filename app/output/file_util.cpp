@@ -43,13 +43,20 @@ void ensureWritableDirectory(const std::string& dir) {
     std::remove(probe.c_str());
 }
 
-std::size_t peakMemoryBytes() {
+namespace {
+// A "Key:   1234 kB" line of /proc/self/status, in bytes; 0 if absent.
+std::size_t procStatusBytes(const char* key) {
     std::ifstream status("/proc/self/status");
     std::string line;
+    const std::size_t len = std::strlen(key);
     while (std::getline(status, line))
-        if (line.rfind("VmHWM:", 0) == 0) return std::size_t(std::stoull(line.substr(6))) * 1024;
+        if (line.compare(0, len, key) == 0) return std::size_t(std::stoull(line.substr(len))) * 1024;
     return 0;
 }
+}  // namespace
+
+std::size_t peakMemoryBytes() { return procStatusBytes("VmHWM:"); }
+std::size_t residentMemoryBytes() { return procStatusBytes("VmRSS:"); }
 
 std::string frameFileName(const std::string& stem, int frame, const std::string& extension) {
     char buf[32];

@@ -19,5 +19,7 @@ void ensureWritableDirectory(const std::string& dir);
 
 // Peak resident memory of this process (VmHWM), bytes; 0 where unknown.
 std::size_t peakMemoryBytes();
+// Bytes of the process resident now (VmRSS of /proc/self/status); 0 where that is not available.
+std::size_t residentMemoryBytes();
 
 }  // namespace swirl

@@ -1,6 +1,7 @@
 #include "app/run/run_limits.h"
 
 #include "coupling/rigid_coupling.h"
+#include "app/output/file_util.h"
 #include "fluid/effects/emitter.h"
 
 #include <algorithm>
@@ -61,17 +62,28 @@ std::string formatDuration(double s) {
     return buf;
 }
 
-// What the user just started, before the first step: memory from the allocated stores plus the neighbor
-// lists the first search will build, and time from the step count at the CFL step of the scene's speed
-// scale (app/run/run_limits.h), at the per-particle cost measured on the benchmark scenes (docs/performance.md). An
-// order-of-magnitude figure; the progress line's ETA takes over once steps run.
-void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
-    const int dim = sim.dimension();
-    const double n = double(sim.fluid().size());
-    // ~33 fluid and ~10 boundary neighbors per particle in 3D (11 and 4 in 2D), 8 bytes each (id + ∇W factor).
-    const double pairs = n * (dim == 3 ? 43.0 : 15.0);
-    const double bytes = double(sim.memoryBytes()) + 8.0 * pairs;
-    const double speed = sceneSpeedScale(sim, rigid);
+RunEstimate estimateRun(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
+    RunEstimate e;
+    // Particles the emitters can still add (a sink may remove as many: an upper bound).
+    double emitted = 0;
+    const double spacing = 2 * sim.settings().particleRadius;
+    for (const auto& effect : sim.effects())
+        if (const auto* em = dynamic_cast<const Emitter*>(effect.get())) {
+            const EmitterSettings& es = em->settings();
+            const double duration = std::min(endTime, es.endTime) - std::max(sim.time(), es.startTime);
+            emitted += std::max(0.0, duration) * es.speed / spacing * double(em->layerSize());
+        }
+    e.residentBytes = double(residentMemoryBytes());
+    e.memoryBytes = e.residentBytes + double(sim.pendingMemoryBytes(sim.fluid().size() + std::size_t(emitted)));
+    e.steps = std::max(0.0, endTime - sim.time()) / sim.stableStep(sceneSpeedScale(sim, rigid));
+    // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
+    // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbors, more iterations).
+    const double usPerParticleStep = sim.dimension() == 3 ? 2.0 : 1.5;
+    e.wallSeconds = e.steps * double(sim.fluid().size()) * usPerParticleStep * 1e-6;
+    return e;
+}
+
+void printRunEstimate(const Simulation& sim, const RunEstimate& e) {
     const auto& ts = sim.settings().timeStep;
     if (ts.maxStep > longestStableStep(sim))
         std::fprintf(stderr,
@@ -85,14 +97,8 @@ void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double 
                      "(2r)^2 / nu) but simulation.time_step.min = %g s: steps at the minimum may be unstable; lower "
                      "the viscosity, raise the particle radius or lower simulation.time_step.min\n",
                      sim.diffusionStepLimit(), ts.minStep);
-    const double dt = sim.stableStep(speed);
-    const double steps = endTime / dt;
-    // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
-    // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbors, more iterations).
-    const double usPerParticleStep = dim == 3 ? 2.0 : 1.5;
-    const double seconds = steps * n * usPerParticleStep * 1e-6;
     std::fprintf(stderr, "swirl: estimate: %.0f MB, ~%.0f steps, ~%s on 2 cores (the progress line's ETA refines it)\n",
-                 bytes / 1e6, steps, formatDuration(seconds).c_str());
+                 e.memoryBytes / 1e6, e.steps, formatDuration(e.wallSeconds).c_str());
 }
 
 }  // namespace swirl

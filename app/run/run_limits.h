@@ -37,8 +37,21 @@ StepGuardSettings runGuardSettings(const BuiltScene& scene);
 // "42s", "3m07s", "2h05m"; "?" for a negative or non-finite duration (s).
 std::string formatDuration(double seconds);
 
-// Before the first step: warnings for a Δt_max beyond longestStableStep or a viscous limit below Δt_min, and an
-// order-of-magnitude estimate of memory and wall time (stderr).
-void printRunEstimate(const Simulation& sim, const RigidCoupling* rigid, double endTime);
+// What a run will take, estimated before its first step. Memory: the process's resident memory now plus what the
+// first neighbor search and an emitter will still allocate (Simulation::pendingMemoryBytes); within 25 % of the
+// peak at 10k–12M particles (tests/unit/run_estimate_test.cpp, docs/scenes.md). Time: the step count at the CFL
+// step of the scene's speed scale times a per-particle cost measured on the shipped scenes; an order of
+// magnitude (docs/scenes.md compares it with the runs), which the progress line's ETA refines.
+struct RunEstimate {
+    double memoryBytes = 0;
+    double residentBytes = 0;  // of the process when estimated; memoryBytes - residentBytes is still to come
+    double steps = 0;
+    double wallSeconds = 0;  // on 2 cores
+};
+RunEstimate estimateRun(const Simulation& sim, const RigidCoupling* rigid, double endTime);
+
+// Before the first step: warnings for a Δt_max beyond longestStableStep or a viscous limit below Δt_min, and the
+// estimate (stderr).
+void printRunEstimate(const Simulation& sim, const RunEstimate& estimate);
 
 }  // namespace swirl

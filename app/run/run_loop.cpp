@@ -189,6 +189,7 @@ private:
     std::chrono::steady_clock::time_point t0_;
     double wallBefore_ = 0;  // s: wall time of the run before its checkpoint
     StepGuard guard_;        // run-time guards (fluid/step_guard.h)
+    RunEstimate estimate_;   // before the first step (app/run/run_limits.h); the summary compares it with the run
     GuardViolation violation_;
     std::uint64_t sceneHash_ = 0;
     int frame_ = 0;  // frames written
@@ -209,7 +210,8 @@ RunLoop::RunLoop(RunSession& rs)
       sim_(*rs.scene.simulation),
       frames_(1 + int(std::floor(rs.endTime * rs.scene.fps + 1e-9))),
       progress_(rs.opt.quiet),
-      guard_(runGuardSettings(rs.scene)) {
+      guard_(runGuardSettings(rs.scene)),
+      estimate_(estimateRun(sim_, scene_.rigid, rs.endTime)) {
     if (!opt_.quiet) announce();
     writeStage_ = sim_.timer().add("write particles");
     if (scene_.writeBodies && scene_.rigid) {
@@ -263,7 +265,7 @@ void RunLoop::announce() const {
     if (scene_.removedInsideBodies)
         std::fprintf(stderr, "swirl: removed %zu fluid particles that started inside rigid bodies\n",
                      scene_.removedInsideBodies);
-    printRunEstimate(sim_, scene_.rigid, rs_.endTime);
+    printRunEstimate(sim_, estimate_);
 }
 
 // The run's counters, guard, timers and per-run files as the checkpoint left them; false for a guard state
@@ -429,6 +431,9 @@ Json RunLoop::summary(const Diagnostics& d, double wallSeconds) const {
     Json s = makeSummary(scene_, stats_, d, wallSeconds, frame_, rs_.threads, nan_ || d.nonFinite > 0);
     s["particles_outside_domain_max"] = guard_.outsideMax();
     s["max_compression_percent"] = guard_.maxCompressionPercent();
+    s["estimate"] = {{"memory_bytes", estimate_.memoryBytes}, {"resident_bytes_before_run", estimate_.residentBytes},
+                     {"steps", estimate_.steps},
+                     {"wall_seconds_2_cores", estimate_.wallSeconds}};
     s["guard_stop"] = violation_ ? Json{{"kind", guardKindName(violation_.kind)}, {"step", violation_.step},
                                         {"time", violation_.time}, {"particle", violation_.particle},
                                         {"quantity", violation_.quantity}}

@@ -74,6 +74,11 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};
     s["max_speed"] = d.maxSpeed;
     s["simulation_memory_bytes"] = sim.memoryBytes();
+    const Simulation::MemoryBreakdown mem = sim.memoryBreakdown();
+    s["simulation_memory_breakdown_bytes"] = {{"fluid_fields", mem.fluidFields}, {"boundary_fields", mem.boundaryFields},
+                                              {"grids", mem.grids}, {"neighbor_lists", mem.neighborLists},
+                                              {"other", mem.other}};
+    s["neighbor_pairs"] = {{"fluid", sim.fluidNeighbors().totalPairs()}, {"boundary", sim.boundaryNeighbors().totalPairs()}};
     s["peak_memory_bytes"] = peakMemoryBytes();
     s["peak_memory_bytes_per_fluid_particle"] = double(peakMemoryBytes()) / std::max<std::size_t>(1, sim.fluid().size());
     s["nan_detected"] = nanDetected;
