@@ -4,6 +4,10 @@
 
 #include <tbb/parallel_sort.h>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -65,6 +69,48 @@ std::size_t CellGrid::memoryBytes() const {
            (sx_.capacity() + sy_.capacity() + sz_.capacity()) * sizeof(Real);
 }
 
+namespace {
+
+// Appends the candidates k in [begin, end) of the sorted grid closer than √r2 to xi (and not `self`) to o (ids)
+// and od (squared distances) from position cnt on, in candidate order; returns the new count. The buffers
+// must have room for all the candidates. With AVX-512 sixteen candidates at a time, the kept ones packed by a
+// compress store (the tail of a run masked). The arithmetic is what GCC makes of the scalar loop under its
+// default -ffp-contract=fast, fma(dz, dz, fma(dx, dx, dy²)), so both paths keep the same pairs with the same
+// bits (checked: the same particles, byte for byte, as the scalar build on the dragons scene).
+inline std::size_t scanRun(Index begin, Index end, const Vec3& xi, Real r2, Index self, const Real* sx, const Real* sy,
+                           const Real* sz, const Index* ids, Index* o, Real* od, std::size_t cnt) {
+    Index k = begin;
+#if defined(__AVX512F__) && !defined(SWIRL_DOUBLE)
+    const __m512 px = _mm512_set1_ps(xi[0]), py = _mm512_set1_ps(xi[1]), pz = _mm512_set1_ps(xi[2]);
+    const __m512 radius2 = _mm512_set1_ps(r2);
+    const __m512i selfId = _mm512_set1_epi32(int(self));
+    for (; k < end; k += 16) {
+        const __mmask16 lanes = end - k >= 16 ? __mmask16(0xffff) : __mmask16((1u << (end - k)) - 1);
+        const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, sx + k), px);
+        const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, sy + k), py);
+        const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, sz + k), pz);
+        const __m512 d2 = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dx, dx, _mm512_mul_ps(dy, dy)));
+        const __m512i id = _mm512_maskz_loadu_epi32(lanes, ids + k);
+        const __mmask16 keep = _mm512_mask_cmp_ps_mask(lanes, d2, radius2, _CMP_LT_OQ) &
+                               _mm512_cmpneq_epi32_mask(id, selfId);
+        _mm512_mask_compressstoreu_epi32(o + cnt, keep, id);
+        _mm512_mask_compressstoreu_ps(od + cnt, keep, d2);
+        cnt += std::size_t(__builtin_popcount(keep));
+    }
+#endif
+    for (; k < end; ++k) {
+        const Real dx = sx[k] - xi[0], dy = sy[k] - xi[1], dz = sz[k] - xi[2];
+        const Real d2 = dx * dx + dy * dy + dz * dz;
+        o[cnt] = ids[k];
+        od[cnt] = d2;
+        // Branch-free append: the slot is overwritten unless kept.
+        cnt += std::size_t((d2 < r2) & (ids[k] != self));
+    }
+    return cnt;
+}
+
+}  // namespace
+
 void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
                    const CubicSplineKernel* kernel, NeighborList& out, const Real* weights, Real* kernelSum,
                    bool storeKernelValues) {
@@ -116,15 +162,7 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
             Real* od = d2buf.data() + n;
             const Index self = excludeSelf ? Index(i) : Index(~0u);
             std::size_t cnt = 0;
-            for (int run = 0; run < runs; ++run)
-                for (Index k = rb[run]; k < re[run]; ++k) {
-                    const Real dx = sx[k] - xi[0], dy = sy[k] - xi[1], dz = sz[k] - xi[2];
-                    const Real d2 = dx * dx + dy * dy + dz * dz;
-                    o[cnt] = ids[k];
-                    od[cnt] = d2;
-                    // Branch-free append: the slot is overwritten unless kept.
-                    cnt += std::size_t((d2 < r2) & (ids[k] != self));
-                }
+            for (int run = 0; run < runs; ++run) cnt = scanRun(rb[run], re[run], xi, r2, self, sx, sy, sz, ids, o, od, cnt);
             out.start_[i] = Index(n);
             out.count_[i] = Index(cnt);
             n += cnt;

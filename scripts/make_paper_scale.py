@@ -27,6 +27,9 @@ SCENES = os.path.join(ROOT, "assets", "scenes")
 DRAGONS_RADIUS = 0.00434
 PROPELLER_RADIUS = 0.00428
 RIVER_PARTICLES = 12.0e6
+# Fluid particles kept per (2r)^3 of block volume: the bed, the rocks and the lattice's rounding at the block
+# edges remove 8.7 % (measured: 10,957,733 kept at r = 1.028 mm from blocks sized for 12M).
+RIVER_FILL = 0.913
 RIVER_DEPTH = 0.1  # m of water over the channel's bed at the start
 RIVER_X = (0.05, 2.75)  # m: from behind the emitter to the sink's edge (x = 2.8)
 RIVER_Z = (0.2, 0.8)  # m: the channel and the foot of its banks
@@ -92,7 +95,7 @@ def main():
     scenes["propeller_1m"] = at_scale(load("propeller"), "propeller_1m", PROPELLER_RADIUS,
                                       "Paper scale (Fig. 5, about 1M particles), written by scripts/make_paper_scale.py.")
     blocks, volume = river_blocks()
-    radius = round(0.5 * (volume / RIVER_PARTICLES) ** (1 / 3), 6)
+    radius = round(0.5 * (volume * RIVER_FILL / RIVER_PARTICLES) ** (1 / 3), 6)
     river = at_scale(load("river"), "river_12m", radius,
                      "Paper scale (Fig. 1 left, about 12M particles), written by scripts/make_paper_scale.py: the "
                      "channel starts full, %.3f m^3 of water 0.1 m deep." % volume)

@@ -2,7 +2,8 @@
 # Runs every shipped scene (assets/scenes/*.json) at its default size and end time, with all its outputs, and
 # writes the per-scene table (particles, steps, wall time, ms per step, peak memory) to docs/scenes.md.
 #   scripts/scene_table.sh [BUILD_DIR] [OUT_DIR] [SCENE.json ...]   (defaults: build, out/scene_table, every scene)
-# About an hour on 2 cores. The runs' summaries stay in OUT_DIR/<scene>.json.
+# About an hour on 2 cores. The runs' summaries stay in OUT_DIR/<scene>.json. The page's "Paper scale" section
+# (scripts/paper_scale.sh) is kept as it is.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build}"
@@ -19,6 +20,7 @@ for scene in "${scenes[@]}"; do
   /usr/bin/time -f "%e s wall, %M KB max RSS" "$build/swirl" run "$scene" --out "$out/$name" --threads "$threads" \
     --summary "$out/$name.json" --quiet || echo "!! $name failed (exit $?)"
 done
+kept="$(sed -n '/^## Paper scale/,$p' docs/scenes.md 2>/dev/null || true)"
 python3 - "$out" "$threads" > docs/scenes.md <<'PY'
 import glob, json, os, platform, sys, datetime
 out, threads = sys.argv[1], sys.argv[2]
@@ -48,4 +50,5 @@ for r in rows:
     parts = f"{r[3]:,}" + (f" (+{r[4]:,} / −{r[5]:,})" if r[4] or r[5] else "")
     print(f"| `{r[0]} | {r[1]}D | {r[2]:g} | {parts} | {r[6]:,} | {r[7]:g} | {r[8]:.0f} | {r[9]:.1f} | {r[10]:.2f} | {r[11]:.1f} | {r[12]:.0f} | {r[13]:.0f} | {r[14]} |")
 PY
+[ -z "$kept" ] || printf '\n%s\n' "$kept" >> docs/scenes.md
 cat docs/scenes.md

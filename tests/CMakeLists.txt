@@ -67,6 +67,12 @@ set_tests_properties(cli.check_dam_break_2d cli.params cli.run_hydrostatic_2d cl
 
 # Lattice points removed at the start are counted by reason (issue 20: points outside the tank were
 # reported as inside walls): 25 beyond the tank's right face, 4 in the obstacle.
+# The paper-scale scenes (assets/scenes/paper_scale, docs/scenes.md#paper-scale) are written from the shipped ones by
+# scripts/make_paper_scale.py: they must be what the script writes today, or a shipped scene changed without them.
+add_test(NAME cli.paper_scale_scenes_are_current COMMAND sh -c
+         "python3 '${PROJECT_SOURCE_DIR}/scripts/make_paper_scale.py' '${CMAKE_CURRENT_BINARY_DIR}/paper_scale' >/dev/null && diff -r '${CMAKE_CURRENT_BINARY_DIR}/paper_scale' '${PROJECT_SOURCE_DIR}/assets/scenes/paper_scale'")
+set_tests_properties(cli.paper_scale_scenes_are_current PROPERTIES LABELS cli)
+
 add_test(NAME cli.check_counts_removed_points_by_reason COMMAND swirl check ${PROJECT_SOURCE_DIR}/tests/data/block_beyond_tank_2d.json)
 set_tests_properties(cli.check_counts_removed_points_by_reason PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "ok: 46 fluid particles, [0-9]+ boundary particles \\(25 removed outside the tanks, 4 removed inside walls or obstacles\\)")
