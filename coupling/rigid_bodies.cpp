@@ -378,6 +378,7 @@ RigidCoupling::RigidCoupling(RigidWorldSettings world, std::vector<RigidBodySett
         btCollisionShape* shape = nullptr;
         try {
             shape = buildShape(b, sizes, W, staticMeshes, bodies_);
+            b.shapeBounds = b.shapeMesh.bounds();
         } catch (const MeshError& e) {  // the builders say what is wrong; the body is named here
             throw BodyError(k, b.s.name, BodyError::Setting::None, e.what(), logPrefix);
         }
@@ -432,7 +433,7 @@ bool RigidCoupling::overlapsBody(const Vec3d& p, double margin) const {
                 // (inset 0, thin parts) still keep fluid as far as a calibrated wall layer does.
                 const double layer = std::max(b.inset, akinciWallOffset(settings_.particleRadius, dim));
                 if (b.sampleHash.anyWithin(q, layer + margin)) return true;
-                const Aabb box = b.shapeMesh.bounds();
+                const Aabb& box = b.shapeBounds;
                 if (!box.contains(q)) break;
                 // Inside: a ray to beyond the bounding box crosses the surface an odd number of times. The
                 // slightly skewed direction avoids rays that run exactly along edges of axis-aligned meshes.

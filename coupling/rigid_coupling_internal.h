@@ -36,6 +36,7 @@ namespace rigid_internal {
 struct Body {
     RigidBodySettings s;
     TriangleMesh shapeMesh;                                   // shape-local frame, m (for output)
+    Aabb shapeBounds;                                         // of shapeMesh (the inside test asks it per point)
     Eigen::Matrix3d principal = Eigen::Matrix3d::Identity();  // principal frame → shape-local
     Vec3d com{0, 0, 0};                                       // centre of mass in shape-local coordinates
     double volume = 0, mass = 0;

@@ -20,6 +20,8 @@
 #include <map>
 #include <set>
 
+#include <tbb/parallel_for.h>
+
 namespace swirl {
 
 namespace {
@@ -361,7 +363,34 @@ struct FluidLattice {
     Aabb bounds;                   // of the blocks
 };
 
+// The lattice points of one plane k[0] = i of `block` that no earlier block covers and that start clear of
+// walls and bodies, appended to `out` (its counts too).
+void addPlane(const Context& ctx, const BlockLattice& block, int i, const Vec3d& velocity,
+              const std::vector<BlockLattice>& overlapping, const std::vector<Wall>& walls, const RigidCoupling* rigid,
+              double r, double spacing, FluidLattice& out) {
+    int k[3] = {i, 0, 0};
+    for (k[1] = 0; k[1] < block.n[1]; ++k[1])
+        for (k[2] = 0; k[2] < block.n[2]; ++k[2]) {
+            const Vec3d p = block.point(k, r, spacing, ctx.dimension);
+            if (!overlapping.empty() && coveredByEarlierBlock(overlapping, p, r, spacing, ctx.dimension)) continue;
+            const WallRemoval why = wallRemoval(walls, p, r);
+            if (why != WallRemoval::None) {
+                ++(why == WallRemoval::OutsideTank ? out.outsideTanks : out.insideWalls);
+                continue;
+            }
+            // At least r/2 clear of a body's surface, as for walls.
+            if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
+                ++out.insideBodies;
+                continue;
+            }
+            out.x.push_back(p.cast<Real>());
+            out.v.push_back(velocity.cast<Real>());
+        }
+}
+
 // Adds the lattice points of `block` that no earlier block covers and that start clear of walls and bodies.
+// The planes are tested in parallel (a body's inside test casts a ray through its mesh: most of the set-up
+// time of a large scene) and appended in plane order, so the particles' order does not depend on the threads.
 void addBlock(const Context& ctx, const BlockLattice& block, const Vec3d& velocity, const std::vector<BlockLattice>& earlier,
               const std::vector<Wall>& walls, const RigidCoupling* rigid, double r, double spacing, FluidLattice& out) {
     std::vector<BlockLattice> overlapping;  // the earlier blocks within a spacing of this one (most scenes: none)
@@ -369,25 +398,17 @@ void addBlock(const Context& ctx, const BlockLattice& block, const Vec3d& veloci
         if (((e.box.min.array() - spacing) <= block.box.max.array()).all() &&
             ((e.box.max.array() + spacing) >= block.box.min.array()).all())
             overlapping.push_back(e);
-    int k[3];
-    for (k[0] = 0; k[0] < block.n[0]; ++k[0])
-        for (k[1] = 0; k[1] < block.n[1]; ++k[1])
-            for (k[2] = 0; k[2] < block.n[2]; ++k[2]) {
-                const Vec3d p = block.point(k, r, spacing, ctx.dimension);
-                if (!overlapping.empty() && coveredByEarlierBlock(overlapping, p, r, spacing, ctx.dimension)) continue;
-                const WallRemoval why = wallRemoval(walls, p, r);
-                if (why != WallRemoval::None) {
-                    ++(why == WallRemoval::OutsideTank ? out.outsideTanks : out.insideWalls);
-                    continue;
-                }
-                // At least r/2 clear of a body's surface, as for walls.
-                if (rigid && rigid->overlapsBody(p, 0.5 * r)) {
-                    ++out.insideBodies;
-                    continue;
-                }
-                out.x.push_back(p.cast<Real>());
-                out.v.push_back(velocity.cast<Real>());
-            }
+    std::vector<FluidLattice> planes(std::size_t(block.n[0]));
+    tbb::parallel_for(0, block.n[0], [&](int i) {
+        addPlane(ctx, block, i, velocity, overlapping, walls, rigid, r, spacing, planes[std::size_t(i)]);
+    });
+    for (const FluidLattice& p : planes) {
+        out.x.insert(out.x.end(), p.x.begin(), p.x.end());
+        out.v.insert(out.v.end(), p.v.begin(), p.v.end());
+        out.outsideTanks += p.outsideTanks;
+        out.insideWalls += p.insideWalls;
+        out.insideBodies += p.insideBodies;
+    }
 }
 
 // fluid.blocks[]: each block's lattice, as many particles as fit in the block, in the union of the blocks.
