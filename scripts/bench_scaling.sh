@@ -32,12 +32,14 @@ if [ "$iterations" != adaptive ]; then
 fi
 [ -x "$bin" ] || { echo "bench_scaling.sh: $bin not built (cmake --build $build --target bench_scene)" >&2; exit 1; }
 
-echo "| r (m) | fluid | boundary | threads | steps | ms/step | µs per particle-step | CPU µs per particle-step | density iters | ns per particle and density iteration | speed-up | simulation B/particle | peak RSS B/particle | load avg |"
+echo "| r (m) or scene | fluid | boundary | threads | steps | ms/step | µs per particle-step | CPU µs per particle-step | density iters | ns per particle and density iteration | speed-up | simulation B/particle | peak RSS B/particle | load avg |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for r in "${radii[@]}"; do
   # More steps for the small scenes (cheap), fewer for the large ones (the timed part stays ~10–40 s).
   radius=()
+  label="$r"
   if [ "$r" = scene ]; then
+    label="$(basename "$scene" .json)"
     steps=8
   else
     radius=(--set simulation.particle_radius="$r")
@@ -49,6 +51,6 @@ for r in "${radii[@]}"; do
           | awk -F'\t' '$1 == "row:"')
     IFS=$'\t' read -r _ fluid boundary th st ms us iters dms nsIter simB rssB load cpuUs <<<"$row"
     if [ -z "$t1" ]; then t1=$ms; speed="—"; else speed=$(awk -v a="$t1" -v b="$ms" 'BEGIN { printf "%.2f×", a / b }'); fi
-    echo "| $r | $fluid | $boundary | $th | $st | $ms | $us | $cpuUs | $iters | $nsIter | $speed | $simB | $rssB | $load |"
+    echo "| $label | $fluid | $boundary | $th | $st | $ms | $us | $cpuUs | $iters | $nsIter | $speed | $simB | $rssB | $load |"
   done
 done
