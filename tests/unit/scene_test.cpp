@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
+
 #include <algorithm>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 
@@ -326,4 +329,24 @@ TEST(SceneBodies, A2DMotorAcceptsTheZAxis) {
                                       {"position", {0.15, 0.15}}, {"size", {0.02, 0.06}}, {"density", 1000},
                                       {"motor", {{"axis", {0, 0, 1}}, {"rpm", 60}}}}});
     EXPECT_EQ(errorOf(s), "");
+}
+
+// The fluid lattice's planes are tested for walls and bodies in parallel and appended in plane order: the
+// starting particles (positions, order, and the counts of points left out) must not depend on the thread count.
+// The paper-scale river starts with its channel full over a static mesh bed, so the bed's ray-cast inside test
+// removes points (run here at r = 1 cm: ~10k particles instead of 12M).
+TEST(SceneSetUp, StartingParticlesDoNotDependOnTheThreadCount) {
+    auto build = [](int threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+        return test::buildShipped("assets/scenes/paper_scale/river_12m.json", {"simulation.particle_radius=0.01"});
+    };
+    const BuiltScene one = build(1), three = build(3);
+    const auto& x1 = one.simulation->fluid().get<Vec3>("x");
+    const auto& x3 = three.simulation->fluid().get<Vec3>("x");
+    ASSERT_GT(x1.size(), 1000u);
+    ASSERT_EQ(x1.size(), x3.size());
+    EXPECT_GT(one.removedInsideBodies, 0u);  // the bed removed points: the inside test ran
+    EXPECT_EQ(one.removedInsideBodies, three.removedInsideBodies);
+    EXPECT_EQ(one.removedInsideWalls, three.removedInsideWalls);
+    EXPECT_EQ(0, std::memcmp(x1.data(), x3.data(), x1.size() * sizeof(Vec3)));
 }
