@@ -215,9 +215,34 @@ void trimToBand(openvdb::FloatGrid& grid, float band) {
     openvdb::tools::pruneLevelSet(grid.tree());
 }
 
+// The pieces are separated on a tree with smaller upper nodes than OpenVDB's default (8³ children per internal
+// node instead of 32³ and 16³): segmentSDF builds several trees per piece, and the default tree's top node alone
+// is a 264 kB table zero-filled for each, which made a spray frame's 5,103 drops cost 8.2 s of its 13.7
+// (docs/performance.md). The voxels, tiles and leaves are the same; only the tree above the leaves differs.
+using SegmentTree = openvdb::tree::Tree4<float, 3, 3, 3>::Type;
+using SegmentGrid = openvdb::Grid<SegmentTree>;
+
+SegmentGrid::Ptr toSegmentGrid(const openvdb::FloatGrid& grid) {
+    auto out = SegmentGrid::create(grid.background());
+    out->setTransform(grid.transform().copy());
+    out->setGridClass(grid.getGridClass());
+    // Tiles above the leaf level first (the sign-filled inside), then the leaves, which never lie in a tile.
+    auto tile = grid.tree().cbeginValueAll();
+    tile.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+    for (; tile; ++tile) {
+        if (*tile == grid.background() && !tile.isValueOn()) continue;
+        openvdb::CoordBBox box;
+        tile.getBoundingBox(box);
+        out->tree().fill(box, *tile, tile.isValueOn());
+    }
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) out->tree().addLeaf(new SegmentTree::LeafNodeType(*leaf));
+    return out;
+}
+
 // The particles' own volume Σ m / ρ_i (m³) per segment: a particle belongs to the segment whose φ < 0 at its
 // centre, found among the segments whose active bounding box's 8³ blocks hold the centre.
-std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::vector<openvdb::FloatGrid::Ptr>& segs) {
+template <class GridPtr>
+std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::vector<GridPtr>& segs) {
     std::vector<std::pair<Coord, std::uint32_t>> blocks;  // (block of 8³ voxels, segment), sorted
     for (std::uint32_t s = 0; s < segs.size(); ++s) {
         const openvdb::CoordBBox b = segs[s]->evalActiveVoxelBoundingBox();
@@ -253,15 +278,15 @@ std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::v
 // constraint per segment, not over the whole fluid, keeps the spray's excess from sinking the pool's surface.
 // Needs a sign-filled grid whose band is at least maxOffset wider than the final one.
 void conserveVolumePerSegment(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset) {
-    std::vector<openvdb::FloatGrid::Ptr> segs;
-    openvdb::tools::segmentSDF(grid, segs);
+    std::vector<SegmentGrid::Ptr> segs;
+    openvdb::tools::segmentSDF(*toSegmentGrid(grid), segs);
     if (segs.empty() || segs.front()->empty()) return;
     const std::vector<double> target = particleVolumePerSegment(p, segs);
     std::vector<float> offset(segs.size(), 0.f);
     tbb::parallel_for(std::size_t(0), segs.size(), [&](std::size_t s) {
         if (target[s] <= 0 || segs[s]->activeVoxelCount() == 0) return;  // no particle inside: left as it is
         segs[s]->setGridClass(openvdb::GRID_LEVEL_SET);
-        openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> measure(*segs[s]);
+        openvdb::tools::LevelSetMeasure<SegmentGrid> measure(*segs[s]);
         double area = measure.area(), volume = measure.volume();
         if (area > 0) offset[s] = float(std::clamp((target[s] - volume) / area, -maxOffset, maxOffset));
     });
