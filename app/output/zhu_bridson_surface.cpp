@@ -241,8 +241,7 @@ SegmentGrid::Ptr toSegmentGrid(const openvdb::FloatGrid& grid) {
 
 // The particles' own volume Σ m / ρ_i (m³) per segment: a particle belongs to the segment whose φ < 0 at its
 // centre, found among the segments whose active bounding box's 8³ blocks hold the centre.
-template <class GridPtr>
-std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::vector<GridPtr>& segs) {
+std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::vector<SegmentGrid::Ptr>& segs) {
     std::vector<std::pair<Coord, std::uint32_t>> blocks;  // (block of 8³ voxels, segment), sorted
     for (std::uint32_t s = 0; s < segs.size(); ++s) {
         const openvdb::CoordBBox b = segs[s]->evalActiveVoxelBoundingBox();
