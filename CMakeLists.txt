@@ -87,6 +87,25 @@ if(SWIRL_DOUBLE)
   target_compile_definitions(fluid PUBLIC SWIRL_DOUBLE)
 endif()
 
+# ---- distributed: fluid + MPI (optional) -------------------------------------------------------------
+# Domain decomposition along the Morton curve, migration and halos (docs/scale-out.md, issue 19). Built when
+# MPI is found (Debian: libopenmpi-dev, scripts/setup.sh); without it everything else builds and runs as before.
+option(SWIRL_MPI "Build the distributed layer and its mpirun tests when MPI is found" ON)
+if(SWIRL_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+endif()
+if(MPI_CXX_FOUND)
+  add_library(swirl_distributed
+    distributed/morton_partition.cpp
+    distributed/communicator.cpp
+    distributed/domain.cpp
+  )
+  target_link_libraries(swirl_distributed PUBLIC fluid MPI::MPI_CXX)
+  message(STATUS "MPI ${MPI_CXX_VERSION}: building the distributed layer (distributed/) and its tests (label mpi)")
+else()
+  message(STATUS "MPI not found or SWIRL_MPI=OFF: no distributed layer (install libopenmpi-dev openmpi-bin, scripts/setup.sh)")
+endif()
+
 # ---- coupling: fluid + Bullet + assimp --------------------------------------------------------------
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
 find_package(assimp REQUIRED)

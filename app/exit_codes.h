@@ -11,6 +11,7 @@ constexpr int kExitNonFinite = 3;    // the simulation produced NaN/Inf; the fra
 constexpr int kExitWriteFailed = 4;  // an output could not be written
 constexpr int kExitGuardStop = 5;    // a run-time guard (fluid/step_guard.h) stopped the run
 constexpr int kExitValidationFailed = 6;  // `swirl sample`: an error against the reference exceeded its --max-* limit
+constexpr int kExitSeveralRanks = 7;  // started as several MPI ranks (mpirun -np N > 1), which runs cannot use yet: nothing done
 // A run stopped by a signal after writing its checkpoint: 128 + the signal's number, as a shell reports a
 // process killed by it.
 constexpr int kExitInterrupted = 130;  // SIGINT

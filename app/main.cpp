@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -187,6 +188,18 @@ Command addParams(CLI::App& app) {
             }};
 }
 
+// The rank count and this process's rank as an MPI launcher (OpenMPI, MPICH's Hydra, MVAPICH) announces them
+// in the environment; {1, 0} when started without one.
+std::pair<int, int> launchedRanks() {
+    for (const auto& [size, rank] : {std::pair{"OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK"}, std::pair{"PMI_SIZE", "PMI_RANK"},
+                                     std::pair{"MV2_COMM_WORLD_SIZE", "MV2_COMM_WORLD_RANK"}})
+        if (const char* n = std::getenv(size)) {
+            const char* r = std::getenv(rank);
+            return {std::max(1, std::atoi(n)), r ? std::atoi(r) : 0};
+        }
+    return {1, 0};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -198,6 +211,14 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
+    }
+    // N copies of one run would each simulate the whole scene and overwrite each other's files: refuse before
+    // anything is read or written, with one message (rank 0's), until runs are distributed (docs/scale-out.md).
+    if (const auto [ranks, rank] = launchedRanks(); ranks > 1) {
+        if (rank == 0)
+            std::cerr << "error: started as " << ranks << " MPI ranks; swirl's commands run on one rank only in this "
+                      << "version (the distributed layer is in progress, docs/scale-out.md): run without mpirun or with -np 1\n";
+        return kExitSeveralRanks;
     }
     for (const Command& c : commands)
         if (*c.cli) return c.execute();

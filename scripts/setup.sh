@@ -6,6 +6,7 @@
 # Optional: --with-blender adds blender (Debian 12: 3.4.1, Cycles without OpenImageDenoise) for
 # scripts/render_blender.py and the `blender`-labelled ctest (docs/gallery.md); it is large, so not by default.
 # pybind11-dev, python3-dev and python3-numpy build `import swirl` (python/, docs/python.md) and its tests.
+# libopenmpi-dev and openmpi-bin build the distributed layer (distributed/, docs/scale-out.md) and run its mpirun tests.
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
@@ -15,6 +16,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libbenchmark-dev libpng-dev
   pybind11-dev python3-dev python3-numpy
+  libopenmpi-dev openmpi-bin
 )
 for arg in "$@"; do
   case "$arg" in

@@ -240,3 +240,40 @@ add_test(NAME validation.spheric2_sensors_follow_the_experiment
 set_tests_properties(validation.spheric2_run PROPERTIES FIXTURES_SETUP spheric2_run LABELS validation TIMEOUT 7200)
 set_tests_properties(validation.spheric2_sensors_follow_the_experiment PROPERTIES FIXTURES_REQUIRED spheric2_run
   LABELS validation PASS_REGULAR_EXPRESSION "within the tolerances")
+
+# The distributed layer (distributed/, docs/scale-out.md), when MPI is found: the partition's unit tests, and the
+# domain test under mpirun on 1, 2 and 4 ranks (--oversubscribe: this machine has 2 cores). OpenMPI refuses to
+# start as root unless told; CI containers run as root.
+if(TARGET swirl_distributed)
+  add_executable(swirl_distributed_tests unit/morton_partition_test.cpp)
+  target_link_libraries(swirl_distributed_tests PRIVATE swirl_distributed GTest::gtest_main)
+  gtest_discover_tests(swirl_distributed_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+  # What the Morton cuts imply on a real scene (halo sizes, bytes per step), in one process: docs/scale-out.md.
+  add_executable(bench_halo bench/bench_halo.cpp)
+  target_link_libraries(bench_halo PRIVATE swirl_app swirl_distributed)
+  target_compile_definitions(bench_halo PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(bench_halo PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+
+  add_executable(mpi_domain_test mpi/domain_test.cpp)
+  target_link_libraries(mpi_domain_test PRIVATE swirl_distributed)
+  foreach(ranks 1 2 4)
+    add_test(NAME mpi.domain_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+             $<TARGET_FILE:mpi_domain_test>)
+    set_tests_properties(mpi.domain_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 300
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;TBB_NUM_THREADS=1")
+  endforeach()
+endif()
+
+# Started as several MPI ranks, every command refuses with one message and exit code 7 (kExitSeveralRanks)
+# before reading the scene or writing anything; one rank under mpirun runs as without it. Needs only mpirun.
+find_program(SWIRL_MPIRUN NAMES mpirun mpiexec)
+if(SWIRL_MPIRUN)
+  set(mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  add_test(NAME cli.several_mpi_ranks_are_refused COMMAND sh -c
+           "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/ranks_out'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic_2d.json' --end-time 0.01 --out '${CMAKE_CURRENT_BINARY_DIR}/ranks_out' --quiet 2>'${CMAKE_CURRENT_BINARY_DIR}/ranks_err.txt'; rc=$?; cat '${CMAKE_CURRENT_BINARY_DIR}/ranks_err.txt'; [ $rc -eq 7 ] && [ ! -e '${CMAKE_CURRENT_BINARY_DIR}/ranks_out' ] && [ $(grep -c 'started as 2 MPI ranks' '${CMAKE_CURRENT_BINARY_DIR}/ranks_err.txt') -eq 1 ]")
+  add_test(NAME cli.one_mpi_rank_runs COMMAND ${SWIRL_MPIRUN} -np 1 $<TARGET_FILE:swirl> run ${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic_2d.json
+           --end-time 0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/one_rank_out --quiet)
+  set_tests_properties(cli.several_mpi_ranks_are_refused PROPERTIES LABELS cli PROCESSORS 2 ENVIRONMENT "${mpi_env}")
+  set_tests_properties(cli.one_mpi_rank_runs PROPERTIES LABELS cli ENVIRONMENT "${mpi_env}")
+endif()

@@ -1,12 +1,13 @@
 # The layers' include rule, run by ctest (layers.includes_point_down): every #include "layer/..." of a source
 # file must name its own layer or one below it.
-#   fluid -> (nothing of ours) ; coupling -> fluid ; app/scene -> coupling, fluid ;
+#   fluid -> (nothing of ours) ; coupling -> fluid ; distributed -> fluid ; app/scene -> coupling, fluid ;
 #   app/output -> app/scene ; app/run -> app/output, app/scene ; app/analysis -> app/run, app/output, app/scene ;
 #   app/exit_codes.h is a leaf any app file may name; app/main.cpp may name everything ;
 #   python (the `import swirl` module) -> every layer above; nothing includes python/.
 # Usage: cmake -DSOURCE_DIR=<repo> -P check_layers.cmake
 set(below_fluid        "fluid")
 set(below_coupling     "fluid;coupling")
+set(below_distributed  "fluid;distributed")
 set(below_app_scene    "fluid;coupling;app/scene")
 set(below_app_output   "fluid;coupling;app/scene;app/output")
 set(below_app_run      "fluid;coupling;app/scene;app/output;app/run")
@@ -14,7 +15,7 @@ set(below_app_analysis "fluid;coupling;app/scene;app/output;app/run;app/analysis
 set(below_python       "fluid;coupling;app/scene;app/output;app/run;app/analysis;python")
 
 set(violations "")
-foreach(layer fluid coupling app/scene app/output app/run app/analysis python)
+foreach(layer fluid coupling distributed app/scene app/output app/run app/analysis python)
   string(REPLACE "/" "_" key "${layer}")
   set(allowed ${below_${key}})
   file(GLOB_RECURSE sources "${SOURCE_DIR}/${layer}/*.h" "${SOURCE_DIR}/${layer}/*.cpp")
@@ -33,7 +34,7 @@ foreach(layer fluid coupling app/scene app/output app/run app/analysis python)
       else()
         continue()  # a library's header or a path relative to the file
       endif()
-      if(NOT to MATCHES "^(fluid|coupling|python|app/.*)$")
+      if(NOT to MATCHES "^(fluid|coupling|distributed|python|app/.*)$")
         continue()  # e.g. "nlohmann/json.hpp"
       endif()
       list(FIND allowed "${to}" found)
