@@ -14,11 +14,10 @@ Domain::Domain(const Communicator& comm, const GridSpec& cells, std::string posi
     // With no weights yet every cell belongs to the last rank; rebalance before the first migrate.
 }
 
-double Domain::rebalance(const Vec3* x, std::size_t n, const Vec3* extra, std::size_t extraCount) {
+double Domain::rebalance(const Vec3* x, std::size_t n, const double* weight) {
     // Local histogram of cell keys, then everyone's, merged: every rank computes the same cuts from it.
     std::map<std::uint64_t, double> local;
-    for (std::size_t i = 0; i < n; ++i) local[mortonKeyOf(cells_, x[i])] += 1.0;
-    for (std::size_t i = 0; i < extraCount; ++i) local[mortonKeyOf(cells_, extra[i])] += 1.0;
+    for (std::size_t i = 0; i < n; ++i) local[mortonKeyOf(cells_, x[i])] += weight ? weight[i] : 1.0;
     std::vector<unsigned char> mine(local.size() * sizeof(CellWeight));
     std::size_t k = 0;
     for (const auto& [key, weight] : local) {

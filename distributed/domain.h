@@ -9,8 +9,8 @@
 //
 // Contract.
 // - Every call is collective: all ranks call it, in the same order, with stores holding the same fields.
-// - `rebalance` re-cuts the curve so that ranks hold near-equal weight (fluid particles, plus any extra points
-//   given, e.g. boundary samples); the result is the same on every rank.
+// - `rebalance` re-cuts the curve so that ranks hold near-equal weight (per particle: its pair count is the
+//   work); the result is the same on every rank.
 // - `migrate` moves every particle whose cell another rank owns to that rank, with all its persistent fields.
 //   Order after it: the kept particles in their order, then the arrivals by source rank, each in its
 //   sender's order. Deterministic for a given rank count; no particle is lost or duplicated.
@@ -44,9 +44,12 @@ public:
     const MortonPartition& partition() const { return partition_; }
     int owner(const Vec3& x) const { return partition_.owner(mortonKeyOf(cells_, x)); }
 
-    // Balances the weight of every rank's `x` (and `extra`, e.g. boundary samples) along the curve.
+    // Balances the weight of every rank's particles along the curve: weight[i] per particle (1 each if null).
+    // The work of a step is a fluid particle's pairs (fluid + boundary neighbours): weighting by them balances
+    // the work within 0.4 % up to 64 pieces of the 118k bench, where counting boundary samples as weight
+    // left ranks 1.7–2× over the mean (tests/bench/bench_halo.cpp, docs/scale-out.md).
     // Returns the imbalance (largest rank weight over the mean) of the new cuts.
-    double rebalance(const Vec3* x, std::size_t n, const Vec3* extra = nullptr, std::size_t extraCount = 0);
+    double rebalance(const Vec3* x, std::size_t n, const double* weight = nullptr);
 
     // Sends the particles of `store` that another rank owns to it; returns how many left this rank.
     std::size_t migrate(ParticleStore& store);
