@@ -99,6 +99,7 @@ if(MPI_CXX_FOUND)
     distributed/morton_partition.cpp
     distributed/communicator.cpp
     distributed/domain.cpp
+    distributed/mpi_distribution.cpp
   )
   target_link_libraries(swirl_distributed PUBLIC fluid MPI::MPI_CXX)
   message(STATUS "MPI ${MPI_CXX_VERSION}: building the distributed layer (distributed/) and its tests (label mpi)")

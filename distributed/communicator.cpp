@@ -54,6 +54,16 @@ double Communicator::sumInRankOrder(double value) const {
     return s;
 }
 
+void Communicator::sumInRankOrder(double* values, int count) const {
+    std::vector<double> all(static_cast<std::size_t>(size_) * std::size_t(count), 0.0);
+    check(MPI_Allgather(values, count, MPI_DOUBLE, all.data(), count, MPI_DOUBLE, MPI_COMM_WORLD), "MPI_Allgather");
+    for (int k = 0; k < count; ++k) {
+        double s = 0;
+        for (int r = 0; r < size_; ++r) s += all[std::size_t(r) * std::size_t(count) + std::size_t(k)];
+        values[k] = s;
+    }
+}
+
 std::uint64_t Communicator::sum(std::uint64_t value) const {
     std::uint64_t s = 0;
     check(MPI_Allreduce(&value, &s, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD), "MPI_Allreduce");

@@ -25,6 +25,8 @@ public:
 
     // Σ over ranks of `value`, added in rank order (the same bits on every rank).
     double sumInRankOrder(double value) const;
+    // values[k] = Σ over ranks of values[k], each added in rank order.
+    void sumInRankOrder(double* values, int count) const;
     std::uint64_t sum(std::uint64_t value) const;
     double max(double value) const;
     // One value per rank, in rank order, on every rank.

@@ -6,6 +6,49 @@
 
 namespace swirl {
 
+namespace {
+// Every persistent field of a store, in name order (the same on every rank), and their bytes per particle.
+std::vector<FieldBase*> persistentFields(ParticleStore& store, std::size_t& recordBytes) {
+    std::vector<FieldBase*> fields;
+    recordBytes = 0;
+    for (const std::string& name : store.fieldNames()) {
+        FieldBase* f = store.find(name);
+        if (!f->persistent()) continue;
+        fields.push_back(f);
+        recordBytes += f->elementBytes();
+    }
+    return fields;
+}
+
+void packRecord(const std::vector<FieldBase*>& fields, std::size_t i, std::size_t recordBytes, std::vector<unsigned char>& out) {
+    std::size_t at = out.size();
+    out.resize(at + recordBytes);
+    for (FieldBase* f : fields) {
+        const std::size_t e = f->elementBytes();
+        std::memcpy(out.data() + at, static_cast<const unsigned char*>(f->rawData()) + i * e, e);
+        at += e;
+    }
+}
+
+// Appends the records received from each rank, in rank order.
+void appendRecords(ParticleStore& store, const std::vector<FieldBase*>& fields, std::size_t recordBytes,
+                   const std::vector<std::vector<unsigned char>>& received) {
+    for (const auto& bytes : received) {
+        if (recordBytes == 0 || bytes.size() % recordBytes != 0)
+            throw std::logic_error("Domain: ranks hold different particle fields");
+        const std::size_t count = bytes.size() / recordBytes, first = store.size();
+        store.resize(first + count);
+        std::size_t at = 0;
+        for (std::size_t p = 0; p < count; ++p)
+            for (FieldBase* f : fields) {
+                const std::size_t e = f->elementBytes();
+                std::memcpy(static_cast<unsigned char*>(f->rawData()) + (first + p) * e, bytes.data() + at, e);
+                at += e;
+            }
+    }
+}
+}  // namespace
+
 Domain::Domain(const Communicator& comm, const GridSpec& cells, std::string positionField)
     : comm_(comm), cells_(cells), positionField_(std::move(positionField)) {
     for (int a = 0; a < 3; ++a)
@@ -42,15 +85,8 @@ std::size_t Domain::migrate(ParticleStore& store) {
     const std::size_t n = store.size();
     const Vec3* x = store.get<Vec3>(positionField_).data();
     const int me = comm_.rank(), ranks = comm_.size();
-    // Every persistent field, in name order (the same on every rank), packed per particle.
-    std::vector<FieldBase*> fields;
     std::size_t recordBytes = 0;
-    for (const std::string& name : store.fieldNames()) {
-        FieldBase* f = store.find(name);
-        if (!f->persistent()) continue;
-        fields.push_back(f);
-        recordBytes += f->elementBytes();
-    }
+    const std::vector<FieldBase*> fields = persistentFields(store, recordBytes);
     std::vector<std::vector<unsigned char>> send(static_cast<std::size_t>(ranks));
     std::vector<std::uint8_t> leaving(n, 0);
     std::size_t sent = 0;
@@ -59,46 +95,60 @@ std::size_t Domain::migrate(ParticleStore& store) {
         if (to == me) continue;
         leaving[i] = 1;
         ++sent;
-        std::vector<unsigned char>& out = send[std::size_t(to)];
-        std::size_t at = out.size();
-        out.resize(at + recordBytes);
-        for (FieldBase* f : fields) {
-            const std::size_t e = f->elementBytes();
-            std::memcpy(out.data() + at, static_cast<const unsigned char*>(f->rawData()) + i * e, e);
-            at += e;
-        }
+        packRecord(fields, i, recordBytes, send[std::size_t(to)]);
     }
     std::vector<Index> scratch;
     store.removeFlagged(leaving.data(), scratch);
-    const auto received = comm_.exchange(send);
-    for (const auto& bytes : received) {
-        if (bytes.size() % recordBytes != 0) throw std::logic_error("Domain::migrate: ranks hold different particle fields");
-        const std::size_t count = bytes.size() / recordBytes, first = store.size();
-        store.resize(first + count);
-        std::size_t at = 0;
-        for (std::size_t p = 0; p < count; ++p)
-            for (FieldBase* f : fields) {
-                const std::size_t e = f->elementBytes();
-                std::memcpy(static_cast<unsigned char*>(f->rawData()) + (first + p) * e, bytes.data() + at, e);
-                at += e;
-            }
-    }
+    appendRecords(store, fields, recordBytes, comm_.exchange(send));
     return sent;
+}
+
+void Domain::buildSendLists(const Vec3* x, std::size_t n) {
+    sendLists_.assign(static_cast<std::size_t>(comm_.size()), {});
+    int ranks[27];
+    for (std::size_t i = 0; i < n; ++i) {
+        const int count = neighbourOwners(partition_, cells_, cells_.cellOf(x[i]), comm_.rank(), ranks);
+        for (int k = 0; k < count; ++k) sendLists_[std::size_t(ranks[k])].push_back(Index(i));
+    }
+    stats_ = {};
+    for (const auto& list : sendLists_) stats_.sentParticles += list.size();
+    stats_.positionBytes = stats_.sentParticles * sizeof(Vec3);
 }
 
 void Domain::buildHalo(const ParticleStore& owned) {
     const Vec3* x = owned.get<Vec3>(positionField_).data();
-    sendLists_.assign(std::size_t(comm_.size()), {});
-    int ranks[27];
-    for (std::size_t i = 0; i < owned.size(); ++i) {
-        const int count = neighbourOwners(partition_, cells_, cells_.cellOf(x[i]), comm_.rank(), ranks);
-        for (int k = 0; k < count; ++k) sendLists_[std::size_t(ranks[k])].push_back(Index(i));
-    }
+    buildSendLists(x, owned.size());
     refreshHalo(x, haloX_);
-    stats_ = {};
-    for (const auto& list : sendLists_) stats_.sentParticles += list.size();
     stats_.receivedParticles = haloX_.size();
-    stats_.positionBytes = stats_.sentParticles * sizeof(Vec3);
+}
+
+void Domain::appendHalo(ParticleStore& store) {
+    const std::size_t owned = store.size();
+    buildSendLists(store.get<Vec3>(positionField_).data(), owned);
+    std::size_t recordBytes = 0;
+    const std::vector<FieldBase*> fields = persistentFields(store, recordBytes);
+    std::vector<std::vector<unsigned char>> send(sendLists_.size());
+    for (std::size_t r = 0; r < sendLists_.size(); ++r)
+        for (Index i : sendLists_[r]) packRecord(fields, i, recordBytes, send[r]);
+    appendRecords(store, fields, recordBytes, comm_.exchange(send));
+    stats_.receivedParticles = store.size() - owned;
+    haloX_.clear();
+}
+
+void Domain::refreshHalo(void* values, std::size_t elementBytes, std::size_t haloBegin) const {
+    const unsigned char* in = static_cast<const unsigned char*>(values);
+    std::vector<std::vector<unsigned char>> send(sendLists_.size());
+    for (std::size_t r = 0; r < sendLists_.size(); ++r) {
+        send[r].resize(sendLists_[r].size() * elementBytes);
+        for (std::size_t k = 0; k < sendLists_[r].size(); ++k)
+            std::memcpy(send[r].data() + k * elementBytes, in + std::size_t(sendLists_[r][k]) * elementBytes, elementBytes);
+    }
+    unsigned char* out = static_cast<unsigned char*>(values) + haloBegin * elementBytes;
+    for (const auto& bytes : comm_.exchange(send)) {
+        if (bytes.empty()) continue;
+        std::memcpy(out, bytes.data(), bytes.size());
+        out += bytes.size();
+    }
 }
 
 }  // namespace swirl

@@ -55,8 +55,13 @@ public:
     std::size_t migrate(ParticleStore& store);
 
     void buildHalo(const ParticleStore& owned);
+    // buildHalo's lists, then the halo particles appended to `store` after its owned ones, with every
+    // persistent field (a simulation's halo, fluid/distribution.h).
+    void appendHalo(ParticleStore& store);
+    // values[haloBegin + k] = the owner's value of halo particle k (`elementBytes` each), along the last lists.
+    void refreshHalo(void* values, std::size_t elementBytes, std::size_t haloBegin) const;
     const std::vector<Vec3>& haloPositions() const { return haloX_; }
-    std::size_t haloSize() const { return haloX_.size(); }
+    std::size_t haloSize() const { return stats_.receivedParticles; }
     const HaloStats& haloStats() const { return stats_; }
 
     // halo[k] = the owner's values[j] of halo particle k, for any plain-value type.
@@ -79,6 +84,7 @@ public:
     }
 
 private:
+    void buildSendLists(const Vec3* x, std::size_t n);
     const Communicator& comm_;
     GridSpec cells_;
     std::string positionField_;

@@ -178,7 +178,7 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
     BoundaryReactions& sink = *responseSink_;
     sink.reset(sim.fluid().size());
     const std::uint8_t* near = nearBody_->data();
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) {
+    forEachParticle(sim.ownedCount(), [&](std::size_t i) {
         if (!near[i] || p[i] == Real(0)) return;
         const Index* nbr = d.bn.begin(i);
         const Real* fb = d.bn.gradFactors(i);
@@ -242,7 +242,7 @@ void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
 void DfsphSolver::computeFactors(Simulation& sim) {
     const PassData d(sim);
     Real* alpha = alpha_->data();
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) {
+    forEachParticle(sim.ownedCount(), [&](std::size_t i) {
         const Vec3 xi = d.x[i];
         const Index* nj = d.fn.begin(i);
         const Real* fj = d.fn.gradFactors(i);
@@ -265,29 +265,33 @@ void DfsphSolver::computeFactors(Simulation& sim) {
 void DfsphSolver::applySystem(Simulation& sim, const Real* p, Real* q, double dt) {
     if (!mp_) throw std::logic_error("DfsphSolver::applySystem needs the CG iteration");
     const PassData d(sim);
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     Vec3* mp = mp_->data();
     const std::uint8_t* active = active_->data();
     const Real dt2 = Real(dt * dt);
+    sim.refreshHalo(const_cast<Real*>(p));
     multiplyPressureGradient(d, n, p, mp);
+    sim.refreshHalo(mp);
     multiplyDivergence(d, n, mp, active, dt2, q);
 }
 
 void DfsphSolver::applyPressure(Simulation& sim, const Real* k, double dtD) {
+    sim.refreshHalo(const_cast<Real*>(k));  // the gradient reads κ_j
     const PassData d(sim);
     const Real dt = Real(dtD);
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) { d.v[i] -= dt * d.pressureGradient(i, k); });
+    forEachParticle(sim.ownedCount(), [&](std::size_t i) { d.v[i] -= dt * d.pressureGradient(i, k); });
 }
 
 double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidual) {
     const PassData d(sim);
+    sim.refreshHalo(d.v);  // the divergence reads v_j
     Real* b = error_->data();
     std::uint8_t* active = active_->data();
     const Real dtR = Real(dt);
     const Index minNeighbors = Index(sim.dimension() == 2 ? sim.settings().pressure.minNeighborsDivergence2d
                                                           : sim.settings().pressure.minNeighborsDivergence3d);
-    const std::size_t n = sim.fluid().size();
-    const double sum = sim.reducer().sum(n, [&](std::size_t i) {
+    const std::size_t n = sim.ownedCount();
+    const double sum = sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) {
         Real e = 0;
         const bool enough = d.fn.count(i) + d.bn.count(i) >= minNeighbors;
         if (reuseResidual && active[i])
@@ -297,33 +301,36 @@ double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidua
         active[i] = enough && e > -Real(kActiveMargin);
         b[i] = e;
         return double(std::max(Real(0), e));
-    });
-    return n ? sum / double(n) : 0.0;
+    }));
+    const double total = sim.totalFluidCount();
+    return total > 0 ? sum / total : 0.0;
 }
 
 double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) {
     const PassData d(sim);
+    sim.refreshHalo(d.v);  // the divergence reads v_j
     const Real* rho = sim.fluid().get<Real>("density").data();
     const Real invRho0 = Real(1) / sim.restDensity();
     Real* b = error_->data();
     std::uint8_t* active = active_->data();
     const Real dtR = Real(dt);
-    const std::size_t n = sim.fluid().size();
-    const double sum = sim.reducer().sum(n, [&](std::size_t i) {
+    const std::size_t n = sim.ownedCount();
+    const double sum = sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) {
         const Real e = (reuseResidual && active[i]) ? b[i]
                                                     : rho[i] * invRho0 + dtR * d.divergence(i, d.v, d.vb) - Real(1);
         active[i] = e > -Real(kActiveMargin);
         b[i] = e;
         // Only compression counts: a free surface is allowed to be less dense (no tension).
         return double(std::max(Real(0), e));
-    });
-    return n ? sum / double(n) : 0.0;
+    }));
+    const double total = sim.totalFluidCount();
+    return total > 0 ? sum / total : 0.0;
 }
 
 template <class Pass>
 int DfsphSolver::solve(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations,
                        double dt, Pass&& pass, double& error, bool& fellBack) {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     Real* kt = total.data();
     Real* ks = kappaStep_->data();
     const double warmStart = sim.settings().pressure.warmStartFactor;
@@ -349,7 +356,7 @@ int DfsphSolver::solve(Simulation& sim, Field<Real>& total, double tolerance, in
 template <class Pass>
 int DfsphSolver::solveJacobi(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                              int maxIterations, double dt, Pass&& pass, double& error) {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     Real* kt = total.data();
     Real* ks = kappaStep_->data();
     const Real* b = error_->data();
@@ -388,11 +395,13 @@ void DfsphSolver::markParticlesNearBodies(const DfsphPassData& d, std::size_t n)
 // mp, it is the velocity change of this direction. Returns p·q.
 double DfsphSolver::applySystem(Simulation& sim, const DfsphPassData& d, bool implicitBodies, const Real* p, Vec3* mp,
                                 Real* q, const std::uint8_t* active, Real dt2) {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
+    sim.refreshHalo(const_cast<Real*>(p));  // M p reads p_j
     multiplyPressureGradient(d, n, p, mp);
+    sim.refreshHalo(mp);  // D (M p) reads (M p)_j
     if (!implicitBodies) {
         multiplyDivergence(d, n, mp, active, dt2, q);
-        return sim.reducer().sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); });
+        return sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return double(p[i]) * double(q[i]); }));
     }
     computeBodyResponse(sim, p);
     const std::uint8_t* near = nearBody_->data();
@@ -411,7 +420,7 @@ double DfsphSolver::applySystem(Simulation& sim, const DfsphPassData& d, bool im
 template <class Pass>
 int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                         int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack) {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     const PassData d(sim);
     Real* kt = total.data();
     Real* xk = kappaStep_->data();  // the κ this solve adds
@@ -432,18 +441,23 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     error = pass(false);
     int it = 0;
     const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
+    const auto overProcesses = [&](SumPair s) {
+        double v[2] = {s.first, s.second};
+        sim.sumOverProcesses(v, 2);
+        return SumPair{v[0], v[1]};
+    };
     auto residualMeasure = [&](std::size_t i) {
         return active[i] ? double(compressionOnly ? std::max(Real(0), r[i]) : std::abs(r[i])) : 0.0;
     };
     // Outer loop: the active set is fixed during one CG solve; particles that the new pressure
     // compresses join it for the next (pass(true) re-evaluates only the inactive ones).
     for (int outer = 0; outer < 4 && (error > tolerance || it < minIterations) && it < maxIterations; ++outer) {
-        const SumPair start = pairReducer_.sum(n, [&](std::size_t i) {
+        const SumPair start = overProcesses(pairReducer_.sum(n, [&](std::size_t i) {
             xk[i] = 0;
             if (!active[i]) r[i] = 0;
             p[i] = alpha[i] * precond * r[i];
             return SumPair{residualMeasure(i), double(r[i]) * double(p[i])};
-        });
+        }));
         double rz = start.second;
         if (!(rz > 0)) break;
         // Divergence guard. A = D M = Mᵀ M is only semi-definite: the symmetric gradient has near-null modes
@@ -467,7 +481,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             // is corrected too; stopping on the compressed part alone (what DFSPH reports) saves ~18 % of
             // the iterations on the bench scene but lets a confined swirl gain 13 % energy instead of 1.6 %
             // (tests/unit/micropolar_test.cpp, measured).
-            const SumPair sums = pairReducer_.sum(n, [&](std::size_t i) {
+            const SumPair sums = overProcesses(pairReducer_.sum(n, [&](std::size_t i) {
                 d.v[i] -= (dtR * a) * mp[i];
                 if (active[i]) {
                     xk[i] += a * p[i];
@@ -475,10 +489,10 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
                 }
                 const double ri = double(r[i]);  // 0 outside the active set
                 return SumPair{residualMeasure(i), ri * alpha[i] * precond * ri};
-            });
+            }));
             const double resid = sums.first;
             ++it;
-            if (resid / double(n) <= tolerance && it >= minIterations) break;
+            if (resid / sim.totalFluidCount() <= tolerance && it >= minIterations) break;
             if (resid > kDivergenceGrowth * bestResidual) {
                 diverged = true;
                 break;
@@ -492,6 +506,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             });
         }
         if (diverged) {
+            sim.refreshHalo(xk);
             multiplyPressureGradient(d, n, xk, mp);
             forEachParticle(n, [&](std::size_t i) { d.v[i] += dtR * mp[i]; });
             fellBack = true;
@@ -541,7 +556,7 @@ void DfsphSolver::addPressureReactions(Simulation& sim, BoundaryReactions& react
     const Real* kv = kappaV_->data();
     const double wv = divergenceImpulseWeight(sim);  // the divergence impulse, as a force over this Δt
     const double m = sim.particleMass();
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) {
+    forEachParticle(sim.ownedCount(), [&](std::size_t i) {
         const double k = double(kd[i]) + wv * double(kv[i]);
         if (k == 0.0) return;
         const Vec3 xi = d.x[i];

@@ -112,6 +112,7 @@ void Simulation::initialize() {
     };
     for (auto& e : effects_) e->attach(*this);
     schedule(StageHook::BeforeNeighborhood, beforeNeighborhood_);
+    if (distribution_) stages_.exchange = timer_.add("exchange");
     stages_.sort = timer_.add("sort");
     if (movingBoundaryBegin_ != std::size_t(-1)) stages_.boundaryRefresh = timer_.add("boundary refresh");
     stages_.neighborhood = timer_.add("neighborhood search");
@@ -137,6 +138,14 @@ void Simulation::initialize() {
     const double d = settings_.spacing();
     diffusionStep_ = diffusivity > 0 ? settings_.timeStep.viscousFactor * d * d / diffusivity
                                      : std::numeric_limits<double>::infinity();
+    if (distribution_) {
+        refuseWhatCannotRunDistributed();
+        distribution_->attach(settings_);
+        // The particles go to their owners, the regions cut by particle count (no pairs yet).
+        workWeights_.assign(fluid_.size(), 1.0);
+        distribution_->migrate(fluid_, &workWeights_);
+        totalFluid_ = sumOverProcesses(double(ownedCount()));
+    }
     const double fluidSpeed = diagnostics().maxSpeed;
     dt_ = stableStep(std::sqrt(std::max({fluidSpeed * fluidSpeed, staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_})));
     initialized_ = true;
@@ -158,7 +167,9 @@ void Simulation::step(double untilTime) {
     exchangedEnergy_ = 0;
     externalPower_ = 0;
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
+    if (distribution_) stage(stages_.exchange, [&] { migrateParticles(); });
     if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
+    if (distribution_) stage(stages_.exchange, [&] { distribution_->appendHalo(fluid_); });
     if (boundaryMoved_)
         stage(stages_.boundaryRefresh, [&] {
             refreshMovingBoundary();
@@ -180,6 +191,33 @@ void Simulation::step(double untilTime) {
     time_ += dt_;
     ++steps_;
     for (auto& s : afterStep_) stage(s.stage, [&] { s.effect->afterStep(*this); });
+}
+
+void Simulation::setDistribution(Distribution* distribution) {
+    if (initialized_) throw std::logic_error("setDistribution after initialize");
+    distribution_ = distribution;
+}
+
+void Simulation::refuseWhatCannotRunDistributed() const {
+    for (const auto& e : effects_)
+        if (e->name() != "gravity")
+            throw std::invalid_argument("effect '" + e->name() + "' cannot run on several processes yet (docs/scale-out.md)");
+    if (movingBoundaryBegin_ != std::size_t(-1) || reactions_)
+        throw std::invalid_argument("rigid bodies cannot run on several processes yet (docs/scale-out.md)");
+}
+
+// The regions are re-cut at the sort steps, weighted by each particle's pairs in the last search.
+void Simulation::migrateParticles() {
+    const bool recut = settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0;
+    if (recut) {
+        const std::size_t n = ownedCount();
+        const bool searched = fluidNeighbors_.particleCount() == n && boundaryNeighbors_.particleCount() == n;
+        workWeights_.resize(n);
+        for (std::size_t i = 0; i < n; ++i)
+            workWeights_[i] = searched ? 1.0 + double(fluidNeighbors_.count(i) + boundaryNeighbors_.count(i)) : 1.0;
+    }
+    distribution_->migrate(fluid_, recut ? &workWeights_ : nullptr);
+    totalFluid_ = sumOverProcesses(double(ownedCount()));
 }
 
 void Simulation::sortParticles() {
@@ -215,9 +253,11 @@ void Simulation::updateNeighborhoods() {
     }
     fluidGrid_.build(gridSpec_, x_->data(), fluid_.size());
     // The searches also sum the kernel for the densities (computeDensities combines them).
-    findNeighbors(x_->data(), fluid_.size(), fluidGrid_, h, true, &kernel_, fluidNeighbors_, nullptr,
+    // The owned particles are searched for among all (with a distribution, the halo follows them).
+    const std::size_t owned = ownedCount();
+    findNeighbors(x_->data(), owned, fluidGrid_, h, true, &kernel_, fluidNeighbors_, nullptr,
                   fluidKernelSum_->data(), storeKernelValues_);
-    findNeighbors(x_->data(), fluid_.size(), boundaryGrid_, h, false, &kernel_, boundaryNeighbors_,
+    findNeighbors(x_->data(), owned, boundaryGrid_, h, false, &kernel_, boundaryNeighbors_,
                   boundary_.get<Real>("volume").data(), boundaryKernelSum_->data(), storeKernelValues_);
 }
 
@@ -227,7 +267,7 @@ void Simulation::computeDensities() {
     const Real* fluidSum = fluidKernelSum_->data();
     const Real* boundarySum = boundaryKernelSum_->data();
     const Real m = mass_, rho0 = restDensity(), w0 = kernel_.W0();
-    forEachParticle(fluid_.size(), [&](std::size_t i) { rho[i] = m * (w0 + fluidSum[i]) + rho0 * boundarySum[i]; });
+    forEachParticle(ownedCount(), [&](std::size_t i) { rho[i] = m * (w0 + fluidSum[i]) + rho0 * boundarySum[i]; });
 }
 
 void Simulation::computeTimeStep(double untilTime) {
@@ -240,11 +280,11 @@ void Simulation::computeTimeStep(double untilTime) {
     // step for the rest of the run (measured: one particle through a propeller basin's floor at t = 5.5 s took the
     // step from 4 ms to 0.3 ms by t = 9.5 s). Fluid outside with neighbors is still fluid, and is followed.
     const Aabb& domain = settings_.domain;
-    const double vmax2 = reducer_.max(fluid_.size(), 0.0, [&](std::size_t i) {
+    const double vmax2 = maxOverProcesses(reducer_.max(ownedCount(), 0.0, [&](std::size_t i) {
         const bool gone = fluidNeighbors_.count(i) == 0 && boundaryNeighbors_.count(i) == 0 &&
                           !domain.contains(x[i].cast<double>());
         return gone ? 0.0 : double((v[i] + dtPrev * a[i]).squaredNorm());
-    });
+    }));
     // Walls and velocity-driven bodies move the fluid at their own speed: the step must follow the fastest
     // such boundary sample too (a lid, a blade tip), or a blade sweeps through particle spacings in one step.
     const double bmax2 = std::max(staticBoundarySpeed2_, drivenBoundarySpeed_ * drivenBoundarySpeed_);
@@ -267,7 +307,7 @@ void Simulation::integrateVelocities() {
     Vec3* v = v_->data();
     Vec3* a = a_->data();
     const Real dt = Real(dt_);
-    forEachParticle(fluid_.size(), [&](std::size_t i) {
+    forEachParticle(ownedCount(), [&](std::size_t i) {
         v[i] += dt * a[i];
         a[i].setZero();
     });
@@ -277,7 +317,7 @@ void Simulation::integratePositions() {
     Vec3* x = x_->data();
     const Vec3* v = v_->data();
     const Real dt = Real(dt_);
-    forEachParticle(fluid_.size(), [&](std::size_t i) { x[i] += dt * v[i]; });
+    forEachParticle(ownedCount(), [&](std::size_t i) { x[i] += dt * v[i]; });
 }
 
 OperatorContext Simulation::operators() const {
@@ -296,27 +336,30 @@ OperatorContext Simulation::operators() const {
 
 Diagnostics Simulation::diagnostics() {
     Diagnostics d;
-    const std::size_t n = fluid_.size();
+    const std::size_t n = ownedCount();
     const Vec3* x = x_->data();
     const Vec3* v = v_->data();
     const Real* rho = density_->data();
     const double m = mass_;
     const Vec3d g = gravity_;
-    d.kineticEnergy = reducer_.sum(n, [&](std::size_t i) { return 0.5 * m * v[i].cast<double>().squaredNorm(); });
-    d.potentialEnergy = reducer_.sum(n, [&](std::size_t i) { return -m * g.dot(x[i].cast<double>()); });
-    for (int a = 0; a < 3; ++a)
-        d.linearMomentum[a] = reducer_.sum(n, [&](std::size_t i) { return m * double(v[i][a]); });
-    d.maxSpeed = std::sqrt(reducer_.max(n, 0.0, [&](std::size_t i) { return double(v[i].squaredNorm()); }));
-    d.nonFinite = std::size_t(reducer_.sum(n, [&](std::size_t i) {
-        return (x[i].allFinite() && v[i].allFinite()) ? 0.0 : 1.0;
-    }));
     const Aabb dom = settings_.domain;
-    d.outsideDomain = std::size_t(reducer_.sum(n, [&](std::size_t i) {
-        return dom.contains(x[i].cast<double>()) ? 0.0 : 1.0;
-    }));
+    // Each sum over this process's particles in fixed chunks, then over the processes in a fixed order.
+    double sums[7];
+    sums[0] = reducer_.sum(n, [&](std::size_t i) { return 0.5 * m * v[i].cast<double>().squaredNorm(); });
+    sums[1] = reducer_.sum(n, [&](std::size_t i) { return -m * g.dot(x[i].cast<double>()); });
+    for (int a = 0; a < 3; ++a) sums[2 + a] = reducer_.sum(n, [&](std::size_t i) { return m * double(v[i][a]); });
+    sums[5] = reducer_.sum(n, [&](std::size_t i) { return (x[i].allFinite() && v[i].allFinite()) ? 0.0 : 1.0; });
+    sums[6] = reducer_.sum(n, [&](std::size_t i) { return dom.contains(x[i].cast<double>()) ? 0.0 : 1.0; });
+    sumOverProcesses(sums, 7);
+    d.kineticEnergy = sums[0];
+    d.potentialEnergy = sums[1];
+    for (int a = 0; a < 3; ++a) d.linearMomentum[a] = sums[2 + a];
+    d.nonFinite = std::size_t(sums[5]);
+    d.outsideDomain = std::size_t(sums[6]);
+    d.maxSpeed = std::sqrt(maxOverProcesses(reducer_.max(n, 0.0, [&](std::size_t i) { return double(v[i].squaredNorm()); })));
     const double rho0 = settings_.restDensity;
     d.maxDensityErrorPercent =
-        100.0 * reducer_.max(n, 0.0, [&](std::size_t i) { return (double(rho[i]) - rho0) / rho0; });
+        100.0 * maxOverProcesses(reducer_.max(n, 0.0, [&](std::size_t i) { return (double(rho[i]) - rho0) / rho0; }));
     return d;
 }
 

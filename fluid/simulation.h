@@ -5,6 +5,7 @@
 #include "fluid/boundary.h"
 #include "fluid/boundary_reactions.h"
 #include "fluid/dfsph.h"
+#include "fluid/distribution.h"
 #include "fluid/effect.h"
 #include "fluid/kernel.h"
 #include "fluid/neighborhood.h"
@@ -162,6 +163,29 @@ public:
     void setWallGhosts(const WallGhosts* ghosts) { wallGhosts_ = ghosts; }
     const WallGhosts* wallGhosts() const { return wallGhosts_; }
 
+    // Sharing the fluid with other processes (fluid/distribution.h), set before initialize(); null: alone.
+    // Only gravity and static walls run distributed so far: initialize() refuses anything else by name.
+    void setDistribution(Distribution* distribution);
+    const Distribution* distribution() const { return distribution_; }
+    // The particles this process steps: [0, ownedCount()) of fluid(); the rest is the halo (all when alone).
+    std::size_t ownedCount() const { return distribution_ ? distribution_->ownedCount() : fluid_.size(); }
+    // Fluid particles over all processes (fluid().size() when alone), counted at the step's exchange.
+    double totalFluidCount() const { return distribution_ ? totalFluid_ : double(fluid_.size()); }
+    // Sums and maxima of per-process values over all processes (the value itself when alone).
+    double sumOverProcesses(double value) {
+        if (distribution_) distribution_->sum(&value, 1);
+        return value;
+    }
+    void sumOverProcesses(double* values, int count) {
+        if (distribution_) distribution_->sum(values, count);
+    }
+    double maxOverProcesses(double value) { return distribution_ ? distribution_->max(value) : value; }
+    // Before a pass reads field values of neighbours j: the halo's copies from their owners (nothing when alone).
+    template <class T>
+    void refreshHalo(T* values) {
+        if (distribution_) distribution_->refreshHalo(static_cast<void*>(values), sizeof(T));
+    }
+
     // Neighbor search (with the kernel sums) and densities for the current positions (also called by
     // tests; computeDensities needs the sums of the last updateNeighborhoods).
     void updateNeighborhoods();
@@ -198,6 +222,8 @@ private:
     void integrateVelocities();
     void integratePositions();
     void sortParticles();
+    void migrateParticles();
+    void refuseWhatCannotRunDistributed() const;
     template <class F>
     void stage(StageTimer::Id id, F&& f) {
         timer_.time(id, f);
@@ -232,10 +258,13 @@ private:
     std::vector<Scheduled> beforeNeighborhood_, afterNeighborhood_, accelerations_, beforePressure_, afterPressure_, afterStep_;
     std::unique_ptr<BoundaryReactions> reactions_;
     const WallGhosts* wallGhosts_ = nullptr;
+    Distribution* distribution_ = nullptr;
+    double totalFluid_ = 0;
+    std::vector<double> workWeights_;  // per owned particle at re-cut steps: its pairs
 
     StageTimer timer_;
     struct {
-        StageTimer::Id sort, boundaryRefresh, neighborhood, densities, factors, divergence, timeStep, integrateVelocities,
+        StageTimer::Id exchange, sort, boundaryRefresh, neighborhood, densities, factors, divergence, timeStep, integrateVelocities,
             pressure, integratePositions;
     } stages_{};
     ChunkReducer<double> reducer_;

@@ -257,11 +257,19 @@ if(TARGET swirl_distributed)
 
   add_executable(mpi_domain_test mpi/domain_test.cpp)
   target_link_libraries(mpi_domain_test PRIVATE swirl_distributed)
+  add_executable(mpi_dam_break_test mpi/dam_break_test.cpp)
+  target_link_libraries(mpi_dam_break_test PRIVATE swirl_app swirl_distributed)
+  target_compile_definitions(mpi_dam_break_test PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(mpi_dam_break_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
   foreach(ranks 1 2 4)
     add_test(NAME mpi.domain_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
              $<TARGET_FILE:mpi_domain_test>)
     set_tests_properties(mpi.domain_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 300
-      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;TBB_NUM_THREADS=1")
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    add_test(NAME mpi.dam_break_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+             $<TARGET_FILE:mpi_dam_break_test>)
+    set_tests_properties(mpi.dam_break_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   endforeach()
 endif()
 

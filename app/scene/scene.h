@@ -97,6 +97,8 @@ struct BuiltScene {
 // Builds the simulation a resolved scene describes. Inconsistent scenes (a vector with z != 0 in a 2D
 // scene, a block with min > max, no fluid, time_step.min > max) throw SceneError naming the JSON path.
 // Overlapping fluid blocks fill their union (readFluidBlocks in scene_builder.cpp).
-BuiltScene buildScene(const Json& resolved, const std::string& file);
+// With a distribution (fluid/distribution.h) the simulation shares its fluid with other processes; it is set
+// before initialize().
+BuiltScene buildScene(const Json& resolved, const std::string& file, Distribution* distribution = nullptr);
 
 }  // namespace swirl

@@ -721,7 +721,7 @@ std::vector<LoadRegion> probeLoadRegions(const ProbeSettings& s, int dimension, 
     return regions;
 }
 
-BuiltScene buildScene(const Json& scene, const std::string& file) {
+BuiltScene buildScene(const Json& scene, const std::string& file, Distribution* distribution) {
     const Context ctx{file, scene["simulation"]["dimension"].get<int>()};
     FluidSettings fs = readSimulationSettings(ctx, scene);
     const std::vector<Wall> walls = readBoundaries(ctx, scene);
@@ -746,6 +746,7 @@ BuiltScene buildScene(const Json& scene, const std::string& file) {
         s.addEffect(std::move(rigid));
     }
     addProbeLoads(ctx, out.probes, s);
+    if (distribution) s.setDistribution(distribution);
     s.initialize();
     return out;
 }

@@ -1,0 +1,46 @@
+// A Simulation's fluid shared over MPI ranks (fluid/distribution.h implemented with domain.h).
+//
+// Contract. Construct one on every rank and give it to Simulation::setDistribution before initialize()
+// (buildScene's last argument). Every rank builds the same scene; rank 0's particles are kept and
+// the others' dropped, then initialize() cuts the regions and sends each particle to its owner.
+// Cells are of edge h over the settings' domain grown by h, the same grid on every rank. Re-cuts come at the
+// simulation's sort steps, weighted by pairs; the halo is every persistent field of the particles in the cells
+// next to a rank's cells (exact for a search radius ≤ h).
+#pragma once
+
+#include "distributed/communicator.h"
+#include "distributed/domain.h"
+#include "fluid/distribution.h"
+#include "fluid/settings.h"
+
+#include <memory>
+
+namespace swirl {
+
+class MpiDistribution final : public Distribution {
+public:
+    // The persistent field with each particle's global id (8 B per particle, only under a distribution).
+    static constexpr const char* kIdField = "distributed.id";
+
+    explicit MpiDistribution(const Communicator& comm) : comm_(comm) {}
+
+    void attach(const FluidSettings& settings) override;
+    void migrate(ParticleStore& fluid, const std::vector<double>* workWeights) override;
+    void appendHalo(ParticleStore& fluid) override;
+    std::size_t ownedCount() const override { return owned_; }
+    void refreshHalo(void* values, std::size_t elementBytes) override { domain_->refreshHalo(values, elementBytes, owned_); }
+    void sum(double* values, int count) override { comm_.sumInRankOrder(values, count); }
+    double max(double value) override { return comm_.max(value); }
+
+    const Domain& domain() const { return *domain_; }
+    double lastImbalance() const { return imbalance_; }  // work over the mean, at the last re-cut
+
+private:
+    const Communicator& comm_;
+    std::unique_ptr<Domain> domain_;  // from attach
+    std::size_t owned_ = 0;
+    bool started_ = false;
+    double imbalance_ = 1;
+};
+
+}  // namespace swirl

@@ -1,0 +1,42 @@
+// How a Simulation shares its fluid with other processes. The distributed layer implements it with MPI
+// (distributed/mpi_distribution.h), so that fluid/ stays free of MPI; without one a Simulation is alone: it owns
+// every particle and its sums are its own, and no code path changes.
+//
+// Contract. With a distribution the fluid store holds [owned | halo]: the particles this process steps, then
+// copies of other processes' particles near them (every persistent field), appended before the neighbour search
+// and dropped before the next step's migration. Loops that update, integrate or sum run over the owned
+// particles only; the search queries the owned among all; a pass that reads a neighbour's field j refreshes the
+// halo's copies of that field first (`refreshHalo`). Every call is collective: all processes make it, in the
+// same order.
+#pragma once
+
+#include "fluid/particle_store.h"
+#include "fluid/settings.h"
+
+#include <cstddef>
+#include <vector>
+
+namespace swirl {
+
+class Distribution {
+public:
+    virtual ~Distribution() = default;
+
+    // The simulation's settings (domain, support radius, dimension), once, when it initializes.
+    virtual void attach(const FluidSettings& settings) = 0;
+
+    // Drops the halo, sends the particles that left this process's region to their owners and receives those
+    // that entered it. With `workWeights` (one per owned particle: its pairs, the work of its passes) the regions
+    // are first re-cut so that every process holds the same work.
+    virtual void migrate(ParticleStore& fluid, const std::vector<double>* workWeights) = 0;
+    // Appends the halo after the owned particles.
+    virtual void appendHalo(ParticleStore& fluid) = 0;
+    virtual std::size_t ownedCount() const = 0;
+    // values[owned + k] = the owner's value of halo particle k, `elementBytes` each.
+    virtual void refreshHalo(void* values, std::size_t elementBytes) = 0;
+    // values[k] = Σ over processes of values[k], added in a fixed order (the same bits on every process).
+    virtual void sum(double* values, int count) = 0;
+    virtual double max(double value) = 0;
+};
+
+}  // namespace swirl

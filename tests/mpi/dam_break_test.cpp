@@ -1,0 +1,177 @@
+// The 3D dam break stepped on several MPI ranks (issue 19), run by ctest with mpirun on 1, 2 and 4 ranks:
+//   - the same fluid particle count as one process alone, at every step's exchange and at the end;
+//   - kinetic and potential energy at t = 0.3 s within 0.1 % of one process alone (the sums are grouped
+//     differently, so the solves stop at round-off-different points; the issue's tolerance);
+//   - at frames 1 and 2 (t = 1/30, 1/15 s) every particle (by global id) has the position and velocity it has alone
+//     within 1e-5 m and 1e-4 m/s (measured: 0 on 2 ranks, 6.7e-8 m and 5.6e-6 m/s on 4, from float sums grouped
+//     differently; a halo that misses the refresh of v or of κ before a pass is 5e-4 m and 4e-2 m/s off or more).
+//     Later, one particle's discrete choices (active set, free surface) can flip on round-off and its path
+//     differs by millimetres (frame 5: up to 1 cm for the worst particle), so the late check is on energies;
+//   - a second run on the same ranks is bit-identical on every rank (owned particles' x and v).
+// Scene: tests/data/mpi/dam_break_3d_gravity.json (5,200 particles, gravity only: what runs distributed today).
+// Prints the figures and the per-rank balance on rank 0; exit code 0 when every check passes on every rank.
+#include "app/scene/scene.h"
+#include "distributed/communicator.h"
+#include "distributed/mpi_distribution.h"
+#include "fluid/checksum.h"
+
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+
+using namespace swirl;
+
+namespace {
+
+int failures = 0;
+
+void expect(const Communicator& comm, bool ok, const std::string& what) {
+    int failing = -1;
+    std::string message;
+    if (comm.anyRankFailed(!ok, what, &failing, &message)) {
+        if (comm.rank() == 0) std::printf("FAIL (rank %d): %s\n", failing, message.c_str());
+        ++failures;
+    } else if (comm.rank() == 0) {
+        std::printf("ok: %s\n", what.c_str());
+    }
+}
+
+struct Result {
+    double kinetic = 0, potential = 0, count = 0, seconds = 0;
+    long steps = 0;
+    bool countKept = true;
+    std::uint64_t checksum = 0;  // this rank's owned particles
+    std::size_t owned = 0, halo = 0;
+    std::vector<unsigned char> state[2];  // (id, x, v) of every particle at kCompareFrames, all ranks' together
+};
+
+constexpr int kCompareFrames[2] = {1, 2};  // t = 1/30 s, 1/15 s
+
+// (id, x, v) of this process's owned particles, then everyone's (collective when distributed).
+std::vector<unsigned char> gatherState(const Communicator* comm, Simulation& sim) {
+    const auto& id = sim.fluid().get<std::uint64_t>(MpiDistribution::kIdField);
+    const auto& x = sim.fluid().get<Vec3>("x");
+    const auto& v = sim.fluid().get<Vec3>("v");
+    const std::size_t record = 8 + 2 * sizeof(Vec3);
+    std::vector<unsigned char> mine(sim.ownedCount() * record);
+    for (std::size_t i = 0; i < sim.ownedCount(); ++i) {
+        std::memcpy(mine.data() + i * record, &id[i], 8);
+        std::memcpy(mine.data() + i * record + 8, &x[i], sizeof(Vec3));
+        std::memcpy(mine.data() + i * record + 8 + sizeof(Vec3), &v[i], sizeof(Vec3));
+    }
+    return comm ? comm->allGatherBytes(mine) : mine;
+}
+
+// Largest |Δx| and |Δv| between two gathered states, particle by particle (by id); infinity if the ids differ.
+std::pair<double, double> stateDifference(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b) {
+    const std::size_t record = 8 + 2 * sizeof(Vec3);
+    std::map<std::uint64_t, std::pair<Vec3, Vec3>> byId;
+    for (std::size_t k = 0; k + record <= b.size(); k += record) {
+        std::uint64_t id;
+        Vec3 x, v;
+        std::memcpy(&id, b.data() + k, 8);
+        std::memcpy(static_cast<void*>(&x), b.data() + k + 8, sizeof(Vec3));
+        std::memcpy(static_cast<void*>(&v), b.data() + k + 8 + sizeof(Vec3), sizeof(Vec3));
+        byId[id] = {x, v};
+    }
+    if (a.size() != b.size() || byId.size() != b.size() / record) return {INFINITY, INFINITY};
+    double dx = 0, dv = 0;
+    for (std::size_t k = 0; k + record <= a.size(); k += record) {
+        std::uint64_t id;
+        Vec3 x, v;
+        std::memcpy(&id, a.data() + k, 8);
+        std::memcpy(static_cast<void*>(&x), a.data() + k + 8, sizeof(Vec3));
+        std::memcpy(static_cast<void*>(&v), a.data() + k + 8 + sizeof(Vec3), sizeof(Vec3));
+        const auto it = byId.find(id);
+        if (it == byId.end()) return {INFINITY, INFINITY};
+        dx = std::max(dx, double((x - it->second.first).norm()));
+        dv = std::max(dv, double((v - it->second.second).norm()));
+    }
+    return {dx, dv};
+}
+
+const std::string kScene = std::string(SWIRL_SOURCE_DIR) + "/tests/data/mpi/dam_break_3d_gravity.json";
+
+Result run(const Communicator* comm) {
+    const Json resolved = loadScene(kScene, {});
+    std::unique_ptr<MpiDistribution> distribution;
+    if (comm) distribution = std::make_unique<MpiDistribution>(*comm);
+    BuiltScene scene = buildScene(resolved, kScene, distribution.get());
+    Simulation& sim = *scene.simulation;
+    if (!comm) {  // alone: the same ids, in scene order, before the first sort
+        auto& id = sim.fluid().add<std::uint64_t>(MpiDistribution::kIdField, 0);
+        for (std::size_t i = 0; i < sim.fluid().size(); ++i) id[i] = i;
+    }
+    Result r;
+    const double start = sim.totalFluidCount();
+    const auto t0 = std::chrono::steady_clock::now();
+    // Frame by frame (the steps land on the frame times), so that states are compared at the same time.
+    const int frames = int(std::lround(scene.endTime * scene.fps));
+    for (int f = 1; f <= frames; ++f) {
+        const double frameTime = f / scene.fps;
+        while (sim.time() < frameTime - 1e-12) {
+            sim.step(frameTime);
+            ++r.steps;
+            r.countKept &= sim.totalFluidCount() == start;
+        }
+        for (int k = 0; k < 2; ++k)
+            if (f == kCompareFrames[k]) r.state[k] = gatherState(comm, sim);
+    }
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const Diagnostics d = sim.diagnostics();
+    r.kinetic = d.kineticEnergy;
+    r.potential = d.potentialEnergy;
+    r.count = sim.totalFluidCount();
+    r.owned = sim.ownedCount();
+    r.halo = sim.fluid().size() - sim.ownedCount();
+    const std::size_t bytes = r.owned * sizeof(Vec3);
+    r.checksum = fnv1a(sim.fluid().get<Vec3>("v").data(), bytes, fnv1a(sim.fluid().get<Vec3>("x").data(), bytes));
+    return r;
+}
+
+}  // namespace
+
+int main() {
+    const Communicator& comm = Communicator::world();
+    // The machine's cores shared between the ranks (mpirun --oversubscribe starts more ranks than cores here).
+    const tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                                      std::size_t(std::max(1, tbb::info::default_concurrency() / comm.size())));
+    const Result a = run(&comm), b = run(&comm);
+    // One process alone, on rank 0 (the others wait at the next collective).
+    Result alone;
+    if (comm.rank() == 0) alone = run(nullptr);
+
+    const std::vector<std::uint64_t> owned = comm.allGather(a.owned), halo = comm.allGather(a.halo);
+    if (comm.rank() == 0) {
+        std::printf("%d ranks: %.0f particles, %ld steps, %.2f s; kinetic %.9g J (alone %.9g, %+.2e), potential %.9g J "
+                    "(alone %.9g, %+.2e); alone %ld steps, %.2f s\n",
+                    comm.size(), a.count, a.steps, a.seconds, a.kinetic, alone.kinetic,
+                    (a.kinetic - alone.kinetic) / alone.kinetic, a.potential, alone.potential,
+                    (a.potential - alone.potential) / std::abs(alone.potential), alone.steps, alone.seconds);
+        for (int r = 0; r < comm.size(); ++r)
+            std::printf("  rank %d: %llu owned, %llu halo\n", r, (unsigned long long)owned[std::size_t(r)],
+                        (unsigned long long)halo[std::size_t(r)]);
+    }
+    const bool rank0 = comm.rank() == 0;
+    expect(comm, a.countKept && (!rank0 || a.count == alone.count), "the fluid particle count equals one process's at every step");
+    expect(comm, !rank0 || std::abs(a.kinetic - alone.kinetic) <= 1e-3 * std::abs(alone.kinetic),
+           "kinetic energy at 0.3 s within 0.1 % of one process alone");
+    expect(comm, !rank0 || std::abs(a.potential - alone.potential) <= 1e-3 * std::abs(alone.potential),
+           "potential energy at 0.3 s within 0.1 % of one process alone");
+    for (int k = 0; k < 2; ++k) {
+        const auto [dx, dv] = rank0 ? stateDifference(a.state[k], alone.state[k]) : std::pair<double, double>{0, 0};
+        if (rank0) std::printf("frame %d: largest |dx| %.2e m, |dv| %.2e m/s against one process\n", kCompareFrames[k], dx, dv);
+        expect(comm, dx <= 1e-5 && dv <= 1e-4,
+               "every particle's x and v at frame " + std::to_string(kCompareFrames[k]) + " equal one process's within round-off");
+    }
+    expect(comm, a.checksum == b.checksum && a.steps == b.steps && a.owned == b.owned,
+           "a second run on the same ranks is bit-identical");
+    return failures == 0 ? 0 : 1;
+}
