@@ -1,5 +1,7 @@
 #include "distributed/domain.h"
 
+#include "fluid/parallel.h"
+
 #include <algorithm>
 #include <map>
 #include <stdexcept>
@@ -88,27 +90,56 @@ std::size_t Domain::migrate(ParticleStore& store) {
     std::size_t recordBytes = 0;
     const std::vector<FieldBase*> fields = persistentFields(store, recordBytes);
     std::vector<std::vector<unsigned char>> send(static_cast<std::size_t>(ranks));
-    std::vector<std::uint8_t> leaving(n, 0);
+    // Each particle's owner in parallel (a step moves few across a cut), then the leavers packed in order.
+    destination_.resize(n);
+    forEachChunk(n, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) destination_[i] = owner(x[i]);
+    });
+    leaving_.assign(n, 0);
     std::size_t sent = 0;
     for (std::size_t i = 0; i < n; ++i) {
-        const int to = owner(x[i]);
+        const int to = destination_[i];
         if (to == me) continue;
-        leaving[i] = 1;
+        leaving_[i] = 1;
         ++sent;
         packRecord(fields, i, recordBytes, send[std::size_t(to)]);
     }
-    std::vector<Index> scratch;
-    store.removeFlagged(leaving.data(), scratch);
+    if (sent) store.removeFlagged(leaving_.data(), removeScratch_);
     appendRecords(store, fields, recordBytes, comm_.exchange(send));
     return sent;
 }
 
 void Domain::buildSendLists(const Vec3* x, std::size_t n) {
-    sendLists_.assign(static_cast<std::size_t>(comm_.size()), {});
-    int ranks[27];
-    for (std::size_t i = 0; i < n; ++i) {
-        const int count = neighbourOwners(partition_, cells_, cells_.cellOf(x[i]), comm_.rank(), ranks);
-        for (int k = 0; k < count; ++k) sendLists_[std::size_t(ranks[k])].push_back(Index(i));
+    const int ranks = comm_.size(), me = comm_.rank();
+    sendLists_.resize(static_cast<std::size_t>(ranks));
+    for (auto& list : sendLists_) list.clear();
+    if (ranks > 1 && ranks <= 64) {
+        // Per particle, the ranks it goes to as a bit mask, in parallel; consecutive particles in one cell (the
+        // store is sorted along the curve) reuse their cell's mask. Then the lists, in particle order.
+        destinations_.resize(n);
+        forEachChunk(n, [&](std::size_t b, std::size_t e) {
+            std::array<int, 3> last{-1, -1, -1};
+            std::uint64_t mask = 0;
+            int owners[27];
+            for (std::size_t i = b; i < e; ++i) {
+                const auto cell = cells_.cellOf(x[i]);
+                if (cell != last) {
+                    mask = 0;
+                    const int count = neighbourOwners(partition_, cells_, cell, me, owners);
+                    for (int k = 0; k < count; ++k) mask |= std::uint64_t(1) << owners[k];
+                    last = cell;
+                }
+                destinations_[i] = mask;
+            }
+        });
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::uint64_t m = destinations_[i]; m; m &= m - 1) sendLists_[std::size_t(__builtin_ctzll(m))].push_back(Index(i));
+    } else if (ranks > 64) {
+        int owners[27];
+        for (std::size_t i = 0; i < n; ++i) {
+            const int count = neighbourOwners(partition_, cells_, cells_.cellOf(x[i]), me, owners);
+            for (int k = 0; k < count; ++k) sendLists_[std::size_t(owners[k])].push_back(Index(i));
+        }
     }
     stats_ = {};
     for (const auto& list : sendLists_) stats_.sentParticles += list.size();

@@ -90,6 +90,10 @@ private:
     std::string positionField_;
     MortonPartition partition_;
     std::vector<std::vector<Index>> sendLists_;  // per rank: owned particles it needs, ascending
+    std::vector<std::uint64_t> destinations_;    // per particle: the ranks it goes to, as bits (≤ 64 ranks)
+    std::vector<int> destination_;               // per particle: its owner (migrate)
+    std::vector<std::uint8_t> leaving_;
+    std::vector<Index> removeScratch_;
     std::vector<Vec3> haloX_;
     HaloStats stats_;
 };

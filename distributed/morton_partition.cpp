@@ -66,6 +66,19 @@ double MortonPartition::imbalance(const std::vector<CellWeight>& cells) const {
 }
 
 int neighbourOwners(const MortonPartition& partition, const GridSpec& cells, const std::array<int, 3>& c, int self, int* ranks) {
+    // A Morton key grows with each coordinate, so the block's keys lie between those of its lowest and highest
+    // corners: when one rank owns both, it owns the whole block (most cells: two keys instead of 27).
+    std::array<int, 3> lo, hi;
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = std::max(c[a] - 1, 0);
+        hi[a] = std::min(c[a] + 1, cells.dims[a] - 1);
+    }
+    const int first = partition.owner(cellMortonKey(lo)), last = partition.owner(cellMortonKey(hi));
+    if (first == last) {
+        if (first == self) return 0;
+        ranks[0] = first;
+        return 1;
+    }
     int count = 0;
     const int zr = cells.dims[2] > 1 ? 1 : 0;
     for (int dz = -zr; dz <= zr; ++dz)

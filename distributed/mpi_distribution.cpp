@@ -1,8 +1,17 @@
 #include "distributed/mpi_distribution.h"
 
+#include <chrono>
 #include <stdexcept>
 
 namespace swirl {
+
+namespace {
+struct Stopwatch {
+    double& total;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    ~Stopwatch() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+};
+}  // namespace
 
 void MpiDistribution::attach(const FluidSettings& settings) {
     const double h = settings.supportRadius();
@@ -10,6 +19,7 @@ void MpiDistribution::attach(const FluidSettings& settings) {
 }
 
 void MpiDistribution::migrate(ParticleStore& fluid, const std::vector<double>* workWeights) {
+    const Stopwatch watch{traffic_.migrateSeconds};
     if (!started_) {
         // Every rank built the same scene: rank 0's copy of its particles is the one kept, numbered in scene
         // order by a global id that travels with each particle (outputs and tests name particles by it).
@@ -27,7 +37,31 @@ void MpiDistribution::migrate(ParticleStore& fluid, const std::vector<double>* w
 
 void MpiDistribution::appendHalo(ParticleStore& fluid) {
     if (fluid.size() != owned_) throw std::logic_error("MpiDistribution: the halo is appended once, after migrate");
+    const Stopwatch watch{traffic_.haloSeconds};
     domain_->appendHalo(fluid);
+    recordBytes_ = 0;
+    for (const std::string& name : fluid.fieldNames())
+        if (fluid.find(name)->persistent()) recordBytes_ += fluid.find(name)->elementBytes();
+    traffic_.haloBytes += domain_->haloStats().sentParticles * recordBytes_;
+}
+
+void MpiDistribution::refreshHalo(void* values, std::size_t elementBytes) {
+    const Stopwatch watch{traffic_.refreshSeconds};
+    domain_->refreshHalo(values, elementBytes, owned_);
+    traffic_.haloBytes += domain_->haloStats().sentParticles * elementBytes;
+    ++traffic_.refreshes;
+}
+
+void MpiDistribution::sum(double* values, int count) {
+    const Stopwatch watch{traffic_.reduceSeconds};
+    comm_.sumInRankOrder(values, count);
+    ++traffic_.reductions;
+}
+
+double MpiDistribution::max(double value) {
+    const Stopwatch watch{traffic_.reduceSeconds};
+    ++traffic_.reductions;
+    return comm_.max(value);
 }
 
 }  // namespace swirl

@@ -28,12 +28,22 @@ public:
     void migrate(ParticleStore& fluid, const std::vector<double>* workWeights) override;
     void appendHalo(ParticleStore& fluid) override;
     std::size_t ownedCount() const override { return owned_; }
-    void refreshHalo(void* values, std::size_t elementBytes) override { domain_->refreshHalo(values, elementBytes, owned_); }
-    void sum(double* values, int count) override { comm_.sumInRankOrder(values, count); }
-    double max(double value) override { return comm_.max(value); }
+    void refreshHalo(void* values, std::size_t elementBytes) override;
+    void sum(double* values, int count) override;
+    double max(double value) override;
 
     const Domain& domain() const { return *domain_; }
     double lastImbalance() const { return imbalance_; }  // work over the mean, at the last re-cut
+
+    // Where this rank's time in MPI went, s (waiting for slower ranks included), and what it sent.
+    struct Traffic {
+        double migrateSeconds = 0, haloSeconds = 0, refreshSeconds = 0, reduceSeconds = 0;
+        std::uint64_t haloBytes = 0;  // appended halos and refreshes, sent by this rank
+        long refreshes = 0, reductions = 0;
+        double seconds() const { return migrateSeconds + haloSeconds + refreshSeconds + reduceSeconds; }
+    };
+    const Traffic& traffic() const { return traffic_; }
+    void resetTraffic() { traffic_ = {}; }
 
 private:
     const Communicator& comm_;
@@ -41,6 +51,8 @@ private:
     std::size_t owned_ = 0;
     bool started_ = false;
     double imbalance_ = 1;
+    Traffic traffic_;
+    std::size_t recordBytes_ = 0;  // persistent bytes per particle, at the last halo
 };
 
 }  // namespace swirl

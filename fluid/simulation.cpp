@@ -200,7 +200,7 @@ void Simulation::setDistribution(Distribution* distribution) {
 
 void Simulation::refuseWhatCannotRunDistributed() const {
     for (const auto& e : effects_)
-        if (e->name() != "gravity")
+        if (e->name() != "gravity" && e->name() != "xsph")
             throw std::invalid_argument("effect '" + e->name() + "' cannot run on several processes yet (docs/scale-out.md)");
     if (movingBoundaryBegin_ != std::size_t(-1) || reactions_)
         throw std::invalid_argument("rigid bodies cannot run on several processes yet (docs/scale-out.md)");

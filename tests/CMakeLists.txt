@@ -255,6 +255,12 @@ if(TARGET swirl_distributed)
   target_compile_definitions(bench_halo PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(bench_halo PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 
+  # A scene stepped on MPI ranks: ms per step, MPI time and halo bytes per rank (docs/scale-out.md).
+  add_executable(bench_distributed bench/bench_distributed.cpp)
+  target_link_libraries(bench_distributed PRIVATE swirl_app swirl_distributed)
+  target_compile_definitions(bench_distributed PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(bench_distributed PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+
   add_executable(mpi_domain_test mpi/domain_test.cpp)
   target_link_libraries(mpi_domain_test PRIVATE swirl_distributed)
   add_executable(mpi_dam_break_test mpi/dam_break_test.cpp)

@@ -8,7 +8,7 @@
 //     Later, one particle's discrete choices (active set, free surface) can flip on round-off and its path
 //     differs by millimetres (frame 5: up to 1 cm for the worst particle), so the late check is on energies;
 //   - a second run on the same ranks is bit-identical on every rank (owned particles' x and v).
-// Scene: tests/data/mpi/dam_break_3d_gravity.json (5,200 particles, gravity only: what runs distributed today).
+// Scene: tests/data/mpi/dam_break_3d.json (5,200 particles, gravity and XSPH: what runs distributed today).
 // Prints the figures and the per-rank balance on rank 0; exit code 0 when every check passes on every rank.
 #include "app/scene/scene.h"
 #include "distributed/communicator.h"
@@ -97,7 +97,7 @@ std::pair<double, double> stateDifference(const std::vector<unsigned char>& a, c
     return {dx, dv};
 }
 
-const std::string kScene = std::string(SWIRL_SOURCE_DIR) + "/tests/data/mpi/dam_break_3d_gravity.json";
+const std::string kScene = std::string(SWIRL_SOURCE_DIR) + "/tests/data/mpi/dam_break_3d.json";
 
 Result run(const Communicator* comm) {
     const Json resolved = loadScene(kScene, {});
