@@ -72,6 +72,8 @@ int main(int argc, char** argv) {
                             1e-3 * double(haloMicros[std::size_t(r)]) / s, 1e-3 * double(refreshMicros[std::size_t(r)]) / s,
                             1e-3 * double(reduceMicros[std::size_t(r)]) / s,
                             100 * 1e-6 * double(mpiMicros[std::size_t(r)]) / wall, 1e-6 * double(bytes[std::size_t(r)]) / s);
+            std::printf("rank 0: %.1f halo refreshes and %.1f reductions per step\n", double(t.refreshes) / s,
+                        double(t.reductions) / s);
             std::printf("row:\t%d\t%d\t%.0f\t%.2f\t%.3f\n", comm.size(), threads, n, 1e3 * wall / s, 1e6 * wall / s / n);
         }
         return 0;
