@@ -198,12 +198,18 @@ void Simulation::setDistribution(Distribution* distribution) {
     distribution_ = distribution;
 }
 
+// The effects whose passes refresh the halo fields they read (docs/scale-out.md, "What is built").
+static bool distributedEffect(const std::string& name) {
+    return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar";
+}
+
 void Simulation::refuseWhatCannotRunDistributed() const {
     for (const auto& e : effects_)
-        if (e->name() != "gravity" && e->name() != "xsph")
+        if (!distributedEffect(e->name()))
             throw std::invalid_argument("effect '" + e->name() + "' cannot run on several processes yet (docs/scale-out.md)");
     if (movingBoundaryBegin_ != std::size_t(-1) || reactions_)
         throw std::invalid_argument("rigid bodies cannot run on several processes yet (docs/scale-out.md)");
+    if (wallGhosts_) throw std::invalid_argument("effect 'no_slip_walls' cannot run on several processes yet (docs/scale-out.md)");
 }
 
 // The regions are re-cut at the sort steps, weighted by each particle's pairs in the last search.

@@ -272,10 +272,12 @@ if(TARGET swirl_distributed)
              $<TARGET_FILE:mpi_domain_test>)
     set_tests_properties(mpi.domain_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 300
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
-    add_test(NAME mpi.dam_break_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
-             $<TARGET_FILE:mpi_dam_break_test>)
-    set_tests_properties(mpi.dam_break_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
-      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    foreach(scene dam_break_3d dam_break_3d_micropolar)
+      add_test(NAME mpi.${scene}_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+               $<TARGET_FILE:mpi_dam_break_test> ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
+      set_tests_properties(mpi.${scene}_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
+        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    endforeach()
   endforeach()
 endif()
 

@@ -141,7 +141,7 @@ void Micropolar::ghostPairSums(const Context& c, std::size_t i, PairSums& s) con
 }
 
 void Micropolar::addAccelerations(Simulation& sim) {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     const Real* rho = sim.fluid().get<Real>("density").data();
     Vec3* a = sim.fluid().get<Vec3>("a").data();
     Vec3* alpha = alpha_->data();
@@ -160,6 +160,11 @@ void Micropolar::addAccelerations(Simulation& sim) {
     // ω_j/ρ_j² of the curl and the ½ m (1/ρ_i + 1/ρ_j) of the ω-XSPH sum (16 bytes per neighbor instead of 28).
     Real* invRho = inverseDensity_->data();
     forEachParticle(n, [&](std::size_t i) { invRho[i] = Real(1) / rho[i]; });
+    // The pair sums read v_j, ω_j, 1/ρ_j and (the Laplacians) ρ_j. A distributed simulation's halo has this
+    // step's ω from the exchange (ω changes only in beforePressure); v, ρ and 1/ρ are refreshed.
+    sim.refreshHalo(invRho);
+    sim.refreshHalo(sim.fluid().get<Vec3>("v").data());
+    sim.refreshHalo(sim.fluid().get<Real>("density").data());
     const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
     const Context c{sim.fluidNeighbors(), sim.boundaryNeighbors(), sim.fluid().get<Vec3>("x").data(),
                     sim.fluid().get<Vec3>("v").data(), omega_->data(), sim.boundary().get<Vec3>("x").data(),
@@ -214,7 +219,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
             alpha[i] = invTheta * (angularTransfer + angularRest) + smoothingRate * s.smooth;
         }
     });
-    if (lidPower) sim.addExternalPower(sim.reducer().sum(n, [&](std::size_t i) { return lidPower[i]; }));
+    if (lidPower) sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return lidPower[i]; })));
 }
 
 double Micropolar::fluidEnergy(Simulation& sim) const {
@@ -223,12 +228,13 @@ double Micropolar::fluidEnergy(Simulation& sim) const {
     const Vec3* w = omega_->data();
     const double m = sim.particleMass(), theta = s_.microinertia;
     const Vec3d g = sim.gravity();
-    return sim.reducer().sum(sim.fluid().size(), [&](std::size_t i) { return particleEnergy(m, theta, g, x[i], v[i], w[i]); });
+    return sim.sumOverProcesses(
+        sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) { return particleEnergy(m, theta, g, x[i], v[i], w[i]); }));
 }
 
 // s for this step (micropolar.h, bounded mode): the largest s ∈ [0, 1] with s A + s² B ≤ budget.
 double Micropolar::transferScale(Simulation& sim) {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     const Vec3* x = sim.fluid().get<Vec3>("x").data();
     const Vec3* v = sim.fluid().get<Vec3>("v").data();
     const Vec3* w = omega_->data();
@@ -237,7 +243,7 @@ double Micropolar::transferScale(Simulation& sim) {
     const Vec3* alphaR = alpha_->data();
     const double m = sim.particleMass(), theta = s_.microinertia, dt = sim.dt();
     const Vec3d g = sim.gravity();
-    const EnergySums sums = energyReducer_.sum(n, [&](std::size_t i) {
+    EnergySums sums = energyReducer_.sum(n, [&](std::size_t i) {
         const Vec3d vi = v[i].cast<double>(), wi = w[i].cast<double>();
         const Vec3d ai = at[i].cast<double>(), ti = alphaT[i].cast<double>(), ri = alphaR[i].cast<double>();
         EnergySums e;
@@ -246,6 +252,9 @@ double Micropolar::transferScale(Simulation& sim) {
         e.b = 0.5 * m * dt * dt * (ai.squaredNorm() + theta * ti.squaredNorm());
         return e;
     });
+    double total[3] = {sums.energy, sums.a, sums.b};  // over the processes, when distributed
+    sim.sumOverProcesses(total, 3);
+    sums.energy = total[0], sums.a = total[1], sums.b = total[2];
     last_.fluidEnergy = sums.energy;
     last_.unlimited = sums.a + sums.b;
     // What the last step lost to everything but the transfer, less what earlier steps' numerics put in and the
@@ -277,7 +286,7 @@ void Micropolar::beforePressure(Simulation& sim) {
     Vec3* w = omega_->data();
     const Vec3* alpha = alpha_->data();
     const Real dt = Real(sim.dt());
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     if (s_.mode == MicropolarMode::Paper || s_.viscosity + s_.transferCoefficient == 0) {
         forEachParticle(n, [&](std::size_t i) { w[i] += dt * alpha[i]; });
     } else {

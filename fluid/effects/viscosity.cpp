@@ -9,24 +9,27 @@ namespace swirl {
 
 void Viscosity::addAccelerations(Simulation& sim) {
     const OperatorContext ops = sim.operators();
-    const Vec3* v = sim.fluid().get<Vec3>("v").data();
+    Vec3* v = sim.fluid().get<Vec3>("v").data();
+    // The Laplacian reads v_j and ρ_j: a distributed simulation's halo gets this step's values first.
+    sim.refreshHalo(v);
+    sim.refreshHalo(sim.fluid().get<Real>("density").data());
     const Vec3* vb = sim.boundary().get<Vec3>("v").data();
     Vec3* a = sim.fluid().get<Vec3>("a").data();
     const Real nu = Real(nu_);
-    forEachParticle(sim.fluid().size(), [&](std::size_t i) { a[i] += nu * laplacian(ops, i, v, vb); });
+    forEachParticle(sim.ownedCount(), [&](std::size_t i) { a[i] += nu * laplacian(ops, i, v, vb); });
     // A lid's power through ν Δv, for the bounded micropolar transfer's energy budget.
     if (sim.energyAccounting() && sim.hasSlidingWalls()) {
         const double m = sim.particleMass();
         const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
-        sim.addExternalPower(sim.reducer().sum(sim.fluid().size(), [&](std::size_t i) {
+        sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) {
             return m * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
-        }));
+        })));
     }
     // Rigid bodies feel the opposite of the viscous force their particles exert on the fluid.
     if (BoundaryReactions* reactions = sim.boundaryReactions()) {
         const double m = sim.particleMass();
         const Vec3* xb = sim.boundary().get<Vec3>("x").data();
-        forEachParticle(sim.fluid().size(), [&](std::size_t i) {
+        forEachParticle(sim.ownedCount(), [&](std::size_t i) {
             forEachLaplacianBoundaryTerm(ops, i, v, vb, [&](Index b, const Vec3& term) {
                 reactions->add(i, b, xb[b], -m * double(nu) * term.cast<double>());
             });

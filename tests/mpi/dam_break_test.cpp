@@ -2,13 +2,15 @@
 //   - the same fluid particle count as one process alone, at every step's exchange and at the end;
 //   - kinetic and potential energy at t = 0.3 s within 0.1 % of one process alone (the sums are grouped
 //     differently, so the solves stop at round-off-different points; the tolerance);
-//   - at frames 1 and 2 (t = 1/30, 1/15 s) every particle (by global id) has the position and velocity it has alone
-//     within 1e-5 m and 1e-4 m/s (measured: 0 on 2 ranks, 6.7e-8 m and 5.6e-6 m/s on 4, from float sums grouped
-//     differently; a halo that misses the refresh of v or of κ before a pass is 5e-4 m and 4e-2 m/s off or more).
+//   - at frames 1 and 2 (t = 1/30, 1/15 s) every particle (by global id) has the position, velocity and ω it has
+//     alone within 1e-5 m, 1e-4 m/s and 1e-5 of the largest |ω| (measured: 0 on 2 ranks; 6.7e-8 m, 5.6e-6 m/s and
+//     1.8e-7 of the largest |ω| on 4, from float sums grouped differently; a halo that misses the refresh of v
+//     or κ before a pass is 5e-4 m and 4e-2 m/s off or more, of micropolar's 1/ρ 5.4e-4 of the largest |ω|).
 //     Later, one particle's discrete choices (active set, free surface) can flip on round-off and its path
 //     differs by millimetres (frame 5: up to 1 cm for the worst particle), so the late check is on energies;
 //   - a second run on the same ranks is bit-identical on every rank (owned particles' x and v).
-// Scene: tests/data/mpi/dam_break_3d.json (5,200 particles, gravity and XSPH: what runs distributed today).
+// Scene (the argument): tests/data/mpi/dam_break_3d.json (5,200 particles, gravity and XSPH) or
+// dam_break_3d_micropolar.json (gravity, viscosity and the bounded micropolar model): what runs distributed today.
 // Prints the figures and the per-rank balance on rank 0; exit code 0 when every check passes on every rank.
 #include "app/scene/scene.h"
 #include "distributed/communicator.h"
@@ -49,55 +51,74 @@ struct Result {
     bool countKept = true;
     std::uint64_t checksum = 0;  // this rank's owned particles
     std::size_t owned = 0, halo = 0;
-    std::vector<unsigned char> state[2];  // (id, x, v) of every particle at kCompareFrames, all ranks' together
+    std::vector<unsigned char> state[2];  // (id, x, v, ω) of every particle at kCompareFrames, all ranks' together
 };
 
 constexpr int kCompareFrames[2] = {1, 2};  // t = 1/30 s, 1/15 s
 
-// (id, x, v) of this process's owned particles, then everyone's (collective when distributed).
+constexpr std::size_t kRecord = 8 + 3 * sizeof(Vec3);  // id, x, v, ω (zero without micropolar)
+
+// (id, x, v, ω) of this process's owned particles, then everyone's (collective when distributed).
 std::vector<unsigned char> gatherState(const Communicator* comm, Simulation& sim) {
     const auto& id = sim.fluid().get<std::uint64_t>(MpiDistribution::kIdField);
     const auto& x = sim.fluid().get<Vec3>("x");
     const auto& v = sim.fluid().get<Vec3>("v");
-    const std::size_t record = 8 + 2 * sizeof(Vec3);
-    std::vector<unsigned char> mine(sim.ownedCount() * record);
+    const Vec3* w = sim.fluid().has("micropolar.omega") ? sim.fluid().get<Vec3>("micropolar.omega").data() : nullptr;
+    std::vector<unsigned char> mine(sim.ownedCount() * kRecord);
     for (std::size_t i = 0; i < sim.ownedCount(); ++i) {
-        std::memcpy(mine.data() + i * record, &id[i], 8);
-        std::memcpy(mine.data() + i * record + 8, &x[i], sizeof(Vec3));
-        std::memcpy(mine.data() + i * record + 8 + sizeof(Vec3), &v[i], sizeof(Vec3));
+        const Vec3 wi = w ? w[i] : Vec3::Zero();
+        unsigned char* r = mine.data() + i * kRecord;
+        std::memcpy(r, &id[i], 8);
+        std::memcpy(r + 8, static_cast<const void*>(&x[i]), sizeof(Vec3));
+        std::memcpy(r + 8 + sizeof(Vec3), static_cast<const void*>(&v[i]), sizeof(Vec3));
+        std::memcpy(r + 8 + 2 * sizeof(Vec3), static_cast<const void*>(&wi), sizeof(Vec3));
     }
     return comm ? comm->allGatherBytes(mine) : mine;
 }
 
-// Largest |Δx| and |Δv| between two gathered states, particle by particle (by id); infinity if the ids differ.
-std::pair<double, double> stateDifference(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b) {
-    const std::size_t record = 8 + 2 * sizeof(Vec3);
-    std::map<std::uint64_t, std::pair<Vec3, Vec3>> byId;
-    for (std::size_t k = 0; k + record <= b.size(); k += record) {
-        std::uint64_t id;
-        Vec3 x, v;
-        std::memcpy(&id, b.data() + k, 8);
-        std::memcpy(static_cast<void*>(&x), b.data() + k + 8, sizeof(Vec3));
-        std::memcpy(static_cast<void*>(&v), b.data() + k + 8 + sizeof(Vec3), sizeof(Vec3));
-        byId[id] = {x, v};
-    }
-    if (a.size() != b.size() || byId.size() != b.size() / record) return {INFINITY, INFINITY};
-    double dx = 0, dv = 0;
-    for (std::size_t k = 0; k + record <= a.size(); k += record) {
-        std::uint64_t id;
-        Vec3 x, v;
-        std::memcpy(&id, a.data() + k, 8);
-        std::memcpy(static_cast<void*>(&x), a.data() + k + 8, sizeof(Vec3));
-        std::memcpy(static_cast<void*>(&v), a.data() + k + 8 + sizeof(Vec3), sizeof(Vec3));
-        const auto it = byId.find(id);
-        if (it == byId.end()) return {INFINITY, INFINITY};
-        dx = std::max(dx, double((x - it->second.first).norm()));
-        dv = std::max(dv, double((v - it->second.second).norm()));
-    }
-    return {dx, dv};
+struct ParticleState {
+    Vec3 x, v, w;
+};
+ParticleState readRecord(const unsigned char* r, std::uint64_t& id) {
+    ParticleState p;
+    std::memcpy(&id, r, 8);
+    std::memcpy(static_cast<void*>(&p.x), r + 8, sizeof(Vec3));
+    std::memcpy(static_cast<void*>(&p.v), r + 8 + sizeof(Vec3), sizeof(Vec3));
+    std::memcpy(static_cast<void*>(&p.w), r + 8 + 2 * sizeof(Vec3), sizeof(Vec3));
+    return p;
 }
 
-const std::string kScene = std::string(SWIRL_SOURCE_DIR) + "/tests/data/mpi/dam_break_3d.json";
+struct Difference {
+    double x = INFINITY, v = INFINITY, w = INFINITY;
+    double largestOmega = 0;  // max |ω| of the reference state, 1/s
+};
+
+// Largest |Δx|, |Δv| and |Δω| between two gathered states, particle by particle (by id); infinite if the ids differ.
+Difference stateDifference(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b) {
+    std::map<std::uint64_t, ParticleState> byId;
+    for (std::size_t k = 0; k + kRecord <= b.size(); k += kRecord) {
+        std::uint64_t id;
+        const ParticleState p = readRecord(b.data() + k, id);
+        byId[id] = p;
+    }
+    if (a.size() != b.size() || byId.size() != b.size() / kRecord) return {};
+    Difference d{0, 0, 0};
+    double wmax = 0;
+    for (std::size_t k = 0; k + kRecord <= a.size(); k += kRecord) {
+        std::uint64_t id;
+        const ParticleState p = readRecord(a.data() + k, id);
+        const auto it = byId.find(id);
+        if (it == byId.end()) return {};
+        d.x = std::max(d.x, double((p.x - it->second.x).norm()));
+        d.v = std::max(d.v, double((p.v - it->second.v).norm()));
+        d.w = std::max(d.w, double((p.w - it->second.w).norm()));
+        wmax = std::max(wmax, double(it->second.w.norm()));
+    }
+    d.largestOmega = wmax;
+    return d;
+}
+
+std::string kScene = std::string(SWIRL_SOURCE_DIR) + "/tests/data/mpi/dam_break_3d.json";
 
 Result run(const Communicator* comm) {
     const Json resolved = loadScene(kScene, {});
@@ -138,8 +159,9 @@ Result run(const Communicator* comm) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
     const Communicator& comm = Communicator::world();
+    if (argc > 1) kScene = argv[1];
     // The machine's cores shared between the ranks (mpirun --oversubscribe starts more ranks than cores here).
     const tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
                                       std::size_t(std::max(1, tbb::info::default_concurrency() / comm.size())));
@@ -150,6 +172,7 @@ int main() {
 
     const std::vector<std::uint64_t> owned = comm.allGather(a.owned), halo = comm.allGather(a.halo);
     if (comm.rank() == 0) {
+        std::printf("%s\n", kScene.c_str());
         std::printf("%d ranks: %.0f particles, %ld steps, %.2f s; kinetic %.9g J (alone %.9g, %+.2e), potential %.9g J "
                     "(alone %.9g, %+.2e); alone %ld steps, %.2f s\n",
                     comm.size(), a.count, a.steps, a.seconds, a.kinetic, alone.kinetic,
@@ -166,10 +189,12 @@ int main() {
     expect(comm, !rank0 || std::abs(a.potential - alone.potential) <= 1e-3 * std::abs(alone.potential),
            "potential energy at 0.3 s within 0.1 % of one process alone");
     for (int k = 0; k < 2; ++k) {
-        const auto [dx, dv] = rank0 ? stateDifference(a.state[k], alone.state[k]) : std::pair<double, double>{0, 0};
-        if (rank0) std::printf("frame %d: largest |dx| %.2e m, |dv| %.2e m/s against one process\n", kCompareFrames[k], dx, dv);
-        expect(comm, dx <= 1e-5 && dv <= 1e-4,
-               "every particle's x and v at frame " + std::to_string(kCompareFrames[k]) + " equal one process's within round-off");
+        const Difference d = rank0 ? stateDifference(a.state[k], alone.state[k]) : Difference{0, 0, 0};
+        if (rank0)
+            std::printf("frame %d: largest |dx| %.2e m, |dv| %.2e m/s, |dw| %.2e 1/s (largest |w| %.2e 1/s) against one process\n",
+                        kCompareFrames[k], d.x, d.v, d.w, d.largestOmega);
+        expect(comm, d.x <= 1e-5 && d.v <= 1e-4 && d.w <= 1e-5 * d.largestOmega + 1e-12,
+               "every particle's x, v and ω at frame " + std::to_string(kCompareFrames[k]) + " equal one process's within round-off");
     }
     expect(comm, a.checksum == b.checksum && a.steps == b.steps && a.owned == b.owned,
            "a second run on the same ranks is bit-identical");
