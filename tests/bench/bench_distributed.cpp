@@ -74,7 +74,15 @@ int main(int argc, char** argv) {
                             100 * 1e-6 * double(mpiMicros[std::size_t(r)]) / wall, 1e-6 * double(bytes[std::size_t(r)]) / s);
             std::printf("rank 0: %.1f halo refreshes and %.1f reductions per step\n", double(t.refreshes) / s,
                         double(t.reductions) / s);
-            std::printf("row:\t%d\t%d\t%.0f\t%.2f\t%.3f\n", comm.size(), threads, n, 1e3 * wall / s, 1e6 * wall / s / n);
+            double mpiMax = 0, haloMax = 0;
+            for (int r = 0; r < comm.size(); ++r) {
+                mpiMax = std::max(mpiMax, 1e-6 * double(mpiMicros[std::size_t(r)]) / wall);
+                haloMax = std::max(haloMax, 1e-6 * double(bytes[std::size_t(r)]) / s);
+            }
+            // For scripts/bench_ranks.sh: ranks, threads, particles, ms per step, µs per particle-step, the largest
+            // rank's share of the step in MPI (%), the largest rank's halo MB per step.
+            std::printf("row:\t%d\t%d\t%.0f\t%.2f\t%.3f\t%.1f\t%.2f\n", comm.size(), threads, n, 1e3 * wall / s,
+                        1e6 * wall / s / n, 100 * mpiMax, haloMax);
         }
         return 0;
     } catch (const std::exception& e) {
