@@ -167,6 +167,12 @@ add_library(swirl_run
   app/run/checkpoint.cpp
 )
 target_link_libraries(swirl_run PUBLIC swirl_output)
+if(TARGET swirl_distributed)
+  # `mpirun -np N swirl run`: the run on several ranks (app/run/distributed_run.h).
+  target_sources(swirl_run PRIVATE app/run/distributed_run.cpp)
+  target_link_libraries(swirl_run PUBLIC swirl_distributed)
+  target_compile_definitions(swirl_run PUBLIC SWIRL_WITH_MPI)
+endif()
 # Checkpoints record the version that wrote them (a resume with another version is refused).
 target_compile_definitions(swirl_run PRIVATE SWIRL_VERSION="${PROJECT_VERSION}")
 

@@ -3,6 +3,9 @@
 #include "app/analysis/study.h"
 #include "app/exit_codes.h"
 #include "app/run/runner.h"
+#ifdef SWIRL_WITH_MPI
+#include "app/run/distributed_run.h"
+#endif
 #include "app/scene/scene.h"
 #include "coupling/mesh.h"
 
@@ -17,6 +20,18 @@
 using namespace swirl;
 
 namespace {
+
+// The rank count and this process's rank as an MPI launcher (OpenMPI, MPICH's Hydra, MVAPICH) announces them
+// in the environment; {1, 0} when started without one.
+std::pair<int, int> launchedRanks() {
+    for (const auto& [size, rank] : {std::pair{"OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK"}, std::pair{"PMI_SIZE", "PMI_RANK"},
+                                     std::pair{"MV2_COMM_WORLD_SIZE", "MV2_COMM_WORLD_RANK"}})
+        if (const char* n = std::getenv(size)) {
+            const char* r = std::getenv(rank);
+            return {std::max(1, std::atoi(n)), r ? std::atoi(r) : 0};
+        }
+    return {1, 0};
+}
 
 int checkScene(const std::string& path, const std::vector<std::string>& overrides) {
     try {
@@ -61,7 +76,12 @@ Command addRun(CLI::App& app) {
                   "write a checkpoint every N steps into the output directory, keeping the last two (default: the "
                   "scene's outputs.checkpoint_every; SIGINT/SIGTERM always write one)")
         ->check(CLI::NonNegativeNumber);
-    return {c, [run] { return runScene(*run); }};
+    return {c, [run] {
+#ifdef SWIRL_WITH_MPI
+                if (launchedRanks().first > 1) return runDistributedScene(*run);
+#endif
+                return runScene(*run);
+            }};
 }
 
 Command addResume(CLI::App& app) {
@@ -188,18 +208,6 @@ Command addParams(CLI::App& app) {
             }};
 }
 
-// The rank count and this process's rank as an MPI launcher (OpenMPI, MPICH's Hydra, MVAPICH) announces them
-// in the environment; {1, 0} when started without one.
-std::pair<int, int> launchedRanks() {
-    for (const auto& [size, rank] : {std::pair{"OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK"}, std::pair{"PMI_SIZE", "PMI_RANK"},
-                                     std::pair{"MV2_COMM_WORLD_SIZE", "MV2_COMM_WORLD_RANK"}})
-        if (const char* n = std::getenv(size)) {
-            const char* r = std::getenv(rank);
-            return {std::max(1, std::atoi(n)), r ? std::atoi(r) : 0};
-        }
-    return {1, 0};
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -212,12 +220,18 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     }
-    // N copies of one run would each simulate the whole scene and overwrite each other's files: refuse before
-    // anything is read or written, with one message (rank 0's), until runs are distributed (docs/scale-out.md).
+    // N copies of one command would each do the whole work and overwrite each other's files: only `run` is
+    // distributed (in a build with MPI); every other command refuses before anything is read or written, with
+    // one message (rank 0's).
     if (const auto [ranks, rank] = launchedRanks(); ranks > 1) {
+#ifdef SWIRL_WITH_MPI
+        if (*commands.front().cli) return commands.front().execute();
+        const char* what = "only `swirl run` runs on several ranks (docs/scale-out.md)";
+#else
+        const char* what = "this build has no MPI (install libopenmpi-dev and rebuild, docs/building.md)";
+#endif
         if (rank == 0)
-            std::cerr << "error: started as " << ranks << " MPI ranks; swirl's commands run on one rank only in this "
-                      << "version (the distributed layer is in progress, docs/scale-out.md): run without mpirun or with -np 1\n";
+            std::cerr << "error: started as " << ranks << " MPI ranks; " << what << ": run without mpirun or with -np 1\n";
         return kExitSeveralRanks;
     }
     for (const Command& c : commands)

@@ -2,6 +2,7 @@
 
 #include <mpi.h>
 
+#include <cstdlib>
 #include <stdexcept>
 
 namespace swirl {
@@ -44,6 +45,11 @@ Communicator::~Communicator() {
     int finalised = 0;
     MPI_Finalized(&finalised);
     if (!finalised) MPI_Finalize();
+}
+
+void Communicator::abort(int exitCode) const {
+    MPI_Abort(MPI_COMM_WORLD, exitCode);
+    std::abort();  // MPI_Abort does not return; this keeps [[noreturn]] true if it did
 }
 
 double Communicator::sumInRankOrder(double value) const {
@@ -100,6 +106,21 @@ std::vector<std::vector<unsigned char>> Communicator::exchange(const std::vector
         received[std::size_t(r)].assign(in.begin() + recvDispl[std::size_t(r)],
                                         in.begin() + recvDispl[std::size_t(r)] + recvCounts[std::size_t(r)]);
     return received;
+}
+
+std::vector<unsigned char> Communicator::gatherBytes(const std::vector<unsigned char>& mine) const {
+    const int count = int(mine.size());
+    std::vector<int> counts(static_cast<std::size_t>(size_), 0);
+    check(MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD), "MPI_Gather");
+    std::vector<int> displ(static_cast<std::size_t>(size_), 0);
+    std::vector<unsigned char> all;
+    if (rank_ == 0) {
+        displ = displacements(counts);
+        all.resize(std::size_t(displ.back() + counts.back()));
+    }
+    check(MPI_Gatherv(mine.data(), count, MPI_BYTE, all.data(), counts.data(), displ.data(), MPI_BYTE, 0, MPI_COMM_WORLD),
+          "MPI_Gatherv");
+    return all;
 }
 
 std::vector<unsigned char> Communicator::allGatherBytes(const std::vector<unsigned char>& mine) const {

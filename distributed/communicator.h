@@ -34,11 +34,17 @@ public:
 
     // Personalised all-to-all of bytes: send[r] goes to rank r; returns what each rank sent here, by rank.
     std::vector<std::vector<unsigned char>> exchange(const std::vector<std::vector<unsigned char>>& send) const;
+    // Everyone's bytes, concatenated in rank order, on rank 0 (empty on the others).
+    std::vector<unsigned char> gatherBytes(const std::vector<unsigned char>& mine) const;
     // Everyone's bytes, concatenated in rank order, on every rank.
     std::vector<unsigned char> allGatherBytes(const std::vector<unsigned char>& mine) const;
 
     // True on every rank if `failed` is true on any: (rank of the lowest failing rank, its message) is kept.
     bool anyRankFailed(bool failed, const std::string& message, int* failingRank = nullptr, std::string* failingMessage = nullptr) const;
+
+    // Ends every rank's process with `exitCode` (MPI_Abort): for an error only this rank has hit inside a step,
+    // where the others would otherwise wait in the next collective forever.
+    [[noreturn]] void abort(int exitCode) const;
 
     Communicator(const Communicator&) = delete;
     Communicator& operator=(const Communicator&) = delete;

@@ -281,15 +281,31 @@ if(TARGET swirl_distributed)
   endforeach()
 endif()
 
-# Started as several MPI ranks, every command refuses with one message and exit code 7 (kExitSeveralRanks)
-# before reading the scene or writing anything; one rank under mpirun runs as without it. Needs only mpirun.
+# Started as several MPI ranks: with MPI built, `swirl run` runs distributed (app/run/distributed_run.h); every
+# other command, and a run whose scene names an output not distributed yet, refuses with one message and exit
+# code 7 (kExitSeveralRanks) before writing anything. Without MPI built, every command refuses. One rank under
+# mpirun runs as without it.
 find_program(SWIRL_MPIRUN NAMES mpirun mpiexec)
 if(SWIRL_MPIRUN)
   set(mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
-  add_test(NAME cli.several_mpi_ranks_are_refused COMMAND sh -c
-           "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/ranks_out'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic_2d.json' --end-time 0.01 --out '${CMAKE_CURRENT_BINARY_DIR}/ranks_out' --quiet 2>'${CMAKE_CURRENT_BINARY_DIR}/ranks_err.txt'; rc=$?; cat '${CMAKE_CURRENT_BINARY_DIR}/ranks_err.txt'; [ $rc -eq 7 ] && [ ! -e '${CMAKE_CURRENT_BINARY_DIR}/ranks_out' ] && [ $(grep -c 'started as 2 MPI ranks' '${CMAKE_CURRENT_BINARY_DIR}/ranks_err.txt') -eq 1 ]")
+  set(out ${CMAKE_CURRENT_BINARY_DIR})
+  add_test(NAME cli.other_commands_on_several_mpi_ranks_are_refused COMMAND sh -c
+           "'${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' check '${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic_2d.json' >/dev/null 2>'${out}/ranks_err.txt'; rc=$?; cat '${out}/ranks_err.txt'; [ $rc -eq 7 ] && [ $(grep -c 'started as 2 MPI ranks' '${out}/ranks_err.txt') -eq 1 ]")
   add_test(NAME cli.one_mpi_rank_runs COMMAND ${SWIRL_MPIRUN} -np 1 $<TARGET_FILE:swirl> run ${PROJECT_SOURCE_DIR}/assets/scenes/hydrostatic_2d.json
-           --end-time 0.01 --out ${CMAKE_CURRENT_BINARY_DIR}/one_rank_out --quiet)
-  set_tests_properties(cli.several_mpi_ranks_are_refused PROPERTIES LABELS cli PROCESSORS 2 ENVIRONMENT "${mpi_env}")
+           --end-time 0.01 --out ${out}/one_rank_out --quiet)
+  set_tests_properties(cli.other_commands_on_several_mpi_ranks_are_refused PROPERTIES LABELS cli PROCESSORS 2 ENVIRONMENT "${mpi_env}")
   set_tests_properties(cli.one_mpi_rank_runs PROPERTIES LABELS cli ENVIRONMENT "${mpi_env}")
+  if(TARGET swirl_distributed)
+    # The demo dam break (gravity + XSPH) at r = 1.5 cm to 0.1 s on 2 ranks writes the frames one process writes: the
+    # same particles, every column's sorted values within 1e-4 of its largest (tests/cli/same_particles.py; measured
+    # 5e-6, the pressure's round-off; the frame before is 7e-2 off).
+    set(scene ${PROJECT_SOURCE_DIR}/tests/data/mpi/dam_break_3d.json)
+    add_test(NAME cli.mpi_run_on_2_ranks_writes_the_frames_of_one COMMAND sh -c
+             "rm -rf '${out}/mpi_run'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --out '${out}/mpi_run/two' --summary '${out}/mpi_run/two/summary.json' --quiet && '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --out '${out}/mpi_run/one' --quiet && grep -Eq 'ranks.: 2,' '${out}/mpi_run/two/summary.json' && /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_particles.py' '${out}/mpi_run/two/particles.0004.ply' '${out}/mpi_run/one/particles.0004.ply' 1e-4")
+    # A scene with an output not distributed yet (the demo's VDB) is refused on 2 ranks: exit 7, nothing written.
+    add_test(NAME cli.mpi_run_refuses_outputs_not_distributed_yet COMMAND sh -c
+             "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
+    set_tests_properties(cli.mpi_run_on_2_ranks_writes_the_frames_of_one cli.mpi_run_refuses_outputs_not_distributed_yet
+                         PROPERTIES LABELS cli PROCESSORS 2 ENVIRONMENT "${mpi_env}")
+  endif()
 endif()

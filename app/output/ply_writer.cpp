@@ -21,13 +21,11 @@ struct Column {
     std::function<float(std::size_t)> value;
 };
 
-std::vector<Column> particleColumns(const Simulation& sim) {
-    const ParticleStore& f = sim.fluid();
+std::vector<Column> particleColumns(const ParticleStore& f, double rho0) {
     const Vec3* x = f.get<Vec3>("x").data();
     const Vec3* v = f.get<Vec3>("v").data();
     const Real* rho = f.get<Real>("density").data();
     const Real* kappa = f.get<Real>("dfsph.kappa").data();
-    const double rho0 = sim.restDensity();
     std::vector<Column> c = {
         {"x", [=](std::size_t i) { return float(x[i][0]); }},
         {"y", [=](std::size_t i) { return float(x[i][1]); }},
@@ -50,8 +48,11 @@ std::vector<Column> particleColumns(const Simulation& sim) {
 }  // namespace
 
 std::string encodeParticlesPly(const Simulation& sim) {
-    const auto columns = particleColumns(sim);
-    const std::size_t n = sim.fluid().size();
+    return encodeParticlesPly(sim.fluid(), sim.ownedCount(), sim.restDensity());
+}
+
+std::string encodeParticlesPly(const ParticleStore& fluid, std::size_t n, double rho0) {
+    const auto columns = particleColumns(fluid, rho0);
     std::string header = "ply\nformat binary_little_endian 1.0\ncomment swirl particles\nelement vertex " +
                          std::to_string(n) + "\n";
     for (auto& c : columns) header += std::string("property float ") + c.name + "\n";
@@ -73,7 +74,7 @@ std::string encodeParticlesPly(const Simulation& sim) {
 
 std::string encodeParticleSubsetPly(const Simulation& sim, const std::vector<std::size_t>& indices,
                                    std::size_t offenderCount, const std::string& comment) {
-    auto columns = particleColumns(sim);
+    auto columns = particleColumns(sim.fluid(), sim.restDensity());
     // Floats like the other columns, so every PLY reader (and readParticlesPly) takes the file; particle
     // indices are exact up to 2^24 (16.7 million particles).
     columns.push_back({"index", [&](std::size_t i) { return float(i); }});
@@ -104,8 +105,12 @@ std::string encodeParticleSubsetPly(const Simulation& sim, const std::vector<std
 }
 
 std::string writeParticleFrame(const Simulation& sim, const std::string& dir, int frame) {
+    return writeParticleFrame(sim.fluid(), sim.ownedCount(), sim.restDensity(), dir, frame);
+}
+
+std::string writeParticleFrame(const ParticleStore& fluid, std::size_t count, double rho0, const std::string& dir, int frame) {
     const std::string path = dir + "/" + frameFileName("particles", frame, "ply");
-    writeFileAtomically(path, encodeParticlesPly(sim));
+    writeFileAtomically(path, encodeParticlesPly(fluid, count, rho0));
     return path;
 }
 

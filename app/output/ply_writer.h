@@ -10,8 +10,11 @@
 
 namespace swirl {
 
-// The file's bytes (header + data) for the current state of the fluid.
+// The file's bytes (header + data) for the current state of the fluid (its owned particles).
 std::string encodeParticlesPly(const Simulation& sim);
+// The same for the first `count` particles of a store with x, v, density, dfsph.kappa (and micropolar.omega):
+// a distributed run's particles gathered on rank 0. ρ0 (kg/m³) turns κ into the pressure column.
+std::string encodeParticlesPly(const ParticleStore& fluid, std::size_t count, double rho0);
 
 // A PLY of selected fluid particles (`indices`, the first `offenderCount` of them flagged offender = 1, the
 // rest 0), with their store index as the float column `index`; `comment` lines go into the header. The
@@ -26,5 +29,6 @@ ParticleData readParticlesPly(const std::string& path);
 
 // Atomically writes particles.NNNN.ply (1-based frame number, 4-digit padding) into `dir`; returns the path.
 std::string writeParticleFrame(const Simulation& sim, const std::string& dir, int frame);
+std::string writeParticleFrame(const ParticleStore& fluid, std::size_t count, double rho0, const std::string& dir, int frame);
 
 }  // namespace swirl

@@ -1,0 +1,237 @@
+#include "app/run/distributed_run.h"
+
+#include "app/exit_codes.h"
+#include "app/output/file_util.h"
+#include "app/output/ply_writer.h"
+#include "app/run/run_statistics.h"
+#include "app/scene/scene.h"
+#include "distributed/communicator.h"
+#include "distributed/mpi_distribution.h"
+
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+namespace swirl {
+
+namespace {
+
+// The outputs a distributed run writes so far: particles and the summary. The first other one named, or "".
+std::string unsupportedOutput(const BuiltScene& scene, const RunOptions& opt) {
+    for (const auto& [key, value] : scene.outputs.items()) {
+        if (key == "particles") continue;
+        if (key == "checkpoint_every" && value.is_number() && value.get<double>() == 0) continue;
+        return "outputs." + key;
+    }
+    if (opt.checkpointEvery > 0) return "--checkpoint-every";
+    return "";
+}
+
+// One frame's particles on rank 0, in the scene's order (by global id): x, v, ρ, κ and ω when present.
+class FrameGather {
+public:
+    explicit FrameGather(const Simulation& sim) : omega_(sim.fluid().has("micropolar.omega")) {
+        frame_.add<Vec3>("x");
+        frame_.add<Vec3>("v");
+        frame_.add<Real>("density", Real(0));
+        frame_.add<Real>("dfsph.kappa", Real(0));
+        if (omega_) frame_.add<Vec3>("micropolar.omega");
+    }
+
+    // Collective. Returns the particle count gathered (on rank 0; 0 elsewhere).
+    std::size_t gather(const Communicator& comm, const Simulation& sim) {
+        const ParticleStore& f = sim.fluid();
+        const std::size_t n = sim.ownedCount(), record = recordBytes();
+        std::vector<unsigned char> mine(n * record);
+        const auto* id = f.get<std::uint64_t>(MpiDistribution::kIdField).data();
+        const Vec3 *x = f.get<Vec3>("x").data(), *v = f.get<Vec3>("v").data();
+        const Real *rho = f.get<Real>("density").data(), *kappa = f.get<Real>("dfsph.kappa").data();
+        const Vec3* w = omega_ ? f.get<Vec3>("micropolar.omega").data() : nullptr;
+        for (std::size_t i = 0; i < n; ++i) {
+            unsigned char* r = mine.data() + i * record;
+            std::memcpy(r, &id[i], 8);
+            std::memcpy(r + 8, static_cast<const void*>(&x[i]), sizeof(Vec3));
+            std::memcpy(r + 8 + sizeof(Vec3), static_cast<const void*>(&v[i]), sizeof(Vec3));
+            std::memcpy(r + 8 + 2 * sizeof(Vec3), &rho[i], sizeof(Real));
+            std::memcpy(r + 8 + 2 * sizeof(Vec3) + sizeof(Real), &kappa[i], sizeof(Real));
+            if (w) std::memcpy(r + 8 + 2 * sizeof(Vec3) + 2 * sizeof(Real), static_cast<const void*>(&w[i]), sizeof(Vec3));
+        }
+        const std::vector<unsigned char> all = comm.gatherBytes(mine);
+        if (comm.rank() != 0) return 0;
+        const std::size_t total = all.size() / record;
+        frame_.resize(total);
+        for (std::size_t k = 0; k < total; ++k) {
+            const unsigned char* r = all.data() + k * record;
+            std::uint64_t i;
+            std::memcpy(&i, r, 8);
+            if (i >= total) throw std::logic_error("distributed run: particle ids are not 0 … N-1");
+            std::memcpy(static_cast<void*>(&frame_.get<Vec3>("x")[i]), r + 8, sizeof(Vec3));
+            std::memcpy(static_cast<void*>(&frame_.get<Vec3>("v")[i]), r + 8 + sizeof(Vec3), sizeof(Vec3));
+            std::memcpy(&frame_.get<Real>("density")[i], r + 8 + 2 * sizeof(Vec3), sizeof(Real));
+            std::memcpy(&frame_.get<Real>("dfsph.kappa")[i], r + 8 + 2 * sizeof(Vec3) + sizeof(Real), sizeof(Real));
+            if (omega_)
+                std::memcpy(static_cast<void*>(&frame_.get<Vec3>("micropolar.omega")[i]),
+                            r + 8 + 2 * sizeof(Vec3) + 2 * sizeof(Real), sizeof(Vec3));
+        }
+        return total;
+    }
+    const ParticleStore& frame() const { return frame_; }
+
+private:
+    std::size_t recordBytes() const { return 8 + 2 * sizeof(Vec3) + 2 * sizeof(Real) + (omega_ ? sizeof(Vec3) : 0); }
+    bool omega_;
+    ParticleStore frame_;
+};
+
+struct Prepared {
+    std::unique_ptr<MpiDistribution> distribution;
+    BuiltScene scene;
+    std::string outDir;
+};
+
+// The scene built on every rank, its outputs checked; an error is every rank's (rank 0 says it).
+int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p) {
+    const bool root = comm.rank() == 0;
+    std::string error;
+    int code = kExitSuccess;
+    try {
+        p.distribution = std::make_unique<MpiDistribution>(comm);
+        p.scene = buildScene(loadScene(opt.scenePath, opt.overrides), opt.scenePath, p.distribution.get());
+        p.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
+        if (const std::string what = unsupportedOutput(p.scene, opt); !what.empty()) {
+            error = what + " is not written by a run on several MPI ranks yet (particles and --summary are; "
+                           "docs/scale-out.md): run it on one rank, or leave it out";
+            code = kExitSeveralRanks;
+        } else if (root && (p.scene.writeParticles || !opt.summaryPath.empty())) {
+            ensureWritableDirectory(p.outDir);
+            if (!opt.summaryPath.empty()) {
+                const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
+                if (!parent.empty()) ensureWritableDirectory(parent.string());
+            }
+        }
+    } catch (const std::exception& e) {
+        // A scene error, or what the distributed step does not run yet (the same on every rank).
+        error = e.what();
+        code = error.find("cannot run on several processes") != std::string::npos ? kExitSeveralRanks : kExitBadInput;
+    }
+    int failing = -1;
+    std::string message;
+    if (!comm.anyRankFailed(code != kExitSuccess, error + "\n" + std::to_string(code), &failing, &message)) return kExitSuccess;
+    const std::size_t cut = message.rfind('\n');
+    if (root) std::cerr << "error: " << message.substr(0, cut) << "\n";
+    return std::atoi(message.c_str() + cut + 1);
+}
+
+Json balanceSummary(const Communicator& comm, const Simulation& sim, const MpiDistribution& d, double wall, double steps) {
+    const auto owned = comm.allGather(sim.ownedCount());
+    const auto halo = comm.allGather(sim.fluid().size() - sim.ownedCount());
+    const auto mpiMicros = comm.allGather(std::uint64_t(d.traffic().seconds() * 1e6));
+    const auto haloBytes = comm.allGather(d.traffic().haloBytes);
+    Json ranks = Json::array();
+    double mean = 0, largest = 0;
+    for (int r = 0; r < comm.size(); ++r) {
+        const std::size_t k = std::size_t(r);
+        ranks.push_back({{"rank", r}, {"owned_particles", owned[k]}, {"halo_particles", halo[k]},
+                         {"mpi_share_of_wall", 1e-6 * double(mpiMicros[k]) / std::max(wall, 1e-12)},
+                         {"halo_bytes_per_step", double(haloBytes[k]) / steps}});
+        mean += double(owned[k]) / comm.size();
+        largest = std::max(largest, double(owned[k]));
+    }
+    return {{"per_rank", ranks}, {"owned_imbalance", mean > 0 ? largest / mean : 1.0}};
+}
+
+}  // namespace
+
+int runDistributedScene(const RunOptions& opt) {
+    const Communicator& comm = Communicator::world();
+    const bool root = comm.rank() == 0;
+    const int threads = opt.threads > 0 ? opt.threads : std::max(1, tbb::info::default_concurrency() / comm.size());
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    Prepared p;
+    if (const int code = prepare(comm, opt, p); code != kExitSuccess) return code;
+    Simulation& sim = *p.scene.simulation;
+    const double end = opt.endTime >= 0 ? opt.endTime : p.scene.endTime;
+    if (root && !opt.quiet)
+        std::fprintf(stderr, "swirl: %s: %.0f fluid particles, %zu boundary particles, %dD, r = %g m, %d MPI ranks x %d threads\n",
+                     p.scene.name.c_str(), sim.totalFluidCount(), sim.boundary().size(), sim.dimension(),
+                     sim.settings().particleRadius, comm.size(), threads);
+    FrameGather gather(sim);
+    RunStatistics stats;
+    int frames = 0;
+    bool nan = false;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+        // Frame 1 is the start, frame k the state at (k − 1)/fps, as a run on one process numbers them.
+        for (int f = 1;; ++f) {
+            const double target = std::min(end, (f - 1) / p.scene.fps);
+            while (sim.time() < target - 1e-12) {
+                sim.step(target);
+                stats.add(sim.lastStep());
+            }
+            if (sim.diagnostics().nonFinite > 0) {  // collective: every rank stops at this frame
+                nan = true;
+                break;
+            }
+            if (p.scene.writeParticles && gather.gather(comm, sim) && root)
+                writeParticleFrame(gather.frame(), gather.frame().size(), sim.restDensity(), p.outDir, f);
+            frames = f;
+            if (sim.time() >= end - 1e-12) break;
+            if (root && !opt.quiet)
+                std::fprintf(stderr, "swirl: frame %d  t = %.4f s  %ld steps  %.1f ms/step\n", f, sim.time(), stats.steps,
+                             1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+                                 double(std::max(1L, stats.steps)));
+        }
+    } catch (const std::exception& e) {
+        // Only this rank may have met it (a write on rank 0, an allocation): end them all rather than hang.
+        std::fprintf(stderr, "error: rank %d: %s\n", comm.rank(), e.what());
+        comm.abort(kExitWriteFailed);
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const Diagnostics d = sim.diagnostics();
+    const Json balance = balanceSummary(comm, sim, *p.distribution, wall, double(std::max(1L, stats.steps)));
+    if (nan) {
+        if (root) std::cerr << "error: the simulation produced NaN or Inf by t = " << sim.time() << " s; the " << frames
+                            << " frames written so far are kept in " << p.outDir << "\n";
+        return kExitNonFinite;
+    }
+    if (root && !opt.summaryPath.empty()) {
+        const double steps = double(std::max(1L, stats.steps));
+        Json s;
+        s["scene"] = p.scene.name;
+        s["ranks"] = comm.size();
+        s["threads"] = threads;
+        s["fluid_particles"] = std::uint64_t(sim.totalFluidCount());
+        s["boundary_particles"] = sim.boundary().size();
+        s["steps"] = stats.steps;
+        s["frames_written"] = p.scene.writeParticles ? frames : 0;
+        s["simulated_seconds"] = sim.time();
+        s["wall_seconds"] = wall;
+        s["ms_per_step"] = 1e3 * wall / steps;
+        s["us_per_particle_step"] = 1e6 * wall / steps / std::max(1.0, sim.totalFluidCount());
+        s["pressure_iterations"] = {{"avg", double(stats.pressureIterationsSum) / steps}, {"max", stats.pressureIterationsMax}};
+        s["kinetic_energy"] = d.kineticEnergy;
+        s["potential_energy"] = d.potentialEnergy;
+        s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};
+        s["max_speed"] = d.maxSpeed;
+        s["nan_detected"] = false;
+        s["particles_outside_domain"] = d.outsideDomain;
+        s["balance"] = balance;
+        try {
+            writeFileAtomically(opt.summaryPath, s.dump(2) + "\n");
+        } catch (const std::exception& e) {
+            std::cerr << "error: " << e.what() << "\n";
+            return kExitWriteFailed;
+        }
+    }
+    return kExitSuccess;
+}
+
+}  // namespace swirl

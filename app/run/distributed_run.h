@@ -1,0 +1,20 @@
+// `swirl run` started as several MPI ranks (mpirun -np N, N > 1): the scene stepped on N ranks through the
+// distributed layer (distributed/, docs/scale-out.md). Built only when CMake finds MPI (SWIRL_WITH_MPI).
+//
+// Contract. Every rank calls it with the same options. What it writes, from rank 0 only: particles.NNNN.ply per
+// frame (every rank's particles gathered and put in the scene's order, by global id, so a frame's file is the
+// same whatever the rank count, up to round-off), the summary (`--summary`) with `ranks` and the per-rank
+// balance, and the progress line. Scenes that name another output (VDB, previews, bodies, energy, probes,
+// checkpoints) or anything the distributed step does not run yet (fluid/simulation.h) are refused before the
+// first step, on every rank alike, with one message. A scene error is every rank's (each reads the scene);
+// NaN stops every rank at the frame it appears, with exit code 3; an error that only one rank meets inside a
+// step ends all of them (MPI_Abort) with its message, instead of leaving the others waiting.
+#pragma once
+
+#include "app/run/runner.h"
+
+namespace swirl {
+
+int runDistributedScene(const RunOptions& options);
+
+}  // namespace swirl
