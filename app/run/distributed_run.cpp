@@ -148,6 +148,34 @@ Json balanceSummary(const Communicator& comm, const Simulation& sim, const MpiDi
     return {{"per_rank", ranks}, {"owned_imbalance", mean > 0 ? largest / mean : 1.0}};
 }
 
+// The summary's keys are those of a run on one process where they apply (runner.h), plus ranks and balance.
+Json summary(const Prepared& p, const RunStatistics& stats, const Diagnostics& d, const Json& balance, int ranks,
+             int threads, int frames, double wall) {
+    const Simulation& sim = *p.scene.simulation;
+    const double steps = double(std::max(1L, stats.steps));
+    Json s;
+    s["scene"] = p.scene.name;
+    s["ranks"] = ranks;
+    s["threads"] = threads;
+    s["fluid_particles"] = std::uint64_t(sim.totalFluidCount());
+    s["boundary_particles"] = sim.boundary().size();
+    s["steps"] = stats.steps;
+    s["frames_written"] = p.scene.writeParticles ? frames : 0;
+    s["simulated_seconds"] = sim.time();
+    s["wall_seconds"] = wall;
+    s["ms_per_step"] = 1e3 * wall / steps;
+    s["us_per_particle_step"] = 1e6 * wall / steps / std::max(1.0, sim.totalFluidCount());
+    s["pressure_iterations"] = {{"avg", double(stats.pressureIterationsSum) / steps}, {"max", stats.pressureIterationsMax}};
+    s["kinetic_energy"] = d.kineticEnergy;
+    s["potential_energy"] = d.potentialEnergy;
+    s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};
+    s["max_speed"] = d.maxSpeed;
+    s["nan_detected"] = false;
+    s["particles_outside_domain"] = d.outsideDomain;
+    s["balance"] = balance;
+    return s;
+}
+
 }  // namespace
 
 int runDistributedScene(const RunOptions& opt) {
@@ -203,29 +231,8 @@ int runDistributedScene(const RunOptions& opt) {
         return kExitNonFinite;
     }
     if (root && !opt.summaryPath.empty()) {
-        const double steps = double(std::max(1L, stats.steps));
-        Json s;
-        s["scene"] = p.scene.name;
-        s["ranks"] = comm.size();
-        s["threads"] = threads;
-        s["fluid_particles"] = std::uint64_t(sim.totalFluidCount());
-        s["boundary_particles"] = sim.boundary().size();
-        s["steps"] = stats.steps;
-        s["frames_written"] = p.scene.writeParticles ? frames : 0;
-        s["simulated_seconds"] = sim.time();
-        s["wall_seconds"] = wall;
-        s["ms_per_step"] = 1e3 * wall / steps;
-        s["us_per_particle_step"] = 1e6 * wall / steps / std::max(1.0, sim.totalFluidCount());
-        s["pressure_iterations"] = {{"avg", double(stats.pressureIterationsSum) / steps}, {"max", stats.pressureIterationsMax}};
-        s["kinetic_energy"] = d.kineticEnergy;
-        s["potential_energy"] = d.potentialEnergy;
-        s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};
-        s["max_speed"] = d.maxSpeed;
-        s["nan_detected"] = false;
-        s["particles_outside_domain"] = d.outsideDomain;
-        s["balance"] = balance;
         try {
-            writeFileAtomically(opt.summaryPath, s.dump(2) + "\n");
+            writeFileAtomically(opt.summaryPath, summary(p, stats, d, balance, comm.size(), threads, frames, wall).dump(2) + "\n");
         } catch (const std::exception& e) {
             std::cerr << "error: " << e.what() << "\n";
             return kExitWriteFailed;
