@@ -200,7 +200,8 @@ void Simulation::setDistribution(Distribution* distribution) {
 
 // The effects whose passes refresh the halo fields they read (docs/scale-out.md, "What is built").
 static bool distributedEffect(const std::string& name) {
-    return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar";
+    return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar" ||
+           name == "vorticity_confinement";
 }
 
 void Simulation::refuseWhatCannotRunDistributed() const {

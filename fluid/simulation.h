@@ -164,8 +164,8 @@ public:
     const WallGhosts* wallGhosts() const { return wallGhosts_; }
 
     // Sharing the fluid with other processes (fluid/distribution.h), set before initialize(); null: alone.
-    // Only gravity, XSPH, viscosity, micropolar and static walls run distributed so far: initialize() refuses
-    // anything else by name.
+    // Only gravity, XSPH, viscosity, micropolar, vorticity confinement and static walls run distributed so far:
+    // initialize() refuses anything else by name.
     void setDistribution(Distribution* distribution);
     const Distribution* distribution() const { return distribution_; }
     // The particles this process steps: [0, ownedCount()) of fluid(); the rest is the halo (all when alone).

@@ -13,18 +13,22 @@ void VorticityConfinement::attach(Simulation& sim) {
 void VorticityConfinement::addAccelerations(Simulation& sim) {
     const auto& fn = sim.fluidNeighbors();
     const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* v = sim.fluid().get<Vec3>("v").data();
-    const Real* rho = sim.fluid().get<Real>("density").data();
+    Vec3* v = sim.fluid().get<Vec3>("v").data();
+    Real* rho = sim.fluid().get<Real>("density").data();
+    // The curl reads v_j and ρ_j, the gradient |ω_j| and ρ_j: a distributed simulation's halo gets them first.
+    sim.refreshHalo(v);
+    sim.refreshHalo(rho);
     Vec3* a = sim.fluid().get<Vec3>("a").data();
     const OperatorContext ops = sim.operators();
     const Vec3* vb = sim.boundary().get<Vec3>("v").data();
     Vec3* curl = curl_->data();
     Real* norm = norm_->data();
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     forEachParticle(n, [&](std::size_t i) {
         curl[i] = differenceCurl(ops, i, v, vb, s_.wallsInCurl);
         norm[i] = curl[i].norm();
     });
+    sim.refreshHalo(norm);
     const Real m = sim.particleMass();
     const Real eps = Real(s_.epsilon);
     forEachParticle(n, [&](std::size_t i) {
