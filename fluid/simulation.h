@@ -173,14 +173,14 @@ public:
     // Fluid particles over all processes (fluid().size() when alone), counted at the step's exchange.
     double totalFluidCount() const { return distribution_ ? totalFluid_ : double(fluid_.size()); }
     // Sums and maxima of per-process values over all processes (the value itself when alone).
-    double sumOverProcesses(double value) {
+    double sumOverProcesses(double value) const {
         if (distribution_) distribution_->sum(&value, 1);
         return value;
     }
-    void sumOverProcesses(double* values, int count) {
+    void sumOverProcesses(double* values, int count) const {
         if (distribution_) distribution_->sum(values, count);
     }
-    double maxOverProcesses(double value) { return distribution_ ? distribution_->max(value) : value; }
+    double maxOverProcesses(double value) const { return distribution_ ? distribution_->max(value) : value; }
     // Before a pass reads field values of neighbours j: the halo's copies from their owners (nothing when alone).
     template <class T>
     void refreshHalo(T* values) {

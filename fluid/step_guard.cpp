@@ -35,14 +35,18 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0, double d = 
 // it was thrown it cannot feed an instability, and the speed guard leaves it out (the CFL step still follows
 // it). Measured: single particles squeezed out of a lid's corner or from under a sinking box at 9–36 m/s
 // stopped two shipped scenes whose fluid stayed well inside the limit.
+// With a distribution the counts and maxima are over all processes (the decisions are the same everywhere);
+// the particle lists and indices are this process's own, and `holds…` say whether it has the extreme one.
 struct StepGuard::Scan {
     std::vector<std::size_t> nonFinite, outside, compressed;
     std::size_t densest = 0, fastest = 0, fastestConnected = 0;
     double maxRho = -1, maxSpeed2 = -1, maxConnectedSpeed2 = -1;
+    double count = 0, nonFiniteCount = 0, outsideCount = 0;
+    bool holdsDensest = true, holdsFastest = true, holdsFastestConnected = true;
 };
 
 StepGuard::Scan StepGuard::scan(const Simulation& sim) const {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     const Vec3* x = sim.fluid().get<Vec3>("x").data();
     const Vec3* v = sim.fluid().get<Vec3>("v").data();
     const Real* rho = sim.fluid().get<Real>("density").data();
@@ -55,6 +59,7 @@ StepGuard::Scan StepGuard::scan(const Simulation& sim) const {
     for (std::size_t i = 0; i < n; ++i) {
         if (!x[i].allFinite() || !v[i].allFinite()) {
             if (s.nonFinite.size() < settings_.maxOffenders) s.nonFinite.push_back(i);
+            s.nonFiniteCount += 1;
             continue;
         }
         if (!dom.contains(x[i].cast<double>())) s.outside.push_back(i);
@@ -64,6 +69,19 @@ StepGuard::Scan StepGuard::scan(const Simulation& sim) const {
         if (s2 > s.maxSpeed2) s.maxSpeed2 = s2, s.fastest = i;
         if (s2 > s.maxConnectedSpeed2 && (!listsCurrent || fnl.count(i) + bnl.count(i) > 0))
             s.maxConnectedSpeed2 = s2, s.fastestConnected = i;
+    }
+    s.count = double(n);
+    s.outsideCount = double(s.outside.size());
+    if (sim.distribution()) {
+        double sums[3] = {s.count, s.nonFiniteCount, s.outsideCount};
+        sim.sumOverProcesses(sums, 3);
+        s.count = sums[0], s.nonFiniteCount = sums[1], s.outsideCount = sums[2];
+        const double rho = sim.maxOverProcesses(s.maxRho), v2 = sim.maxOverProcesses(s.maxSpeed2);
+        const double c2 = sim.maxOverProcesses(s.maxConnectedSpeed2);
+        s.holdsDensest = n > 0 && s.maxRho == rho;
+        s.holdsFastest = n > 0 && s.maxSpeed2 == v2;
+        s.holdsFastestConnected = n > 0 && s.maxConnectedSpeed2 == c2;
+        s.maxRho = rho, s.maxSpeed2 = v2, s.maxConnectedSpeed2 = c2;
     }
     return s;
 }
@@ -76,8 +94,10 @@ GuardViolation StepGuard::violation(const Simulation& sim, GuardKind kind, std::
     g.time = sim.time();
     g.kind = kind;
     g.particle = i;
-    g.position = sim.fluid().get<Vec3>("x")[i].cast<double>();
-    g.velocity = sim.fluid().get<Vec3>("v")[i].cast<double>();
+    if (i < sim.ownedCount()) {  // a process of a distributed run may own no particle
+        g.position = sim.fluid().get<Vec3>("x")[i].cast<double>();
+        g.velocity = sim.fluid().get<Vec3>("v")[i].cast<double>();
+    }
     g.quantity = std::move(quantity);
     if (offenders.size() > settings_.maxOffenders) offenders.resize(settings_.maxOffenders);
     g.offenders = std::move(offenders);
@@ -86,12 +106,16 @@ GuardViolation StepGuard::violation(const Simulation& sim, GuardKind kind, std::
 
 GuardViolation StepGuard::check(const Simulation& sim) {
     const Scan s = scan(sim);
-    if (!s.nonFinite.empty()) return nonFiniteViolation(sim, s);
-    if (GuardViolation g = checkLeak(sim, s)) return g;
-    if (sim.fluid().size() == 0) return quiet(sim);
-    if (GuardViolation g = checkCompression(sim, s)) return g;
-    if (GuardViolation g = checkTimeStep(sim, s)) return g;
-    if (GuardViolation g = checkSpeed(sim, s)) return g;
+    const auto held = [](GuardViolation g, bool here) {
+        g.heldHere = here;
+        return g;
+    };
+    if (s.nonFiniteCount > 0) return held(nonFiniteViolation(sim, s), !s.nonFinite.empty());
+    if (GuardViolation g = checkLeak(sim, s)) return held(g, !s.outside.empty());
+    if (s.count == 0) return quiet(sim);
+    if (GuardViolation g = checkCompression(sim, s)) return held(g, s.holdsDensest);
+    if (GuardViolation g = checkTimeStep(sim, s)) return held(g, s.holdsFastest);
+    if (GuardViolation g = checkSpeed(sim, s)) return held(g, s.holdsFastestConnected);
     return quiet(sim);
 }
 
@@ -103,27 +127,29 @@ GuardViolation StepGuard::quiet(const Simulation& sim) const {
 }
 
 GuardViolation StepGuard::nonFiniteViolation(const Simulation& sim, const Scan& s) const {
-    const std::size_t i = s.nonFinite.front();
-    const bool position = !sim.fluid().get<Vec3>("x")[i].allFinite();
+    const std::size_t i = s.nonFinite.empty() ? 0 : s.nonFinite.front();  // none here: another process has them
+    const bool position = !s.nonFinite.empty() && !sim.fluid().get<Vec3>("x")[i].allFinite();
+    // Alone, the count of the listed ones ("10+" when the list is full); distributed, every process's count.
+    const std::size_t shown = sim.distribution() ? std::size_t(s.nonFiniteCount) : s.nonFinite.size();
+    const bool capped = !sim.distribution() && s.nonFinite.size() >= settings_.maxOffenders;
     return violation(sim, GuardKind::NonFinite, i,
-                     std::string(position ? "position" : "velocity") + " is not finite (" +
-                         std::to_string(s.nonFinite.size()) + (s.nonFinite.size() >= settings_.maxOffenders ? "+" : "") +
-                         " particles)",
+                     std::string(position ? "position" : "velocity") + " is not finite (" + std::to_string(shown) +
+                         (capped ? "+" : "") + " particles)",
                      s.nonFinite);
 }
 
 // Open domain: outflow is counted (and the first leaver noted); closed domain: more than maxLeakFraction out is a leak.
 GuardViolation StepGuard::checkLeak(const Simulation& sim, const Scan& s) {
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = std::size_t(s.count);
     const Aabb dom = sim.settings().domain;
     if (!s.outside.empty()) firstLeaver_ = s.outside.front();
     const bool hadOutside = outsideMax_ > 0;
-    outsideNow_ = s.outside.size();
+    outsideNow_ = std::size_t(s.outsideCount);
     outsideMax_ = std::max(outsideMax_, outsideNow_);
     firstLeft_ = !hadOutside && outsideNow_ > 0;
-    if (!settings_.closedDomain || !(double(s.outside.size()) > settings_.maxLeakFraction * double(n))) return quiet(sim);
-    return violation(sim, GuardKind::LeftDomain, s.outside.front(),
-                     std::to_string(s.outside.size()) + " of " + std::to_string(n) +
+    if (!settings_.closedDomain || !(s.outsideCount > settings_.maxLeakFraction * double(n))) return quiet(sim);
+    return violation(sim, GuardKind::LeftDomain, s.outside.empty() ? 0 : s.outside.front(),
+                     std::to_string(std::size_t(s.outsideCount)) + " of " + std::to_string(n) +
                          " fluid particles are outside the domain [" + fmt("%g, %g, %g", dom.min[0], dom.min[1], dom.min[2]) +
                          "] – [" + fmt("%g, %g, %g", dom.max[0], dom.max[1], dom.max[2]) + "] m (limit " +
                          fmt("%g %%", 100 * settings_.maxLeakFraction) + " of the fluid)",
@@ -163,7 +189,7 @@ GuardViolation StepGuard::checkSpeed(const Simulation& sim, const Scan& s) {
     const double connectedSpeed = std::sqrt(std::max(0.0, s.maxConnectedSpeed2));
     fastSteps_ = settings_.maxSpeed > 0 && connectedSpeed > settings_.maxSpeed ? fastSteps_ + 1 : 0;
     if (fastSteps_ < settings_.speedSteps) return quiet(sim);
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     const Vec3* v = sim.fluid().get<Vec3>("v").data();
     std::vector<std::size_t> offenders{s.fastestConnected};
     const double limit2 = settings_.maxSpeed * settings_.maxSpeed;

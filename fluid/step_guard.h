@@ -51,6 +51,9 @@ struct GuardViolation {
     Vec3d velocity{0, 0, 0};             // m/s
     std::string quantity;                // what was out of bounds, with its value and limit
     std::vector<std::size_t> offenders;  // up to maxOffenders fluid particle indices, `particle` first
+    // With a distribution (fluid/distribution.h) every process finds the same violation at the same step, and
+    // this process holds the particle named (the fastest, the densest, a non-finite or leaving one) or not.
+    bool heldHere = true;
     explicit operator bool() const { return kind != GuardKind::None; }
 };
 

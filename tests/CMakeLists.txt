@@ -305,7 +305,11 @@ if(SWIRL_MPIRUN)
     # A scene with an output not distributed yet (the demo's VDB) is refused on 2 ranks: exit 7, nothing written.
     add_test(NAME cli.mpi_run_refuses_outputs_not_distributed_yet COMMAND sh -c
              "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
-    set_tests_properties(cli.mpi_run_on_2_ranks_writes_the_frames_of_one cli.mpi_run_refuses_outputs_not_distributed_yet
-                         PROPERTIES LABELS cli PROCESSORS 2 ENVIRONMENT "${mpi_env}")
+    # A run guard on several ranks: the guard scene that leaks (tests/data/guards) stops both ranks at the step one
+    # process stops (step 6), with exit 5 and one message naming the rank that holds the particle; frames kept.
+    add_test(NAME cli.mpi_run_guard_stops_every_rank_at_one_process_step COMMAND sh -c
+             "rm -rf '${out}/mpi_guard'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/tests/data/guards/blow_up_min_step.json' --out '${out}/mpi_guard' --quiet 2>'${out}/mpi_guard_err.txt'; rc=$?; cat '${out}/mpi_guard_err.txt'; [ $rc -eq 5 ] && [ $(grep -c 'error: rank [0-9]: fluid left the closed domain at step 6,' '${out}/mpi_guard_err.txt') -eq 1 ] && [ -e '${out}/mpi_guard/particles.0002.ply' ]")
+    set_tests_properties(cli.mpi_run_guard_stops_every_rank_at_one_process_step cli.mpi_run_on_2_ranks_writes_the_frames_of_one cli.mpi_run_refuses_outputs_not_distributed_yet
+                         PROPERTIES LABELS cli PROCESSORS 2 TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endif()
 endif()

@@ -3,6 +3,8 @@
 #include "app/exit_codes.h"
 #include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
+#include "app/run/run_limits.h"
+#include "app/run/run_loop.h"
 #include "app/run/run_statistics.h"
 #include "app/scene/scene.h"
 #include "distributed/communicator.h"
@@ -192,18 +194,34 @@ int runDistributedScene(const RunOptions& opt) {
                      p.scene.name.c_str(), sim.totalFluidCount(), sim.boundary().size(), sim.dimension(),
                      sim.settings().particleRadius, comm.size(), threads);
     FrameGather gather(sim);
+    // The guard's counts and maxima are over all ranks (fluid/step_guard.h); its speed limit comes from each rank's
+    // own particles' speeds, so the largest is taken.
+    StepGuardSettings guardSettings = runGuardSettings(p.scene);
+    guardSettings.maxSpeed = comm.max(guardSettings.maxSpeed);
+    StepGuard guard(guardSettings);
     RunStatistics stats;
     int frames = 0;
     bool nan = false;
+    std::string guardStop;
+    GuardKind guardKind = GuardKind::None;
     const auto t0 = std::chrono::steady_clock::now();
     try {
         // Frame 1 is the start, frame k the state at (k − 1)/fps, as a run on one process numbers them.
         for (int f = 1;; ++f) {
             const double target = std::min(end, (f - 1) / p.scene.fps);
-            while (sim.time() < target - 1e-12) {
+            while (sim.time() < target - 1e-12 && guardStop.empty()) {
                 sim.step(target);
                 stats.add(sim.lastStep());
+                // Every rank finds the same violation at the same step; the one holding the particle describes it.
+                if (const GuardViolation g = guard.check(sim)) {
+                    int holder = 0;
+                    std::string text;
+                    comm.anyRankFailed(g.heldHere, describeViolation(g, sim), &holder, &text);
+                    guardStop = "rank " + std::to_string(holder) + ": " + text;
+                    guardKind = g.kind;
+                }
             }
+            if (!guardStop.empty()) break;
             if (sim.diagnostics().nonFinite > 0) {  // collective: every rank stops at this frame
                 nan = true;
                 break;
@@ -225,6 +243,11 @@ int runDistributedScene(const RunOptions& opt) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const Diagnostics d = sim.diagnostics();
     const Json balance = balanceSummary(comm, sim, *p.distribution, wall, double(std::max(1L, stats.steps)));
+    if (!guardStop.empty()) {
+        if (root) std::cerr << "error: " << guardStop << "\nswirl: the " << frames << " frames written so far are kept in "
+                            << p.outDir << "\n";
+        return guardKind == GuardKind::NonFinite ? kExitNonFinite : kExitGuardStop;
+    }
     if (nan) {
         if (root) std::cerr << "error: the simulation produced NaN or Inf by t = " << sim.time() << " s; the " << frames
                             << " frames written so far are kept in " << p.outDir << "\n";

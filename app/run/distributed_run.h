@@ -6,8 +6,9 @@
 // same whatever the rank count, up to round-off), the summary (`--summary`) with `ranks` and the per-rank
 // balance, and the progress line. Scenes that name another output (VDB, previews, bodies, energy, probes,
 // checkpoints) or anything the distributed step does not run yet (fluid/simulation.h) are refused before the
-// first step, on every rank alike, with one message. A scene error is every rank's (each reads the scene);
-// NaN stops every rank at the frame it appears, with exit code 3; an error that only one rank meets inside a
+// first step, on every rank alike, with one message. A scene error is every rank's (each reads the scene); the
+// run guards (fluid/step_guard.h) stop every rank at the same step, the rank holding the particle named giving
+// the message (exit 5, or 3 for NaN); NaN also stops every rank at the frame it appears; an error that only one rank meets inside a
 // step ends all of them (MPI_Abort) with its message, instead of leaving the others waiting.
 #pragma once
 
