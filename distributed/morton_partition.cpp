@@ -5,21 +5,9 @@
 
 namespace swirl {
 
-namespace {
-// Spreads the low 21 bits of v three apart (bit k goes to bit 3k).
-std::uint64_t spread3(std::uint64_t v) {
-    v &= 0x1fffffULL;
-    v = (v | v << 32) & 0x1f00000000ffffULL;
-    v = (v | v << 16) & 0x1f0000ff0000ffULL;
-    v = (v | v << 8) & 0x100f00f00f00f00fULL;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-    v = (v | v << 2) & 0x1249249249249249ULL;
-    return v;
-}
-}  // namespace
 
 std::uint64_t cellMortonKey(const std::array<int, 3>& c) {
-    return spread3(std::uint64_t(c[0])) | spread3(std::uint64_t(c[1])) << 1 | spread3(std::uint64_t(c[2])) << 2;
+    return spreadBits3(std::uint64_t(c[0])) | spreadBits3(std::uint64_t(c[1])) << 1 | spreadBits3(std::uint64_t(c[2])) << 2;
 }
 
 MortonPartition MortonPartition::balanced(const std::vector<CellWeight>& cells, int ranks) {

@@ -208,8 +208,6 @@ std::size_t NeighborList::memoryBytes() const {
     return bytes;
 }
 
-namespace {
-// Spreads the low 21 bits of v so that there are two zero bits between each.
 std::uint64_t spreadBits3(std::uint64_t v) {
     v &= 0x1fffff;
     v = (v | v << 32) & 0x1f00000000ffffULL;
@@ -219,7 +217,6 @@ std::uint64_t spreadBits3(std::uint64_t v) {
     v = (v | v << 2) & 0x1249249249249249ULL;
     return v;
 }
-}  // namespace
 
 void mortonOrder(const GridSpec& spec, const Vec3* x, std::size_t n, std::vector<Index>& order,
                  std::vector<std::uint64_t>& keys) {

@@ -142,6 +142,10 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
                    const CubicSplineKernel* kernel, NeighborList& out, const Real* weights = nullptr,
                    Real* kernelSum = nullptr, bool storeKernelValues = false);
 
+// Spreads the low 21 bits of v so that there are two zero bits between each (bit k goes to bit 3k): one axis of
+// a Morton code.
+std::uint64_t spreadBits3(std::uint64_t v);
+
 // Permutation that sorts particles along the Morton (Z-order) curve of their grid cells; ties keep
 // index order, so the result is deterministic.
 void mortonOrder(const GridSpec& spec, const Vec3* x, std::size_t n, std::vector<Index>& order,

@@ -17,6 +17,7 @@
 // Prints the figures and the per-rank balance on rank 0; exit code 0 when every check passes on every rank.
 #include "app/scene/scene.h"
 #include "distributed/communicator.h"
+#include "mpi_check.h"
 #include "distributed/mpi_distribution.h"
 #include "fluid/checksum.h"
 
@@ -36,18 +37,7 @@ using namespace swirl;
 
 namespace {
 
-int failures = 0;
-
-void expect(const Communicator& comm, bool ok, const std::string& what) {
-    int failing = -1;
-    std::string message;
-    if (comm.anyRankFailed(!ok, what, &failing, &message)) {
-        if (comm.rank() == 0) std::printf("FAIL (rank %d): %s\n", failing, message.c_str());
-        ++failures;
-    } else if (comm.rank() == 0) {
-        std::printf("ok: %s\n", what.c_str());
-    }
-}
+using test::expect;
 
 struct Result {
     double kinetic = 0, potential = 0, count = 0, seconds = 0;
@@ -213,5 +203,5 @@ int main(int argc, char** argv) {
     if (rank0) std::printf("refusal: %s\n", refusal.c_str());
     expect(comm, refusal.find("effect 'no-slip ghosts' cannot run on several processes yet") != std::string::npos,
            "an effect that cannot run distributed is refused at start with its name");
-    return failures == 0 ? 0 : 1;
+    return test::mpiFailures() == 0 ? 0 : 1;
 }

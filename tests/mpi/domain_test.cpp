@@ -7,6 +7,7 @@
 //     case's splash) loses and duplicates no particle, and afterwards every particle is on its owner.
 // Exit code 0 when every check passes on every rank; the failing checks are printed by rank 0.
 #include "distributed/communicator.h"
+#include "mpi_check.h"
 #include "distributed/domain.h"
 #include "fluid/kernel.h"
 #include "fluid/neighborhood.h"
@@ -23,19 +24,7 @@ using namespace swirl;
 
 namespace {
 
-int failures = 0;
-
-void expect(const Communicator& comm, bool ok, const std::string& what) {
-    // Every rank learns whether any rank failed this check, so all print and exit alike.
-    int failing = -1;
-    std::string message;
-    if (comm.anyRankFailed(!ok, what, &failing, &message)) {
-        if (comm.rank() == 0) std::printf("FAIL (rank %d): %s\n", failing, message.c_str());
-        ++failures;
-    } else if (comm.rank() == 0) {
-        std::printf("ok: %s\n", what.c_str());
-    }
-}
+using test::expect;
 
 // A deterministic jitter in [-0.5, 0.5) from an integer (the same on every rank, no RNG state).
 double jitter(std::uint64_t k) {
@@ -247,5 +236,5 @@ int main() {
     // (particles thrown beyond it are clamped into its border cells, as the search does).
     haloCase(comm, Case{3, 0.02, {0.1, 0.05, 0.1}, {0.5, 0.45, 0.3}, Aabb{Vec3d(0, 0, 0), Vec3d(1, 0.8, 0.4)}}, "3D block");
     haloCase(comm, Case{2, 0.01, {0.05, 0.05, 0}, {0.65, 0.45, 0}, Aabb{Vec3d(0, 0, 0), Vec3d(1, 0.6, 0)}}, "2D block");
-    return failures == 0 ? 0 : 1;
+    return test::mpiFailures() == 0 ? 0 : 1;
 }
