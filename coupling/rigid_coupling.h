@@ -195,12 +195,15 @@ private:
     using Body = rigid_internal::Body;    // coupling/rigid_coupling_internal.h
     using World = rigid_internal::World;
     void readStates();
+    // force_ and moment_ summed over the processes sharing the fluid (fluid/distribution.h).
+    void sumOverProcesses(const Simulation& sim);
 
     RigidWorldSettings settings_;
     std::vector<Body> bodies_;
     std::unique_ptr<World> world_;
     std::vector<BodyState> states_;
     std::vector<Vec3d> force_, moment_;  // per body, this step (reused); moment_ ends as torque about c
+    std::vector<double> reduced_;        // force_ and moment_ packed for the sum over processes
     std::vector<Vec3d> forceImpulse_, torqueImpulse_;  // ∫ F dt, ∫ τ dt since restartAverages()
     std::vector<double> motorImpulse_;
     std::vector<BodyResponse> responses_;

@@ -188,6 +188,14 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
         }
     });
     sink.accumulate(bodyForce_, bodyMoment_);
+    if (sim.distribution()) {  // every process's fluid pushes the bodies: the impulse is the sum over processes
+        bodySums_.resize(6 * std::size_t(nb));  // one reduction per CG iteration; the body count is fixed
+        std::copy_n(bodyForce_.data()->data(), 3 * nb, bodySums_.data());
+        std::copy_n(bodyMoment_.data()->data(), 3 * nb, bodySums_.data() + 3 * nb);
+        sim.sumOverProcesses(bodySums_.data(), 6 * nb);
+        std::copy_n(bodySums_.data(), 3 * nb, bodyForce_.data()->data());
+        std::copy_n(bodySums_.data() + 3 * nb, 3 * nb, bodyMoment_.data()->data());
+    }
     const auto& resp = bodies.responses();
     for (int k = 0; k < nb; ++k) {
         const Vec3d torque = bodyMoment_[k] - resp[k].centre.cross(bodyForce_[k]);
@@ -405,7 +413,7 @@ double DfsphSolver::applySystem(Simulation& sim, const DfsphPassData& d, bool im
     }
     computeBodyResponse(sim, p);
     const std::uint8_t* near = nearBody_->data();
-    return sim.reducer().sum(n, [&](std::size_t i) {
+    return sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) {
         if (!active[i]) {
             q[i] = 0;
             return double(p[i]) * double(q[i]);
@@ -414,7 +422,7 @@ double DfsphSolver::applySystem(Simulation& sim, const DfsphPassData& d, bool im
         if (near[i]) div += bodyResponseDivergence(d, i);
         q[i] = dt2 * div;
         return double(p[i]) * double(q[i]);
-    });
+    }));
 }
 
 template <class Pass>

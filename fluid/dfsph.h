@@ -116,6 +116,7 @@ private:
     Field<std::uint8_t>* nearBody_ = nullptr;  // scratch: has a responsive body's sample as neighbor
     std::unique_ptr<BoundaryReactions> responseSink_;
     std::vector<Vec3d> bodyForce_, bodyMoment_, bodyLinear_, bodyAngular_;
+    std::vector<double> bodySums_;  // bodyForce_ and bodyMoment_ packed for the sum over processes
 
     double divergenceDt_ = 0;           // Δt the last divergence solve applied its κ over, s
     Field<Real>* alpha_ = nullptr;      // α, m²

@@ -169,7 +169,12 @@ void Simulation::step(double untilTime) {
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
     if (distribution_) stage(stages_.exchange, [&] { migrateParticles(); });
     if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
-    if (distribution_) stage(stages_.exchange, [&] { distribution_->appendHalo(fluid_); });
+    if (distribution_)
+        stage(stages_.exchange, [&] {
+            distribution_->appendHalo(fluid_);
+            // The body reactions' chunks follow the owned particles, whose count the exchange changed.
+            if (reactions_) reactions_->reset(ownedCount());
+        });
     if (boundaryMoved_)
         stage(stages_.boundaryRefresh, [&] {
             refreshMovingBoundary();
@@ -201,15 +206,13 @@ void Simulation::setDistribution(Distribution* distribution) {
 // The effects whose passes refresh the halo fields they read (docs/scale-out.md, "What is built").
 static bool distributedEffect(const std::string& name) {
     return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar" ||
-           name == "vorticity_confinement";
+           name == "vorticity_confinement" || name == "rigid bodies";
 }
 
 void Simulation::refuseWhatCannotRunDistributed() const {
     for (const auto& e : effects_)
         if (!distributedEffect(e->name()))
             throw std::invalid_argument("effect '" + e->name() + "' cannot run on several processes yet (docs/scale-out.md)");
-    if (movingBoundaryBegin_ != std::size_t(-1) || reactions_)
-        throw std::invalid_argument("rigid bodies cannot run on several processes yet (docs/scale-out.md)");
     if (wallGhosts_) throw std::invalid_argument("effect 'no_slip_walls' cannot run on several processes yet (docs/scale-out.md)");
 }
 

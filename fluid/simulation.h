@@ -164,7 +164,7 @@ public:
     const WallGhosts* wallGhosts() const { return wallGhosts_; }
 
     // Sharing the fluid with other processes (fluid/distribution.h), set before initialize(); null: alone.
-    // Only gravity, XSPH, viscosity, micropolar, vorticity confinement and static walls run distributed so far:
+    // Only gravity, XSPH, viscosity, micropolar, vorticity confinement, rigid bodies and static walls run distributed so far:
     // initialize() refuses anything else by name.
     void setDistribution(Distribution* distribution);
     const Distribution* distribution() const { return distribution_; }

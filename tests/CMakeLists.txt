@@ -267,6 +267,17 @@ if(TARGET swirl_distributed)
   target_link_libraries(mpi_dam_break_test PRIVATE swirl_app swirl_distributed)
   target_compile_definitions(mpi_dam_break_test PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(mpi_dam_break_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+  add_executable(mpi_bodies_test mpi/bodies_test.cpp)
+  target_link_libraries(mpi_bodies_test PRIVATE swirl_app swirl_distributed)
+  target_compile_options(mpi_bodies_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+  foreach(ranks 2 4)
+    foreach(scene falling_box_3d propeller_3d)
+      add_test(NAME mpi.${scene}_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+               $<TARGET_FILE:mpi_bodies_test> ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
+      set_tests_properties(mpi.${scene}_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
+        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    endforeach()
+  endforeach()
   foreach(ranks 1 2 4)
     add_test(NAME mpi.domain_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
              $<TARGET_FILE:mpi_domain_test>)
@@ -302,6 +313,12 @@ if(SWIRL_MPIRUN)
     set(scene ${PROJECT_SOURCE_DIR}/tests/data/mpi/dam_break_3d.json)
     add_test(NAME cli.mpi_run_on_2_ranks_writes_the_frames_of_one COMMAND sh -c
              "rm -rf '${out}/mpi_run'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --out '${out}/mpi_run/two' --summary '${out}/mpi_run/two/summary.json' --quiet && '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --out '${out}/mpi_run/one' --quiet && grep -Eq 'ranks.: 2,' '${out}/mpi_run/two/summary.json' && /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_particles.py' '${out}/mpi_run/two/particles.0004.ply' '${out}/mpi_run/one/particles.0004.ply' 1e-4")
+    # A body across the ranks' cut (tests/data/mpi/falling_box_3d.json, to 2/15 s) on 2 ranks writes the bodies.csv one
+    # process writes: the same rows, every column within 1 % of its quantity's largest value (tests/cli/same_bodies.py;
+    # measured 1.9e-5).
+    set(bodies_scene ${PROJECT_SOURCE_DIR}/tests/data/mpi/falling_box_3d.json)
+    add_test(NAME cli.mpi_run_on_2_ranks_writes_the_bodies_of_one COMMAND sh -c
+             "rm -rf '${out}/mpi_bodies'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${bodies_scene}' --set 'outputs.bodies={}' --out '${out}/mpi_bodies/two' --quiet && '$<TARGET_FILE:swirl>' run '${bodies_scene}' --set 'outputs.bodies={}' --out '${out}/mpi_bodies/one' --quiet && /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_bodies.py' '${out}/mpi_bodies/two/bodies.csv' '${out}/mpi_bodies/one/bodies.csv' 1e-2")
     # A scene with an output not distributed yet (the demo's VDB) is refused on 2 ranks: exit 7, nothing written.
     add_test(NAME cli.mpi_run_refuses_outputs_not_distributed_yet COMMAND sh -c
              "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
@@ -309,7 +326,8 @@ if(SWIRL_MPIRUN)
     # process stops (step 6), with exit 5 and one message naming the rank that holds the particle; frames kept.
     add_test(NAME cli.mpi_run_guard_stops_every_rank_at_one_process_step COMMAND sh -c
              "rm -rf '${out}/mpi_guard'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/tests/data/guards/blow_up_min_step.json' --out '${out}/mpi_guard' --quiet 2>'${out}/mpi_guard_err.txt'; rc=$?; cat '${out}/mpi_guard_err.txt'; [ $rc -eq 5 ] && [ $(grep -c 'error: rank [0-9]: fluid left the closed domain at step 6,' '${out}/mpi_guard_err.txt') -eq 1 ] && [ -e '${out}/mpi_guard/particles.0002.ply' ]")
-    set_tests_properties(cli.mpi_run_guard_stops_every_rank_at_one_process_step cli.mpi_run_on_2_ranks_writes_the_frames_of_one cli.mpi_run_refuses_outputs_not_distributed_yet
+    set_tests_properties(cli.mpi_run_guard_stops_every_rank_at_one_process_step cli.mpi_run_on_2_ranks_writes_the_frames_of_one
+                         cli.mpi_run_on_2_ranks_writes_the_bodies_of_one cli.mpi_run_refuses_outputs_not_distributed_yet
                          PROPERTIES LABELS cli PROCESSORS 2 TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endif()
 endif()

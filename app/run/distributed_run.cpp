@@ -1,6 +1,7 @@
 #include "app/run/distributed_run.h"
 
 #include "app/exit_codes.h"
+#include "app/output/body_writer.h"
 #include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
 #include "app/run/run_limits.h"
@@ -26,10 +27,10 @@ namespace swirl {
 
 namespace {
 
-// The outputs a distributed run writes so far: particles and the summary. The first other one named, or "".
+// The outputs a distributed run writes so far: particles, bodies and the summary. The first other one named, or "".
 std::string unsupportedOutput(const BuiltScene& scene, const RunOptions& opt) {
     for (const auto& [key, value] : scene.outputs.items()) {
-        if (key == "particles") continue;
+        if (key == "particles" || key == "bodies") continue;
         if (key == "checkpoint_every" && value.is_number() && value.get<double>() == 0) continue;
         return "outputs." + key;
     }
@@ -112,7 +113,7 @@ int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p) {
             error = what + " is not written by a run on several MPI ranks yet (particles and --summary are; "
                            "docs/scale-out.md): run it on one rank, or leave it out";
             code = kExitSeveralRanks;
-        } else if (root && (p.scene.writeParticles || !opt.summaryPath.empty())) {
+        } else if (root && (p.scene.writeParticles || p.scene.writeBodies || !opt.summaryPath.empty())) {
             ensureWritableDirectory(p.outDir);
             if (!opt.summaryPath.empty()) {
                 const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
@@ -194,6 +195,10 @@ int runDistributedScene(const RunOptions& opt) {
                      p.scene.name.c_str(), sim.totalFluidCount(), sim.boundary().size(), sim.dimension(),
                      sim.settings().particleRadius, comm.size(), threads);
     FrameGather gather(sim);
+    // The bodies move identically on every rank (the fluid's forces on them are summed in rank order before
+    // Bullet steps), so rank 0 writes them; the others restart their frame averages as its writer does.
+    std::unique_ptr<BodyWriter> bodies;
+    if (root && p.scene.writeBodies && p.scene.rigid) bodies = std::make_unique<BodyWriter>(p.outDir, p.scene.writeBodyMeshes);
     // The guard's counts and maxima are over all ranks (fluid/step_guard.h); its speed limit comes from each rank's
     // own particles' speeds, so the largest is taken.
     StepGuardSettings guardSettings = runGuardSettings(p.scene);
@@ -206,10 +211,11 @@ int runDistributedScene(const RunOptions& opt) {
     GuardKind guardKind = GuardKind::None;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-        // Frame 1 is the start, frame k the state at (k − 1)/fps, as a run on one process numbers them.
+        // Frame 1 is the start, frame k the state at (k − 1)/fps, as a run on one process numbers them; an end between
+        // two frame times is stepped to but, as there, not written.
         for (int f = 1;; ++f) {
-            const double target = std::min(end, (f - 1) / p.scene.fps);
-            while (sim.time() < target - 1e-12 && guardStop.empty()) {
+            const double frameTime = (f - 1) / p.scene.fps, target = std::min(end, frameTime);
+            while (sim.time() < target - 1e-9 && guardStop.empty()) {
                 sim.step(target);
                 stats.add(sim.lastStep());
                 // Every rank finds the same violation at the same step; the one holding the particle describes it.
@@ -226,10 +232,16 @@ int runDistributedScene(const RunOptions& opt) {
                 nan = true;
                 break;
             }
-            if (p.scene.writeParticles && gather.gather(comm, sim) && root)
-                writeParticleFrame(gather.frame(), gather.frame().size(), sim.restDensity(), p.outDir, f);
-            frames = f;
-            if (sim.time() >= end - 1e-12) break;
+            if (sim.time() >= frameTime - 1e-9) {
+                if (p.scene.writeParticles && gather.gather(comm, sim) && root)
+                    writeParticleFrame(gather.frame(), gather.frame().size(), sim.restDensity(), p.outDir, f);
+                if (bodies)
+                    bodies->writeFrame(*p.scene.rigid, f, sim.time());
+                else if (p.scene.rigid)
+                    p.scene.rigid->restartAverages();
+                frames = f;
+            }
+            if (sim.time() >= end - 1e-9) break;
             if (root && !opt.quiet)
                 std::fprintf(stderr, "swirl: frame %d  t = %.4f s  %ld steps  %.1f ms/step\n", f, sim.time(), stats.steps,
                              1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /

@@ -36,7 +36,7 @@ MicropolarBodySpin::Touches MicropolarBodySpin::touches(const Samples& s, std::s
 
 void MicropolarBodySpin::apply(Simulation& sim, Vec3* omega, double eta, double theta) {
     BoundaryReactions* reactions = sim.boundaryReactions();
-    const std::size_t n = sim.fluid().size();
+    const std::size_t n = sim.ownedCount();
     if (!reactions || eta == 0 || n == 0 || sim.movingBoundaryBegin() >= sim.boundary().size()) return;
     const std::size_t bodies = std::size_t(reactions->bodyCount()), chunks = chunkCount(n);
     const double mu = theta * sim.particleMass(), muEta = mu * eta, dt = sim.dt();
@@ -70,10 +70,16 @@ void MicropolarBodySpin::apply(Simulation& sim, Vec3* omega, double eta, double 
     });
     // Ω' = (1 + B I⁻¹)⁻¹ (Ω + I⁻¹ S) per body; I⁻¹ = 0 (velocity-driven) gives Ω' = Ω.
     const std::vector<BodyResponse>& responses = reactions->responses();
+    sums_.assign(4 * bodies, 0.0);  // B, S per body; over every process's fluid when distributed
+    for (std::size_t body = 0; body < bodies; ++body)
+        for (std::size_t c = 0; c < chunks; ++c) {
+            sums_[4 * body] += weight_[c * bodies + body];
+            for (int a = 0; a < 3; ++a) sums_[4 * body + 1 + a] += weighted_[c * bodies + body][a];
+        }
+    sim.sumOverProcesses(sums_.data(), int(sums_.size()));
     for (std::size_t body = 0; body < bodies; ++body) {
-        double B = 0;
-        Vec3d S = Vec3d::Zero();
-        for (std::size_t c = 0; c < chunks; ++c) B += weight_[c * bodies + body], S += weighted_[c * bodies + body];
+        const double B = sums_[4 * body];
+        const Vec3d S(sums_[4 * body + 1], sums_[4 * body + 2], sums_[4 * body + 3]);
         const Eigen::Matrix3d invI = body < responses.size() ? responses[body].inverseInertia : Eigen::Matrix3d::Zero();
         newSpin_[body] = (Eigen::Matrix3d::Identity() + B * invI).partialPivLu().solve(spin_[body] + invI * S);
     }

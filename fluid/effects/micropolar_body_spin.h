@@ -66,7 +66,8 @@ private:
     std::vector<Vec3d> chunkTorque_;  // [chunk][body]: Σ a_i (ω_i' − Ω')
     std::vector<Vec3d> spin_;         // Ω per body, 1/s
     std::vector<Vec3d> newSpin_;      // Ω' per body, 1/s
-    std::vector<Vec3d> torque_;       // per body, N m
+    std::vector<Vec3d> torque_;       // per body, N m (this process's fluid when distributed)
+    std::vector<double> sums_;        // per body B, S (4 values), summed over processes
 };
 
 }  // namespace swirl
