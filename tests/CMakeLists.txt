@@ -314,20 +314,27 @@ if(SWIRL_MPIRUN)
     add_test(NAME cli.mpi_run_on_2_ranks_writes_the_frames_of_one COMMAND sh -c
              "rm -rf '${out}/mpi_run'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --out '${out}/mpi_run/two' --summary '${out}/mpi_run/two/summary.json' --quiet && '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --out '${out}/mpi_run/one' --quiet && grep -Eq 'ranks.: 2,' '${out}/mpi_run/two/summary.json' && /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_particles.py' '${out}/mpi_run/two/particles.0004.ply' '${out}/mpi_run/one/particles.0004.ply' 1e-4")
     # A body across the ranks' cut (tests/data/mpi/falling_box_3d.json, to 2/15 s) on 2 ranks writes the bodies.csv one
-    # process writes: the same rows, every column within 1 % of its quantity's largest value (tests/cli/same_bodies.py;
+    # process writes: the same rows, every column within 1 % of its quantity's largest value (tests/cli/same_table.py;
     # measured 1.9e-5).
     set(bodies_scene ${PROJECT_SOURCE_DIR}/tests/data/mpi/falling_box_3d.json)
     add_test(NAME cli.mpi_run_on_2_ranks_writes_the_bodies_of_one COMMAND sh -c
-             "rm -rf '${out}/mpi_bodies'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${bodies_scene}' --set 'outputs.bodies={}' --out '${out}/mpi_bodies/two' --quiet && '$<TARGET_FILE:swirl>' run '${bodies_scene}' --set 'outputs.bodies={}' --out '${out}/mpi_bodies/one' --quiet && /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_bodies.py' '${out}/mpi_bodies/two/bodies.csv' '${out}/mpi_bodies/one/bodies.csv' 1e-2")
-    # A scene with an output not distributed yet (the demo's VDB) is refused on 2 ranks: exit 7, nothing written.
+             "rm -rf '${out}/mpi_bodies'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${bodies_scene}' --set 'outputs.bodies={}' --out '${out}/mpi_bodies/two' --quiet && '$<TARGET_FILE:swirl>' run '${bodies_scene}' --set 'outputs.bodies={}' --out '${out}/mpi_bodies/one' --quiet && /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_table.py' '${out}/mpi_bodies/two/bodies.csv' '${out}/mpi_bodies/one/bodies.csv' 1e-2")
+    # The demo dam break's outputs on 2 ranks (rank 0 gathers the particles and builds the VDB surface and the preview
+    # from them): every frame's fluid.NNNN.vdb and preview.NNNN.png and the contact sheet are written, and energy.csv
+    # equals one process's within 1e-5 of each column's largest value (measured 1.4e-8; the enstrophy reads the halo's
+    # x and v, which a missing refresh leaves a step old: then 2.5e-4 off).
+    add_test(NAME cli.mpi_run_on_2_ranks_writes_vdb_preview_and_energy COMMAND sh -c
+             "rm -rf '${out}/mpi_outputs'; for n in 2 1; do '${SWIRL_MPIRUN}' -np $n --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --set simulation.particle_radius=0.015 --set 'outputs.energy={}' --end-time 0.1 --out '${out}/mpi_outputs/'$n --quiet || exit 1; done; for f in fluid.0004.vdb preview.0004.png preview_sheet.png; do [ -s '${out}/mpi_outputs/2/'$f ] || { echo missing $f; exit 1; }; done; /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_table.py' '${out}/mpi_outputs/2/energy.csv' '${out}/mpi_outputs/1/energy.csv' 1e-5")
+    # A scene with an output not distributed yet (checkpoints) is refused on 2 ranks: exit 7, nothing written.
     add_test(NAME cli.mpi_run_refuses_outputs_not_distributed_yet COMMAND sh -c
-             "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
+             "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --set outputs.checkpoint_every=10 --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
     # A run guard on several ranks: the guard scene that leaks (tests/data/guards) stops both ranks at the step one
     # process stops (step 6), with exit 5 and one message naming the rank that holds the particle; frames kept.
     add_test(NAME cli.mpi_run_guard_stops_every_rank_at_one_process_step COMMAND sh -c
              "rm -rf '${out}/mpi_guard'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/tests/data/guards/blow_up_min_step.json' --out '${out}/mpi_guard' --quiet 2>'${out}/mpi_guard_err.txt'; rc=$?; cat '${out}/mpi_guard_err.txt'; [ $rc -eq 5 ] && [ $(grep -c 'error: rank [0-9]: fluid left the closed domain at step 6,' '${out}/mpi_guard_err.txt') -eq 1 ] && [ -e '${out}/mpi_guard/particles.0002.ply' ]")
     set_tests_properties(cli.mpi_run_guard_stops_every_rank_at_one_process_step cli.mpi_run_on_2_ranks_writes_the_frames_of_one
-                         cli.mpi_run_on_2_ranks_writes_the_bodies_of_one cli.mpi_run_refuses_outputs_not_distributed_yet
+                         cli.mpi_run_on_2_ranks_writes_the_bodies_of_one cli.mpi_run_on_2_ranks_writes_vdb_preview_and_energy
+                         cli.mpi_run_refuses_outputs_not_distributed_yet
                          PROPERTIES LABELS cli PROCESSORS 2 TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endif()
 endif()

@@ -26,37 +26,48 @@ void EnergyWriter::afterStep(const Simulation& sim) {
     if (micropolar_ && micropolar_->settings().mode == MicropolarMode::Bounded) injected_ += micropolar_->lastBudget().injected;
 }
 
-void EnergyWriter::writeFrame(Simulation& sim, int frame) {
-    const std::size_t n = sim.fluid().size();
-    const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    const Vec3* v = sim.fluid().get<Vec3>("v").data();
+void EnergyWriter::writeFrame(Simulation& sim, int frame, bool write) {
+    // Sums over this process's particles, then over the processes (collective when distributed).
+    const std::size_t n = sim.ownedCount();
+    Vec3* x = sim.fluid().get<Vec3>("x").data();
+    Vec3* v = sim.fluid().get<Vec3>("v").data();
     const Vec3* w = micropolar_ ? sim.fluid().get<Vec3>("micropolar.omega").data() : nullptr;
     const double m = sim.particleMass(), theta = micropolar_ ? micropolar_->settings().microinertia : 0;
     const Vec3d g = sim.gravity();
     auto& r = sim.reducer();
-    const double kinetic = r.sum(n, [&](std::size_t i) { return 0.5 * m * v[i].cast<double>().squaredNorm(); });
-    const double potential = r.sum(n, [&](std::size_t i) { return -m * g.dot(x[i].cast<double>()); });
-    const double rotational =
-        w ? r.sum(n, [&](std::size_t i) { return 0.5 * m * theta * w[i].cast<double>().squaredNorm(); }) : 0.0;
+    enum { kKinetic, kPotential, kRotational, kEnstrophy, kRegionKinetic, kRegionCount, kRegionCurl, kOutside,
+           kOutsideKinetic, kSums };
+    double sums[kSums] = {};
+    sums[kKinetic] = r.sum(n, [&](std::size_t i) { return 0.5 * m * v[i].cast<double>().squaredNorm(); });
+    sums[kPotential] = r.sum(n, [&](std::size_t i) { return -m * g.dot(x[i].cast<double>()); });
+    if (w) sums[kRotational] = r.sum(n, [&](std::size_t i) { return 0.5 * m * theta * w[i].cast<double>().squaredNorm(); });
+    const bool stepped = sim.stepCount() > 0;
+    if (stepped) {  // the curl reads neighbours' x and v: the halo's copies as their owners have them now
+        sim.refreshHalo(x);
+        sim.refreshHalo(v);
+    }
     const OperatorContext ops = sim.operators();
     // The neighbor lists are those of the last step's search (positions have moved by Δt v since).
     auto curl = [&](std::size_t i) -> Vec3d { return differenceCurl(ops, i, v, nullptr, false).cast<double>(); };
-    const double enstrophy = n && sim.stepCount() > 0 ? r.sum(n, [&](std::size_t i) { return m * curl(i).squaredNorm(); }) : 0.0;
-    double regionKinetic = 0, regionCurl = 0;
-    if (s_.region && sim.stepCount() > 0) {
+    if (stepped) sums[kEnstrophy] = r.sum(n, [&](std::size_t i) { return m * curl(i).squaredNorm(); });
+    if (s_.region && stepped) {
         const Aabb box = *s_.region;
         auto inside = [&](std::size_t i) { return box.contains(x[i].cast<double>()); };
-        regionKinetic = r.sum(n, [&](std::size_t i) { return inside(i) ? 0.5 * m * v[i].cast<double>().squaredNorm() : 0.0; });
-        const double count = r.sum(n, [&](std::size_t i) { return inside(i) ? 1.0 : 0.0; });
-        const double curlSum = r.sum(n, [&](std::size_t i) { return inside(i) ? curl(i).norm() : 0.0; });
-        regionCurl = count > 0 ? curlSum / count : 0.0;
+        sums[kRegionKinetic] = r.sum(n, [&](std::size_t i) { return inside(i) ? 0.5 * m * v[i].cast<double>().squaredNorm() : 0.0; });
+        sums[kRegionCount] = r.sum(n, [&](std::size_t i) { return inside(i) ? 1.0 : 0.0; });
+        sums[kRegionCurl] = r.sum(n, [&](std::size_t i) { return inside(i) ? curl(i).norm() : 0.0; });
     }
     // Spray that has left an open domain falls freely and would dominate kinetic_J over a long run.
     const Aabb& domain = sim.settings().domain;
     auto outside = [&](std::size_t i) { return !domain.contains(x[i].cast<double>()); };
-    const double outsideCount = r.sum(n, [&](std::size_t i) { return outside(i) ? 1.0 : 0.0; });
-    const double outsideKinetic =
-        outsideCount > 0 ? r.sum(n, [&](std::size_t i) { return outside(i) ? 0.5 * m * v[i].cast<double>().squaredNorm() : 0.0; }) : 0.0;
+    sums[kOutside] = r.sum(n, [&](std::size_t i) { return outside(i) ? 1.0 : 0.0; });
+    sums[kOutsideKinetic] = r.sum(n, [&](std::size_t i) { return outside(i) ? 0.5 * m * v[i].cast<double>().squaredNorm() : 0.0; });
+    sim.sumOverProcesses(sums, kSums);
+    if (!write) return;
+    const double kinetic = sums[kKinetic], potential = sums[kPotential], rotational = sums[kRotational];
+    const double enstrophy = sums[kEnstrophy], regionKinetic = sums[kRegionKinetic];
+    const double regionCurl = sums[kRegionCount] > 0 ? sums[kRegionCurl] / sums[kRegionCount] : 0.0;
+    const double outsideCount = sums[kOutside], outsideKinetic = sums[kOutsideKinetic];
     const double scale = micropolar_ && micropolar_->settings().mode == MicropolarMode::Bounded ? micropolar_->lastBudget().scale : 1.0;
     std::ostringstream row;
     row.precision(9);

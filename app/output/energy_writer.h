@@ -27,7 +27,9 @@ public:
     EnergyWriter(std::string outDir, const EnergyOutputSettings& s, Simulation& sim);
     // Called after every step: accumulates the bodies' work and the transfer's injection.
     void afterStep(const Simulation& sim);
-    void writeFrame(Simulation& sim, int frame);
+    // Appends frame `frame`'s row and rewrites energy.csv. Collective when the fluid is distributed: every process
+    // calls it, and only the one with `write` (rank 0) writes.
+    void writeFrame(Simulation& sim, int frame, bool write = true);
     // A resumed run: the rows of frames ≤ `frames` from an existing energy.csv, and the sums of the last one.
     void resume(int frames);
 

@@ -3,6 +3,7 @@
 #include "app/output/file_util.h"
 #include "app/output/preview.h"
 #include "app/output/vdb_export.h"
+#include "coupling/rigid_coupling.h"
 
 #include <filesystem>
 
@@ -53,6 +54,18 @@ std::vector<PreviewMesh> cutawayBox(const Aabb& box, const Vec3d& eye) {
 
 }  // namespace
 
+std::vector<PreviewMesh> bodyPreviewMeshes(const RigidCoupling& rigid) {
+    std::vector<PreviewMesh> meshes;
+    for (std::size_t k = 0; k < rigid.states().size(); ++k) {
+        const TriangleMesh m = rigid.worldMesh(k);
+        PreviewMesh pm;
+        pm.colour = Vec3d(0.85, 0.45, 0.2);
+        for (const auto& t : m.triangles) pm.triangles.push_back({m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]});
+        meshes.push_back(std::move(pm));
+    }
+    return meshes;
+}
+
 FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file)
     : impl_(std::make_unique<Impl>()) {
     impl_->vdb = vdbSettingsFrom(outputs);
@@ -84,13 +97,17 @@ bool FrameOutputs::any() const { return impl_->vdb.enabled || impl_->preview.ena
 
 void FrameOutputs::writeFrame(const Simulation& sim, const std::string& dir, int frame,
                               const std::vector<PreviewMesh>& bodies) {
+    if (any()) writeFrame(viewOf(sim), sim.time(), dir, frame, bodies);
+}
+
+void FrameOutputs::writeFrame(const ParticleView& view, double time, const std::string& dir, int frame,
+                              const std::vector<PreviewMesh>& bodies) {
     Impl& m = *impl_;
     if (!any()) return;
-    const ParticleView view = viewOf(sim);
     openvdb::FloatGrid::Ptr surface;
     if (m.vdb.enabled)
         m.timer->time(m.vdbStage, [&] {
-            surface = writeVdbFrame(view, m.vdb, FrameInfo{frame, sim.time(), m.scene, view.radius}, dir);
+            surface = writeVdbFrame(view, m.vdb, FrameInfo{frame, time, m.scene, view.radius}, dir);
         });
     if (m.preview.enabled)
         m.timer->time(m.previewStage, [&] {

@@ -7,6 +7,7 @@
 #include "app/scene/scene_schema.h"
 #include "app/output/image.h"
 #include "app/output/preview_mesh.h"
+#include "app/output/vdb_export.h"
 #include "fluid/simulation.h"
 
 #include <memory>
@@ -14,6 +15,10 @@
 #include <vector>
 
 namespace swirl {
+
+class RigidCoupling;
+// The bodies' surfaces as the preview draws them: world space, now, one colour.
+std::vector<PreviewMesh> bodyPreviewMeshes(const RigidCoupling& rigid);
 
 class FrameOutputs {
 public:
@@ -26,6 +31,9 @@ public:
     // Writes frame `frame` (1-based) into `dir`; `bodies` are drawn into the preview (rigid bodies, world space).
     // A failed write throws std::runtime_error naming the file, leaving no partial file.
     void writeFrame(const Simulation& sim, const std::string& dir, int frame, const std::vector<PreviewMesh>& bodies = {});
+    // The same from particles gathered elsewhere (a run on several MPI ranks gathers them on rank 0), at time t (s).
+    void writeFrame(const ParticleView& particles, double time, const std::string& dir, int frame,
+                    const std::vector<PreviewMesh>& bodies = {});
     // Writes the contact sheet (preview_sheet.png) when asked for.
     void finish(const std::string& dir);
     // The contact sheet's tiles so far (one per previewed frame), for checkpoints: a resumed run's sheet then

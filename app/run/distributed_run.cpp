@@ -2,6 +2,8 @@
 
 #include "app/exit_codes.h"
 #include "app/output/body_writer.h"
+#include "app/output/energy_writer.h"
+#include "app/output/frame_outputs.h"
 #include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
 #include "app/run/run_limits.h"
@@ -27,10 +29,11 @@ namespace swirl {
 
 namespace {
 
-// The outputs a distributed run writes so far: particles, bodies and the summary. The first other one named, or "".
+// The outputs a distributed run writes so far: particles, bodies, energy, VDB, previews and the summary. The first
+// other one named, or "".
 std::string unsupportedOutput(const BuiltScene& scene, const RunOptions& opt) {
     for (const auto& [key, value] : scene.outputs.items()) {
-        if (key == "particles" || key == "bodies") continue;
+        if (key == "particles" || key == "bodies" || key == "energy" || key == "vdb" || key == "preview") continue;
         if (key == "checkpoint_every" && value.is_number() && value.get<double>() == 0) continue;
         return "outputs." + key;
     }
@@ -87,6 +90,19 @@ public:
         return total;
     }
     const ParticleStore& frame() const { return frame_; }
+    // The gathered frame as the VDB and preview exporters read it.
+    ParticleView view(const Simulation& sim) const {
+        ParticleView v;
+        v.size = frame_.size();
+        v.position = frame_.get<Vec3>("x").data();
+        v.velocity = frame_.get<Vec3>("v").data();
+        v.density = frame_.get<Real>("density").data();
+        if (omega_) v.omega = frame_.get<Vec3>("micropolar.omega").data();
+        v.radius = sim.settings().particleRadius;
+        v.mass = sim.particleMass();
+        v.restDensity = sim.restDensity();
+        return v;
+    }
 
 private:
     std::size_t recordBytes() const { return 8 + 2 * sizeof(Vec3) + 2 * sizeof(Real) + (omega_ ? sizeof(Vec3) : 0); }
@@ -97,6 +113,7 @@ private:
 struct Prepared {
     std::unique_ptr<MpiDistribution> distribution;
     BuiltScene scene;
+    std::unique_ptr<FrameOutputs> exporters;  // VDB and previews, written by rank 0 from the gathered particles
     std::string outDir;
 };
 
@@ -109,11 +126,13 @@ int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p) {
         p.distribution = std::make_unique<MpiDistribution>(comm);
         p.scene = buildScene(loadScene(opt.scenePath, opt.overrides), opt.scenePath, p.distribution.get());
         p.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
+        p.exporters = std::make_unique<FrameOutputs>(p.scene.outputs, *p.scene.simulation, p.scene.name, opt.scenePath);
         if (const std::string what = unsupportedOutput(p.scene, opt); !what.empty()) {
             error = what + " is not written by a run on several MPI ranks yet (particles and --summary are; "
                            "docs/scale-out.md): run it on one rank, or leave it out";
             code = kExitSeveralRanks;
-        } else if (root && (p.scene.writeParticles || p.scene.writeBodies || !opt.summaryPath.empty())) {
+        } else if (root && (p.scene.writeParticles || p.scene.writeBodies || p.scene.writeEnergy || p.exporters->any() ||
+                            !opt.summaryPath.empty())) {
             ensureWritableDirectory(p.outDir);
             if (!opt.summaryPath.empty()) {
                 const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
@@ -199,6 +218,10 @@ int runDistributedScene(const RunOptions& opt) {
     // Bullet steps), so rank 0 writes them; the others restart their frame averages as its writer does.
     std::unique_ptr<BodyWriter> bodies;
     if (root && p.scene.writeBodies && p.scene.rigid) bodies = std::make_unique<BodyWriter>(p.outDir, p.scene.writeBodyMeshes);
+    // energy.csv: every rank takes part in its sums, rank 0 writes it.
+    std::unique_ptr<EnergyWriter> energy;
+    if (p.scene.writeEnergy) energy = std::make_unique<EnergyWriter>(p.outDir, p.scene.energy, sim);
+    const bool gatherFrames = p.scene.writeParticles || p.exporters->any();
     // The guard's counts and maxima are over all ranks (fluid/step_guard.h); its speed limit comes from each rank's
     // own particles' speeds, so the largest is taken.
     StepGuardSettings guardSettings = runGuardSettings(p.scene);
@@ -218,6 +241,7 @@ int runDistributedScene(const RunOptions& opt) {
             while (sim.time() < target - 1e-9 && guardStop.empty()) {
                 sim.step(target);
                 stats.add(sim.lastStep());
+                if (energy) energy->afterStep(sim);
                 // Every rank finds the same violation at the same step; the one holding the particle describes it.
                 if (const GuardViolation g = guard.check(sim)) {
                     int holder = 0;
@@ -233,15 +257,23 @@ int runDistributedScene(const RunOptions& opt) {
                 break;
             }
             if (sim.time() >= frameTime - 1e-9) {
-                if (p.scene.writeParticles && gather.gather(comm, sim) && root)
-                    writeParticleFrame(gather.frame(), gather.frame().size(), sim.restDensity(), p.outDir, f);
+                if (gatherFrames && gather.gather(comm, sim) && root) {
+                    if (p.scene.writeParticles)
+                        writeParticleFrame(gather.frame(), gather.frame().size(), sim.restDensity(), p.outDir, f);
+                    const auto meshes = p.scene.rigid ? bodyPreviewMeshes(*p.scene.rigid) : std::vector<PreviewMesh>{};
+                    p.exporters->writeFrame(gather.view(sim), sim.time(), p.outDir, f, meshes);
+                }
+                if (energy) energy->writeFrame(sim, f, root);
                 if (bodies)
                     bodies->writeFrame(*p.scene.rigid, f, sim.time());
                 else if (p.scene.rigid)
                     p.scene.rigid->restartAverages();
                 frames = f;
             }
-            if (sim.time() >= end - 1e-9) break;
+            if (sim.time() >= end - 1e-9) {
+                if (root) p.exporters->finish(p.outDir);  // the preview's contact sheet
+                break;
+            }
             if (root && !opt.quiet)
                 std::fprintf(stderr, "swirl: frame %d  t = %.4f s  %ld steps  %.1f ms/step\n", f, sim.time(), stats.steps,
                              1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /

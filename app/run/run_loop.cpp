@@ -348,16 +348,7 @@ void RunLoop::writeFrame() {
     if (bodyWriter_) sim_.timer().time(bodyStage_, [&] { bodyWriter_->writeFrame(*scene_.rigid, frame_, sim_.time()); });
     if (energyWriter_) sim_.timer().time(energyStage_, [&] { energyWriter_->writeFrame(sim_, frame_); });
     if (probeWriter_) sim_.timer().time(probeStage_, [&] { probeWriter_->write(); });
-    if (scene_.rigid && rs_.exporters->any()) {
-        bodyMeshes_.clear();
-        for (std::size_t k = 0; k < scene_.rigid->states().size(); ++k) {
-            const TriangleMesh m = scene_.rigid->worldMesh(k);
-            PreviewMesh pm;
-            pm.colour = Vec3d(0.85, 0.45, 0.2);
-            for (const auto& t : m.triangles) pm.triangles.push_back({m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]});
-            bodyMeshes_.push_back(std::move(pm));
-        }
-    }
+    if (scene_.rigid && rs_.exporters->any()) bodyMeshes_ = bodyPreviewMeshes(*scene_.rigid);
     rs_.exporters->writeFrame(sim_, dir, frame_, bodyMeshes_);  // times itself ("export vdb", "export preview")
 }
 

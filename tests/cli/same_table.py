@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Two bodies.csv files (as swirl writes them) describe the same bodies within a tolerance: the same header, the
-same rows (body names and frames) in the same order, and every numeric column within TOL times the largest
+"""Two CSV tables as swirl writes them (bodies.csv, energy.csv) hold the same values within a tolerance: the same
+header, the same rows (frames, body names) in the same order, and every numeric column within TOL times the largest
 magnitude of its quantity in either file (a vector's components share one scale: com_x, com_y and com_z that of
 the centre of mass; fluid_fx … fluid_fz that of the force), so that a component that is round-off for one body
 (a hinged propeller's vy, 1e-9 m/s) is judged against the quantity, not against itself; and at least 1e-6 in SI
 units (m, m/s, N, N m): a quantity that stays below it throughout is round-off (the hinged body's linear velocity).
-  same_bodies.py A.csv B.csv [TOL]    exit 0 if they match, 1 with the worst column if not."""
+  same_table.py A.csv B.csv [TOL]    exit 0 if they match, 1 with the worst column if not."""
 import csv
 import sys
 
