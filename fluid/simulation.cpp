@@ -206,14 +206,13 @@ void Simulation::setDistribution(Distribution* distribution) {
 // The effects whose passes refresh the halo fields they read (docs/scale-out.md, "What is built").
 static bool distributedEffect(const std::string& name) {
     return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar" ||
-           name == "vorticity_confinement" || name == "rigid bodies";
+           name == "vorticity_confinement" || name == "rigid bodies" || name == "no-slip ghosts";
 }
 
 void Simulation::refuseWhatCannotRunDistributed() const {
     for (const auto& e : effects_)
         if (!distributedEffect(e->name()))
             throw std::invalid_argument("effect '" + e->name() + "' cannot run on several processes yet (docs/scale-out.md)");
-    if (wallGhosts_) throw std::invalid_argument("effect 'no_slip_walls' cannot run on several processes yet (docs/scale-out.md)");
 }
 
 // The regions are re-cut at the sort steps, weighted by each particle's pairs in the last search.

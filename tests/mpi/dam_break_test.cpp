@@ -9,11 +9,12 @@
 //     Later, one particle's discrete choices (active set, free surface) can flip on round-off and its path
 //     differs by millimetres (frame 5: up to 1 cm for the worst particle), so the late check is on energies;
 //   - a second run on the same ranks is bit-identical on every rank (owned particles' x and v);
-//   - an effect that cannot run distributed yet (no-slip ghosts) is refused at start on every rank with
+//   - an effect that cannot run distributed yet (a sink) is refused at start on every rank with
 //     the same message naming it, rather than run wrong or leave a rank waiting.
 // Scene (the argument): tests/data/mpi/dam_break_3d.json (5,200 particles, gravity and XSPH) or
 // dam_break_3d_micropolar.json (gravity, viscosity and the bounded micropolar model) or
-// dam_break_3d_vorticity.json (gravity and vorticity confinement): what runs distributed today.
+// dam_break_3d_no_slip.json (the same with no-slip wall ghosts) or dam_break_3d_vorticity.json (gravity and
+// vorticity confinement): what runs distributed today.
 // Prints the figures and the per-rank balance on rank 0; exit code 0 when every check passes on every rank.
 #include "app/scene/scene.h"
 #include "distributed/communicator.h"
@@ -196,12 +197,12 @@ int main(int argc, char** argv) {
     std::string refusal;
     try {
         MpiDistribution distribution(comm);
-        buildScene(loadScene(kScene, {"effects.no_slip_walls={}"}), kScene, &distribution);
+        buildScene(loadScene(kScene, {R"(effects.sink={"min": [0.6, 0, -0.3], "max": [0.8, 0.2, 0.3]})"}), kScene, &distribution);
     } catch (const std::invalid_argument& e) {
         refusal = e.what();
     }
     if (rank0) std::printf("refusal: %s\n", refusal.c_str());
-    expect(comm, refusal.find("effect 'no-slip ghosts' cannot run on several processes yet") != std::string::npos,
+    expect(comm, refusal.find("effect 'sink' cannot run on several processes yet") != std::string::npos,
            "an effect that cannot run distributed is refused at start with its name");
     return test::mpiFailures() == 0 ? 0 : 1;
 }
