@@ -95,7 +95,12 @@ Command addResume(CLI::App& app) {
                   "worker threads (default: the checkpoint's; another count is not bit-identical)")
         ->check(CLI::PositiveNumber);
     c->add_flag("--quiet", resume->quiet, "print errors only");
-    return {c, [resume] { return resumeRun(*resume); }};
+    return {c, [resume] {
+#ifdef SWIRL_WITH_MPI
+                if (launchedRanks().first > 1) return resumeDistributedRun(*resume);
+#endif
+                return resumeRun(*resume);
+            }};
 }
 
 Command addCheck(CLI::App& app) {
@@ -225,8 +230,9 @@ int main(int argc, char** argv) {
     // one message (rank 0's).
     if (const auto [ranks, rank] = launchedRanks(); ranks > 1) {
 #ifdef SWIRL_WITH_MPI
-        if (*commands.front().cli) return commands.front().execute();
-        const char* what = "only `swirl run` runs on several ranks (docs/scale-out.md)";
+        if (*commands[0].cli) return commands[0].execute();  // run
+        if (*commands[1].cli) return commands[1].execute();  // resume
+        const char* what = "only `swirl run` and `swirl resume` run on several ranks (docs/scale-out.md)";
 #else
         const char* what = "this build has no MPI (install libopenmpi-dev and rebuild, docs/building.md)";
 #endif

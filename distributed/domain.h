@@ -42,6 +42,8 @@ public:
 
     const GridSpec& cells() const { return cells_; }
     const MortonPartition& partition() const { return partition_; }
+    // Replaces the cuts (a checkpoint's; the same on every rank).
+    void setPartition(MortonPartition partition) { partition_ = std::move(partition); }
     int owner(const Vec3& x) const { return partition_.owner(mortonKeyOf(cells_, x)); }
 
     // Balances the weight of every rank's particles along the curve: weight[i] per particle (1 each if null).

@@ -98,4 +98,12 @@ HaloCensus haloCensus(const MortonPartition& partition, const GridSpec& cells, c
     return c;
 }
 
+MortonPartition MortonPartition::fromFirstKeys(std::vector<std::uint64_t> firstKeys) {
+    if (firstKeys.empty() || firstKeys[0] != 0 || !std::is_sorted(firstKeys.begin(), firstKeys.end()))
+        throw std::invalid_argument("a partition's first keys start at 0 and do not decrease");
+    MortonPartition p;
+    p.firstKey_ = std::move(firstKeys);
+    return p;
+}
+
 }  // namespace swirl

@@ -39,6 +39,11 @@ public:
     // one cell outweighs a whole share.
     static MortonPartition balanced(const std::vector<CellWeight>& cells, int ranks);
 
+    // The partition with these first keys (one per rank, as firstKey gives them: a checkpoint's); throws
+    // std::invalid_argument unless they start at 0 and do not decrease.
+    static MortonPartition fromFirstKeys(std::vector<std::uint64_t> firstKeys);
+    const std::vector<std::uint64_t>& firstKeys() const { return firstKey_; }
+
     int ranks() const { return int(firstKey_.size()); }
     std::uint64_t firstKey(int rank) const { return firstKey_[std::size_t(rank)]; }
     int owner(std::uint64_t key) const;

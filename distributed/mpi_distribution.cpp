@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <stdexcept>
+#include <string>
 
 namespace swirl {
 
@@ -62,6 +63,15 @@ double MpiDistribution::max(double value) {
     const Stopwatch watch{traffic_.reduceSeconds};
     ++traffic_.reductions;
     return comm_.max(value);
+}
+
+void MpiDistribution::restoreState(const std::vector<std::uint64_t>& state, std::size_t owned) {
+    if (int(state.size()) != comm_.size())
+        throw std::invalid_argument("the checkpoint was written on " + std::to_string(state.size()) + " MPI ranks, this run has " +
+                                    std::to_string(comm_.size()) + ": resume it on as many");
+    domain_->setPartition(MortonPartition::fromFirstKeys(state));
+    owned_ = owned;
+    started_ = true;
 }
 
 }  // namespace swirl

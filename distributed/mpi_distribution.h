@@ -31,6 +31,9 @@ public:
     void refreshHalo(void* values, std::size_t elementBytes) override;
     void sum(double* values, int count) override;
     double max(double value) override;
+    // The partition's first key per rank; restoring checks that the checkpoint was written on as many ranks.
+    std::vector<std::uint64_t> saveState() const override { return domain_->partition().firstKeys(); }
+    void restoreState(const std::vector<std::uint64_t>& state, std::size_t owned) override;
 
     const Domain& domain() const { return *domain_; }
     double lastImbalance() const { return imbalance_; }  // work over the mean, at the last re-cut

@@ -14,6 +14,7 @@
 #include "fluid/settings.h"
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace swirl {
@@ -37,6 +38,11 @@ public:
     // values[k] = Σ over processes of values[k], added in a fixed order (the same bits on every process).
     virtual void sum(double* values, int count) = 0;
     virtual double max(double value) = 0;
+
+    // Checkpoints: what a resumed run needs besides the particles (the regions' cuts), and its restore once the fluid
+    // store holds exactly this process's owned particles as the checkpoint kept them (`owned` of them).
+    virtual std::vector<std::uint64_t> saveState() const = 0;
+    virtual void restoreState(const std::vector<std::uint64_t>& state, std::size_t owned) = 0;
 };
 
 }  // namespace swirl

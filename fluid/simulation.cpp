@@ -141,6 +141,9 @@ void Simulation::initialize() {
     if (distribution_) {
         refuseWhatCannotRunDistributed();
         distribution_->attach(settings_);
+        // Each particle's pairs in its last search, the work the re-cuts balance: persistent, so that it travels with
+        // the particle and a checkpoint keeps it (a resumed run re-cuts as the uninterrupted one).
+        pairs_ = &fluid_.add<float>(kPairsField, 1.0f);
         // The particles go to their owners, the regions cut by particle count (no pairs yet).
         workWeights_.assign(fluid_.size(), 1.0);
         distribution_->migrate(fluid_, &workWeights_);
@@ -215,15 +218,20 @@ void Simulation::refuseWhatCannotRunDistributed() const {
             throw std::invalid_argument("effect '" + e->name() + "' cannot run on several processes yet (docs/scale-out.md)");
 }
 
+void Simulation::restoreDistributedState(const std::vector<std::uint64_t>& state) {
+    if (!distribution_) throw std::logic_error("restoreDistributedState without a distribution");
+    distribution_->restoreState(state, fluid_.size());
+    totalFluid_ = sumOverProcesses(double(ownedCount()));
+}
+
 // The regions are re-cut at the sort steps, weighted by each particle's pairs in the last search.
 void Simulation::migrateParticles() {
     const bool recut = settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0;
     if (recut) {
         const std::size_t n = ownedCount();
-        const bool searched = fluidNeighbors_.particleCount() == n && boundaryNeighbors_.particleCount() == n;
+        const float* pairs = pairs_->data();
         workWeights_.resize(n);
-        for (std::size_t i = 0; i < n; ++i)
-            workWeights_[i] = searched ? 1.0 + double(fluidNeighbors_.count(i) + boundaryNeighbors_.count(i)) : 1.0;
+        for (std::size_t i = 0; i < n; ++i) workWeights_[i] = double(pairs[i]);
     }
     distribution_->migrate(fluid_, recut ? &workWeights_ : nullptr);
     totalFluid_ = sumOverProcesses(double(ownedCount()));
@@ -268,6 +276,10 @@ void Simulation::updateNeighborhoods() {
                   fluidKernelSum_->data(), storeKernelValues_);
     findNeighbors(x_->data(), owned, boundaryGrid_, h, false, &kernel_, boundaryNeighbors_,
                   boundary_.get<Real>("volume").data(), boundaryKernelSum_->data(), storeKernelValues_);
+    if (pairs_) {  // distributed: the work of each particle's passes, for the next re-cut
+        float* pairs = pairs_->data();
+        forEachParticle(owned, [&](std::size_t i) { pairs[i] = float(1 + fluidNeighbors_.count(i) + boundaryNeighbors_.count(i)); });
+    }
 }
 
 void Simulation::computeDensities() {

@@ -167,6 +167,11 @@ public:
     // Only gravity, XSPH, viscosity, micropolar, vorticity confinement, rigid bodies and static walls run distributed so far:
     // initialize() refuses anything else by name.
     void setDistribution(Distribution* distribution);
+    // The persistent field of each particle's pairs in its last search, which the re-cuts balance (distributed only).
+    static constexpr const char* kPairsField = "distributed.pairs";
+    // After a checkpoint's particles are restored into the fluid store (this process's owned ones): the distribution's
+    // own state, as Distribution::saveState gave it (collective).
+    void restoreDistributedState(const std::vector<std::uint64_t>& state);
     const Distribution* distribution() const { return distribution_; }
     // The particles this process steps: [0, ownedCount()) of fluid(); the rest is the halo (all when alone).
     std::size_t ownedCount() const { return distribution_ ? distribution_->ownedCount() : fluid_.size(); }
@@ -262,6 +267,7 @@ private:
     Distribution* distribution_ = nullptr;
     double totalFluid_ = 0;
     std::vector<double> workWeights_;  // per owned particle at re-cut steps: its pairs
+    Field<float>* pairs_ = nullptr;    // distributed only: 1 + each particle's pairs in its last search
 
     StageTimer timer_;
     struct {

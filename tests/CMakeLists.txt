@@ -325,16 +325,21 @@ if(SWIRL_MPIRUN)
     # x and v, which a missing refresh leaves a step old: then 2.5e-4 off).
     add_test(NAME cli.mpi_run_on_2_ranks_writes_vdb_preview_and_energy COMMAND sh -c
              "rm -rf '${out}/mpi_outputs'; for n in 2 1; do '${SWIRL_MPIRUN}' -np $n --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --set simulation.particle_radius=0.015 --set 'outputs.energy={}' --end-time 0.1 --out '${out}/mpi_outputs/'$n --quiet || exit 1; done; for f in fluid.0004.vdb preview.0004.png preview_sheet.png; do [ -s '${out}/mpi_outputs/2/'$f ] || { echo missing $f; exit 1; }; done; /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_table.py' '${out}/mpi_outputs/2/energy.csv' '${out}/mpi_outputs/1/energy.csv' 1e-5")
-    # A scene with an output not distributed yet (checkpoints) is refused on 2 ranks: exit 7, nothing written.
+    # Checkpoints on 2 ranks (each rank its own, OUT/rank<R>of2/): the dam break to 0.1 s (21 steps) with a checkpoint
+    # every 10 steps; with the newest (step 20) removed, `mpirun -np 2 swirl resume` continues from step 10 and
+    # rewrites the last frame and energy.csv bit for bit; on 4 ranks it refuses (exit 2) and names the rank count.
+    add_test(NAME cli.mpi_resume_on_2_ranks_continues_bit_identically COMMAND sh -c
+             "d='${out}/mpi_resume'; rm -rf \"$d\"; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --set 'outputs.energy={}' --checkpoint-every 10 --out \"$d/run\" --quiet || exit 1; cp \"$d/run/particles.0004.ply\" \"$d/run/energy.csv\" \"$d/\"; rm \"$d\"/run/rank*of2/checkpoint.000000020.swck \"$d/run/particles.0004.ply\" || exit 1; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' resume \"$d/run\" --quiet || exit 1; cmp \"$d/particles.0004.ply\" \"$d/run/particles.0004.ply\" && cmp \"$d/energy.csv\" \"$d/run/energy.csv\" || exit 1; '${SWIRL_MPIRUN}' -np 4 --oversubscribe '$<TARGET_FILE:swirl>' resume \"$d/run\" --quiet 2>\"$d/err.txt\"; rc=$?; cat \"$d/err.txt\"; [ $rc -eq 2 ] && grep -q 'resume on as many ranks as wrote them' \"$d/err.txt\"")
+    # A scene with an output not distributed yet (probes) is refused on 2 ranks: exit 7, nothing written.
     add_test(NAME cli.mpi_run_refuses_outputs_not_distributed_yet COMMAND sh -c
-             "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --set outputs.checkpoint_every=10 --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
+             "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --set 'outputs.probes={\"pressure\": {\"points\": [{\"name\": \"p\", \"position\": [0, 0.1, 0]}]}}' --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
     # A run guard on several ranks: the guard scene that leaks (tests/data/guards) stops both ranks at the step one
     # process stops (step 6), with exit 5 and one message naming the rank that holds the particle; frames kept.
     add_test(NAME cli.mpi_run_guard_stops_every_rank_at_one_process_step COMMAND sh -c
              "rm -rf '${out}/mpi_guard'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/tests/data/guards/blow_up_min_step.json' --out '${out}/mpi_guard' --quiet 2>'${out}/mpi_guard_err.txt'; rc=$?; cat '${out}/mpi_guard_err.txt'; [ $rc -eq 5 ] && [ $(grep -c 'error: rank [0-9]: fluid left the closed domain at step 6,' '${out}/mpi_guard_err.txt') -eq 1 ] && [ -e '${out}/mpi_guard/particles.0002.ply' ]")
     set_tests_properties(cli.mpi_run_guard_stops_every_rank_at_one_process_step cli.mpi_run_on_2_ranks_writes_the_frames_of_one
                          cli.mpi_run_on_2_ranks_writes_the_bodies_of_one cli.mpi_run_on_2_ranks_writes_vdb_preview_and_energy
-                         cli.mpi_run_refuses_outputs_not_distributed_yet
+                         cli.mpi_resume_on_2_ranks_continues_bit_identically cli.mpi_run_refuses_outputs_not_distributed_yet
                          PROPERTIES LABELS cli PROCESSORS 2 TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endif()
 endif()

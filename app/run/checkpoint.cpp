@@ -79,9 +79,10 @@ private:
     const std::string& path_;
 };
 
-// Every persistent field, by name (the store's map order), with its element size and raw values.
-void writeStore(Writer& w, const ParticleStore& store) {
-    w.u64(store.size());
+// Every persistent field of the first `count` particles, by name (the store's map order), with its element size and
+// raw values.
+void writeStore(Writer& w, const ParticleStore& store, std::size_t count) {
+    w.u64(count);
     std::vector<const FieldBase*> fields;
     for (const std::string& name : store.fieldNames())
         if (store.find(name)->persistent()) fields.push_back(store.find(name));
@@ -89,7 +90,7 @@ void writeStore(Writer& w, const ParticleStore& store) {
     for (const FieldBase* f : fields) {
         w.str(f->name());
         w.u64(f->elementBytes());
-        w.bytes(f->rawData(), store.size() * f->elementBytes());
+        w.bytes(f->rawData(), count * f->elementBytes());
     }
 }
 
@@ -249,8 +250,8 @@ std::string encodeCheckpoint(const CheckpointHeader& h, const RunProgress& p, co
     }
     // The simulation.
     writeState(w, sim.saveState());
-    writeStore(w, sim.fluid());
-    writeStore(w, sim.boundary());
+    writeStore(w, sim.fluid(), sim.ownedCount());  // distributed: this process's owned particles, not the halo
+    writeStore(w, sim.boundary(), sim.boundary().size());
     w.u64(sim.effects().size());
     for (const auto& e : sim.effects()) {
         w.str(e->name());

@@ -6,6 +6,7 @@
 #include "app/output/frame_outputs.h"
 #include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
+#include "app/run/checkpoint.h"
 #include "app/run/run_limits.h"
 #include "app/run/run_loop.h"
 #include "app/run/run_statistics.h"
@@ -34,10 +35,9 @@ namespace {
 std::string unsupportedOutput(const BuiltScene& scene, const RunOptions& opt) {
     for (const auto& [key, value] : scene.outputs.items()) {
         if (key == "particles" || key == "bodies" || key == "energy" || key == "vdb" || key == "preview") continue;
-        if (key == "checkpoint_every" && value.is_number() && value.get<double>() == 0) continue;
+        if (key == "checkpoint_every") continue;
         return "outputs." + key;
     }
-    if (opt.checkpointEvery > 0) return "--checkpoint-every";
     return "";
 }
 
@@ -112,24 +112,34 @@ private:
 
 struct Prepared {
     std::unique_ptr<MpiDistribution> distribution;
+    Json resolved;  // the scene after --set, whose hash checkpoints carry
     BuiltScene scene;
     std::unique_ptr<FrameOutputs> exporters;  // VDB and previews, written by rank 0 from the gathered particles
     std::string outDir;
 };
 
-// The scene built on every rank, its outputs checked; an error is every rank's (rank 0 says it).
-int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p) {
+// The scene built on every rank, its outputs checked, and with `resume` the simulation restored from this rank's
+// checkpoint; an error is every rank's (rank 0 says it).
+int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p, const CheckpointFile* resume) {
     const bool root = comm.rank() == 0;
     std::string error;
     int code = kExitSuccess;
     try {
         p.distribution = std::make_unique<MpiDistribution>(comm);
-        p.scene = buildScene(loadScene(opt.scenePath, opt.overrides), opt.scenePath, p.distribution.get());
+        p.resolved = loadScene(opt.scenePath, opt.overrides);
+        p.scene = buildScene(p.resolved, opt.scenePath, p.distribution.get());
         p.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
         p.exporters = std::make_unique<FrameOutputs>(p.scene.outputs, *p.scene.simulation, p.scene.name, opt.scenePath);
+        if (resume) {
+            if (sceneHash(p.resolved) != resume->header.sceneHash)
+                throw CheckpointError(resume->path + ": written for another scene: " + opt.scenePath + " (with the recorded "
+                                      "--set overrides) does not resolve to the scene the checkpoint was written with");
+            restoreSimulation(*resume, *p.scene.simulation);
+            p.scene.simulation->restoreDistributedState(resume->progress.run["partition"].get<std::vector<std::uint64_t>>());
+        }
         if (const std::string what = unsupportedOutput(p.scene, opt); !what.empty()) {
-            error = what + " is not written by a run on several MPI ranks yet (particles and --summary are; "
-                           "docs/scale-out.md): run it on one rank, or leave it out";
+            error = what + " is not written by a run on several MPI ranks yet (particles, bodies, energy, vdb, preview, "
+                           "checkpoints and --summary are; docs/scale-out.md): run it on one rank, or leave it out";
             code = kExitSeveralRanks;
         } else if (root && (p.scene.writeParticles || p.scene.writeBodies || p.scene.writeEnergy || p.exporters->any() ||
                             !opt.summaryPath.empty())) {
@@ -200,112 +210,278 @@ Json summary(const Prepared& p, const RunStatistics& stats, const Diagnostics& d
 
 }  // namespace
 
-int runDistributedScene(const RunOptions& opt) {
-    const Communicator& comm = Communicator::world();
-    const bool root = comm.rank() == 0;
-    const int threads = opt.threads > 0 ? opt.threads : std::max(1, tbb::info::default_concurrency() / comm.size());
-    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-    Prepared p;
-    if (const int code = prepare(comm, opt, p); code != kExitSuccess) return code;
-    Simulation& sim = *p.scene.simulation;
-    const double end = opt.endTime >= 0 ? opt.endTime : p.scene.endTime;
-    if (root && !opt.quiet)
-        std::fprintf(stderr, "swirl: %s: %.0f fluid particles, %zu boundary particles, %dD, r = %g m, %d MPI ranks x %d threads\n",
-                     p.scene.name.c_str(), sim.totalFluidCount(), sim.boundary().size(), sim.dimension(),
-                     sim.settings().particleRadius, comm.size(), threads);
-    FrameGather gather(sim);
-    // The bodies move identically on every rank (the fluid's forces on them are summed in rank order before
-    // Bullet steps), so rank 0 writes them; the others restart their frame averages as its writer does.
-    std::unique_ptr<BodyWriter> bodies;
-    if (root && p.scene.writeBodies && p.scene.rigid) bodies = std::make_unique<BodyWriter>(p.outDir, p.scene.writeBodyMeshes);
-    // energy.csv: every rank takes part in its sums, rank 0 writes it.
-    std::unique_ptr<EnergyWriter> energy;
-    if (p.scene.writeEnergy) energy = std::make_unique<EnergyWriter>(p.outDir, p.scene.energy, sim);
-    const bool gatherFrames = p.scene.writeParticles || p.exporters->any();
+namespace {
+
+// Rank R of N keeps its own checkpoints in OUT/rank<R>of<N>/ (checkpoint.<step>.swck, the last two): every rank
+// writes its owned particles at the same steps, so no rank holds another's, and a resume reads its own.
+std::string rankCheckpointDir(const std::string& outDir, const Communicator& comm) {
+    return (std::filesystem::path(outDir) / ("rank" + std::to_string(comm.rank()) + "of" + std::to_string(comm.size()))).string();
+}
+
+// The run loop on every rank: frames, checkpoints, guards; rank 0 writes the files.
+class DistributedRun {
+public:
+    DistributedRun(const Communicator& comm, Prepared& p, const RunOptions& opt, int threads, double end, long checkpointEvery,
+                   Json record)
+        : comm_(comm), root_(comm.rank() == 0), p_(p), opt_(opt), sim_(*p.scene.simulation), threads_(threads), end_(end),
+          checkpointEvery_(checkpointEvery), record_(std::move(record)), gather_(sim_), guard_(guardSettings()) {
+        // The bodies move identically on every rank (the fluid's forces on them are summed in rank order before
+        // Bullet steps), so rank 0 writes them; the others restart their frame averages as its writer does.
+        if (root_ && p.scene.writeBodies && p.scene.rigid) bodies_ = std::make_unique<BodyWriter>(p.outDir, p.scene.writeBodyMeshes);
+        // energy.csv: every rank takes part in its sums, rank 0 writes it.
+        if (p.scene.writeEnergy) energy_ = std::make_unique<EnergyWriter>(p.outDir, p.scene.energy, sim_);
+        gatherFrames_ = p.scene.writeParticles || p.exporters->any();
+    }
+
+    int run(const CheckpointFile* resume) {
+        if (resume) restore(*resume);
+        if (root_ && !opt_.quiet) announce(resume);
+        t0_ = std::chrono::steady_clock::now();
+        try {
+            advance();
+        } catch (const std::exception& e) {
+            // Only this rank may have met it (a write on rank 0, an allocation): end them all rather than hang.
+            std::fprintf(stderr, "error: rank %d: %s\n", comm_.rank(), e.what());
+            comm_.abort(kExitWriteFailed);
+        }
+        return finish();
+    }
+
+private:
     // The guard's counts and maxima are over all ranks (fluid/step_guard.h); its speed limit comes from each rank's
     // own particles' speeds, so the largest is taken.
-    StepGuardSettings guardSettings = runGuardSettings(p.scene);
-    guardSettings.maxSpeed = comm.max(guardSettings.maxSpeed);
-    StepGuard guard(guardSettings);
-    RunStatistics stats;
-    int frames = 0;
-    bool nan = false;
-    std::string guardStop;
-    GuardKind guardKind = GuardKind::None;
-    const auto t0 = std::chrono::steady_clock::now();
+    StepGuardSettings guardSettings() const {
+        StepGuardSettings g = runGuardSettings(p_.scene);
+        g.maxSpeed = comm_.max(g.maxSpeed);
+        return g;
+    }
+
+    void announce(const CheckpointFile* resume) const {
+        std::fprintf(stderr, "swirl: %s: %.0f fluid particles, %zu boundary particles, %dD, r = %g m, %d MPI ranks x %d threads\n",
+                     p_.scene.name.c_str(), sim_.totalFluidCount(), sim_.boundary().size(), sim_.dimension(),
+                     sim_.settings().particleRadius, comm_.size(), threads_);
+        if (resume)
+            std::fprintf(stderr, "swirl: resuming from %s (and the other ranks' own): step %ld, t = %.6g s, %d frames written\n",
+                         resume->path.c_str(), sim_.stepCount(), sim_.time(), frames_);
+    }
+
+    // The loop's counters and rank 0's per-run files as the checkpoint left them (the simulation is restored).
+    void restore(const CheckpointFile& file) {
+        const RunProgress& r = file.progress;
+        frames_ = r.frame;
+        stats_ = r.stats;
+        guard_.restoreState(r.guard);
+        wallBefore_ = r.wallSeconds;
+        stepsBefore_ = r.stats.steps;
+        if (bodies_) bodies_->csv() = r.bodiesCsv;
+        if (energy_ && root_) energy_->resume(frames_);
+        p_.exporters->thumbnails() = r.thumbnails;
+    }
+
+    // Frame 1 is the start, frame k the state at (k − 1)/fps, as a run on one process numbers them; an end between
+    // two frame times is stepped to but, as there, not written.
+    void advance() {
+        for (int f = frames_ + 1;; ++f) {
+            const double frameTime = (f - 1) / p_.scene.fps, target = std::min(end_, frameTime);
+            while (sim_.time() < target - 1e-9 && guardStop_.empty()) step(target);
+            if (!guardStop_.empty()) return;
+            if (sim_.diagnostics().nonFinite > 0) {  // collective: every rank stops at this frame
+                nan_ = true;
+                return;
+            }
+            if (sim_.time() >= frameTime - 1e-9) writeFrame(f);
+            if (sim_.time() >= end_ - 1e-9) {
+                if (root_) p_.exporters->finish(p_.outDir);  // the preview's contact sheet
+                return;
+            }
+            if (root_ && !opt_.quiet)
+                std::fprintf(stderr, "swirl: frame %d  t = %.4f s  %ld steps  %.1f ms/step\n", f, sim_.time(), stats_.steps,
+                             1e3 * wall() / double(std::max(1L, stats_.steps)));
+        }
+    }
+
+    void step(double target) {
+        sim_.step(target);
+        stats_.add(sim_.lastStep());
+        if (energy_) energy_->afterStep(sim_);
+        // Every rank finds the same violation at the same step; the one holding the particle describes it.
+        if (const GuardViolation g = guard_.check(sim_)) {
+            int holder = 0;
+            std::string text;
+            comm_.anyRankFailed(g.heldHere, describeViolation(g, sim_), &holder, &text);
+            guardStop_ = "rank " + std::to_string(holder) + ": " + text;
+            guardKind_ = g.kind;
+            return;
+        }
+        if (checkpointEvery_ > 0 && sim_.stepCount() % checkpointEvery_ == 0 && sim_.time() < end_ - 1e-9) writeCheckpoint();
+    }
+
+    void writeFrame(int f) {
+        if (gatherFrames_ && gather_.gather(comm_, sim_) && root_) {
+            if (p_.scene.writeParticles)
+                writeParticleFrame(gather_.frame(), gather_.frame().size(), sim_.restDensity(), p_.outDir, f);
+            const auto meshes = p_.scene.rigid ? bodyPreviewMeshes(*p_.scene.rigid) : std::vector<PreviewMesh>{};
+            p_.exporters->writeFrame(gather_.view(sim_), sim_.time(), p_.outDir, f, meshes);
+        }
+        if (energy_) energy_->writeFrame(sim_, f, root_);
+        if (bodies_)
+            bodies_->writeFrame(*p_.scene.rigid, f, sim_.time());
+        else if (p_.scene.rigid)
+            p_.scene.rigid->restartAverages();
+        frames_ = f;
+    }
+
+    // Every rank writes its own checkpoint of the state after this step: its owned particles, the simulation's
+    // clock and effects (the same on every rank), the partition's cuts and the loop's counters.
+    void writeCheckpoint() {
+        RunProgress r;
+        r.run = record_;
+        r.run["ranks"] = comm_.size();
+        r.run["rank"] = comm_.rank();
+        r.run["partition"] = sim_.distribution()->saveState();
+        r.frame = frames_;
+        r.stats = stats_;
+        r.guard = guard_.saveState();
+        r.wallSeconds = wall();
+        if (bodies_) r.bodiesCsv = bodies_->csv();
+        r.thumbnails = p_.exporters->thumbnails();
+        CheckpointHeader h;
+        h.sceneHash = sceneHash_;
+        h.threads = threads_;
+        writeCheckpointFile(rankCheckpointDir(p_.outDir, comm_), sim_.stepCount(), encodeCheckpoint(h, r, sim_));
+        comm_.max(0.0);  // every rank's file is complete before any rank steps on
+    }
+
+    int finish() {
+        const double wallSeconds = wall();
+        const Diagnostics d = sim_.diagnostics();
+        // The balance figures are this process's traffic since it started (a resumed run: since the resume).
+        const Json balance = balanceSummary(comm_, sim_, *p_.distribution, wall() - wallBefore_,
+                                            double(std::max(1L, stats_.steps - stepsBefore_)));
+        if (!guardStop_.empty()) {
+            if (root_) std::cerr << "error: " << guardStop_ << "\nswirl: the " << frames_ << " frames written so far are kept in "
+                                 << p_.outDir << "\n";
+            return guardKind_ == GuardKind::NonFinite ? kExitNonFinite : kExitGuardStop;
+        }
+        if (nan_) {
+            if (root_) std::cerr << "error: the simulation produced NaN or Inf by t = " << sim_.time() << " s; the " << frames_
+                                 << " frames written so far are kept in " << p_.outDir << "\n";
+            return kExitNonFinite;
+        }
+        if (root_ && !opt_.summaryPath.empty()) {
+            try {
+                writeFileAtomically(opt_.summaryPath,
+                                    summary(p_, stats_, d, balance, comm_.size(), threads_, frames_, wallSeconds).dump(2) + "\n");
+            } catch (const std::exception& e) {
+                std::cerr << "error: " << e.what() << "\n";
+                return kExitWriteFailed;
+            }
+        }
+        return kExitSuccess;
+    }
+
+    double wall() const { return wallBefore_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+
+    const Communicator& comm_;
+    const bool root_;
+    Prepared& p_;
+    const RunOptions& opt_;
+    Simulation& sim_;
+    const int threads_;
+    const double end_;
+    const long checkpointEvery_;
+    const Json record_;
+    const std::uint64_t sceneHash_ = sceneHash(p_.resolved);
+    FrameGather gather_;
+    StepGuard guard_;
+    std::unique_ptr<BodyWriter> bodies_;
+    std::unique_ptr<EnergyWriter> energy_;
+    bool gatherFrames_ = false;
+    RunStatistics stats_;
+    int frames_ = 0;
+    bool nan_ = false;
+    std::string guardStop_;
+    GuardKind guardKind_ = GuardKind::None;
+    double wallBefore_ = 0;  // s, and steps, before the checkpoint a resumed run started from
+    long stepsBefore_ = 0;
+    std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+int threadsPerRank(const Communicator& comm, int asked) {
+    return asked > 0 ? asked : std::max(1, tbb::info::default_concurrency() / comm.size());
+}
+
+}  // namespace
+
+int runDistributedScene(const RunOptions& opt) {
+    const Communicator& comm = Communicator::world();
+    const int threads = threadsPerRank(comm, opt.threads);
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    Prepared p;
+    if (const int code = prepare(comm, opt, p, nullptr); code != kExitSuccess) return code;
+    const double end = opt.endTime >= 0 ? opt.endTime : p.scene.endTime;
+    const long every = opt.checkpointEvery >= 0 ? opt.checkpointEvery : p.scene.checkpointEvery;
+    const Json record = {{"scene", std::filesystem::absolute(opt.scenePath).string()},
+                         {"overrides", opt.overrides},
+                         {"end_time", end},
+                         {"summary", opt.summaryPath.empty() ? "" : std::filesystem::absolute(opt.summaryPath).string()},
+                         {"checkpoint_every", every}};
+    return DistributedRun(comm, p, opt, threads, end, every, record).run(nullptr);
+}
+
+int resumeDistributedRun(const ResumeOptions& resume) {
+    const Communicator& comm = Communicator::world();
+    // Each rank's newest checkpoint, then the newest step every rank has (a crash while the ranks wrote leaves some a
+    // step ahead; the rotation keeps each rank's previous one).
+    CheckpointFile file;
+    RunOptions opt;
+    std::string error;
+    long step = -1;
+    const std::string dir = rankCheckpointDir(resume.path, comm);
     try {
-        // Frame 1 is the start, frame k the state at (k − 1)/fps, as a run on one process numbers them; an end between
-        // two frame times is stepped to but, as there, not written.
-        for (int f = 1;; ++f) {
-            const double frameTime = (f - 1) / p.scene.fps, target = std::min(end, frameTime);
-            while (sim.time() < target - 1e-9 && guardStop.empty()) {
-                sim.step(target);
-                stats.add(sim.lastStep());
-                if (energy) energy->afterStep(sim);
-                // Every rank finds the same violation at the same step; the one holding the particle describes it.
-                if (const GuardViolation g = guard.check(sim)) {
-                    int holder = 0;
-                    std::string text;
-                    comm.anyRankFailed(g.heldHere, describeViolation(g, sim), &holder, &text);
-                    guardStop = "rank " + std::to_string(holder) + ": " + text;
-                    guardKind = g.kind;
-                }
-            }
-            if (!guardStop.empty()) break;
-            if (sim.diagnostics().nonFinite > 0) {  // collective: every rank stops at this frame
-                nan = true;
-                break;
-            }
-            if (sim.time() >= frameTime - 1e-9) {
-                if (gatherFrames && gather.gather(comm, sim) && root) {
-                    if (p.scene.writeParticles)
-                        writeParticleFrame(gather.frame(), gather.frame().size(), sim.restDensity(), p.outDir, f);
-                    const auto meshes = p.scene.rigid ? bodyPreviewMeshes(*p.scene.rigid) : std::vector<PreviewMesh>{};
-                    p.exporters->writeFrame(gather.view(sim), sim.time(), p.outDir, f, meshes);
-                }
-                if (energy) energy->writeFrame(sim, f, root);
-                if (bodies)
-                    bodies->writeFrame(*p.scene.rigid, f, sim.time());
-                else if (p.scene.rigid)
-                    p.scene.rigid->restartAverages();
-                frames = f;
-            }
-            if (sim.time() >= end - 1e-9) {
-                if (root) p.exporters->finish(p.outDir);  // the preview's contact sheet
-                break;
-            }
-            if (root && !opt.quiet)
-                std::fprintf(stderr, "swirl: frame %d  t = %.4f s  %ld steps  %.1f ms/step\n", f, sim.time(), stats.steps,
-                             1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
-                                 double(std::max(1L, stats.steps)));
-        }
+        step = readCheckpoint(findCheckpoint(dir)).step;
     } catch (const std::exception& e) {
-        // Only this rank may have met it (a write on rank 0, an allocation): end them all rather than hang.
-        std::fprintf(stderr, "error: rank %d: %s\n", comm.rank(), e.what());
-        comm.abort(kExitWriteFailed);
+        error = e.what();
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const Diagnostics d = sim.diagnostics();
-    const Json balance = balanceSummary(comm, sim, *p.distribution, wall, double(std::max(1L, stats.steps)));
-    if (!guardStop.empty()) {
-        if (root) std::cerr << "error: " << guardStop << "\nswirl: the " << frames << " frames written so far are kept in "
-                            << p.outDir << "\n";
-        return guardKind == GuardKind::NonFinite ? kExitNonFinite : kExitGuardStop;
+    int failing = -1;
+    std::string message;
+    if (comm.anyRankFailed(!error.empty(), error, &failing, &message)) {
+        if (comm.rank() == 0)
+            std::cerr << "error: rank " << failing << ": " << message << " (a run on " << comm.size() << " ranks keeps rank R's "
+                      << "checkpoints in " << resume.path << "/rank<R>of" << comm.size() << "/: resume on as many ranks as wrote them)\n";
+        return kExitBadInput;
     }
-    if (nan) {
-        if (root) std::cerr << "error: the simulation produced NaN or Inf by t = " << sim.time() << " s; the " << frames
-                            << " frames written so far are kept in " << p.outDir << "\n";
-        return kExitNonFinite;
+    step = -long(comm.max(-double(step)));  // the smallest newest step
+    try {
+        char name[48];
+        std::snprintf(name, sizeof name, "checkpoint.%09ld.swck", step);
+        file = readCheckpoint((std::filesystem::path(dir) / name).string());
+        const Json& rec = file.progress.run;
+        if (!rec.contains("ranks") || rec["ranks"].get<int>() != comm.size() || rec.value("rank", -1) != comm.rank())
+            throw CheckpointError(file.path + ": not rank " + std::to_string(comm.rank()) + " of " + std::to_string(comm.size()) +
+                                  "'s checkpoint");
+        opt.scenePath = resume.scenePath.empty() ? rec["scene"].get<std::string>() : resume.scenePath;
+        opt.overrides = rec["overrides"].get<std::vector<std::string>>();
+        opt.summaryPath = rec.value("summary", std::string());
+        opt.endTime = rec["end_time"].get<double>();
+        opt.checkpointEvery = rec.value("checkpoint_every", 0L);
+        opt.outDir = resume.path;
+        opt.quiet = resume.quiet;
+        opt.threads = resume.threads > 0 ? resume.threads : file.header.threads;
+    } catch (const std::exception& e) {
+        error = e.what();
     }
-    if (root && !opt.summaryPath.empty()) {
-        try {
-            writeFileAtomically(opt.summaryPath, summary(p, stats, d, balance, comm.size(), threads, frames, wall).dump(2) + "\n");
-        } catch (const std::exception& e) {
-            std::cerr << "error: " << e.what() << "\n";
-            return kExitWriteFailed;
-        }
+    if (comm.anyRankFailed(!error.empty(), error, &failing, &message)) {
+        if (comm.rank() == 0) std::cerr << "error: rank " << failing << ": " << message << "\n";
+        return kExitBadInput;
     }
-    return kExitSuccess;
+    const int threads = threadsPerRank(comm, opt.threads);
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    Prepared p;
+    if (const int code = prepare(comm, opt, p, &file); code != kExitSuccess) return code;
+    Json record = file.progress.run;
+    for (const char* key : {"ranks", "rank", "partition"}) record.erase(key);
+    return DistributedRun(comm, p, opt, threads, opt.endTime, opt.checkpointEvery, record).run(&file);
 }
 
 }  // namespace swirl

@@ -5,7 +5,7 @@
 // frame (every rank's particles gathered and put in the scene's order, by global id, so a frame's file is the
 // same whatever the rank count, up to round-off), the summary (`--summary`) with `ranks` and the per-rank
 // balance, and the progress line. Scenes that name another output (VDB, previews, bodies, energy, probes,
-// checkpoints) or anything the distributed step does not run yet (fluid/simulation.h) are refused before the
+// probes) or anything the distributed step does not run yet (fluid/simulation.h) are refused before the
 // first step, on every rank alike, with one message. A scene error is every rank's (each reads the scene); the
 // run guards (fluid/step_guard.h) stop every rank at the same step, the rank holding the particle named giving
 // the message (exit 5, or 3 for NaN); NaN also stops every rank at the frame it appears; an error that only one rank meets inside a
@@ -17,5 +17,8 @@
 namespace swirl {
 
 int runDistributedScene(const RunOptions& options);
+// `mpirun -np N swirl resume OUT`: continues a run that N ranks checkpointed (rank R reads OUT/rank<R>of<N>/), from
+// the newest step every rank has, bit for bit as the uninterrupted run on N ranks with the same threads.
+int resumeDistributedRun(const ResumeOptions& options);
 
 }  // namespace swirl
