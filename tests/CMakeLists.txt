@@ -270,7 +270,14 @@ if(TARGET swirl_distributed)
   add_executable(mpi_bodies_test mpi/bodies_test.cpp)
   target_link_libraries(mpi_bodies_test PRIVATE swirl_app swirl_distributed)
   target_compile_options(mpi_bodies_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+  add_executable(mpi_migration_test mpi/migration_test.cpp)
+  target_link_libraries(mpi_migration_test PRIVATE swirl_app swirl_distributed)
+  target_compile_options(mpi_migration_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
   foreach(ranks 2 4)
+    add_test(NAME mpi.water_drop_migration_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+             $<TARGET_FILE:mpi_migration_test> ${PROJECT_SOURCE_DIR}/tests/stress/water_drop_5m_2d.json)
+    set_tests_properties(mpi.water_drop_migration_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
     foreach(scene falling_box_3d propeller_3d)
       add_test(NAME mpi.${scene}_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
                $<TARGET_FILE:mpi_bodies_test> ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
