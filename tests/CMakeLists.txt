@@ -337,6 +337,10 @@ if(SWIRL_MPIRUN)
     # rewrites the last frame and energy.csv bit for bit; on 4 ranks it refuses (exit 2) and names the rank count.
     add_test(NAME cli.mpi_resume_on_2_ranks_continues_bit_identically COMMAND sh -c
              "d='${out}/mpi_resume'; rm -rf \"$d\"; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.1 --set outputs.particles.format=ply --set 'outputs.energy={}' --checkpoint-every 10 --out \"$d/run\" --quiet || exit 1; cp \"$d/run/particles.0004.ply\" \"$d/run/energy.csv\" \"$d/\"; rm \"$d\"/run/rank*of2/checkpoint.000000020.swck \"$d/run/particles.0004.ply\" || exit 1; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' resume \"$d/run\" --quiet || exit 1; cmp \"$d/particles.0004.ply\" \"$d/run/particles.0004.ply\" && cmp \"$d/energy.csv\" \"$d/run/energy.csv\" || exit 1; '${SWIRL_MPIRUN}' -np 4 --oversubscribe '$<TARGET_FILE:swirl>' resume \"$d/run\" --quiet 2>\"$d/err.txt\"; rc=$?; cat \"$d/err.txt\"; [ $rc -eq 2 ] && grep -q 'resume on as many ranks as wrote them' \"$d/err.txt\"")
+    # Ctrl-C on mpirun (which sends SIGTERM to every rank) during a 2-rank run: every rank stops after the same step
+    # and writes its checkpoint, rank 0 says how to continue, and `mpirun -np 2 swirl resume` finishes the run.
+    add_test(NAME cli.mpi_run_stops_on_sigint_with_a_checkpoint_per_rank COMMAND sh -c
+             "d='${out}/mpi_sigint'; rm -rf \"$d\"; mkdir -p \"$d\"; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 3 --set outputs.particles.format=ply --out \"$d/run\" --quiet 2>\"$d/err.txt\" & p=$!; i=0; while [ ! -e \"$d/run/particles.0005.ply\" ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -INT $p; wait $p; cat \"$d/err.txt\"; ls \"$d\"/run/rank0of2/checkpoint.*.swck \"$d\"/run/rank1of2/checkpoint.*.swck && grep -q 'every rank wrote its checkpoint' \"$d/err.txt\" && [ ! -e \"$d/run/particles.0091.ply\" ] && '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' resume \"$d/run\" --quiet && [ -e \"$d/run/particles.0091.ply\" ]")
     # A scene with an output not distributed yet (probes) is refused on 2 ranks: exit 7, nothing written.
     add_test(NAME cli.mpi_run_refuses_outputs_not_distributed_yet COMMAND sh -c
              "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --set 'outputs.probes={\"pressure\": {\"points\": [{\"name\": \"p\", \"position\": [0, 0.1, 0]}]}}' --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
@@ -346,7 +350,8 @@ if(SWIRL_MPIRUN)
              "rm -rf '${out}/mpi_guard'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/tests/data/guards/blow_up_min_step.json' --out '${out}/mpi_guard' --quiet 2>'${out}/mpi_guard_err.txt'; rc=$?; cat '${out}/mpi_guard_err.txt'; [ $rc -eq 5 ] && [ $(grep -c 'error: rank [0-9]: fluid left the closed domain at step 6,' '${out}/mpi_guard_err.txt') -eq 1 ] && [ -e '${out}/mpi_guard/particles.0002.ply' ]")
     set_tests_properties(cli.mpi_run_guard_stops_every_rank_at_one_process_step cli.mpi_run_on_2_ranks_writes_the_frames_of_one
                          cli.mpi_run_on_2_ranks_writes_the_bodies_of_one cli.mpi_run_on_2_ranks_writes_vdb_preview_and_energy
-                         cli.mpi_resume_on_2_ranks_continues_bit_identically cli.mpi_run_refuses_outputs_not_distributed_yet
+                         cli.mpi_resume_on_2_ranks_continues_bit_identically cli.mpi_run_stops_on_sigint_with_a_checkpoint_per_rank
+                         cli.mpi_run_refuses_outputs_not_distributed_yet
                          PROPERTIES LABELS cli PROCESSORS 2 TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endif()
 endif()

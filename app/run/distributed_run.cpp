@@ -10,6 +10,7 @@
 #include "app/run/run_limits.h"
 #include "app/run/run_loop.h"
 #include "app/run/run_statistics.h"
+#include "app/run/stop_signals.h"
 #include "app/scene/scene.h"
 #include "distributed/communicator.h"
 #include "distributed/mpi_distribution.h"
@@ -20,6 +21,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -237,8 +239,10 @@ public:
         if (resume) restore(*resume);
         if (root_ && !opt_.quiet) announce(resume);
         t0_ = std::chrono::steady_clock::now();
+        const StopSignals signals;
         try {
             advance();
+            if (stopSignal_) stopBySignal();
         } catch (const std::exception& e) {
             // Only this rank may have met it (a write on rank 0, an allocation): end them all rather than hang.
             std::fprintf(stderr, "error: rank %d: %s\n", comm_.rank(), e.what());
@@ -283,8 +287,8 @@ private:
     void advance() {
         for (int f = frames_ + 1;; ++f) {
             const double frameTime = (f - 1) / p_.scene.fps, target = std::min(end_, frameTime);
-            while (sim_.time() < target - 1e-9 && guardStop_.empty()) step(target);
-            if (!guardStop_.empty()) return;
+            while (sim_.time() < target - 1e-9 && guardStop_.empty() && !stopSignal_) step(target);
+            if (!guardStop_.empty() || stopSignal_) return;
             if (sim_.diagnostics().nonFinite > 0) {  // collective: every rank stops at this frame
                 nan_ = true;
                 return;
@@ -314,6 +318,20 @@ private:
             return;
         }
         if (checkpointEvery_ > 0 && sim_.stepCount() % checkpointEvery_ == 0 && sim_.time() < end_ - 1e-9) writeCheckpoint();
+        // A signal reaches the ranks at different steps (mpirun forwards it to each; a batch system signals each
+        // task): the largest over the ranks, after every step, stops them all after the same one.
+        stopSignal_ = int(comm_.max(double(stopSignal())));
+    }
+
+    // After SIGINT/SIGTERM: a checkpoint of the state after the last step on every rank, then the exit code.
+    void stopBySignal() {
+        writeCheckpoint();
+        if (root_)
+            std::fprintf(stderr,
+                         "swirl: %s at step %ld, t = %.6g s: every rank wrote its checkpoint in %s/rank<R>of%d/; the %d "
+                         "frames written so far are kept\n       continue with: mpirun -np %d swirl resume %s\n",
+                         stopSignal_ == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)", sim_.stepCount(),
+                         sim_.time(), p_.outDir.c_str(), comm_.size(), frames_, comm_.size(), p_.outDir.c_str());
     }
 
     void writeFrame(int f) {
@@ -353,6 +371,7 @@ private:
     }
 
     int finish() {
+        if (stopSignal_) return stopSignal_ == SIGINT ? kExitInterrupted : kExitTerminated;
         const double wallSeconds = wall();
         const Diagnostics d = sim_.diagnostics();
         // The balance figures are this process's traffic since it started (a resumed run: since the resume).
@@ -400,6 +419,7 @@ private:
     RunStatistics stats_;
     int frames_ = 0;
     bool nan_ = false;
+    int stopSignal_ = 0;  // SIGINT or SIGTERM, on every rank after the same step
     std::string guardStop_;
     GuardKind guardKind_ = GuardKind::None;
     double wallBefore_ = 0;  // s, and steps, before the checkpoint a resumed run started from

@@ -1,5 +1,7 @@
 #include "app/run/run_loop.h"
 
+#include "app/run/stop_signals.h"
+
 #include "app/output/body_writer.h"
 #include "app/output/energy_writer.h"
 #include "app/output/probes.h"
@@ -22,29 +24,6 @@
 namespace swirl {
 
 namespace {
-
-// The signal that asked the run to stop (0: none). Set by the handler, read between steps.
-volatile std::sig_atomic_t g_stopSignal = 0;
-extern "C" void onStopSignal(int signal) { g_stopSignal = signal; }
-
-// SIGINT and SIGTERM stop the run after the current step, with a checkpoint, for as long as the run lasts.
-// SA_RESETHAND: a second Ctrl-C while the checkpoint is written kills the process at once.
-struct StopSignals {
-    struct sigaction oldInt {}, oldTerm {};
-    StopSignals() {
-        g_stopSignal = 0;
-        struct sigaction sa {};
-        sa.sa_handler = onStopSignal;
-        sigemptyset(&sa.sa_mask);
-        sa.sa_flags = SA_RESETHAND;
-        sigaction(SIGINT, &sa, &oldInt);
-        sigaction(SIGTERM, &sa, &oldTerm);
-    }
-    ~StopSignals() {
-        sigaction(SIGINT, &oldInt, nullptr);
-        sigaction(SIGTERM, &oldTerm, nullptr);
-    }
-};
 
 class Progress {
 public:
@@ -303,8 +282,8 @@ void RunLoop::advance() {
         if (sim_.time() >= frameTime - 1e-9) writeFrame();
         progress_.update(sim_, endTime, frame_, frames_, wall(), false);
         // Between steps, after the frame a step completed: the state a checkpoint can resume exactly.
-        if (g_stopSignal) {
-            stopSignal_ = g_stopSignal;
+        if (stopSignal()) {
+            stopSignal_ = stopSignal();
             return;
         }
         if (rs_.checkpointEvery > 0 && sim_.stepCount() % rs_.checkpointEvery == 0 && sim_.time() < endTime - 1e-9)
