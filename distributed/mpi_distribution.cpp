@@ -24,16 +24,36 @@ void MpiDistribution::migrate(ParticleStore& fluid, const std::vector<double>* w
     if (!started_) {
         // Every rank built the same scene: rank 0's copy of its particles is the one kept, numbered in scene
         // order by a global id that travels with each particle (outputs and tests name particles by it).
+        nextId_ = fluid.size();
         owned_ = comm_.rank() == 0 ? fluid.size() : 0;
         fluid.resize(owned_);
         Field<std::uint64_t>& id = fluid.add<std::uint64_t>(kIdField, 0);
         for (std::size_t i = 0; i < owned_; ++i) id[i] = i;
         started_ = true;
     }
-    fluid.resize(owned_);  // drop the halo
+    owned_ = fluid.size();  // the halo was dropped; effects may have added or removed particles since
     if (workWeights) imbalance_ = domain_->rebalance(fluid.get<Vec3>("x").data(), owned_, workWeights->data());
     domain_->migrate(fluid);
     owned_ = fluid.size();
+}
+
+void MpiDistribution::dropHalo(ParticleStore& fluid) {
+    if (fluid.size() < owned_) throw std::logic_error("MpiDistribution: the store lost owned particles outside the step");
+    fluid.resize(owned_);
+}
+
+void MpiDistribution::numberNewParticles(ParticleStore& fluid, std::size_t count) {
+    if (takesNewParticles()) {
+        std::uint64_t* id = fluid.get<std::uint64_t>(kIdField).data();
+        for (std::size_t k = 0; k < count; ++k) id[fluid.size() - count + k] = nextId_ + k;
+    }
+    nextId_ += count;
+}
+
+std::vector<std::uint64_t> MpiDistribution::saveState() const {
+    std::vector<std::uint64_t> state = domain_->partition().firstKeys();
+    state.push_back(nextId_);
+    return state;
 }
 
 void MpiDistribution::appendHalo(ParticleStore& fluid) {
@@ -66,10 +86,11 @@ double MpiDistribution::max(double value) {
 }
 
 void MpiDistribution::restoreState(const std::vector<std::uint64_t>& state, std::size_t owned) {
-    if (int(state.size()) != comm_.size())
-        throw std::invalid_argument("the checkpoint was written on " + std::to_string(state.size()) + " MPI ranks, this run has " +
+    if (state.size() != std::size_t(comm_.size()) + 1)
+        throw std::invalid_argument("the checkpoint was written on " + std::to_string(int(state.size()) - 1) + " MPI ranks, this run has " +
                                     std::to_string(comm_.size()) + ": resume it on as many");
-    domain_->setPartition(MortonPartition::fromFirstKeys(state));
+    domain_->setPartition(MortonPartition::fromFirstKeys(std::vector<std::uint64_t>(state.begin(), state.end() - 1)));
+    nextId_ = state.back();
     owned_ = owned;
     started_ = true;
 }

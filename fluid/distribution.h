@@ -26,10 +26,17 @@ public:
     // The simulation's settings (domain, support radius, dimension), once, when it initializes.
     virtual void attach(const FluidSettings& settings) = 0;
 
-    // Drops the halo, sends the particles that left this process's region to their owners and receives those
-    // that entered it. With `workWeights` (one per owned particle: its pairs, the work of its passes) the regions
-    // are first re-cut so that every process holds the same work.
+    // Drops the halo: the store then holds only this process's particles, which effects may add to and remove from
+    // (emitters, sinks) before the migration. The first call of a step.
+    virtual void dropHalo(ParticleStore& fluid) = 0;
+    // Sends the particles (the store's, the halo dropped) that left this process's region to their owners and
+    // receives those that entered it. With `workWeights` (one per particle: its pairs, the work of its passes) the
+    // regions are first re-cut so that every process holds the same work.
     virtual void migrate(ParticleStore& fluid, const std::vector<double>* workWeights) = 0;
+    // New particles (an emitter's layer): every process is offered the same ones, in the same order; this one adds
+    // them when it returns true (exactly one process does), and then numbers the `count` it appended last.
+    virtual bool takesNewParticles() const = 0;
+    virtual void numberNewParticles(ParticleStore& fluid, std::size_t count) = 0;
     // Appends the halo after the owned particles.
     virtual void appendHalo(ParticleStore& fluid) = 0;
     virtual std::size_t ownedCount() const = 0;
@@ -39,7 +46,7 @@ public:
     virtual void sum(double* values, int count) = 0;
     virtual double max(double value) = 0;
 
-    // Checkpoints: what a resumed run needs besides the particles (the regions' cuts), and its restore once the fluid
+    // Checkpoints: what a resumed run needs besides the particles (the regions' cuts, the next id), and its restore once the fluid
     // store holds exactly this process's owned particles as the checkpoint kept them (`owned` of them).
     virtual std::vector<std::uint64_t> saveState() const = 0;
     virtual void restoreState(const std::vector<std::uint64_t>& state, std::size_t owned) = 0;

@@ -66,22 +66,38 @@ std::size_t Simulation::addBoundaryParticles(const std::vector<Vec3>& x, const s
 }
 
 void Simulation::emitFluidParticles(const Vec3* x, const Vec3* v, std::size_t n) {
+    // Every process counts the layer and its energy; with a distribution one of them adds it (the others' sums
+    // are then the same without a reduction).
     for (std::size_t k = 0; k < n; ++k) exchangedEnergy_ += particleEnergy(x[k], v[k]);
+    emitted_ += n;
+    if (distribution_ && !distribution_->takesNewParticles()) return distribution_->numberNewParticles(fluid_, n);
     const std::size_t n0 = fluid_.size();
     fluid_.resize(n0 + n);
     for (std::size_t k = 0; k < n; ++k) {
         (*x_)[n0 + k] = x[k];
         (*v_)[n0 + k] = v[k];
     }
-    emitted_ += n;
+    if (distribution_) distribution_->numberNewParticles(fluid_, n);
 }
 
 void Simulation::removeFluidParticles(const std::uint8_t* remove) {
-    for (std::size_t i = 0; i < fluid_.size(); ++i)
-        if (remove[i]) exchangedEnergy_ -= particleEnergy((*x_)[i], (*v_)[i]);
+    double local[2] = {0, 0};  // distributed: the energy and count of this process's removed particles
+    for (std::size_t i = 0; i < fluid_.size(); ++i) {
+        if (!remove[i]) continue;
+        const double e = particleEnergy((*x_)[i], (*v_)[i]);
+        if (distribution_) local[0] += e;
+        else exchangedEnergy_ -= e;
+    }
     const std::size_t n0 = fluid_.size();
     fluid_.removeFlagged(remove, sortOrder_);
-    removed_ += n0 - fluid_.size();
+    if (!distribution_) {
+        removed_ += n0 - fluid_.size();
+        return;
+    }
+    local[1] = double(n0 - fluid_.size());
+    sumOverProcesses(local, 2);  // collective: every process calls it, removing or not
+    exchangedEnergy_ -= local[0];
+    removed_ += std::size_t(local[1]);
 }
 
 void Simulation::enableBoundaryReactions(std::vector<std::int32_t> bodyOf, int bodyCount) {
@@ -169,6 +185,8 @@ void Simulation::step(double untilTime) {
     if (!initialized_) throw std::logic_error("step before initialize");
     exchangedEnergy_ = 0;
     externalPower_ = 0;
+    // The store holds this process's particles only while the effects before the search add and remove some.
+    if (distribution_) stage(stages_.exchange, [&] { distribution_->dropHalo(fluid_); });
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
     if (distribution_) stage(stages_.exchange, [&] { migrateParticles(); });
     if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
@@ -209,7 +227,8 @@ void Simulation::setDistribution(Distribution* distribution) {
 // The effects whose passes refresh the halo fields they read (docs/scale-out.md, "What is built").
 static bool distributedEffect(const std::string& name) {
     return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar" ||
-           name == "vorticity_confinement" || name == "rigid bodies" || name == "no-slip ghosts";
+           name == "vorticity_confinement" || name == "rigid bodies" || name == "no-slip ghosts" || name == "emitter" ||
+           name == "sink";
 }
 
 void Simulation::refuseWhatCannotRunDistributed() const {

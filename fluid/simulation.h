@@ -119,6 +119,8 @@ public:
 
     // Emitters and sinks (BeforeNeighborhood stage only: the neighbor lists are rebuilt right after).
     // New particles get x, v and every other field's initial value (density ρ0, no pressure, ω = 0).
+    // Distributed, both are collective: every process emits the same layer (one of them adds it) and removes its own
+    // flagged particles (none, maybe), so the counters and the exchanged energy are the same everywhere.
     void emitFluidParticles(const Vec3* x, const Vec3* v, std::size_t n);
     // Removes the fluid particles flagged in `remove` (one flag per particle).
     void removeFluidParticles(const std::uint8_t* remove);

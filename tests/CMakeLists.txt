@@ -290,7 +290,7 @@ if(TARGET swirl_distributed)
              $<TARGET_FILE:mpi_domain_test>)
     set_tests_properties(mpi.domain_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 300
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
-    foreach(scene dam_break_3d dam_break_3d_micropolar dam_break_3d_no_slip dam_break_3d_vorticity)
+    foreach(scene dam_break_3d dam_break_3d_micropolar dam_break_3d_no_slip dam_break_3d_vorticity inflow_outflow_3d)
       add_test(NAME mpi.${scene}_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
                $<TARGET_FILE:mpi_dam_break_test> ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
       set_tests_properties(mpi.${scene}_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600

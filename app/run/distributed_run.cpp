@@ -76,11 +76,16 @@ public:
         if (comm.rank() != 0) return 0;
         const std::size_t total = all.size() / record;
         frame_.resize(total);
+        // In id order: the scene's particles first, in scene order, then an emitter's in the order they came in
+        // (a sink leaves gaps in the ids, not in the frame).
+        order_.resize(total);
         for (std::size_t k = 0; k < total; ++k) {
-            const unsigned char* r = all.data() + k * record;
-            std::uint64_t i;
-            std::memcpy(&i, r, 8);
-            if (i >= total) throw std::logic_error("distributed run: particle ids are not 0 … N-1");
+            std::memcpy(&order_[k].first, all.data() + k * record, 8);
+            order_[k].second = k;
+        }
+        std::sort(order_.begin(), order_.end());
+        for (std::size_t i = 0; i < total; ++i) {
+            const unsigned char* r = all.data() + order_[i].second * record;
             std::memcpy(static_cast<void*>(&frame_.get<Vec3>("x")[i]), r + 8, sizeof(Vec3));
             std::memcpy(static_cast<void*>(&frame_.get<Vec3>("v")[i]), r + 8 + sizeof(Vec3), sizeof(Vec3));
             std::memcpy(&frame_.get<Real>("density")[i], r + 8 + 2 * sizeof(Vec3), sizeof(Real));
@@ -110,6 +115,7 @@ private:
     std::size_t recordBytes() const { return 8 + 2 * sizeof(Vec3) + 2 * sizeof(Real) + (omega_ ? sizeof(Vec3) : 0); }
     bool omega_;
     ParticleStore frame_;
+    std::vector<std::pair<std::uint64_t, std::size_t>> order_;  // (id, record), sorted
 };
 
 struct Prepared {

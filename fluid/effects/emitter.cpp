@@ -45,14 +45,16 @@ bool Emitter::blocked(const Simulation& sim, const Vec3d& offset) const {
     const double r = 0.5 * spacing_, reach = 2 * spacing_;
     const double extent = s_.halfExtents.norm() + reach;
     const Vec3* x = sim.fluid().get<Vec3>("x").data();
-    for (std::size_t i = 0, count = sim.fluid().size(); i < count; ++i) {
+    bool blocked = false;
+    for (std::size_t i = 0, count = sim.fluid().size(); i < count && !blocked; ++i) {
         const Vec3d d = x[i].cast<double>() - offset;
         const double along = d.dot(n);
         if (std::abs(along) > reach || (d - along * n).norm() > extent) continue;
         for (const Vec3d& p : layer_)
-            if ((d - p).squaredNorm() < r * r) return true;
+            if ((d - p).squaredNorm() < r * r) blocked = true;
     }
-    return false;
+    // Distributed: any process's particles block it (the store holds this process's own here).
+    return sim.maxOverProcesses(blocked ? 1.0 : 0.0) > 0;
 }
 
 void Emitter::restoreState(const std::vector<double>& state) {
@@ -113,7 +115,7 @@ void Sink::beforeNeighborhood(Simulation& sim) {
         remove_[i] = region_.contains(x[i].cast<double>()) ? 1 : 0;
         any |= remove_[i] != 0;
     }
-    if (any) sim.removeFluidParticles(remove_.data());
+    if (any || sim.distribution()) sim.removeFluidParticles(remove_.data());  // collective when distributed
 }
 
 }  // namespace swirl

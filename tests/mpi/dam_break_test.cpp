@@ -1,5 +1,6 @@
 // The 3D dam break stepped on several MPI ranks (issue 19), run by ctest with mpirun on 1, 2 and 4 ranks:
-//   - the same fluid particle count as one process alone, at every step's exchange and at the end;
+//   - the same fluid particle count as one process alone at every frame (with an emitter and a sink, the same
+//     particles come and go);
 //   - kinetic and potential energy at t = 0.3 s within 0.1 % of one process alone (the sums are grouped
 //     differently, so the solves stop at round-off-different points; the issue's tolerance);
 //   - at frames 1 and 2 (t = 1/30, 1/15 s) every particle (by global id) has the position, velocity and ω it has
@@ -9,7 +10,7 @@
 //     Later, one particle's discrete choices (active set, free surface) can flip on round-off and its path
 //     differs by millimetres (frame 5: up to 1 cm for the worst particle), so the late check is on energies;
 //   - a second run on the same ranks is bit-identical on every rank (owned particles' x and v);
-//   - an effect that cannot run distributed yet (a sink) is refused at start on every rank with
+//   - an effect that cannot run distributed yet (the wall loads of a force probe) is refused at start on every rank with
 //     the same message naming it, rather than run wrong or leave a rank waiting.
 // Scene (the argument): tests/data/mpi/dam_break_3d.json (5,200 particles, gravity and XSPH) or
 // dam_break_3d_micropolar.json (gravity, viscosity and the bounded micropolar model) or
@@ -43,7 +44,8 @@ using test::expect;
 struct Result {
     double kinetic = 0, potential = 0, count = 0, seconds = 0;
     long steps = 0;
-    bool countKept = true;
+    std::vector<double> counts;  // fluid particles over all processes at every frame
+    std::uint64_t sceneCount = 0;  // the scene's particles, ids 0 … sceneCount − 1
     std::uint64_t checksum = 0;  // this rank's owned particles
     std::size_t owned = 0, halo = 0;
     std::vector<unsigned char> state[2];  // (id, x, v, ω) of every particle at kCompareFrames, all ranks' together
@@ -88,27 +90,37 @@ struct Difference {
     double largestOmega = 0;  // max |ω| of the reference state, 1/s
 };
 
-// Largest |Δx|, |Δv| and |Δω| between two gathered states, particle by particle (by id); infinite if the ids differ.
-Difference stateDifference(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b) {
+constexpr std::uint64_t kEmitted = ~std::uint64_t(0);  // alone, an emitted particle's id (the field's default)
+
+// Largest |Δx|, |Δv| and |Δω| between two gathered states, particle by particle (by id), over the scene's particles
+// (ids below `sceneCount`: an emitter's particles are numbered by the distribution in the order they came in, and
+// alone not at all); infinite if those ids differ.
+Difference stateDifference(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b, std::uint64_t sceneCount) {
     std::map<std::uint64_t, ParticleState> byId;
+    std::size_t scene = 0;
     for (std::size_t k = 0; k + kRecord <= b.size(); k += kRecord) {
         std::uint64_t id;
         const ParticleState p = readRecord(b.data() + k, id);
+        if (id >= sceneCount) continue;
         byId[id] = p;
+        ++scene;
     }
-    if (a.size() != b.size() || byId.size() != b.size() / kRecord) return {};
+    if (a.size() != b.size() || byId.size() != scene) return {};
     Difference d{0, 0, 0};
     double wmax = 0;
     for (std::size_t k = 0; k + kRecord <= a.size(); k += kRecord) {
         std::uint64_t id;
         const ParticleState p = readRecord(a.data() + k, id);
+        if (id >= sceneCount) continue;
         const auto it = byId.find(id);
         if (it == byId.end()) return {};
         d.x = std::max(d.x, double((p.x - it->second.x).norm()));
         d.v = std::max(d.v, double((p.v - it->second.v).norm()));
         d.w = std::max(d.w, double((p.w - it->second.w).norm()));
         wmax = std::max(wmax, double(it->second.w.norm()));
+        --scene;
     }
+    if (scene != 0) return {};
     d.largestOmega = wmax;
     return d;
 }
@@ -122,11 +134,11 @@ Result run(const Communicator* comm) {
     BuiltScene scene = buildScene(resolved, kScene, distribution.get());
     Simulation& sim = *scene.simulation;
     if (!comm) {  // alone: the same ids, in scene order, before the first sort
-        auto& id = sim.fluid().add<std::uint64_t>(MpiDistribution::kIdField, 0);
+        auto& id = sim.fluid().add<std::uint64_t>(MpiDistribution::kIdField, kEmitted);
         for (std::size_t i = 0; i < sim.fluid().size(); ++i) id[i] = i;
     }
     Result r;
-    const double start = sim.totalFluidCount();
+    r.sceneCount = std::uint64_t(sim.totalFluidCount());
     const auto t0 = std::chrono::steady_clock::now();
     // Frame by frame (the steps land on the frame times), so that states are compared at the same time.
     const int frames = int(std::lround(scene.endTime * scene.fps));
@@ -135,8 +147,8 @@ Result run(const Communicator* comm) {
         while (sim.time() < frameTime - 1e-12) {
             sim.step(frameTime);
             ++r.steps;
-            r.countKept &= sim.totalFluidCount() == start;
         }
+        r.counts.push_back(sim.totalFluidCount());
         for (int k = 0; k < 2; ++k)
             if (f == kCompareFrames[k]) r.state[k] = gatherState(comm, sim);
     }
@@ -178,13 +190,14 @@ int main(int argc, char** argv) {
                         (unsigned long long)halo[std::size_t(r)]);
     }
     const bool rank0 = comm.rank() == 0;
-    expect(comm, a.countKept && (!rank0 || a.count == alone.count), "the fluid particle count equals one process's at every step");
+    expect(comm, !rank0 || (a.counts == alone.counts && a.count == alone.count),
+           "the fluid particle count equals one process's at every frame");
     expect(comm, !rank0 || std::abs(a.kinetic - alone.kinetic) <= 1e-3 * std::abs(alone.kinetic),
            "kinetic energy at 0.3 s within 0.1 % of one process alone");
     expect(comm, !rank0 || std::abs(a.potential - alone.potential) <= 1e-3 * std::abs(alone.potential),
            "potential energy at 0.3 s within 0.1 % of one process alone");
     for (int k = 0; k < 2; ++k) {
-        const Difference d = rank0 ? stateDifference(a.state[k], alone.state[k]) : Difference{0, 0, 0};
+        const Difference d = rank0 ? stateDifference(a.state[k], alone.state[k], alone.sceneCount) : Difference{0, 0, 0};
         if (rank0)
             std::printf("frame %d: largest |dx| %.2e m, |dv| %.2e m/s, |dw| %.2e 1/s (largest |w| %.2e 1/s) against one process\n",
                         kCompareFrames[k], d.x, d.v, d.w, d.largestOmega);
@@ -197,12 +210,13 @@ int main(int argc, char** argv) {
     std::string refusal;
     try {
         MpiDistribution distribution(comm);
-        buildScene(loadScene(kScene, {R"(effects.sink={"min": [0.6, 0, -0.3], "max": [0.8, 0.2, 0.3]})"}), kScene, &distribution);
+        buildScene(loadScene(kScene, {R"(outputs.probes={"forces": {"regions": [{"name": "wall", "min": [0.7, 0, -0.3], "max": [0.9, 1, 0.3]}]}})"}),
+                   kScene, &distribution);
     } catch (const std::invalid_argument& e) {
         refusal = e.what();
     }
     if (rank0) std::printf("refusal: %s\n", refusal.c_str());
-    expect(comm, refusal.find("effect 'sink' cannot run on several processes yet") != std::string::npos,
+    expect(comm, refusal.find("effect 'wall loads' cannot run on several processes yet") != std::string::npos,
            "an effect that cannot run distributed is refused at start with its name");
     return test::mpiFailures() == 0 ? 0 : 1;
 }
