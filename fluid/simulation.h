@@ -166,7 +166,7 @@ public:
     const WallGhosts* wallGhosts() const { return wallGhosts_; }
 
     // Sharing the fluid with other processes (fluid/distribution.h), set before initialize(); null: alone.
-    // Only gravity, XSPH, viscosity, micropolar, vorticity confinement, rigid bodies and static walls run distributed so far:
+    // Every effect but the wall loads (force probes) runs distributed so far:
     // initialize() refuses anything else by name.
     void setDistribution(Distribution* distribution);
     // The persistent field of each particle's pairs in its last search, which the re-cuts balance (distributed only).

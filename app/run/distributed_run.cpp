@@ -199,6 +199,10 @@ Json summary(const Prepared& p, const RunStatistics& stats, const Diagnostics& d
     s["threads"] = threads;
     s["fluid_particles"] = std::uint64_t(sim.totalFluidCount());
     s["boundary_particles"] = sim.boundary().size();
+    s["removed_fluid_particles"] = p.scene.removedOutsideTanks + p.scene.removedInsideWalls;
+    s["removed_inside_bodies"] = p.scene.removedInsideBodies;
+    s["emitted_particles"] = sim.emittedParticles();  // over all ranks (every rank counts each layer)
+    s["sunk_particles"] = sim.removedParticles();     // summed over the ranks
     s["steps"] = stats.steps;
     s["frames_written"] = p.scene.writeParticles ? frames : 0;
     s["simulated_seconds"] = sim.time();
