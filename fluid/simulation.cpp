@@ -228,7 +228,7 @@ void Simulation::setDistribution(Distribution* distribution) {
 static bool distributedEffect(const std::string& name) {
     return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar" ||
            name == "vorticity_confinement" || name == "rigid bodies" || name == "no-slip ghosts" || name == "emitter" ||
-           name == "sink";
+           name == "sink" || name == "wall loads";
 }
 
 void Simulation::refuseWhatCannotRunDistributed() const {

@@ -166,8 +166,8 @@ public:
     const WallGhosts* wallGhosts() const { return wallGhosts_; }
 
     // Sharing the fluid with other processes (fluid/distribution.h), set before initialize(); null: alone.
-    // Every effect but the wall loads (force probes) runs distributed so far:
-    // initialize() refuses anything else by name.
+    // initialize() refuses, by name, an effect not known to refresh the halo fields it reads (today every effect
+    // is known).
     void setDistribution(Distribution* distribution);
     // The persistent field of each particle's pairs in its last search, which the re-cuts balance (distributed only).
     static constexpr const char* kPairsField = "distributed.pairs";

@@ -341,9 +341,14 @@ if(SWIRL_MPIRUN)
     # and writes its checkpoint, rank 0 says how to continue, and `mpirun -np 2 swirl resume` finishes the run.
     add_test(NAME cli.mpi_run_stops_on_sigint_with_a_checkpoint_per_rank COMMAND sh -c
              "d='${out}/mpi_sigint'; rm -rf \"$d\"; mkdir -p \"$d\"; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 3 --set outputs.particles.format=ply --out \"$d/run\" --quiet 2>\"$d/err.txt\" & p=$!; i=0; while [ ! -e \"$d/run/particles.0005.ply\" ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -INT $p; wait $p; cat \"$d/err.txt\"; ls \"$d\"/run/rank0of2/checkpoint.*.swck \"$d\"/run/rank1of2/checkpoint.*.swck && grep -q 'every rank wrote its checkpoint' \"$d/err.txt\" && [ ! -e \"$d/run/particles.0091.ply\" ] && '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' resume \"$d/run\" --quiet && [ -e \"$d/run/particles.0091.ply\" ]")
-    # A scene with an output not distributed yet (probes) is refused on 2 ranks: exit 7, nothing written.
-    add_test(NAME cli.mpi_run_refuses_outputs_not_distributed_yet COMMAND sh -c
-             "rm -rf '${out}/mpi_refused'; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json' --set 'outputs.probes={\"pressure\": {\"points\": [{\"name\": \"p\", \"position\": [0, 0.1, 0]}]}}' --out '${out}/mpi_refused' 2>'${out}/mpi_refused_err.txt'; rc=$?; cat '${out}/mpi_refused_err.txt'; [ $rc -eq 7 ] && [ ! -e '${out}/mpi_refused' ] && [ $(grep -c 'is not written by a run on several MPI ranks yet' '${out}/mpi_refused_err.txt') -eq 1 ]")
+    # Probes on 2 ranks (every rank samples its own particles, the sums are over the ranks, rank 0 writes): the dam
+    # break to 0.3 s with a pressure point in the column, a wall sensor and a force box on its wall and a wave gauge
+    # through it writes one process's probes_*.csv, every column within 1e-3 of its quantity's largest value
+    # (measured 2.4e-4: the probes read the pressure solve's κ, which stops at 0.01 % density error, so runs whose
+    # sums are grouped differently differ at that scale).
+    set(probes "outputs.probes={\"plot\": false, \"pressure\": {\"points\": [{\"name\": \"p\", \"position\": [-0.6, 0.05, 0]}, {\"name\": \"wall\", \"position\": [-0.8, 0.1, 0], \"normal\": [1, 0, 0], \"size\": 0.1}]}, \"gauges\": {\"lines\": [{\"name\": \"g\", \"position\": [-0.6, 0, 0], \"height\": 0.8}]}, \"forces\": {\"regions\": [{\"name\": \"left\", \"min\": [-0.9, 0, -0.3], \"max\": [-0.75, 1, 0.3]}]}}")
+    add_test(NAME cli.mpi_run_on_2_ranks_writes_the_probes_of_one COMMAND sh -c
+             "d='${out}/mpi_probes'; rm -rf \"$d\"; for n in 2 1; do '${SWIRL_MPIRUN}' -np $n --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.3 --set '${probes}' --out \"$d/$n\" --quiet || exit 1; done; for f in pressure gauges forces; do /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_table.py' \"$d/2/probes_$f.csv\" \"$d/1/probes_$f.csv\" 1e-3 || exit 1; done")
     # A run guard on several ranks: the guard scene that leaks (tests/data/guards) stops both ranks at the step one
     # process stops (step 6), with exit 5 and one message naming the rank that holds the particle; frames kept.
     add_test(NAME cli.mpi_run_guard_stops_every_rank_at_one_process_step COMMAND sh -c
@@ -351,7 +356,7 @@ if(SWIRL_MPIRUN)
     set_tests_properties(cli.mpi_run_guard_stops_every_rank_at_one_process_step cli.mpi_run_on_2_ranks_writes_the_frames_of_one
                          cli.mpi_run_on_2_ranks_writes_the_bodies_of_one cli.mpi_run_on_2_ranks_writes_vdb_preview_and_energy
                          cli.mpi_resume_on_2_ranks_continues_bit_identically cli.mpi_run_stops_on_sigint_with_a_checkpoint_per_rank
-                         cli.mpi_run_refuses_outputs_not_distributed_yet
+                         cli.mpi_run_on_2_ranks_writes_the_probes_of_one
                          PROPERTIES LABELS cli PROCESSORS 2 TIMEOUT 300 ENVIRONMENT "${mpi_env}")
   endif()
 endif()

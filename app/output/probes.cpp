@@ -43,35 +43,38 @@ double sampleThickness(const Simulation& sim) {
 }
 
 // The gauge readings (m above the foot) from the fluid's fill c(y) = Σ_j V_j W along the line, sampled every
-// ds, the surface being where c falls through ½ (linear between samples).
+// ds, the surface being where c falls through ½ (linear between samples). The fill is taken at every point of the
+// line first (so that processes sharing the fluid can sum theirs), then read.
 // The highest wet point: from the top down to the first c ≥ ½.
-template <class Fill>
-double highestWetPoint(const WaveGauge& g, const Fill& filled, double ds) {
+GaugeLine highestLine(const WaveGauge& g, double ds) {
     const int steps = std::max(1, int(std::ceil(g.height / ds)));
-    const double step = g.height / steps;
-    double above = filled(g.foot + Vec3d(0, g.height, 0));
+    return {0.0, g.height / steps, steps};
+}
+double highestWetPoint(const WaveGauge& g, const GaugeLine& line, const double* c) {
+    double above = c[line.steps];
     if (above >= 0.5) return g.height;
-    for (int i = steps - 1; i >= 0; --i) {
-        const double c = filled(g.foot + Vec3d(0, i * step, 0));
-        if (c >= 0.5) return i * step + step * (c - 0.5) / (c - above);
-        above = c;
+    for (int i = line.steps - 1; i >= 0; --i) {
+        if (c[i] >= 0.5) return i * line.step + line.step * (c[i] - 0.5) / (c[i] - above);
+        above = c[i];
     }
     return 0;
 }
 // The water standing on the foot: from `start` above it (one particle diameter: the fill at a wall is about ½
 // wet or dry, the fluid's own kernel being cut by it) up to the first c < ½; 0 when dry there (or a film
 // thinner than `start`).
-template <class Fill>
-double standingWater(const WaveGauge& g, const Fill& filled, double ds, double start) {
-    if (start >= g.height) return 0;
-    double below = filled(g.foot + Vec3d(0, start, 0));
-    if (below < 0.5) return 0;
+GaugeLine standingLine(const WaveGauge& g, double ds, double start) {
+    if (start >= g.height) return {};
     const int steps = std::max(1, int(std::ceil((g.height - start) / ds)));
-    const double step = (g.height - start) / steps;
-    for (int i = 1; i <= steps; ++i) {
-        const double y = start + i * step, c = filled(g.foot + Vec3d(0, y, 0));
-        if (c < 0.5) return y - step + step * (below - 0.5) / (below - c);
-        below = c;
+    return {start, (g.height - start) / steps, steps};
+}
+double standingWater(const WaveGauge& g, const GaugeLine& line, const double* c) {
+    if (line.steps < 0) return 0;
+    double below = c[0];
+    if (below < 0.5) return 0;
+    for (int i = 1; i <= line.steps; ++i) {
+        const double y = line.start + i * line.step;
+        if (c[i] < 0.5) return y - line.step + line.step * (below - 0.5) / (below - c[i]);
+        below = c[i];
     }
     return g.height;
 }
@@ -157,7 +160,8 @@ void ProbeWriter::afterStep(Simulation& sim, double stepStart) {
 void ProbeWriter::buildGrids(const Simulation& sim) {
     if (gridStep_ == sim.stepCount()) return;
     const GridSpec spec = GridSpec::covering(sim.settings().domain, sim.kernel().supportRadius(), sim.dimension());
-    fluidGrid_.build(spec, sim.fluid().get<Vec3>("x").data(), sim.fluid().size());
+    // This process's own particles (all when alone): the sums below are then summed over the processes.
+    fluidGrid_.build(spec, sim.fluid().get<Vec3>("x").data(), sim.ownedCount());
     boundaryGrid_.build(spec, sim.boundary().get<Vec3>("x").data(), sim.boundary().size());
     gridStep_ = sim.stepCount();
 }
@@ -174,16 +178,28 @@ void ProbeWriter::samplePressures(const Simulation& sim) {
     const Vec3d g = sim.gravity();
     const CubicSplineKernel& kernel = sim.kernel();
     const Real h = kernel.supportRadius();
-    auto pressureAt = [&](const Vec3d& at) {
-        double num = 0, den = 0, fill = 0;
+    // Per point probe: Σ V_j [p_j + ρ_j g·(x − x_j)] W and Σ V_j W over the fluid (summed over the processes that
+    // share it), and the walls' Σ ψ_b W (every process has all the walls).
+    auto sumsAt = [&](const Vec3d& at, double* sums) {
         forEachWithin(fluidGrid_, at.cast<Real>(), h, [&](Index j, const Vec3& d) {
             const double W = kernel.W(d), rj = rho[j], V = m / rj;
             const double pj = rj * rj * (double(kd[j]) + wv * double(kv[j])) / rho0;
-            num += V * (pj + rj * g.dot(d.cast<double>())) * W;
-            den += V * W;
+            sums[0] += V * (pj + rj * g.dot(d.cast<double>())) * W;
+            sums[1] += V * W;
         });
+        double fill = 0;
         forEachWithin(boundaryGrid_, at.cast<Real>(), h, [&](Index b, const Vec3& d) { fill += double(psi[b]) * kernel.W(d); });
-        return den > 0 && den + fill >= 0.5 ? num / den : 0.0;
+        return fill;
+    };
+    const std::size_t n = s_.pressure.size();
+    sums_.assign(2 * n, 0.0);
+    fills_.assign(n, 0.0);
+    for (std::size_t k = 0; k < n; ++k)
+        if (pressureRegion_[k] < 0) fills_[k] = sumsAt(s_.pressure[k].position, &sums_[2 * k]);
+    sim.sumOverProcesses(sums_.data(), int(sums_.size()));
+    auto pressureAt = [&](std::size_t k) {
+        const double num = sums_[2 * k], den = sums_[2 * k + 1];
+        return den > 0 && den + fills_[k] >= 0.5 ? num / den : 0.0;
     };
     // A wall sensor: the normal load on the samples behind its face over the area they stand for, Σ ψ_b / δ.
     auto wallPressure = [&](std::size_t k) {
@@ -192,7 +208,7 @@ void ProbeWriter::samplePressures(const Simulation& sim) {
     };
     std::string row = csvTime(sim.time());
     for (std::size_t k = 0; k < s_.pressure.size(); ++k) {
-        lastPressure_[k] = pressureRegion_[k] >= 0 ? wallPressure(k) : pressureAt(s_.pressure[k].position);
+        lastPressure_[k] = pressureRegion_[k] >= 0 ? wallPressure(k) : pressureAt(k);
         row += "," + csvNumber(lastPressure_[k]);
     }
     pressure_.rows += row + "\n";
@@ -210,10 +226,23 @@ void ProbeWriter::sampleGauges(const Simulation& sim) {
         forEachWithin(fluidGrid_, at.cast<Real>(), h, [&](Index j, const Vec3& d) { c += m / rho[j] * kernel.W(d); });
         return c;
     };
+    // Every gauge's fill at every point of its line, summed over the processes in one reduction, then read.
+    lines_.clear();
+    std::size_t points = 0;
+    for (const WaveGauge& gauge : s_.gauges) {
+        lines_.push_back(gauge.highest ? highestLine(gauge, ds) : standingLine(gauge, ds, 2 * r));
+        points += std::size_t(lines_.back().points());
+    }
+    sums_.assign(points, 0.0);
+    for (std::size_t k = 0, at = 0; k < s_.gauges.size(); at += std::size_t(lines_[k].points()), ++k)
+        for (int i = 0; i < lines_[k].points(); ++i)
+            sums_[at + std::size_t(i)] = filled(s_.gauges[k].foot + Vec3d(0, lines_[k].start + i * lines_[k].step, 0));
+    sim.sumOverProcesses(sums_.data(), int(sums_.size()));
     std::string row = csvTime(sim.time());
-    for (std::size_t k = 0; k < s_.gauges.size(); ++k) {
+    for (std::size_t k = 0, at = 0; k < s_.gauges.size(); at += std::size_t(lines_[k].points()), ++k) {
         const WaveGauge& gauge = s_.gauges[k];
-        lastGauge_[k] = gauge.highest ? highestWetPoint(gauge, filled, ds) : standingWater(gauge, filled, ds, 2 * r);
+        const double* c = sums_.data() + at;
+        lastGauge_[k] = gauge.highest ? highestWetPoint(gauge, lines_[k], c) : standingWater(gauge, lines_[k], c);
         row += "," + csvNumber(lastGauge_[k]);
     }
     gauges_.rows += row + "\n";

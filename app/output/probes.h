@@ -41,6 +41,13 @@ namespace swirl {
 
 class WallLoads;
 
+// The points a wave gauge samples its line at: start + i step above its foot, i = 0 … steps (m; probes.cpp).
+struct GaugeLine {
+    double start = 0, step = 0;
+    int steps = -1;  // −1: no point (a line shorter than its start)
+    int points() const { return steps + 1; }
+};
+
 class ProbeWriter {
 public:
     // `sim` must have the WallLoads effect when `s.forces` is not empty (buildScene adds it).
@@ -89,6 +96,8 @@ private:
     std::vector<int> pressureRegion_;  // per pressure probe: its WallLoads region (a wall sensor), or −1 (a point)
     std::vector<double> lastPressure_, lastGauge_;
     CellGrid fluidGrid_, boundaryGrid_;
+    std::vector<double> sums_, fills_;  // a sample's sums before the reduction over processes (reused)
+    std::vector<GaugeLine> lines_;       // each gauge's sample points at the last sample
     long gridStep_ = -1;  // the step the grids were built after
 };
 

@@ -4,6 +4,7 @@
 #include "app/output/body_writer.h"
 #include "app/output/energy_writer.h"
 #include "app/output/frame_outputs.h"
+#include "app/output/probes.h"
 #include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
 #include "app/run/checkpoint.h"
@@ -31,17 +32,6 @@
 namespace swirl {
 
 namespace {
-
-// The outputs a distributed run writes so far: particles, bodies, energy, VDB, previews and the summary. The first
-// other one named, or "".
-std::string unsupportedOutput(const BuiltScene& scene, const RunOptions& opt) {
-    for (const auto& [key, value] : scene.outputs.items()) {
-        if (key == "particles" || key == "bodies" || key == "energy" || key == "vdb" || key == "preview") continue;
-        if (key == "checkpoint_every") continue;
-        return "outputs." + key;
-    }
-    return "";
-}
 
 // One frame's particles on rank 0, in the scene's order (by global id): x, v, ρ, κ and ω when present.
 class FrameGather {
@@ -145,12 +135,8 @@ int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p, const 
             restoreSimulation(*resume, *p.scene.simulation);
             p.scene.simulation->restoreDistributedState(resume->progress.run["partition"].get<std::vector<std::uint64_t>>());
         }
-        if (const std::string what = unsupportedOutput(p.scene, opt); !what.empty()) {
-            error = what + " is not written by a run on several MPI ranks yet (particles, bodies, energy, vdb, preview, "
-                           "checkpoints and --summary are; docs/scale-out.md): run it on one rank, or leave it out";
-            code = kExitSeveralRanks;
-        } else if (root && (p.scene.writeParticles || p.scene.writeBodies || p.scene.writeEnergy || p.exporters->any() ||
-                            !opt.summaryPath.empty())) {
+        if (root && (p.scene.writeParticles || p.scene.writeBodies || p.scene.writeEnergy || p.exporters->any() ||
+                     p.scene.probes.any() || !opt.summaryPath.empty())) {
             ensureWritableDirectory(p.outDir);
             if (!opt.summaryPath.empty()) {
                 const auto parent = std::filesystem::path(opt.summaryPath).parent_path();
@@ -242,6 +228,8 @@ public:
         if (root_ && p.scene.writeBodies && p.scene.rigid) bodies_ = std::make_unique<BodyWriter>(p.outDir, p.scene.writeBodyMeshes);
         // energy.csv: every rank takes part in its sums, rank 0 writes it.
         if (p.scene.writeEnergy) energy_ = std::make_unique<EnergyWriter>(p.outDir, p.scene.energy, sim_);
+        // Probes: every rank samples its own particles (the sums are over the ranks), rank 0 writes the CSVs.
+        if (p.scene.probes.any()) probes_ = std::make_unique<ProbeWriter>(p.outDir, p.scene.probes, sim_);
         gatherFrames_ = p.scene.writeParticles || p.exporters->any();
     }
 
@@ -289,6 +277,7 @@ private:
         stepsBefore_ = r.stats.steps;
         if (bodies_) bodies_->csv() = r.bodiesCsv;
         if (energy_ && root_) energy_->resume(frames_);
+        if (probes_ && root_) probes_->resume(sim_.time());
         p_.exporters->thumbnails() = r.thumbnails;
     }
 
@@ -306,6 +295,7 @@ private:
             if (sim_.time() >= frameTime - 1e-9) writeFrame(f);
             if (sim_.time() >= end_ - 1e-9) {
                 if (root_) p_.exporters->finish(p_.outDir);  // the preview's contact sheet
+                if (root_ && probes_) probes_->finish();  // the CSVs, the gnuplot script and the plots
                 return;
             }
             if (root_ && !opt_.quiet)
@@ -315,9 +305,11 @@ private:
     }
 
     void step(double target) {
+        const double stepStart = sim_.time();
         sim_.step(target);
         stats_.add(sim_.lastStep());
         if (energy_) energy_->afterStep(sim_);
+        if (probes_) probes_->afterStep(sim_, stepStart);  // collective when a sample is due
         // Every rank finds the same violation at the same step; the one holding the particle describes it.
         if (const GuardViolation g = guard_.check(sim_)) {
             int holder = 0;
@@ -336,6 +328,7 @@ private:
     // After SIGINT/SIGTERM: a checkpoint of the state after the last step on every rank, then the exit code.
     void stopBySignal() {
         writeCheckpoint();
+        if (probes_ && root_) probes_->write();  // the samples up to the checkpoint, which a resume keeps
         if (root_)
             std::fprintf(stderr,
                          "swirl: %s at step %ld, t = %.6g s: every rank wrote its checkpoint in %s/rank<R>of%d/; the %d "
@@ -352,6 +345,7 @@ private:
             p_.exporters->writeFrame(gather_.view(sim_), sim_.time(), p_.outDir, f, meshes);
         }
         if (energy_) energy_->writeFrame(sim_, f, root_);
+        if (probes_ && root_) probes_->write();
         if (bodies_)
             bodies_->writeFrame(*p_.scene.rigid, f, sim_.time());
         else if (p_.scene.rigid)
@@ -425,6 +419,7 @@ private:
     StepGuard guard_;
     std::unique_ptr<BodyWriter> bodies_;
     std::unique_ptr<EnergyWriter> energy_;
+    std::unique_ptr<ProbeWriter> probes_;
     bool gatherFrames_ = false;
     RunStatistics stats_;
     int frames_ = 0;

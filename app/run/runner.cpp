@@ -107,7 +107,7 @@ int runScene(const RunOptions& opt) {
         rs.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
         rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, opt.scenePath);
         if (rs.scene.writeParticles || rs.scene.writeBodies || rs.scene.writeEnergy || rs.exporters->any() ||
-            !opt.summaryPath.empty())
+            rs.scene.probes.any() || !opt.summaryPath.empty())
             ensureWritableDirectory(rs.outDir);
         if (!opt.summaryPath.empty()) {
             const auto parent = std::filesystem::path(opt.summaryPath).parent_path();

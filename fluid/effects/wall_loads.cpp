@@ -50,7 +50,7 @@ void WallLoads::markSamples(const Simulation& sim) {
 }
 
 void WallLoads::accumulate(Simulation& sim) {
-    const std::size_t n = sim.fluid().size(), regions = regions_.size();
+    const std::size_t n = sim.ownedCount(), regions = regions_.size();
     const std::size_t need = chunkCount(n) * regions * 2;
     if (partial_.size() < need) partial_.resize(need);  // only when emitters grew the fluid
     const auto& bn = sim.boundaryNeighbors();
@@ -89,6 +89,14 @@ void WallLoads::accumulate(Simulation& sim) {
             loads_[r].force += partial_[(c * regions + r) * 2];
             loads_[r].moment += partial_[(c * regions + r) * 2 + 1];
         }
+    if (!sim.distribution()) return;
+    // Every process's fluid pushes the walls (all of which every process holds): the loads are summed over them.
+    reduced_.resize(6 * regions);
+    for (std::size_t r = 0; r < regions; ++r)
+        for (int a = 0; a < 3; ++a) reduced_[6 * r + a] = loads_[r].force[a], reduced_[6 * r + 3 + a] = loads_[r].moment[a];
+    sim.sumOverProcesses(reduced_.data(), int(reduced_.size()));
+    for (std::size_t r = 0; r < regions; ++r)
+        for (int a = 0; a < 3; ++a) loads_[r].force[a] = reduced_[6 * r + a], loads_[r].moment[a] = reduced_[6 * r + 3 + a];
 }
 
 }  // namespace swirl

@@ -2,11 +2,12 @@
 """Two CSV tables as swirl writes them (bodies.csv, energy.csv) hold the same values within a tolerance: the same
 header, the same rows (frames, body names) in the same order, and every numeric column within TOL times the largest
 magnitude of its quantity in either file (a vector's components share one scale: com_x, com_y and com_z that of
-the centre of mass; fluid_fx … fluid_fz that of the force), so that a component that is round-off for one body
+the centre of mass; fluid_fx … fluid_fz that of the force; a probe's wall_Fx_N … wall_Fz_N that of its force), so that a component that is round-off for one body
 (a hinged propeller's vy, 1e-9 m/s) is judged against the quantity, not against itself; and at least 1e-6 in SI
 units (m, m/s, N, N m): a quantity that stays below it throughout is round-off (the hinged body's linear velocity).
   same_table.py A.csv B.csv [TOL]    exit 0 if they match, 1 with the worst column if not."""
 import csv
+import re
 import sys
 
 
@@ -22,7 +23,10 @@ tol = float(sys.argv[3]) if len(sys.argv) > 3 else 1e-2
 if a_head != b_head or len(a) != len(b) or not a:
     print(f"different files: {len(a)} rows of {a_head} against {len(b)} rows of {b_head}")
     sys.exit(1)
-def quantity(name):  # com_x → com, vx → v, qw → q, fluid_fz → fluid_f; motor_torque, time, frame alone
+def quantity(name):  # com_x → com, vx → v, qw → q, fluid_fz → fluid_f, wall_My_Nm → wall_M_Nm; time, frame alone
+    probe = re.match(r"^(.*_[FM])[xyz](_[A-Za-z_]+)$", name)  # a probe's force or moment component, then its unit
+    if probe:
+        return probe.group(1) + probe.group(2)
     return name[:-1].rstrip("_") if name[-1] in "wxyz" and len(name) > 1 else name
 
 

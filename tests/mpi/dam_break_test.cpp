@@ -10,8 +10,6 @@
 //     Later, one particle's discrete choices (active set, free surface) can flip on round-off and its path
 //     differs by millimetres (frame 5: up to 1 cm for the worst particle), so the late check is on energies;
 //   - a second run on the same ranks is bit-identical on every rank (owned particles' x and v);
-//   - an effect that cannot run distributed yet (the wall loads of a force probe) is refused at start on every rank with
-//     the same message naming it, rather than run wrong or leave a rank waiting.
 // Scene (the argument): tests/data/mpi/dam_break_3d.json (5,200 particles, gravity and XSPH) or
 // dam_break_3d_micropolar.json (gravity, viscosity and the bounded micropolar model) or
 // dam_break_3d_no_slip.json (the same with no-slip wall ghosts) or dam_break_3d_vorticity.json (gravity and
@@ -206,17 +204,5 @@ int main(int argc, char** argv) {
     }
     expect(comm, a.checksum == b.checksum && a.steps == b.steps && a.owned == b.owned,
            "a second run on the same ranks is bit-identical");
-    // Refused at start, on every rank alike: every rank throws before its first collective of the step.
-    std::string refusal;
-    try {
-        MpiDistribution distribution(comm);
-        buildScene(loadScene(kScene, {R"(outputs.probes={"forces": {"regions": [{"name": "wall", "min": [0.7, 0, -0.3], "max": [0.9, 1, 0.3]}]}})"}),
-                   kScene, &distribution);
-    } catch (const std::invalid_argument& e) {
-        refusal = e.what();
-    }
-    if (rank0) std::printf("refusal: %s\n", refusal.c_str());
-    expect(comm, refusal.find("effect 'wall loads' cannot run on several processes yet") != std::string::npos,
-           "an effect that cannot run distributed is refused at start with its name");
     return test::mpiFailures() == 0 ? 0 : 1;
 }
