@@ -108,6 +108,12 @@ std::vector<std::vector<unsigned char>> Communicator::exchange(const std::vector
     return received;
 }
 
+void Communicator::exchangeInto(const unsigned char* send, const int* sendCounts, const int* sendDispl, unsigned char* recv,
+                                const int* recvCounts, const int* recvDispl) const {
+    check(MPI_Alltoallv(send, sendCounts, sendDispl, MPI_BYTE, recv, recvCounts, recvDispl, MPI_BYTE, MPI_COMM_WORLD),
+          "MPI_Alltoallv");
+}
+
 std::vector<unsigned char> Communicator::gatherBytes(const std::vector<unsigned char>& mine) const {
     const int count = int(mine.size());
     std::vector<int> counts(static_cast<std::size_t>(size_), 0);

@@ -34,6 +34,11 @@ public:
 
     // Personalised all-to-all of bytes: send[r] goes to rank r; returns what each rank sent here, by rank.
     std::vector<std::vector<unsigned char>> exchange(const std::vector<std::vector<unsigned char>>& send) const;
+    // The same with the counts known on both sides and the buffers the caller's (nothing allocated): `sendCounts[r]`
+    // bytes from send + sendDispl[r] go to rank r, which expects them; recvCounts[r] bytes from rank r land at
+    // recv + recvDispl[r]. One MPI_Alltoallv.
+    void exchangeInto(const unsigned char* send, const int* sendCounts, const int* sendDispl, unsigned char* recv,
+                      const int* recvCounts, const int* recvDispl) const;
     // Everyone's bytes, concatenated in rank order, on rank 0 (empty on the others).
     std::vector<unsigned char> gatherBytes(const std::vector<unsigned char>& mine) const;
     // Everyone's bytes, concatenated in rank order, on every rank.

@@ -161,25 +161,36 @@ void Domain::appendHalo(ParticleStore& store) {
     std::vector<std::vector<unsigned char>> send(sendLists_.size());
     for (std::size_t r = 0; r < sendLists_.size(); ++r)
         for (Index i : sendLists_[r]) packRecord(fields, i, recordBytes, send[r]);
-    appendRecords(store, fields, recordBytes, comm_.exchange(send));
+    const std::vector<std::vector<unsigned char>> received = comm_.exchange(send);
+    haloFrom_.resize(received.size());
+    for (std::size_t r = 0; r < received.size(); ++r) haloFrom_[r] = recordBytes ? received[r].size() / recordBytes : 0;
+    appendRecords(store, fields, recordBytes, received);
     stats_.receivedParticles = store.size() - owned;
     haloX_.clear();
 }
 
+// The counts are known on both sides since appendHalo (the send lists here, the halo's share of each rank there) and
+// the halo lies in the store by source rank: one all-to-all straight into it, from a packing buffer that only
+// grows, so a refresh inside a step allocates nothing once the halo has reached its size.
 void Domain::refreshHalo(void* values, std::size_t elementBytes, std::size_t haloBegin) const {
+    const std::size_t ranks = sendLists_.size();
+    if (haloFrom_.size() != ranks) throw std::logic_error("Domain::refreshHalo before appendHalo");
+    sendCounts_.resize(ranks), sendDispl_.resize(ranks), recvCounts_.resize(ranks), recvDispl_.resize(ranks);
+    std::size_t sendTotal = 0, recvTotal = 0;
+    for (std::size_t r = 0; r < ranks; ++r) {
+        sendCounts_[r] = int(sendLists_[r].size() * elementBytes), sendDispl_[r] = int(sendTotal);
+        recvCounts_[r] = int(haloFrom_[r] * elementBytes), recvDispl_[r] = int(recvTotal);
+        sendTotal += std::size_t(sendCounts_[r]), recvTotal += std::size_t(recvCounts_[r]);
+    }
+    if (packed_.size() < sendTotal) packed_.resize(sendTotal);
     const unsigned char* in = static_cast<const unsigned char*>(values);
-    std::vector<std::vector<unsigned char>> send(sendLists_.size());
-    for (std::size_t r = 0; r < sendLists_.size(); ++r) {
-        send[r].resize(sendLists_[r].size() * elementBytes);
+    for (std::size_t r = 0; r < ranks; ++r) {
+        unsigned char* to = packed_.data() + sendDispl_[r];
         for (std::size_t k = 0; k < sendLists_[r].size(); ++k)
-            std::memcpy(send[r].data() + k * elementBytes, in + std::size_t(sendLists_[r][k]) * elementBytes, elementBytes);
+            std::memcpy(to + k * elementBytes, in + std::size_t(sendLists_[r][k]) * elementBytes, elementBytes);
     }
-    unsigned char* out = static_cast<unsigned char*>(values) + haloBegin * elementBytes;
-    for (const auto& bytes : comm_.exchange(send)) {
-        if (bytes.empty()) continue;
-        std::memcpy(out, bytes.data(), bytes.size());
-        out += bytes.size();
-    }
+    comm_.exchangeInto(packed_.data(), sendCounts_.data(), sendDispl_.data(),
+                       static_cast<unsigned char*>(values) + haloBegin * elementBytes, recvCounts_.data(), recvDispl_.data());
 }
 
 }  // namespace swirl

@@ -60,7 +60,8 @@ public:
     // buildHalo's lists, then the halo particles appended to `store` after its owned ones, with every
     // persistent field (a simulation's halo, fluid/distribution.h).
     void appendHalo(ParticleStore& store);
-    // values[haloBegin + k] = the owner's value of halo particle k (`elementBytes` each), along the last lists.
+    // values[haloBegin + k] = the owner's value of halo particle k (`elementBytes` each), along the last appendHalo's lists
+    // (collective; allocates nothing once the halo has reached its size).
     void refreshHalo(void* values, std::size_t elementBytes, std::size_t haloBegin) const;
     const std::vector<Vec3>& haloPositions() const { return haloX_; }
     std::size_t haloSize() const { return stats_.receivedParticles; }
@@ -87,6 +88,9 @@ public:
 
 private:
     void buildSendLists(const Vec3* x, std::size_t n);
+    std::vector<std::size_t> haloFrom_;  // per rank: the halo particles it sent at the last appendHalo
+    mutable std::vector<unsigned char> packed_;  // refreshHalo's packing buffer (grows only)
+    mutable std::vector<int> sendCounts_, sendDispl_, recvCounts_, recvDispl_;  // bytes, per rank
     const Communicator& comm_;
     GridSpec cells_;
     std::string positionField_;
