@@ -108,6 +108,25 @@ std::vector<std::vector<unsigned char>> Communicator::exchange(const std::vector
     return received;
 }
 
+void Communicator::exchange(const std::vector<std::vector<unsigned char>>& send, ExchangeBuffers& b) const {
+    if (int(send.size()) != size_) throw std::logic_error("Communicator::exchange: one buffer per rank");
+    const std::size_t ranks = std::size_t(size_);
+    b.sendCounts.resize(ranks), b.recvCounts.resize(ranks), b.sendDispl.resize(ranks), b.recvDispl.resize(ranks);
+    for (std::size_t r = 0; r < ranks; ++r) b.sendCounts[r] = int(send[r].size());
+    check(MPI_Alltoall(b.sendCounts.data(), 1, MPI_INT, b.recvCounts.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Alltoall");
+    std::size_t out = 0, in = 0;
+    for (std::size_t r = 0; r < ranks; ++r) {
+        b.sendDispl[r] = int(out), b.recvDispl[r] = int(in);
+        out += std::size_t(b.sendCounts[r]), in += std::size_t(b.recvCounts[r]);
+    }
+    b.out.resize(out);  // capacity kept between calls
+    b.in.resize(in);
+    for (std::size_t r = 0; r < ranks; ++r) std::copy(send[r].begin(), send[r].end(), b.out.begin() + b.sendDispl[r]);
+    check(MPI_Alltoallv(b.out.data(), b.sendCounts.data(), b.sendDispl.data(), MPI_BYTE, b.in.data(), b.recvCounts.data(),
+                        b.recvDispl.data(), MPI_BYTE, MPI_COMM_WORLD),
+          "MPI_Alltoallv");
+}
+
 void Communicator::exchangeInto(const unsigned char* send, const int* sendCounts, const int* sendDispl, unsigned char* recv,
                                 const int* recvCounts, const int* recvDispl) const {
     check(MPI_Alltoallv(send, sendCounts, sendDispl, MPI_BYTE, recv, recvCounts, recvDispl, MPI_BYTE, MPI_COMM_WORLD),

@@ -34,6 +34,13 @@ public:
 
     // Personalised all-to-all of bytes: send[r] goes to rank r; returns what each rank sent here, by rank.
     std::vector<std::vector<unsigned char>> exchange(const std::vector<std::vector<unsigned char>>& send) const;
+    // The same into reusable buffers (nothing allocated once they have grown): afterwards `in` holds what every rank
+    // sent here, concatenated in rank order, recvCounts[r] bytes from rank r at recvDispl[r].
+    struct ExchangeBuffers {
+        std::vector<int> sendCounts, recvCounts, sendDispl, recvDispl;
+        std::vector<unsigned char> out, in;
+    };
+    void exchange(const std::vector<std::vector<unsigned char>>& send, ExchangeBuffers& buffers) const;
     // The same with the counts known on both sides and the buffers the caller's (nothing allocated): `sendCounts[r]`
     // bytes from send + sendDispl[r] go to rank r, which expects them; recvCounts[r] bytes from rank r land at
     // recv + recvDispl[r]. One MPI_Alltoallv.

@@ -9,17 +9,18 @@
 namespace swirl {
 
 namespace {
-// Every persistent field of a store, in name order (the same on every rank), and their bytes per particle.
-std::vector<FieldBase*> persistentFields(ParticleStore& store, std::size_t& recordBytes) {
-    std::vector<FieldBase*> fields;
-    recordBytes = 0;
+// Every persistent field of a store, in name order (the same on every rank), into `fields`; returns their bytes per
+// particle.
+std::size_t persistentFields(ParticleStore& store, std::vector<FieldBase*>& fields) {
+    fields.clear();
+    std::size_t recordBytes = 0;
     for (const std::string& name : store.fieldNames()) {
         FieldBase* f = store.find(name);
         if (!f->persistent()) continue;
         fields.push_back(f);
         recordBytes += f->elementBytes();
     }
-    return fields;
+    return recordBytes;
 }
 
 void packRecord(const std::vector<FieldBase*>& fields, std::size_t i, std::size_t recordBytes, std::vector<unsigned char>& out) {
@@ -32,22 +33,22 @@ void packRecord(const std::vector<FieldBase*>& fields, std::size_t i, std::size_
     }
 }
 
-// Appends the records received from each rank, in rank order.
+// Appends the records every rank sent (concatenated in rank order, as Communicator::exchange leaves them).
 void appendRecords(ParticleStore& store, const std::vector<FieldBase*>& fields, std::size_t recordBytes,
-                   const std::vector<std::vector<unsigned char>>& received) {
-    for (const auto& bytes : received) {
-        if (recordBytes == 0 || bytes.size() % recordBytes != 0)
-            throw std::logic_error("Domain: ranks hold different particle fields");
-        const std::size_t count = bytes.size() / recordBytes, first = store.size();
-        store.resize(first + count);
-        std::size_t at = 0;
-        for (std::size_t p = 0; p < count; ++p)
-            for (FieldBase* f : fields) {
-                const std::size_t e = f->elementBytes();
-                std::memcpy(static_cast<unsigned char*>(f->rawData()) + (first + p) * e, bytes.data() + at, e);
-                at += e;
-            }
-    }
+                   const Communicator::ExchangeBuffers& received) {
+    const std::vector<unsigned char>& bytes = received.in;
+    if (recordBytes == 0 || bytes.size() % recordBytes != 0) throw std::logic_error("Domain: ranks hold different particle fields");
+    for (int count : received.recvCounts)
+        if (count % int(recordBytes) != 0) throw std::logic_error("Domain: ranks hold different particle fields");
+    const std::size_t count = bytes.size() / recordBytes, first = store.size();
+    store.resize(first + count);
+    std::size_t at = 0;
+    for (std::size_t p = 0; p < count; ++p)
+        for (FieldBase* f : fields) {
+            const std::size_t e = f->elementBytes();
+            std::memcpy(static_cast<unsigned char*>(f->rawData()) + (first + p) * e, bytes.data() + at, e);
+            at += e;
+        }
 }
 }  // namespace
 
@@ -87,9 +88,11 @@ std::size_t Domain::migrate(ParticleStore& store) {
     const std::size_t n = store.size();
     const Vec3* x = store.get<Vec3>(positionField_).data();
     const int me = comm_.rank(), ranks = comm_.size();
-    std::size_t recordBytes = 0;
-    const std::vector<FieldBase*> fields = persistentFields(store, recordBytes);
-    std::vector<std::vector<unsigned char>> send(static_cast<std::size_t>(ranks));
+    const std::size_t recordBytes = persistentFields(store, fields_);
+    const std::vector<FieldBase*>& fields = fields_;
+    std::vector<std::vector<unsigned char>>& send = records_;  // per rank, cleared: their capacity stays
+    send.resize(static_cast<std::size_t>(ranks));
+    for (auto& buffer : send) buffer.clear();
     // Each particle's owner in parallel (a step moves few across a cut), then the leavers packed in order.
     destination_.resize(n);
     forEachChunk(n, [&](std::size_t b, std::size_t e) {
@@ -105,7 +108,8 @@ std::size_t Domain::migrate(ParticleStore& store) {
         packRecord(fields, i, recordBytes, send[std::size_t(to)]);
     }
     if (sent) store.removeFlagged(leaving_.data(), removeScratch_);
-    appendRecords(store, fields, recordBytes, comm_.exchange(send));
+    comm_.exchange(send, exchange_);
+    appendRecords(store, fields, recordBytes, exchange_);
     return sent;
 }
 
@@ -156,15 +160,18 @@ void Domain::buildHalo(const ParticleStore& owned) {
 void Domain::appendHalo(ParticleStore& store) {
     const std::size_t owned = store.size();
     buildSendLists(store.get<Vec3>(positionField_).data(), owned);
-    std::size_t recordBytes = 0;
-    const std::vector<FieldBase*> fields = persistentFields(store, recordBytes);
-    std::vector<std::vector<unsigned char>> send(sendLists_.size());
-    for (std::size_t r = 0; r < sendLists_.size(); ++r)
-        for (Index i : sendLists_[r]) packRecord(fields, i, recordBytes, send[r]);
-    const std::vector<std::vector<unsigned char>> received = comm_.exchange(send);
-    haloFrom_.resize(received.size());
-    for (std::size_t r = 0; r < received.size(); ++r) haloFrom_[r] = recordBytes ? received[r].size() / recordBytes : 0;
-    appendRecords(store, fields, recordBytes, received);
+    const std::size_t recordBytes = persistentFields(store, fields_);
+    std::vector<std::vector<unsigned char>>& send = records_;  // per rank, cleared: their capacity stays
+    send.resize(sendLists_.size());
+    for (std::size_t r = 0; r < sendLists_.size(); ++r) {
+        send[r].clear();
+        for (Index i : sendLists_[r]) packRecord(fields_, i, recordBytes, send[r]);
+    }
+    comm_.exchange(send, exchange_);
+    haloFrom_.resize(send.size());
+    for (std::size_t r = 0; r < send.size(); ++r)
+        haloFrom_[r] = recordBytes ? std::size_t(exchange_.recvCounts[r]) / recordBytes : 0;
+    appendRecords(store, fields_, recordBytes, exchange_);
     stats_.receivedParticles = store.size() - owned;
     haloX_.clear();
 }

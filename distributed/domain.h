@@ -89,6 +89,10 @@ public:
 private:
     void buildSendLists(const Vec3* x, std::size_t n);
     std::vector<std::size_t> haloFrom_;  // per rank: the halo particles it sent at the last appendHalo
+    // The migration's and the halo's buffers, reused: a step allocates nothing here once they have grown.
+    std::vector<FieldBase*> fields_;
+    std::vector<std::vector<unsigned char>> records_;  // per destination rank, packed records
+    Communicator::ExchangeBuffers exchange_;
     mutable std::vector<unsigned char> packed_;  // refreshHalo's packing buffer (grows only)
     mutable std::vector<int> sendCounts_, sendDispl_, recvCounts_, recvDispl_;  // bytes, per rank
     const Communicator& comm_;
