@@ -56,7 +56,6 @@ void RigidCoupling::attach(Simulation& sim) {
 void RigidCoupling::beforeNeighborhood(Simulation& sim) {
     BoundaryReactions* r = sim.boundaryReactions();
     if (!r) return;
-    r->reset(sim.fluid().size());
     // How each body responds to the fluid's impulses this step, for the implicit pressure coupling.
     responses_.resize(bodies_.size());
     for (std::size_t k = 0; k < bodies_.size(); ++k) {
@@ -122,7 +121,7 @@ void RigidCoupling::afterPressure(Simulation& sim) {
     reactions->accumulate(force_, moment_);
     // On several processes each holds the reactions of its own fluid particles: the totals are summed in rank
     // order, so every process hands Bullet the same bits and the bodies move identically everywhere.
-    if (sim.distribution()) sumOverProcesses(sim);
+    sim.sumOverProcesses(force_, moment_, reduced_);
     // Torque about the centre of mass where the forces acted (before Bullet moves the body).
     for (std::size_t k = 0; k < bodies_.size(); ++k) moment_[k] -= bodies_[k].c.cross(force_[k]);
     // The bodies' work on the fluid this step: the fluid feels −F and −τ at the bodies' velocities.
@@ -130,16 +129,6 @@ void RigidCoupling::afterPressure(Simulation& sim) {
     for (std::size_t k = 0; k < bodies_.size(); ++k)
         if (bodies_[k].moves()) work -= (force_[k].dot(bodies_[k].v) + moment_[k].dot(bodies_[k].w)) * sim.dt();
     sim.setBoundaryWork(work);
-}
-
-void RigidCoupling::sumOverProcesses(const Simulation& sim) {
-    const std::size_t nb = bodies_.size();
-    reduced_.resize(6 * nb);  // the body count is fixed: sized once
-    for (std::size_t k = 0; k < nb; ++k)
-        for (int a = 0; a < 3; ++a) reduced_[6 * k + a] = force_[k][a], reduced_[6 * k + 3 + a] = moment_[k][a];
-    sim.sumOverProcesses(reduced_.data(), int(reduced_.size()));
-    for (std::size_t k = 0; k < nb; ++k)
-        for (int a = 0; a < 3; ++a) force_[k][a] = reduced_[6 * k + a], moment_[k][a] = reduced_[6 * k + 3 + a];
 }
 
 void RigidCoupling::afterStep(Simulation& sim) {

@@ -3,7 +3,8 @@
 // Design note. Each body is sampled once, in its own principal frame (centre of mass at the origin,
 // axes along the principal moments), into boundary particles that lie inset inside its surface
 // (surface_sampling.h). Bullet owns the motion; this effect owns the exchange, in this order per step:
-//   1. before the neighbor search: the per-body force sinks are cleared;
+//   1. before the neighbor search: the per-body force sinks are cleared (Simulation::step, once the particles
+//      stepped are known);
 //   2. the fluid step runs; every fluid–boundary pair term that the effects evaluate for a body particle
 //      is recorded with its opposite sign (fluid/boundary_reactions.h), and after the density solve the
 //      pressure impulses of both DFSPH solves are added (DfsphSolver::addPressureReactions). The force on
@@ -195,8 +196,6 @@ private:
     using Body = rigid_internal::Body;    // coupling/rigid_coupling_internal.h
     using World = rigid_internal::World;
     void readStates();
-    // force_ and moment_ summed over the processes sharing the fluid (fluid/distribution.h).
-    void sumOverProcesses(const Simulation& sim);
 
     RigidWorldSettings settings_;
     std::vector<Body> bodies_;

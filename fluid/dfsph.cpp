@@ -188,14 +188,8 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
         }
     });
     sink.accumulate(bodyForce_, bodyMoment_);
-    if (sim.distribution()) {  // every process's fluid pushes the bodies: the impulse is the sum over processes
-        bodySums_.resize(6 * std::size_t(nb));  // one reduction per CG iteration; the body count is fixed
-        std::copy_n(bodyForce_.data()->data(), 3 * nb, bodySums_.data());
-        std::copy_n(bodyMoment_.data()->data(), 3 * nb, bodySums_.data() + 3 * nb);
-        sim.sumOverProcesses(bodySums_.data(), 6 * nb);
-        std::copy_n(bodySums_.data(), 3 * nb, bodyForce_.data()->data());
-        std::copy_n(bodySums_.data() + 3 * nb, 3 * nb, bodyMoment_.data()->data());
-    }
+    // Every process's fluid pushes the bodies: the impulse is the sum over processes (one reduction per CG iteration).
+    sim.sumOverProcesses(bodyForce_, bodyMoment_, bodySums_);
     const auto& resp = bodies.responses();
     for (int k = 0; k < nb; ++k) {
         const Vec3d torque = bodyMoment_[k] - resp[k].centre.cross(bodyForce_[k]);

@@ -190,12 +190,10 @@ void Simulation::step(double untilTime) {
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });
     if (distribution_) stage(stages_.exchange, [&] { migrateParticles(); });
     if (settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0) stage(stages_.sort, [&] { sortParticles(); });
-    if (distribution_)
-        stage(stages_.exchange, [&] {
-            distribution_->appendHalo(fluid_);
-            // The body reactions' chunks follow the owned particles, whose count the exchange changed.
-            if (reactions_) reactions_->reset(ownedCount());
-        });
+    if (distribution_) stage(stages_.exchange, [&] { distribution_->appendHalo(fluid_); });
+    // The body reactions of this step, one accumulator per chunk of the particles stepped (their count is final
+    // here: after the emitters, sinks and the exchange).
+    if (reactions_) reactions_->reset(ownedCount());
     if (boundaryMoved_)
         stage(stages_.boundaryRefresh, [&] {
             refreshMovingBoundary();
@@ -235,6 +233,17 @@ void Simulation::refuseWhatCannotRunDistributed() const {
     for (const auto& e : effects_)
         if (!distributedEffect(e->name()))
             throw std::invalid_argument("effect '" + e->name() + "' cannot run on several processes yet (docs/scale-out.md)");
+}
+
+void Simulation::sumOverProcesses(std::vector<Vec3d>& a, std::vector<Vec3d>& b, std::vector<double>& packed) const {
+    if (!distribution_) return;
+    const std::size_t na = 3 * a.size(), nb = 3 * b.size();
+    packed.resize(na + nb);  // the sizes are fixed (one per body or region): sized once
+    std::copy_n(a.data()->data(), na, packed.data());
+    std::copy_n(b.data()->data(), nb, packed.data() + na);
+    distribution_->sum(packed.data(), int(packed.size()));
+    std::copy_n(packed.data(), na, a.data()->data());
+    std::copy_n(packed.data() + na, nb, b.data()->data());
 }
 
 void Simulation::restoreDistributedState(const std::vector<std::uint64_t>& state) {

@@ -187,6 +187,9 @@ public:
     void sumOverProcesses(double* values, int count) const {
         if (distribution_) distribution_->sum(values, count);
     }
+    // Two arrays of vectors (a force and a moment per body) summed over processes in one reduction, packed through
+    // `packed` (nothing when alone).
+    void sumOverProcesses(std::vector<Vec3d>& a, std::vector<Vec3d>& b, std::vector<double>& packed) const;
     double maxOverProcesses(double value) const { return distribution_ ? distribution_->max(value) : value; }
     // Before a pass reads field values of neighbours j: the halo's copies from their owners (nothing when alone).
     template <class T>

@@ -261,40 +261,33 @@ if(TARGET swirl_distributed)
   target_compile_definitions(bench_distributed PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(bench_distributed PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 
+  # One mpirun test: NAME on RANKS ranks (--oversubscribe: this machine has 2 cores) running PROGRAM [ARG].
+  function(swirl_mpi_test name ranks timeout program)
+    add_test(NAME ${name} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
+             $<TARGET_FILE:${program}> ${ARGN})
+    set_tests_properties(${name} PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT ${timeout}
+      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  endfunction()
   add_executable(mpi_domain_test mpi/domain_test.cpp)
   target_link_libraries(mpi_domain_test PRIVATE swirl_distributed)
-  add_executable(mpi_dam_break_test mpi/dam_break_test.cpp)
-  target_link_libraries(mpi_dam_break_test PRIVATE swirl_app swirl_distributed)
+  foreach(program mpi_dam_break_test mpi_bodies_test mpi_migration_test)
+    string(REGEX REPLACE "^mpi_" "" source ${program})
+    add_executable(${program} mpi/${source}.cpp)
+    target_link_libraries(${program} PRIVATE swirl_app swirl_distributed)
+    target_compile_options(${program} PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
+  endforeach()
   target_compile_definitions(mpi_dam_break_test PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_compile_options(mpi_dam_break_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
-  add_executable(mpi_bodies_test mpi/bodies_test.cpp)
-  target_link_libraries(mpi_bodies_test PRIVATE swirl_app swirl_distributed)
-  target_compile_options(mpi_bodies_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
-  add_executable(mpi_migration_test mpi/migration_test.cpp)
-  target_link_libraries(mpi_migration_test PRIVATE swirl_app swirl_distributed)
-  target_compile_options(mpi_migration_test PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
   foreach(ranks 2 4)
-    add_test(NAME mpi.water_drop_migration_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
-             $<TARGET_FILE:mpi_migration_test> ${PROJECT_SOURCE_DIR}/tests/stress/water_drop_5m_2d.json)
-    set_tests_properties(mpi.water_drop_migration_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
-      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    swirl_mpi_test(mpi.water_drop_migration_on_${ranks}_ranks ${ranks} 600 mpi_migration_test
+                   ${PROJECT_SOURCE_DIR}/tests/stress/water_drop_5m_2d.json)
     foreach(scene falling_box_3d propeller_3d)
-      add_test(NAME mpi.${scene}_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
-               $<TARGET_FILE:mpi_bodies_test> ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
-      set_tests_properties(mpi.${scene}_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
-        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+      swirl_mpi_test(mpi.${scene}_on_${ranks}_ranks ${ranks} 600 mpi_bodies_test ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
     endforeach()
   endforeach()
   foreach(ranks 1 2 4)
-    add_test(NAME mpi.domain_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
-             $<TARGET_FILE:mpi_domain_test>)
-    set_tests_properties(mpi.domain_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 300
-      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    swirl_mpi_test(mpi.domain_on_${ranks}_ranks ${ranks} 300 mpi_domain_test)
     foreach(scene dam_break_3d dam_break_3d_micropolar dam_break_3d_no_slip dam_break_3d_vorticity inflow_outflow_3d)
-      add_test(NAME mpi.${scene}_on_${ranks}_ranks COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe
-               $<TARGET_FILE:mpi_dam_break_test> ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
-      set_tests_properties(mpi.${scene}_on_${ranks}_ranks PROPERTIES LABELS mpi PROCESSORS ${ranks} TIMEOUT 600
-        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+      swirl_mpi_test(mpi.${scene}_on_${ranks}_ranks ${ranks} 600 mpi_dam_break_test ${PROJECT_SOURCE_DIR}/tests/data/mpi/${scene}.json)
     endforeach()
   endforeach()
 endif()

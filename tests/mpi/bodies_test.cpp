@@ -29,9 +29,6 @@
 #include "fluid/checksum.h"
 #include "mpi_check.h"
 
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -119,13 +116,8 @@ Result run(const Communicator* comm, const std::string& file, double shift = 0) 
 
 int main(int argc, char** argv) {
     const Communicator& comm = Communicator::world();
-    if (argc < 2) {
-        std::fprintf(stderr, "usage: mpi_bodies_test SCENE.json\n");
-        return 2;
-    }
-    const std::string file = argv[1];
-    const tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
-                                      std::size_t(std::max(1, tbb::info::default_concurrency() / comm.size())));
+    const std::string file = test::sceneArgument(argc, argv, "mpi_bodies_test");
+    const auto threads = test::coresPerRank(comm);
     const Result a = run(&comm, file);
     // One process alone on rank 0 (the others wait at the next collective), and alone again with the body placed
     // 0.1 µm off (a few float ulps of its samples' positions): how much the flow itself amplifies round-off.

@@ -21,9 +21,6 @@
 #include "distributed/mpi_distribution.h"
 #include "fluid/checksum.h"
 
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -167,9 +164,7 @@ Result run(const Communicator* comm) {
 int main(int argc, char** argv) {
     const Communicator& comm = Communicator::world();
     if (argc > 1) kScene = argv[1];
-    // The machine's cores shared between the ranks (mpirun --oversubscribe starts more ranks than cores here).
-    const tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
-                                      std::size_t(std::max(1, tbb::info::default_concurrency() / comm.size())));
+    const auto threads = test::coresPerRank(comm);
     const Result a = run(&comm), b = run(&comm);
     // One process alone, on rank 0 (the others wait at the next collective).
     Result alone;

@@ -13,9 +13,6 @@
 #include "distributed/mpi_distribution.h"
 #include "mpi_check.h"
 
-#include <tbb/global_control.h>
-#include <tbb/info.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -27,13 +24,8 @@ using namespace swirl;
 
 int main(int argc, char** argv) {
     const Communicator& comm = Communicator::world();
-    if (argc < 2) {
-        std::fprintf(stderr, "usage: mpi_migration_test SCENE.json\n");
-        return 2;
-    }
-    const std::string file = argv[1];
-    const tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
-                                      std::size_t(std::max(1, tbb::info::default_concurrency() / comm.size())));
+    const std::string file = test::sceneArgument(argc, argv, "mpi_migration_test");
+    const auto threads = test::coresPerRank(comm);
     MpiDistribution distribution(comm);
     BuiltScene scene = buildScene(loadScene(file, {}), file, &distribution);
     Simulation& sim = *scene.simulation;
