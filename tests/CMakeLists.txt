@@ -11,6 +11,7 @@ add_executable(swirl_tests
   unit/determinism_test.cpp
   unit/particle_store_test.cpp
   unit/micropolar_test.cpp
+  unit/micropolar_pairs_test.cpp
   unit/micropolar_energy_test.cpp
   unit/micropolar_body_spin_test.cpp
   unit/cavity_test.cpp

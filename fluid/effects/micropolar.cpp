@@ -1,5 +1,7 @@
 #include "fluid/effects/micropolar.h"
 
+#include "fluid/effects/micropolar_pairs.h"
+
 #include "fluid/simulation.h"
 #include "fluid/sph_operators.h"
 
@@ -49,32 +51,13 @@ void Micropolar::attach(Simulation& sim) {
 
 template <bool Smoothing, MicropolarCurl Curl>
 Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) const {
-    const Vec3* x = c.x;
-    const Vec3* v = c.v;
-    const Vec3* w = c.w;
-    const Real* invRho = c.invRho;
-    const Real ii = invRho[i];
-    const Vec3 xi = x[i], vi = v[i], wi = w[i], wri = wi * (ii * ii);
-    const Index* nj = c.fn.begin(i);
-    const Real* fj = c.fn.gradFactors(i);
-    const Real* Wj = Smoothing ? c.fn.kernelValues(i) : nullptr;
+    const MicropolarPairInput in{c.x, c.v, c.w, c.invRho, c.fn.begin(i), c.fn.gradFactors(i),
+                                 Smoothing ? c.fn.kernelValues(i) : nullptr, c.fn.count(i)};
+    const MicropolarFluidSums f = micropolarFluidPairSums<Smoothing, Curl == MicropolarCurl::Symmetric>(in, i);
     PairSums s;
-    // One pass over the list for the three sums (j loaded once); each instantiation is a branch-free loop.
-    for (Index n = 0, count = c.fn.count(i); n < count; ++n) {
-        const Index j = nj[n];
-        const Vec3 g = fj[n] * (xi - x[j]);
-        const Vec3 wj = w[j];
-        const Real ij = invRho[j];
-        if constexpr (Curl == MicropolarCurl::Symmetric)
-            s.linear += (wri + (ij * ij) * wj).cross(g);
-        else
-            s.linear += ij * (wi - wj).cross(g);
-        s.curl += (vi - v[j]).cross(g);
-        if constexpr (Smoothing) s.smooth += ((ii + ij) * Wj[n]) * (wj - wi);  // ½ m (1/ρ_i + 1/ρ_j): ½ m after the loop
-    }
-    s.linear *= c.m;
-    s.curl *= c.m;
-    s.smooth *= Real(0.5) * c.m;
+    s.linear = c.m * f.linear;
+    s.curl = c.m * f.curl;
+    s.smooth = (Real(0.5) * c.m) * f.smooth;  // ½ m (1/ρ_i + 1/ρ_j)
     return s;
 }
 
@@ -84,6 +67,8 @@ Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) 
 // neighbor, 125 N m/m on a 60 RPM paddle at ν_t = 0.3 against 1.5 N m/m of pressure torque, measured) makes
 // the motor pump 50 times the classical work into the fluid (docs/micropolar.md, section 5).
 void Micropolar::boundaryPairSums(const Context& c, std::size_t i, PairSums& s, BoundaryReactions* transferSink) const {
+    const Index count = c.bn.count(i);
+    if (count == 0) return;  // most particles: nothing near a wall, nothing to load
     const Vec3 xi = c.x[i], vi = c.v[i], wi = c.w[i];
     const Vec3 wri = wi * (c.invRho[i] * c.invRho[i]);
     const Real rho0 = c.rho0, invRho0Sq = Real(1) / (rho0 * rho0);
@@ -91,7 +76,7 @@ void Micropolar::boundaryPairSums(const Context& c, std::size_t i, PairSums& s, 
     const bool smoothing = s_.omegaSmoothing != 0;
     const Index* nb = c.bn.begin(i);
     const Real* fb = c.bn.gradFactors(i);
-    for (Index n = 0, cnt = c.bn.count(i); n < cnt; ++n) {
+    for (Index n = 0; n < count; ++n) {
         const Index b = nb[n];
         // Static walls smooth ω towards their zero spin. Moving bodies are smoothed with after the explicit
         // update, implicitly with the body, which receives the opposite torque (micropolar_body_spin.h): an
