@@ -66,9 +66,11 @@ std::vector<PreviewMesh> bodyPreviewMeshes(const RigidCoupling& rigid) {
     return meshes;
 }
 
-FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file)
+FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file,
+                           const std::vector<Aabb>& tanks)
     : impl_(std::make_unique<Impl>()) {
     impl_->vdb = vdbSettingsFrom(outputs);
+    impl_->vdb.surface.tanks = tanks;
     impl_->preview = previewSettingsFrom(outputs);
     impl_->scene = sceneName;
     impl_->timer = &sim.timer();

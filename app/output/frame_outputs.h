@@ -23,8 +23,9 @@ std::vector<PreviewMesh> bodyPreviewMeshes(const RigidCoupling& rigid);
 class FrameOutputs {
 public:
     // Reads the resolved `outputs` block; an impossible request (omega without micropolar) throws SceneError
-    // naming the JSON path.
-    FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file);
+    // naming the JSON path. `tanks` (m, BuiltScene::tanks) clip the surface (outputs.vdb.clip_to_tanks).
+    FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file,
+                 const std::vector<Aabb>& tanks = {});
     ~FrameOutputs();
 
     bool any() const;

@@ -110,6 +110,7 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
     s.surface.radiusScale = o["radius_scale"].get<double>();
     s.surface.smoothingIterations = o["smoothing_iterations"].get<int>();
     s.surface.halfWidth = o["half_width"].get<double>();
+    s.surface.clipToTanks = o["clip_to_tanks"].get<bool>();
     s.velocity = o["velocity"].get<bool>();
     s.omega = o["omega"].get<bool>();
     s.density = o["density"].get<bool>();
@@ -123,7 +124,9 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
 openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s) {
     initOpenVdb();
     const double dx = s.voxelSizeFor(p.radius);
-    if (s.method == "zhu_bridson") return buildZhuBridsonSurface(p, dx, s.halfWidth, s.smoothingRadiusFor(p.radius));
+    if (s.method == "zhu_bridson")
+        return buildZhuBridsonSurface(p, dx, s.halfWidth, s.smoothingRadiusFor(p.radius),
+                                      s.clipToTanks ? s.tanks : std::vector<Aabb>{});
     const double sphereRadius = s.radiusScale * p.radius;
     const double erosion = std::max(0.0, (meanLatticeFaceHeight(s.radiusScale) - 1) * p.radius);
     const float band = float(s.halfWidth * dx);

@@ -43,6 +43,8 @@ struct SurfaceSettings {
     double radiusScale = 2.0;    // sphere radius over r before the erosion
     int smoothingIterations = 1; // mean-curvature flow steps after the erosion
     double halfWidth = 3.0;      // narrow-band half width, voxels
+    bool clipToTanks = true;     // zhu_bridson: the surface stays inside the tanks (outputs.vdb.clip_to_tanks)
+    std::vector<Aabb> tanks;     // m: the scene's tanks (boxes with inside: true; an open top reaches up), set by the app
     double voxelSizeFor(double r) const { return voxelSize > 0 ? voxelSize : r; }
     double smoothingRadiusFor(double r) const { return smoothingRadius > 0 ? smoothingRadius : 4 * r; }
 };

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <limits>
 #include <memory>
 #include <cmath>
@@ -215,6 +216,39 @@ void trimToBand(openvdb::FloatGrid& grid, float band) {
     openvdb::tools::pruneLevelSet(grid.tree());
 }
 
+// φ_T(x) = min over the tanks of max_a max(lo_a − x_a, x_a − hi_a): < 0 inside a tank, the distance to its
+// faces inside (and a lower bound on the distance outside, enough for the band).
+double tankDistance(const std::vector<Aabb>& tanks, const V3& x) {
+    double d = std::numeric_limits<double>::max();
+    for (const Aabb& t : tanks) {
+        double e = -std::numeric_limits<double>::max();
+        for (int a = 0; a < 3; ++a) e = std::max({e, t.min[a] - x[a], x[a] - t.max[a]});
+        d = std::min(d, e);
+    }
+    return d;
+}
+
+// φ = max(φ, φ_T) on the active voxels: the surface stays inside the tanks, so water meets a wall at the wall's
+// face (where the fluid blocks and the boundary samples put it) and the volume a rounded side would put beyond
+// the wall is not taken from the top. Clamped to ±band. Returns whether any voxel changed.
+template <class GridT>
+bool clipToTanks(GridT& grid, const std::vector<Aabb>& tanks, float band) {
+    if (tanks.empty()) return false;
+    const openvdb::math::Transform& xf = grid.transform();
+    openvdb::tree::LeafManager<typename GridT::TreeType> leaves(grid.tree());
+    std::atomic<bool> changed{false};
+    tbb::parallel_for(leaves.leafRange(), [&](const typename openvdb::tree::LeafManager<typename GridT::TreeType>::LeafRange& range) {
+        bool any = false;
+        for (auto leaf = range.begin(); leaf; ++leaf)
+            for (auto v = leaf->beginValueOn(); v; ++v) {
+                const float wall = float(std::min(double(band), tankDistance(tanks, xf.indexToWorld(v.getCoord()))));
+                if (wall > *v) v.setValue(wall), any = true;
+            }
+        if (any) changed = true;
+    });
+    return changed;
+}
+
 // The pieces are separated on a tree with smaller upper nodes than OpenVDB's default (8³ children per internal
 // node instead of 32³ and 16³): segmentSDF builds several trees per piece, and the default tree's top node alone
 // is a 264 kB table zero-filled for each, which made a spray frame's 5,103 drops cost 8.2 s of its 13.7
@@ -275,27 +309,43 @@ std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::v
 // encloses the volume of its own particles. The kernel average rounds every convex edge and corner over about R
 // (a resting block loses 3.6 %) and blows a lone particle up to a sphere of r̄ = 1.5 r (1.8× its volume); a
 // constraint per segment, not over the whole fluid, keeps the spray's excess from sinking the pool's surface.
+// A segment clipped by a tank moves only where it is free: its walls stay on the tank's faces, so the step is
+// measured once more after clipping and the rest divided by the free area, A_free = (V(δ) − V_s) / δ.
 // Needs a sign-filled grid whose band is at least maxOffset wider than the final one.
-void conserveVolumePerSegment(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset) {
+void conserveVolumePerSegment(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset,
+                              const std::vector<Aabb>& tanks, float band) {
     std::vector<SegmentGrid::Ptr> segs;
     openvdb::tools::segmentSDF(*toSegmentGrid(grid), segs);
     if (segs.empty() || segs.front()->empty()) return;
     const std::vector<double> target = particleVolumePerSegment(p, segs);
-    std::vector<float> offset(segs.size(), 0.f);
+    auto shiftBy = [&](SegmentGrid& g, float delta) {
+        for (auto v = g.beginValueOn(); v; ++v) v.setValue(*v - delta);
+        return clipToTanks(g, tanks, band);
+    };
     tbb::parallel_for(std::size_t(0), segs.size(), [&](std::size_t s) {
         if (target[s] <= 0 || segs[s]->activeVoxelCount() == 0) return;  // no particle inside: left as it is
-        segs[s]->setGridClass(openvdb::GRID_LEVEL_SET);
-        openvdb::tools::LevelSetMeasure<SegmentGrid> measure(*segs[s]);
-        double area = measure.area(), volume = measure.volume();
-        if (area > 0) offset[s] = float(std::clamp((target[s] - volume) / area, -maxOffset, maxOffset));
+        SegmentGrid& g = *segs[s];
+        g.setGridClass(openvdb::GRID_LEVEL_SET);
+        double area, volume;
+        {
+            openvdb::tools::LevelSetMeasure<SegmentGrid> measure(g);
+            area = measure.area(), volume = measure.volume();
+        }
+        if (area <= 0) return;
+        const double delta = std::clamp((target[s] - volume) / area, -maxOffset, maxOffset);
+        if (!shiftBy(g, float(delta)) || delta == 0) return;
+        openvdb::tools::LevelSetMeasure<SegmentGrid> clipped(g);
+        const double moved = clipped.volume(), freeArea = (moved - volume) / delta;
+        if (freeArea > 0.05 * area)
+            shiftBy(g, float(std::clamp(delta + (target[s] - moved) / freeArea, -maxOffset, maxOffset) - delta));
     });
-    // The union of the offset segments: each active voxel that a segment holds takes the least φ_s − δ_s of those
-    // that hold it; the others (deep inside a body of water, where a segment's band does not reach) keep φ.
+    // The union of the offset segments: each active voxel that a segment holds takes the least φ_s of those that
+    // hold it; the others (deep inside a body of water, where a segment's band does not reach) keep φ.
     auto shifted = openvdb::FloatGrid::create(std::numeric_limits<float>::max());
     auto sAcc = shifted->getAccessor();
     for (std::size_t s = 0; s < segs.size(); ++s)
         for (auto v = segs[s]->cbeginValueOn(); v; ++v)
-            sAcc.setValue(v.getCoord(), std::min(sAcc.getValue(v.getCoord()), *v - offset[s]));
+            sAcc.setValue(v.getCoord(), std::min(sAcc.getValue(v.getCoord()), *v));
     for (auto v = grid.beginValueOn(); v; ++v)
         if (sAcc.isValueOn(v.getCoord())) v.setValue(sAcc.getValue(v.getCoord()));
 }
@@ -315,7 +365,8 @@ double zhuBridsonRadiusOverR(double Rr) {
     return total / (n * n);
 }
 
-openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx, double halfWidth, double R) {
+openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx, double halfWidth, double R,
+                                               const std::vector<Aabb>& tanks) {
     const float band = float(halfWidth * dx);
     const double Rr = R / p.radius;
     const double rbar = zhuBridsonRadiusOverR(Rr) * p.radius;
@@ -335,8 +386,9 @@ openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx,
         // φ is not a distance (|∇φ| ≈ 0.5–1 near a face, flat −r̄ inside): fast sweeping (Zhao 2005) solves
         // |∇φ| = 1 from the zero crossing over the active voxels, without moving the crossing.
         grid = openvdb::tools::sdfToSdf(*raw, 0.f, 1);
+        clipToTanks(*grid, tanks, wideBand);
         trimToBand(*grid, wideBand);
-        conserveVolumePerSegment(*grid, p, maxOffset);
+        conserveVolumePerSegment(*grid, p, maxOffset, tanks, wideBand);
         trimToBand(*grid, band);
     }
     grid->setName("surface");

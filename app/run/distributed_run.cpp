@@ -127,7 +127,7 @@ int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p, const 
         p.resolved = loadScene(opt.scenePath, opt.overrides);
         p.scene = buildScene(p.resolved, opt.scenePath, p.distribution.get());
         p.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
-        p.exporters = std::make_unique<FrameOutputs>(p.scene.outputs, *p.scene.simulation, p.scene.name, opt.scenePath);
+        p.exporters = std::make_unique<FrameOutputs>(p.scene.outputs, *p.scene.simulation, p.scene.name, opt.scenePath, p.scene.tanks);
         if (resume) {
             if (sceneHash(p.resolved) != resume->header.sceneHash)
                 throw CheckpointError(resume->path + ": written for another scene: " + opt.scenePath + " (with the recorded "

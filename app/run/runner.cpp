@@ -105,7 +105,7 @@ int runScene(const RunOptions& opt) {
         rs.resolved = loadScene(opt.scenePath, opt.overrides);
         rs.scene = buildScene(rs.resolved, opt.scenePath);
         rs.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
-        rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, opt.scenePath);
+        rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, opt.scenePath, rs.scene.tanks);
         if (rs.scene.writeParticles || rs.scene.writeBodies || rs.scene.writeEnergy || rs.exporters->any() ||
             rs.scene.probes.any() || !opt.summaryPath.empty())
             ensureWritableDirectory(rs.outDir);
@@ -162,7 +162,7 @@ int resumeRun(const ResumeOptions& opt) {
         restoreSimulation(file, *rs.scene.simulation);
         rs.outDir = std::filesystem::path(file.path).parent_path().string();
         if (rs.outDir.empty()) rs.outDir = ".";
-        rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, rs.opt.scenePath);
+        rs.exporters = std::make_unique<FrameOutputs>(rs.scene.outputs, *rs.scene.simulation, rs.scene.name, rs.opt.scenePath, rs.scene.tanks);
     } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";
         return kExitBadInput;

@@ -92,6 +92,7 @@ struct BuiltScene {
     // The fluid has no way out: it starts inside closed tanks, or the scene gives simulation.domain. Fluid
     // outside the domain is then a leak, which stops the run (fluid/step_guard.h); otherwise it is outflow.
     bool closedDomain = false;
+    std::vector<Aabb> tanks;  // m: the boxes of boundaries[] with inside: true (an open top reaches up)
 };
 
 // Builds the simulation a resolved scene describes. Inconsistent scenes (a vector with z != 0 in a 2D

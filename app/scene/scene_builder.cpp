@@ -734,6 +734,13 @@ BuiltScene buildScene(const Json& scene, const std::string& file, Distribution* 
     out.removedInsideWalls = fluid.insideWalls;
     out.removedInsideBodies = fluid.insideBodies;
     out.closedDomain = closedDomain;
+    for (const Wall& w : walls)
+        if (w.inside) {
+            Aabb tank = w.box;
+            if (w.openTop) tank.max[1] = 1e300;
+            if (ctx.dimension == 2) tank.min[2] = -1e300, tank.max[2] = 1e300;  // a 2D scene's slab has no z walls
+            out.tanks.push_back(tank);
+        }
     out.simulation = std::make_unique<Simulation>(fs);
     Simulation& s = *out.simulation;
     s.addFluidParticles(fluid.x, fluid.v);

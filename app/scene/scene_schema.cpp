@@ -292,6 +292,9 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("outputs.vdb.smoothing_iterations", T::Integer, 1, "", 0, 100,
                      "mean-curvature smoothing passes on the surface"));
     p.push_back(leaf("outputs.vdb.half_width", T::Number, 3.0, "voxels", 2, 100, "narrow-band half width of the level set"));
+    p.push_back(leaf("outputs.vdb.clip_to_tanks", T::Boolean, true, "", -inf, inf,
+                     "zhu_bridson: clip the surface to the tanks' inner faces, so water meets a wall where it is and "
+                     "a calm pool keeps its depth"));
     p.push_back(leaf("outputs.vdb.velocity", T::Boolean, false, "", -inf, inf,
                      "add grid `vel` (Vec3, contravariant-relative): trilinear average of particle velocities"));
     p.push_back(leaf("outputs.vdb.omega", T::Boolean, false, "", -inf, inf,

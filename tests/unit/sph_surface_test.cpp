@@ -223,7 +223,7 @@ namespace {
 // Issue 18's own measure: hydrostatic_3d.json (a 0.3 m cube of water, r = 1 cm) after 1 s of simulation, its
 // particles disordered by the settling, both methods at voxel r/2 over the inner 0.1 × 0.1 m (y up in the scene,
 // z up in measureFlatness: the axes are swapped).
-Flatness simulatedPool(const std::string& name) {
+Flatness simulatedPool(const std::string& name, bool inItsTank = false) {
     static const Particles settled = [] {
         BuiltScene s = test::buildShipped("assets/scenes/hydrostatic_3d.json");
         Simulation& sim = *s.simulation;
@@ -237,7 +237,9 @@ Flatness simulatedPool(const std::string& name) {
         }
         return p;
     }();
-    const auto g = buildSurface(settled.view(), method(name, kRadius / 2));
+    SurfaceSettings settings = method(name, kRadius / 2);
+    if (inItsTank) settings.tanks = {Aabb{Vec3d(0, 0, 0), Vec3d(0.3, 0.3, 0.5)}};  // the scene's tank, y and z swapped
+    const auto g = buildSurface(settled.view(), settings);
     return measureFlatness(*g, 0.1, 0.2, 0.1, 0.2, 0.4);
 }
 
@@ -258,4 +260,16 @@ TEST(SphSurface, SimulatedRestingPoolIsFlatterThanTheSpheres) {
     EXPECT_NEAR(zb.meanHeight / depth, 1.0, 0.03);
     EXPECT_LT(zb.rms, 0.6 * spheres.rms);
     EXPECT_LT(zb.areaRatio - 1, 0.2 * (spheres.areaRatio - 1));
+}
+
+// The same pool clipped to its tank (outputs.vdb.clip_to_tanks, the default in a scene): the sides meet the walls
+// at their faces, so the volume offset no longer takes the rounded sides' excess off the top. Issue 18's mean
+// height target, 0.5 % of the depth (1.5 mm, 0.15 r).
+TEST(SphSurface, SimulatedRestingPoolInItsTankKeepsItsDepth) {
+    const double depth = 0.30;
+    const Flatness clipped = simulatedPool("zhu_bridson", true);
+    reportFlatness("simulated pool in its tank, zhu_bridson", clipped, depth);
+    EXPECT_NEAR(clipped.meanHeight / depth, 1.0, 0.005);
+    EXPECT_LE(clipped.areaRatio, 1.002);
+    EXPECT_LE(clipped.rms / kRadius, 0.05);
 }
