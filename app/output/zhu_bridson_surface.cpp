@@ -43,15 +43,6 @@ public:
         begin_.push_back(e.size());
     }
     V3 position(std::size_t i) const { return V3(p_.position[i][0], p_.position[i][1], p_.position[i][2]); }
-    // Calls f(i, |x_i − x|² / R², x_i − x) for every particle within R of x.
-    template <class F>
-    void forEachNear(const V3& x, F&& f) const {
-        forEachInBox(x, x, [&](std::uint32_t i) {
-            const V3 d = position(i) - x;
-            const double s2 = d.lengthSqr() / (R_ * R_);
-            if (s2 < 1) f(i, s2, d);
-        });
-    }
     // Calls f(i) for every particle in the cells that meet the box [lo − R, hi + R] (a superset of those within R
     // of the box). The cells are sorted by (x, y, z), so each (x, y) column's run is found by one binary search.
     template <class F>
@@ -66,6 +57,25 @@ public:
                 }
             }
     }
+
+    // Calls f(first, last, candidates) for every occupied cell, cells in parallel: its particles are order()[first,
+    // last), and `candidates` holds the positions of the particles in the 3³ cells around it in forEachInBox's
+    // order, which is the order forEachNear visits them for any point of the cell (so sums over them are
+    // bit-identical to forEachNear's, and the cells' runs are found once per cell instead of once per particle).
+    template <class F>
+    void forEachCellWithCandidates(F&& f) const {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells_.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+            std::vector<V3> candidates;
+            for (std::size_t c = r.begin(); c != r.end(); ++c) {
+                candidates.clear();
+                const V3 x = position(order_[begin_[c]]);
+                forEachInBox(x, x, [&](std::uint32_t j) { candidates.push_back(position(j)); });
+                f(begin_[c], begin_[c + 1], candidates);
+            }
+        });
+    }
+    const std::vector<std::uint32_t>& order() const { return order_; }
+    double radius() const { return R_; }
 
 private:
     Coord cellOf(const V3& x) const {
@@ -113,15 +123,21 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
     const double threshold = 0.9 * fullLatticeSum(Rr);
     const double shift2 = std::pow(0.2 * p.radius, 2);
     std::vector<char> seed(p.size, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+    const double R2 = cells.radius() * cells.radius();
+    cells.forEachCellWithCandidates([&](std::size_t first, std::size_t last, const std::vector<V3>& candidates) {
+        for (std::size_t k = first; k < last; ++k) {
+            const std::uint32_t i = cells.order()[k];
+            const V3 xi = cells.position(i);
             double sum = 0;
             V3 moment(0.0);
-            cells.forEachNear(cells.position(i), [&](std::uint32_t, double s2, const V3& d) {
+            for (const V3& xj : candidates) {  // forEachNear(xi, …) over the cell's candidates
+                const V3 d = xj - xi;
+                const double s2 = d.lengthSqr() / R2;
+                if (s2 >= 1) continue;
                 const double w = kernel(s2);
                 sum += w;
                 moment += w * d;
-            });
+            }
             seed[i] = sum < threshold || (moment / sum).lengthSqr() > shift2;
         }
     });
