@@ -71,7 +71,7 @@ inline __m128 halves(__m256 a) { return _mm_add_ps(_mm256_castps256_ps128(a), _m
 
 // Two pairs per iteration, one in each 128-bit half of a 256-bit register.
 template <bool Smoothing, bool Symmetric>
-MicropolarFluidSums micropolarFluidPairSums(const MicropolarPairInput& in, std::size_t i) {
+inline __attribute__((always_inline)) MicropolarFluidSums micropolarFluidPairSums(const MicropolarPairInput& in, std::size_t i) {
     using namespace micropolar_simd;
     const Real ii = in.invRho[i];
     const __m256 xi = both(load(in.x[i])), vi = both(load(in.v[i])), wi = both(load(in.w[i]));
@@ -103,7 +103,7 @@ MicropolarFluidSums micropolarFluidPairSums(const MicropolarPairInput& in, std::
 }
 #else
 template <bool Smoothing, bool Symmetric>
-MicropolarFluidSums micropolarFluidPairSums(const MicropolarPairInput& in, std::size_t i) {
+inline __attribute__((always_inline)) MicropolarFluidSums micropolarFluidPairSums(const MicropolarPairInput& in, std::size_t i) {
     return micropolarFluidPairSumsScalar<Smoothing, Symmetric>(in, i);
 }
 #endif
