@@ -361,11 +361,49 @@ void restoreSimulation(const CheckpointFile& f, Simulation& sim) {
     sim.restoreState(state);
 }
 
-std::string writeCheckpointFile(const std::string& dir, long step, const std::string& bytes) {
-    ensureWritableDirectory(dir);
+std::string checkpointPath(const std::string& dir, long step) {
     char name[48];
     std::snprintf(name, sizeof name, "checkpoint.%09ld.swck", step);
-    const std::string path = (std::filesystem::path(dir) / name).string();
+    return (std::filesystem::path(dir) / name).string();
+}
+
+namespace {
+std::string absolutePath(const std::string& p) {
+    return p.empty() ? p : std::filesystem::absolute(p).lexically_normal().string();
+}
+}  // namespace
+
+Json encodeRunRecord(const RunRecord& r) {
+    return {{"scene", absolutePath(r.scenePath)},
+            {"overrides", r.overrides},
+            {"end_time", r.endTime},
+            {"summary", absolutePath(r.summaryPath)},
+            {"checkpoint_every", r.checkpointEvery}};
+}
+
+RunRecord decodeRunRecord(const CheckpointFile& file, const std::string& scenePath) {
+    const Json& rec = file.progress.run;
+    if (!rec.contains("scene") || !rec.contains("overrides") || !rec.contains("end_time"))
+        throw CheckpointError(file.path + ": the checkpoint's run record is incomplete");
+    RunRecord r;
+    r.scenePath = scenePath.empty() ? rec["scene"].get<std::string>() : scenePath;
+    r.overrides = rec["overrides"].get<std::vector<std::string>>();
+    r.endTime = rec["end_time"].get<double>();
+    r.summaryPath = rec.value("summary", std::string());
+    r.checkpointEvery = rec.value("checkpoint_every", 0L);
+    return r;
+}
+
+void checkSceneMatches(const CheckpointFile& file, const Json& resolved, const std::string& scenePath) {
+    if (sceneHash(resolved) != file.header.sceneHash)
+        throw CheckpointError(file.path + ": written for another scene: " + scenePath +
+                              " (with the recorded --set overrides) does not resolve to the scene the checkpoint was "
+                              "written with (it or a file it names changed, or it is another scene)");
+}
+
+std::string writeCheckpointFile(const std::string& dir, long step, const std::string& bytes) {
+    ensureWritableDirectory(dir);
+    const std::string path = checkpointPath(dir, step);
     writeFileAtomically(path, bytes);
     std::vector<std::filesystem::path> all;
     for (const auto& e : std::filesystem::directory_iterator(dir)) {

@@ -76,6 +76,21 @@ struct CheckpointFile {
 CheckpointFile readCheckpoint(const std::string& path);
 CheckpointFile decodeCheckpoint(std::string bytes, const std::string& path);
 
+// What RunProgress::run records so that `swirl resume` continues the run as it was started.
+struct RunRecord {
+    std::string scenePath;               // made absolute in the record
+    std::vector<std::string> overrides;  // --set, in order
+    double endTime = 0;                  // s
+    std::string summaryPath;             // --summary (made absolute; empty: none)
+    long checkpointEvery = 0;            // steps
+};
+Json encodeRunRecord(const RunRecord& r);
+// The record of `file`; `scenePath`, when not empty, replaces the recorded scene (swirl resume --scene). Throws
+// CheckpointError when the record is incomplete.
+RunRecord decodeRunRecord(const CheckpointFile& file, const std::string& scenePath = "");
+// Throws CheckpointError unless `resolved` (the record's scene with its overrides) is the scene `file` was written for.
+void checkSceneMatches(const CheckpointFile& file, const Json& resolved, const std::string& scenePath);
+
 // Copies the checkpoint's particle fields, clock and effect states into `sim`, built and initialized from
 // the same scene; throws CheckpointError when the stores or effects do not match the scene's.
 void restoreSimulation(const CheckpointFile& file, Simulation& sim);
@@ -83,6 +98,9 @@ void restoreSimulation(const CheckpointFile& file, Simulation& sim);
 // Writes `bytes` atomically as dir/checkpoint.<step>.swck and removes all but the two newest checkpoints
 // there (the previous one survives a crash during the write). Returns the path written.
 std::string writeCheckpointFile(const std::string& dir, long step, const std::string& bytes);
+
+// dir/checkpoint.<step>.swck, the step zero-padded to nine digits (name order is step order).
+std::string checkpointPath(const std::string& dir, long step);
 
 // `path` itself if it is a file, else the newest checkpoint.*.swck in the directory `path`; throws
 // CheckpointError when there is none.

@@ -129,9 +129,7 @@ int prepare(const Communicator& comm, const RunOptions& opt, Prepared& p, const 
         p.outDir = opt.outDir.empty() ? "out/" + std::filesystem::path(opt.scenePath).stem().string() : opt.outDir;
         p.exporters = std::make_unique<FrameOutputs>(p.scene.outputs, *p.scene.simulation, p.scene.name, opt.scenePath, p.scene.tanks);
         if (resume) {
-            if (sceneHash(p.resolved) != resume->header.sceneHash)
-                throw CheckpointError(resume->path + ": written for another scene: " + opt.scenePath + " (with the recorded "
-                                      "--set overrides) does not resolve to the scene the checkpoint was written with");
+            checkSceneMatches(*resume, p.resolved, opt.scenePath);
             restoreSimulation(*resume, *p.scene.simulation);
             p.scene.simulation->restoreDistributedState(resume->progress.run["partition"].get<std::vector<std::uint64_t>>());
         }
@@ -446,11 +444,7 @@ int runDistributedScene(const RunOptions& opt) {
     if (const int code = prepare(comm, opt, p, nullptr); code != kExitSuccess) return code;
     const double end = opt.endTime >= 0 ? opt.endTime : p.scene.endTime;
     const long every = opt.checkpointEvery >= 0 ? opt.checkpointEvery : p.scene.checkpointEvery;
-    const Json record = {{"scene", std::filesystem::absolute(opt.scenePath).string()},
-                         {"overrides", opt.overrides},
-                         {"end_time", end},
-                         {"summary", opt.summaryPath.empty() ? "" : std::filesystem::absolute(opt.summaryPath).string()},
-                         {"checkpoint_every", every}};
+    const Json record = encodeRunRecord({opt.scenePath, opt.overrides, end, opt.summaryPath, every});
     return DistributedRun(comm, p, opt, threads, end, every, record).run(nullptr);
 }
 
@@ -464,7 +458,8 @@ int resumeDistributedRun(const ResumeOptions& resume) {
     long step = -1;
     const std::string dir = rankCheckpointDir(resume.path, comm);
     try {
-        step = readCheckpoint(findCheckpoint(dir)).step;
+        file = readCheckpoint(findCheckpoint(dir));
+        step = file.step;
     } catch (const std::exception& e) {
         error = e.what();
     }
@@ -478,18 +473,17 @@ int resumeDistributedRun(const ResumeOptions& resume) {
     }
     step = -long(comm.max(-double(step)));  // the smallest newest step
     try {
-        char name[48];
-        std::snprintf(name, sizeof name, "checkpoint.%09ld.swck", step);
-        file = readCheckpoint((std::filesystem::path(dir) / name).string());
-        const Json& rec = file.progress.run;
-        if (!rec.contains("ranks") || rec["ranks"].get<int>() != comm.size() || rec.value("rank", -1) != comm.rank())
+        if (file.step != step) file = readCheckpoint(checkpointPath(dir, step));  // this rank is a step ahead
+        const Json& rank = file.progress.run;
+        if (!rank.contains("ranks") || rank["ranks"].get<int>() != comm.size() || rank.value("rank", -1) != comm.rank())
             throw CheckpointError(file.path + ": not rank " + std::to_string(comm.rank()) + " of " + std::to_string(comm.size()) +
                                   "'s checkpoint");
-        opt.scenePath = resume.scenePath.empty() ? rec["scene"].get<std::string>() : resume.scenePath;
-        opt.overrides = rec["overrides"].get<std::vector<std::string>>();
-        opt.summaryPath = rec.value("summary", std::string());
-        opt.endTime = rec["end_time"].get<double>();
-        opt.checkpointEvery = rec.value("checkpoint_every", 0L);
+        const RunRecord rec = decodeRunRecord(file, resume.scenePath);
+        opt.scenePath = rec.scenePath;
+        opt.overrides = rec.overrides;
+        opt.summaryPath = rec.summaryPath;
+        opt.endTime = rec.endTime;
+        opt.checkpointEvery = rec.checkpointEvery;
         opt.outDir = resume.path;
         opt.quiet = resume.quiet;
         opt.threads = resume.threads > 0 ? resume.threads : file.header.threads;

@@ -86,14 +86,6 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     return s;
 }
 
-namespace {
-
-std::string absolutePath(const std::string& p) {
-    return p.empty() ? p : std::filesystem::absolute(p).lexically_normal().string();
-}
-
-}  // namespace
-
 int runScene(const RunOptions& opt) {
     std::unique_ptr<tbb::global_control> threadLimit;
     if (opt.threads > 0)
@@ -119,11 +111,7 @@ int runScene(const RunOptions& opt) {
     }
     rs.endTime = opt.endTime >= 0 ? opt.endTime : rs.scene.endTime;
     rs.checkpointEvery = opt.checkpointEvery >= 0 ? opt.checkpointEvery : rs.scene.checkpointEvery;
-    rs.record = {{"scene", absolutePath(opt.scenePath)},
-                 {"overrides", opt.overrides},
-                 {"end_time", rs.endTime},
-                 {"summary", absolutePath(opt.summaryPath)},
-                 {"checkpoint_every", rs.checkpointEvery}};
+    rs.record = encodeRunRecord({opt.scenePath, opt.overrides, rs.endTime, opt.summaryPath, rs.checkpointEvery});
     return runSession(rs, nullptr);
 }
 
@@ -132,22 +120,16 @@ int resumeRun(const ResumeOptions& opt) {
     RunSession rs;
     try {
         file = readCheckpoint(findCheckpoint(opt.path));
-        const Json& rec = file.progress.run;
-        if (!rec.contains("scene") || !rec.contains("overrides") || !rec.contains("end_time"))
-            throw CheckpointError(file.path + ": the checkpoint's run record is incomplete");
-        rs.opt.scenePath = opt.scenePath.empty() ? rec["scene"].get<std::string>() : opt.scenePath;
-        rs.opt.overrides = rec["overrides"].get<std::vector<std::string>>();
-        rs.opt.summaryPath = rec.value("summary", std::string());
+        const RunRecord rec = decodeRunRecord(file, opt.scenePath);
+        rs.opt.scenePath = rec.scenePath;
+        rs.opt.overrides = rec.overrides;
+        rs.opt.summaryPath = rec.summaryPath;
         rs.opt.quiet = opt.quiet;
-        rs.endTime = rec["end_time"].get<double>();
-        rs.checkpointEvery = rec.value("checkpoint_every", 0L);
-        rs.record = rec;
-        rs.record["scene"] = absolutePath(rs.opt.scenePath);
+        rs.endTime = rec.endTime;
+        rs.checkpointEvery = rec.checkpointEvery;
+        rs.record = encodeRunRecord(rec);
         rs.resolved = loadScene(rs.opt.scenePath, rs.opt.overrides);
-        if (sceneHash(rs.resolved) != file.header.sceneHash)
-            throw CheckpointError(file.path + ": written for another scene: " + rs.opt.scenePath +
-                                  " (with the recorded --set overrides) does not resolve to the scene the checkpoint was "
-                                  "written with (it or a file it names changed, or it is another scene)");
+        checkSceneMatches(file, rs.resolved, rs.opt.scenePath);
     } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";
         return kExitBadInput;

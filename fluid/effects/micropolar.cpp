@@ -10,12 +10,11 @@
 
 namespace swirl {
 
-// The three neighbor sums of one particle (m_j = m applied after the fluid loop).
-struct Micropolar::PairSums {
-    Vec3 linear = Vec3::Zero();  // symmetric: Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij; difference: Σ V_j (ω_i − ω_j) × ∇W_ij
-    Vec3 curl = Vec3::Zero();    // Σ m_j (v_i − v_j) × ∇W_ij
-    Vec3 smooth = Vec3::Zero();  // Σ ½ m (1/ρ_i + 1/ρ_j)(ω_j − ω_i) W_ij
-};
+// The three neighbor sums of one particle, micropolar_pairs.h's with the masses applied:
+//   linear  symmetric: Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij; difference: Σ V_j (ω_i − ω_j) × ∇W_ij
+//   curl    Σ m_j (v_i − v_j) × ∇W_ij
+//   smooth  Σ ½ m (1/ρ_i + 1/ρ_j)(ω_j − ω_i) W_ij
+struct Micropolar::PairSums : MicropolarFluidSums {};
 
 // The arrays and constants of one addAccelerations pass, looked up once.
 struct Micropolar::Context {
@@ -53,11 +52,11 @@ template <bool Smoothing, MicropolarCurl Curl>
 Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) const {
     const MicropolarPairInput in{c.x, c.v, c.w, c.invRho, c.fn.begin(i), c.fn.gradFactors(i),
                                  Smoothing ? c.fn.kernelValues(i) : nullptr, c.fn.count(i)};
-    const MicropolarFluidSums f = micropolarFluidPairSums<Smoothing, Curl == MicropolarCurl::Symmetric>(in, i);
     PairSums s;
-    s.linear = c.m * f.linear;
-    s.curl = c.m * f.curl;
-    s.smooth = (Real(0.5) * c.m) * f.smooth;  // ½ m (1/ρ_i + 1/ρ_j)
+    static_cast<MicropolarFluidSums&>(s) = micropolarFluidPairSums<Smoothing, Curl == MicropolarCurl::Symmetric>(in, i);
+    s.linear *= c.m;
+    s.curl *= c.m;
+    s.smooth *= Real(0.5) * c.m;
     return s;
 }
 

@@ -83,20 +83,16 @@ void WallLoads::accumulate(Simulation& sim) {
             }
         }
     });
-    for (std::size_t r = 0; r < regions; ++r) loads_[r].force = loads_[r].moment = Vec3d::Zero();
+    // The chunks' sums in chunk order, then over the processes sharing the fluid (each holds all the walls): force
+    // and moment per region, one reduction.
+    totals_.assign(2 * regions, Vec3d::Zero());
     for (std::size_t c = 0; c < chunkCount(n); ++c)
-        for (std::size_t r = 0; r < regions; ++r) {
-            loads_[r].force += partial_[(c * regions + r) * 2];
-            loads_[r].moment += partial_[(c * regions + r) * 2 + 1];
-        }
-    if (!sim.distribution()) return;
-    // Every process's fluid pushes the walls (all of which every process holds): the loads are summed over them.
-    reduced_.resize(6 * regions);
-    for (std::size_t r = 0; r < regions; ++r)
-        for (int a = 0; a < 3; ++a) reduced_[6 * r + a] = loads_[r].force[a], reduced_[6 * r + 3 + a] = loads_[r].moment[a];
-    sim.sumOverProcesses(reduced_.data(), int(reduced_.size()));
-    for (std::size_t r = 0; r < regions; ++r)
-        for (int a = 0; a < 3; ++a) loads_[r].force[a] = reduced_[6 * r + a], loads_[r].moment[a] = reduced_[6 * r + 3 + a];
+        for (std::size_t k = 0; k < 2 * regions; ++k) totals_[k] += partial_[c * regions * 2 + k];
+    sim.sumOverProcesses(totals_.data()->data(), int(6 * regions));
+    for (std::size_t r = 0; r < regions; ++r) {
+        loads_[r].force = totals_[2 * r];
+        loads_[r].moment = totals_[2 * r + 1];
+    }
 }
 
 }  // namespace swirl

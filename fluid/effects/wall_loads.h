@@ -81,7 +81,7 @@ private:
     std::vector<RegionLoad> loads_;
     std::vector<std::uint64_t> mask_;  // per boundary sample: bit R set when it lies in region R
     std::vector<Vec3d> partial_;       // [chunk][region][force, moment], summed in chunk order
-    std::vector<double> reduced_;  // the loads packed for the sum over processes (distributed)
+    std::vector<Vec3d> totals_;        // [region][force, moment] over the chunks (and the processes)
     bool fresh_ = false;
 };
 
