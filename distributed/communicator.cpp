@@ -89,22 +89,11 @@ std::vector<std::uint64_t> Communicator::allGather(std::uint64_t value) const {
 }
 
 std::vector<std::vector<unsigned char>> Communicator::exchange(const std::vector<std::vector<unsigned char>>& send) const {
-    if (int(send.size()) != size_) throw std::logic_error("Communicator::exchange: one buffer per rank");
-    std::vector<int> sendCounts(static_cast<std::size_t>(size_)), recvCounts(static_cast<std::size_t>(size_));
-    for (int r = 0; r < size_; ++r) sendCounts[std::size_t(r)] = int(send[std::size_t(r)].size());
-    check(MPI_Alltoall(sendCounts.data(), 1, MPI_INT, recvCounts.data(), 1, MPI_INT, MPI_COMM_WORLD), "MPI_Alltoall");
-    const std::vector<int> sendDispl = displacements(sendCounts), recvDispl = displacements(recvCounts);
-    std::vector<unsigned char> out(std::size_t(sendDispl.back() + sendCounts.back()));
-    for (int r = 0; r < size_; ++r)
-        std::copy(send[std::size_t(r)].begin(), send[std::size_t(r)].end(), out.begin() + sendDispl[std::size_t(r)]);
-    std::vector<unsigned char> in(std::size_t(recvDispl.back() + recvCounts.back()));
-    check(MPI_Alltoallv(out.data(), sendCounts.data(), sendDispl.data(), MPI_BYTE, in.data(), recvCounts.data(),
-                        recvDispl.data(), MPI_BYTE, MPI_COMM_WORLD),
-          "MPI_Alltoallv");
+    ExchangeBuffers b;
+    exchange(send, b);
     std::vector<std::vector<unsigned char>> received(static_cast<std::size_t>(size_));
-    for (int r = 0; r < size_; ++r)
-        received[std::size_t(r)].assign(in.begin() + recvDispl[std::size_t(r)],
-                                        in.begin() + recvDispl[std::size_t(r)] + recvCounts[std::size_t(r)]);
+    for (std::size_t r = 0; r < received.size(); ++r)
+        received[r].assign(b.in.begin() + b.recvDispl[r], b.in.begin() + b.recvDispl[r] + b.recvCounts[r]);
     return received;
 }
 
@@ -122,9 +111,7 @@ void Communicator::exchange(const std::vector<std::vector<unsigned char>>& send,
     b.out.resize(out);  // capacity kept between calls
     b.in.resize(in);
     for (std::size_t r = 0; r < ranks; ++r) std::copy(send[r].begin(), send[r].end(), b.out.begin() + b.sendDispl[r]);
-    check(MPI_Alltoallv(b.out.data(), b.sendCounts.data(), b.sendDispl.data(), MPI_BYTE, b.in.data(), b.recvCounts.data(),
-                        b.recvDispl.data(), MPI_BYTE, MPI_COMM_WORLD),
-          "MPI_Alltoallv");
+    exchangeInto(b.out.data(), b.sendCounts.data(), b.sendDispl.data(), b.in.data(), b.recvCounts.data(), b.recvDispl.data());
 }
 
 void Communicator::exchangeInto(const unsigned char* send, const int* sendCounts, const int* sendDispl, unsigned char* recv,
