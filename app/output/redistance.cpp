@@ -1,0 +1,178 @@
+#include "app/output/redistance.h"
+
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace swirl {
+
+namespace {
+
+using Leaf = openvdb::FloatTree::LeafNodeType;
+constexpr int kLeafVoxels = int(Leaf::SIZE);  // 8³, offset = x·64 + y·8 + z (OpenVDB's coordToOffset)
+constexpr float kUnknown = std::numeric_limits<float>::max();
+
+// The leaves and, per leaf, the indices of its six face neighbours (−x, +x, −y, +y, −z, +z; −1 where none).
+struct LeafTable {
+    std::vector<Leaf*> leaves;
+    std::vector<std::array<int, 6>> next;
+};
+
+LeafTable leafTable(openvdb::FloatTree& tree) {
+    LeafTable t;
+    for (auto leaf = tree.beginLeaf(); leaf; ++leaf) t.leaves.push_back(leaf.getLeaf());
+    std::vector<std::pair<openvdb::Coord, int>> byOrigin(t.leaves.size());
+    for (std::size_t l = 0; l < t.leaves.size(); ++l) byOrigin[l] = {t.leaves[l]->origin(), int(l)};
+    std::sort(byOrigin.begin(), byOrigin.end());
+    const int d = int(Leaf::DIM);
+    const openvdb::Coord step[6] = {{-d, 0, 0}, {d, 0, 0}, {0, -d, 0}, {0, d, 0}, {0, 0, -d}, {0, 0, d}};
+    t.next.resize(t.leaves.size());
+    for (std::size_t l = 0; l < t.leaves.size(); ++l)
+        for (int k = 0; k < 6; ++k) {
+            const openvdb::Coord o = t.leaves[l]->origin() + step[k];
+            auto it = std::lower_bound(byOrigin.begin(), byOrigin.end(), std::make_pair(o, -1));
+            t.next[l][std::size_t(k)] = it != byOrigin.end() && it->first == o ? it->second : -1;
+        }
+    return t;
+}
+
+// The global index (leaf · 512 + offset) of the face neighbour of voxel `i` of leaf `l` in direction k, or −1.
+inline int neighbour(const LeafTable& t, int l, int i, int k) {
+    constexpr int stride[3] = {64, 8, 1};
+    const int s = stride[k >> 1], c = (i / s) & 7;
+    const bool up = k & 1;
+    if (up ? c < 7 : c > 0) return l * kLeafVoxels + i + (up ? s : -s);  // in the same leaf
+    const int next = t.next[std::size_t(l)][std::size_t(k)];
+    return next < 0 ? -1 : next * kLeafVoxels + i + (up ? -7 * s : 7 * s);
+}
+
+// Godunov's update: the largest x with Σ_a max(0, x − a_a)² = h², a sorted ascending (Zhao 2005, eq. 2.4).
+inline float godunov(std::array<float, 3> a, float h) {
+    std::sort(a.begin(), a.end());
+    const double a1 = a[0], a2 = a[1], a3 = a[2], hh = h;
+    double x = a1 + hh;
+    if (x <= a2) return float(x);
+    x = 0.5 * (a1 + a2 + std::sqrt(2 * hh * hh - (a1 - a2) * (a1 - a2)));
+    if (x <= a3) return float(x);
+    const double s = a1 + a2 + a3, q = a1 * a1 + a2 * a2 + a3 * a3;
+    return float((s + std::sqrt(std::max(0.0, s * s - 3 * (q - hh * hh)))) / 3);
+}
+
+// The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
+// inactive neighbours are unknown. Each leaf's list is sorted by voxel offset.
+using InterfaceValues = std::vector<std::vector<std::pair<openvdb::Index, float>>>;
+InterfaceValues interfaceValues(const LeafTable& t, float h) {
+    InterfaceValues out(t.leaves.size());
+    tbb::parallel_for(tbb::blocked_range<int>(0, int(t.leaves.size()), 16), [&](const tbb::blocked_range<int>& r) {
+        for (int l = r.begin(); l != r.end(); ++l) {
+            for (auto v = t.leaves[std::size_t(l)]->cbeginValueOn(); v; ++v) {
+                const int i = int(v.pos());
+                const float phi = *v;
+                double sum = 0;
+                for (int axis = 0; axis < 3; ++axis) {
+                    double d = std::numeric_limits<double>::max();
+                    for (int k = 2 * axis; k < 2 * axis + 2; ++k) {
+                        const int n = neighbour(t, l, i, k);
+                        if (n < 0) continue;
+                        const Leaf& nl = *t.leaves[std::size_t(n / kLeafVoxels)];
+                        const openvdb::Index ni = openvdb::Index(n % kLeafVoxels);
+                        if (!nl.isValueOn(ni)) continue;  // unknown, not outside
+                        const float phin = nl.getValue(ni);
+                        if ((phi < 0) == (phin < 0)) continue;
+                        d = std::min(d, std::abs(double(phi) / (double(phi) - double(phin))));
+                    }
+                    if (d < std::numeric_limits<double>::max()) sum += 1 / (d * d);
+                }
+                if (phi == 0 || sum > 0)
+                    out[std::size_t(l)].push_back({v.pos(), phi == 0 ? 0.f : std::copysign(float(h / std::sqrt(sum)), phi)});
+            }
+        }
+    });
+    return out;
+}
+
+// Gauss–Seidel sweeps of Godunov updates in place, leaf colour by leaf colour: the 8 colours of (x, y, z) leaf
+// parity, so that no two leaves swept at once share a face and the result does not depend on the threads. Each
+// leaf's voxels are visited in offset order, reversed every other sweep. A value keeps its sign; its magnitude
+// only decreases; values ≥ band stay unknown (no value below the band depends on them). Returns whether any
+// voxel changed.
+bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vector<openvdb::util::NodeMask<3>>& frozen,
+           const std::vector<std::vector<int>>& byColour, float h, float band, bool reverse,
+           std::vector<std::uint8_t>& changed) {
+    const std::vector<std::uint8_t> before = changed;
+    auto nearChange = [&](int l) {
+        if (before[std::size_t(l)]) return true;
+        for (int n : t.next[std::size_t(l)])
+            if (n >= 0 && before[std::size_t(n)]) return true;
+        return false;
+    };
+    auto magnitude = [&](int n) { return n < 0 ? kUnknown : std::abs(values[std::size_t(n / kLeafVoxels)][n % kLeafVoxels]); };
+    for (const std::vector<int>& colour : byColour)
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t c = r.begin(); c != r.end(); ++c) {
+                const int l = colour[c];
+                changed[std::size_t(l)] = 0;
+                if (!nearChange(l)) continue;
+                const Leaf& leaf = *t.leaves[std::size_t(l)];
+                float* phi = values[std::size_t(l)];
+                for (int k = 0; k < kLeafVoxels; ++k) {
+                    const int i = reverse ? kLeafVoxels - 1 - k : k;
+                    if (!leaf.isValueOn(openvdb::Index(i)) || frozen[std::size_t(l)].isOn(openvdb::Index(i))) continue;
+                    std::array<float, 3> a;
+                    for (int axis = 0; axis < 3; ++axis)
+                        a[std::size_t(axis)] = std::min(magnitude(neighbour(t, l, i, 2 * axis)),
+                                                        magnitude(neighbour(t, l, i, 2 * axis + 1)));
+                    if (std::min({a[0], a[1], a[2]}) + h >= band) continue;  // nothing known close enough
+                    const float x = godunov(a, h);
+                    if (x < band && x < std::abs(phi[i])) phi[i] = std::copysign(x, phi[i]), changed[std::size_t(l)] = 1;
+                }
+            }
+        });
+    return std::find(changed.begin(), changed.end(), 1) != changed.end();
+}
+
+}  // namespace
+
+void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
+    const float h = float(grid.voxelSize()[0]);
+    const float background = grid.background();
+    const LeafTable t = leafTable(grid.tree());
+    const InterfaceValues onInterface = interfaceValues(t, h);
+    // In place: the interface voxels take their distances (and are frozen), every other voxel of a leaf, active
+    // or not, becomes ±unknown (inactive voxels are read as unknown and restored at the end).
+    std::vector<float*> values(t.leaves.size());
+    std::vector<openvdb::util::NodeMask<3>> frozen(t.leaves.size());
+    std::vector<std::vector<int>> byColour(8);
+    for (std::size_t l = 0; l < t.leaves.size(); ++l) {
+        const openvdb::Coord o = t.leaves[l]->origin() >> 3;
+        byColour[std::size_t((o.x() & 1) | (o.y() & 1) << 1 | (o.z() & 1) << 2)].push_back(int(l));
+    }
+    tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) {
+        values[l] = t.leaves[l]->buffer().data();
+        for (int i = 0; i < kLeafVoxels; ++i) values[l][i] = std::copysign(kUnknown, values[l][i]);
+        for (const auto& [i, d] : onInterface[l]) values[l][i] = d, frozen[l].setOn(i);
+    });
+    // Each update adds at least h/√3 to the least neighbour it uses, so a value below the band is final after
+    // ⌈√3 band / h⌉ + 1 sweeps (Gauss–Seidel needs at most as many as Jacobi: its values are never larger).
+    const int maxSweeps = int(std::ceil(std::sqrt(3.0) * band / h)) + 1;
+    std::vector<std::uint8_t> changed(t.leaves.size(), 1);
+    for (int s = 0; s < maxSweeps && sweep(t, values, frozen, byColour, h, band, s % 2 == 1, changed); ++s) {
+    }
+    tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) {
+        const Leaf& leaf = *t.leaves[l];
+        for (int i = 0; i < kLeafVoxels; ++i)
+            values[l][i] = leaf.isValueOn(openvdb::Index(i)) ? std::copysign(std::min(std::abs(values[l][i]), band), values[l][i])
+                                                             : background;
+    });
+}
+
+}  // namespace swirl
