@@ -152,6 +152,8 @@ add_library(swirl_output
   app/output/energy_writer.cpp
   app/output/probes.cpp
   app/output/vdb_export.cpp
+  app/output/level_set_pieces.cpp
+  app/output/redistance.cpp
   app/output/zhu_bridson_surface.cpp
   app/output/preview.cpp
   app/output/frame_outputs.cpp

@@ -23,6 +23,7 @@ add_executable(swirl_tests
   unit/rigid_coupling_test.cpp
   unit/vdb_export_test.cpp
   unit/sph_surface_test.cpp
+  unit/redistance_test.cpp
   unit/bad_input_test.cpp
   unit/run_guard_test.cpp
   unit/fuzz_regression_test.cpp

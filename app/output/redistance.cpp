@@ -1,5 +1,7 @@
 #include "app/output/redistance.h"
 
+#include "app/output/vdb_leaf_table.h"
+
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/parallel_for.h>
@@ -17,43 +19,8 @@ namespace swirl {
 
 namespace {
 
-using Leaf = openvdb::FloatTree::LeafNodeType;
-constexpr int kLeafVoxels = int(Leaf::SIZE);  // 8³, offset = x·64 + y·8 + z (OpenVDB's coordToOffset)
+using namespace vdb_leaves;
 constexpr float kUnknown = std::numeric_limits<float>::max();
-
-// The leaves and, per leaf, the indices of its six face neighbours (−x, +x, −y, +y, −z, +z; −1 where none).
-struct LeafTable {
-    std::vector<Leaf*> leaves;
-    std::vector<std::array<int, 6>> next;
-};
-
-LeafTable leafTable(openvdb::FloatTree& tree) {
-    LeafTable t;
-    for (auto leaf = tree.beginLeaf(); leaf; ++leaf) t.leaves.push_back(leaf.getLeaf());
-    std::vector<std::pair<openvdb::Coord, int>> byOrigin(t.leaves.size());
-    for (std::size_t l = 0; l < t.leaves.size(); ++l) byOrigin[l] = {t.leaves[l]->origin(), int(l)};
-    std::sort(byOrigin.begin(), byOrigin.end());
-    const int d = int(Leaf::DIM);
-    const openvdb::Coord step[6] = {{-d, 0, 0}, {d, 0, 0}, {0, -d, 0}, {0, d, 0}, {0, 0, -d}, {0, 0, d}};
-    t.next.resize(t.leaves.size());
-    for (std::size_t l = 0; l < t.leaves.size(); ++l)
-        for (int k = 0; k < 6; ++k) {
-            const openvdb::Coord o = t.leaves[l]->origin() + step[k];
-            auto it = std::lower_bound(byOrigin.begin(), byOrigin.end(), std::make_pair(o, -1));
-            t.next[l][std::size_t(k)] = it != byOrigin.end() && it->first == o ? it->second : -1;
-        }
-    return t;
-}
-
-// The global index (leaf · 512 + offset) of the face neighbour of voxel `i` of leaf `l` in direction k, or −1.
-inline int neighbour(const LeafTable& t, int l, int i, int k) {
-    constexpr int stride[3] = {64, 8, 1};
-    const int s = stride[k >> 1], c = (i / s) & 7;
-    const bool up = k & 1;
-    if (up ? c < 7 : c > 0) return l * kLeafVoxels + i + (up ? s : -s);  // in the same leaf
-    const int next = t.next[std::size_t(l)][std::size_t(k)];
-    return next < 0 ? -1 : next * kLeafVoxels + i + (up ? -7 * s : 7 * s);
-}
 
 // Godunov's update: the largest x with Σ_a max(0, x − a_a)² = h², a sorted ascending (Zhao 2005, eq. 2.4).
 inline float godunov(std::array<float, 3> a, float h) {

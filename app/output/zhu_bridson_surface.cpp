@@ -1,7 +1,9 @@
 #include "app/output/zhu_bridson_surface.h"
 
+#include "app/output/level_set_pieces.h"
+#include "app/output/redistance.h"
+
 #include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/FastSweeping.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
@@ -217,15 +219,18 @@ openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& cells, const openvdb::Mask
     return grid;
 }
 
-// Keeps the voxels within `band` of the zero crossing active; the rest become ±band, signs filled inwards.
+// Keeps the voxels within `band` of the zero crossing active; the rest become ±band, signs filled inwards. A leaf
+// left with no active voxel is filled with the sign of those it had (the flood fill would take the sign of its
+// first voxel, which may never have been active: the band mask's leaves where it ends inside the water).
 void trimToBand(openvdb::FloatGrid& grid, float band) {
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
     tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
-        for (auto leaf = range.begin(); leaf; ++leaf)
-            for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
-                const float phi = leaf->getValue(i);
-                if (leaf->isValueOn(i) && std::abs(phi) >= band) leaf->setValueOff(i, phi < 0 ? -band : band);
-            }
+        for (auto leaf = range.begin(); leaf; ++leaf) {
+            int sign = 0;
+            for (auto v = leaf->beginValueOn(); v; ++v)
+                if (std::abs(*v) >= band) sign = *v < 0 ? -1 : 1, v.setValueOff(), v.setValue(sign * band);
+            if (sign != 0 && leaf->isEmpty()) leaf->fill(sign * band, false);
+        }
     });
     openvdb::tools::changeLevelSetBackground(grid.tree(), band);
     openvdb::tools::signedFloodFill(grid.tree());
@@ -265,105 +270,65 @@ bool clipToTanks(GridT& grid, const std::vector<Aabb>& tanks, float band) {
     return changed;
 }
 
-// The pieces are separated on a tree with smaller upper nodes than OpenVDB's default (8³ children per internal
-// node instead of 32³ and 16³): segmentSDF builds several trees per piece, and the default tree's top node alone
-// is a 264 kB table zero-filled for each, which made a spray frame's 5,103 drops cost 8.2 s of its 13.7
-// (docs/performance.md). The voxels, tiles and leaves are the same; only the tree above the leaves differs.
-using SegmentTree = openvdb::tree::Tree4<float, 3, 3, 3>::Type;
-using SegmentGrid = openvdb::Grid<SegmentTree>;
-
-SegmentGrid::Ptr toSegmentGrid(const openvdb::FloatGrid& grid) {
-    auto out = SegmentGrid::create(grid.background());
-    out->setTransform(grid.transform().copy());
-    out->setGridClass(grid.getGridClass());
-    // Tiles above the leaf level first (the sign-filled inside), then the leaves, which never lie in a tile.
-    auto tile = grid.tree().cbeginValueAll();
-    tile.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
-    for (; tile; ++tile) {
-        if (*tile == grid.background() && !tile.isValueOn()) continue;
-        openvdb::CoordBBox box;
-        tile.getBoundingBox(box);
-        out->tree().fill(box, *tile, tile.isValueOn());
-    }
-    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) out->tree().addLeaf(new SegmentTree::LeafNodeType(*leaf));
-    return out;
-}
-
-// The particles' own volume Σ m / ρ_i (m³) per segment: a particle belongs to the segment whose φ < 0 at its
-// centre, found among the segments whose active bounding box's 8³ blocks hold the centre.
-std::vector<double> particleVolumePerSegment(const ParticleView& p, const std::vector<SegmentGrid::Ptr>& segs) {
-    std::vector<std::pair<Coord, std::uint32_t>> blocks;  // (block of 8³ voxels, segment), sorted
-    for (std::uint32_t s = 0; s < segs.size(); ++s) {
-        const openvdb::CoordBBox b = segs[s]->evalActiveVoxelBoundingBox();
-        for (int x = b.min().x() >> 3; x <= b.max().x() >> 3; ++x)
-            for (int y = b.min().y() >> 3; y <= b.max().y() >> 3; ++y)
-                for (int z = b.min().z() >> 3; z <= b.max().z() >> 3; ++z) blocks.push_back({Coord(x, y, z), s});
-    }
-    std::sort(blocks.begin(), blocks.end());
-    std::vector<int> owner(p.size, -1);
-    const openvdb::math::Transform& xf = segs.front()->transform();
+// The particles' own volume Σ m / ρ_i (m³) per piece: a particle belongs to the piece whose inside holds the
+// centre of its voxel.
+std::vector<double> particleVolumePerPiece(const ParticleView& p, const LevelSetPieces& pieces,
+                                           const openvdb::math::Transform& xf) {
+    std::vector<std::uint32_t> owner(p.size);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
-            const Coord ijk = xf.worldToIndexCellCentered(V3(p.position[i][0], p.position[i][1], p.position[i][2]));
-            const Coord block(ijk.x() >> 3, ijk.y() >> 3, ijk.z() >> 3);
-            auto it = std::lower_bound(blocks.begin(), blocks.end(), std::make_pair(block, std::uint32_t(0)));
-            for (; it != blocks.end() && it->first == block; ++it)
-                if (segs[it->second]->tree().getValue(ijk) < 0) {
-                    owner[i] = int(it->second);
-                    break;
-                }
-        }
+        for (std::size_t i = r.begin(); i != r.end(); ++i)
+            owner[i] = pieces.pieceAt(xf.worldToIndexCellCentered(V3(p.position[i][0], p.position[i][1], p.position[i][2])));
     });
-    std::vector<double> volume(segs.size(), 0.0);
+    std::vector<double> volume(pieces.count(), 0.0);
     for (std::size_t i = 0; i < p.size; ++i)
-        if (owner[i] >= 0) volume[std::size_t(owner[i])] += p.mass / (p.density ? double(p.density[i]) : p.restDensity);
+        if (owner[i] != LevelSetPieces::kNone)
+            volume[owner[i]] += p.mass / (p.density ? double(p.density[i]) : p.restDensity);
     return volume;
 }
 
-// Offsets each connected surface along its normal, φ_s − δ_s with δ_s = (V_particles − V_s) / A_s (one Newton
+// φ − δ_s on every voxel of piece s, then clipped to the tanks (clamped to ±band); returns per piece whether the
+// clip changed any of its voxels.
+std::vector<std::uint8_t> shiftPieces(const LevelSetPieces& pieces, const std::vector<float>& delta,
+                                      const openvdb::math::Transform& xf, const std::vector<Aabb>& tanks, float band) {
+    std::vector<std::atomic<std::uint8_t>> clipped(pieces.count());
+    pieces.forEachLabelledVoxel([&](std::uint32_t s, const Coord& ijk, float& phi) {
+        phi -= delta[s];
+        if (tanks.empty()) return;
+        const float wall = float(std::min(double(band), tankDistance(tanks, xf.indexToWorld(ijk))));
+        if (wall > phi) phi = wall, clipped[s].store(1, std::memory_order_relaxed);
+    });
+    return std::vector<std::uint8_t>(clipped.begin(), clipped.end());
+}
+
+// Offsets each connected piece along its normal, φ_s − δ_s with δ_s = (V_particles − V_s) / A_s (one Newton
 // step of V(δ) ≈ V_s + A_s δ; |δ_s| ≤ maxOffset, m), so that each body of water, each sheet and each drop
 // encloses the volume of its own particles. The kernel average rounds every convex edge and corner over about R
 // (a resting block loses 3.6 %) and blows a lone particle up to a sphere of r̄ = 1.5 r (1.8× its volume); a
-// constraint per segment, not over the whole fluid, keeps the spray's excess from sinking the pool's surface.
-// A segment clipped by a tank moves only where it is free: its walls stay on the tank's faces, so the step is
+// constraint per piece, not over the whole fluid, keeps the spray's excess from sinking the pool's surface.
+// A piece clipped by a tank moves only where it is free: its walls stay on the tank's faces, so the step is
 // measured once more after clipping and the rest divided by the free area, A_free = (V(δ) − V_s) / δ.
 // Needs a sign-filled grid whose band is at least maxOffset wider than the final one.
-void conserveVolumePerSegment(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset,
-                              const std::vector<Aabb>& tanks, float band) {
-    std::vector<SegmentGrid::Ptr> segs;
-    openvdb::tools::segmentSDF(*toSegmentGrid(grid), segs);
-    if (segs.empty() || segs.front()->empty()) return;
-    const std::vector<double> target = particleVolumePerSegment(p, segs);
-    auto shiftBy = [&](SegmentGrid& g, float delta) {
-        for (auto v = g.beginValueOn(); v; ++v) v.setValue(*v - delta);
-        return clipToTanks(g, tanks, band);
-    };
-    tbb::parallel_for(std::size_t(0), segs.size(), [&](std::size_t s) {
-        if (target[s] <= 0 || segs[s]->activeVoxelCount() == 0) return;  // no particle inside: left as it is
-        SegmentGrid& g = *segs[s];
-        g.setGridClass(openvdb::GRID_LEVEL_SET);
-        double area, volume;
-        {
-            openvdb::tools::LevelSetMeasure<SegmentGrid> measure(g);
-            area = measure.area(), volume = measure.volume();
-        }
-        if (area <= 0) return;
-        const double delta = std::clamp((target[s] - volume) / area, -maxOffset, maxOffset);
-        if (!shiftBy(g, float(delta)) || delta == 0) return;
-        openvdb::tools::LevelSetMeasure<SegmentGrid> clipped(g);
-        const double moved = clipped.volume(), freeArea = (moved - volume) / delta;
-        if (freeArea > 0.05 * area)
-            shiftBy(g, float(std::clamp(delta + (target[s] - moved) / freeArea, -maxOffset, maxOffset) - delta));
-    });
-    // The union of the offset segments: each active voxel that a segment holds takes the least φ_s of those that
-    // hold it; the others (deep inside a body of water, where a segment's band does not reach) keep φ.
-    auto shifted = openvdb::FloatGrid::create(std::numeric_limits<float>::max());
-    auto sAcc = shifted->getAccessor();
-    for (std::size_t s = 0; s < segs.size(); ++s)
-        for (auto v = segs[s]->cbeginValueOn(); v; ++v)
-            sAcc.setValue(v.getCoord(), std::min(sAcc.getValue(v.getCoord()), *v));
-    for (auto v = grid.beginValueOn(); v; ++v)
-        if (sAcc.isValueOn(v.getCoord())) v.setValue(sAcc.getValue(v.getCoord()));
+void conserveVolumePerPiece(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset,
+                            const std::vector<Aabb>& tanks, float band) {
+    const LevelSetPieces pieces(grid);
+    if (pieces.count() == 0) return;
+    const std::vector<double> target = particleVolumePerPiece(p, pieces, grid.transform());
+    const std::vector<LevelSetPieces::Measure> before = pieces.measure();
+    std::vector<float> delta(pieces.count(), 0.f);
+    for (std::size_t s = 0; s < delta.size(); ++s)  // a piece with no particle inside is left as it is
+        if (target[s] > 0 && before[s].area > 0)
+            delta[s] = float(std::clamp((target[s] - before[s].volume) / before[s].area, -maxOffset, maxOffset));
+    const std::vector<std::uint8_t> clipped = shiftPieces(pieces, delta, grid.transform(), tanks, band);
+    if (std::find(clipped.begin(), clipped.end(), 1) == clipped.end()) return;
+    const std::vector<LevelSetPieces::Measure> after = pieces.measure();
+    std::vector<float> rest(pieces.count(), 0.f);
+    for (std::size_t s = 0; s < rest.size(); ++s) {
+        if (!clipped[s] || delta[s] == 0) continue;
+        const double freeArea = (after[s].volume - before[s].volume) / delta[s];
+        if (freeArea > 0.05 * before[s].area)
+            rest[s] = float(std::clamp(delta[s] + (target[s] - after[s].volume) / freeArea, -maxOffset, maxOffset) - delta[s]);
+    }
+    shiftPieces(pieces, rest, grid.transform(), tanks, band);
 }
 
 }  // namespace
@@ -398,13 +363,13 @@ openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx,
         // Outwards the mask must reach r̄ (a lone drop) or r (a face) plus the wide band beyond a seed's voxel.
         const int voxels = int(std::ceil((std::max(rbar, p.radius) + wideBand) / dx)) + 1;
         const auto mask = bandMask(p, cells, *xf, Rr, voxels);
-        const auto raw = rasterisePhi(cells, *mask, R, rbar, wideBand);
-        // φ is not a distance (|∇φ| ≈ 0.5–1 near a face, flat −r̄ inside): fast sweeping (Zhao 2005) solves
-        // |∇φ| = 1 from the zero crossing over the active voxels, without moving the crossing.
-        grid = openvdb::tools::sdfToSdf(*raw, 0.f, 1);
+        grid = rasterisePhi(cells, *mask, R, rbar, wideBand);
+        // φ is not a distance (|∇φ| ≈ 0.5–1 near a face, flat −r̄ inside): solve |∇φ| = 1 from the zero crossing
+        // over the active voxels, without moving the crossing and without a surface where the mask ends inside.
+        redistanceNarrowBand(*grid, wideBand);
         clipToTanks(*grid, tanks, wideBand);
         trimToBand(*grid, wideBand);
-        conserveVolumePerSegment(*grid, p, maxOffset, tanks, wideBand);
+        conserveVolumePerPiece(*grid, p, maxOffset, tanks, wideBand);
         trimToBand(*grid, band);
     }
     grid->setName("surface");

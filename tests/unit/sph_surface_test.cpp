@@ -156,6 +156,31 @@ TEST(SphSurface, RestingBlockEnclosesItsVolumeWithinOnePercentAndMoreThanTheSphe
     EXPECT_GT(zb, spheres);
 }
 
+TEST(SphSurface, DeepBodyOfWaterHasNoSurfaceInsideItsBand) {
+    // A block 48 r thick: the band mask reaches 4 r in from its faces and ends inside the water. The level
+    // set's own measures (OpenVDB's, as a renderer or a mesher reads the band) must be the block's: a spurious
+    // near-zero shell where the mask ends (what fast sweeping made of the inactive voxels there, +47 % area and
+    // +33 % volume on a 60³ block) would add its area and take its volume.
+    Particles p;
+    addBlock(p, 24, 24, 24, Vec3d(0.003, -0.011, 0.002));  // 0.48 m cube
+    const double side = 0.48;
+    const auto g = buildSurface(p.view(), method("zhu_bridson", kRadius / 2));  // the issue's voxel
+    openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> measure(*g);
+    const double volume = measure.volume() / (side * side * side), area = measure.area() / (6 * side * side);
+    std::printf("deep block: volume %.5f, area %.5f of the cube's\n", volume, area);
+    EXPECT_NEAR(volume, 1.0, 0.01);  // issue 18's 1 %
+    // The kernel average rounds the 12 edges and 8 corners over about R = 4r: less area than the sharp cube's,
+    // never more; 5 % is several times what the rounding takes at this size.
+    EXPECT_LE(area, 1.0);
+    EXPECT_GE(area, 0.95);
+    // And the deep interior, beyond the band, reads inside (φ < 0) at every particle's centre: a renderer that
+    // fills the level set's inside (a fog volume, a mesher's closed shell) must not see it hollow.
+    auto acc = g->getConstAccessor();
+    std::size_t outside = 0;
+    for (const Vec3& x : p.x) outside += acc.getValue(g->transform().worldToIndexCellCentered(openvdb::Vec3d(x[0], x[1], x[2]))) >= 0;
+    EXPECT_EQ(outside, 0u);
+}
+
 TEST(SphSurface, EachDropEnclosesItsOwnParticlesVolumeNotThePools) {
     // A pool and, far above it, a drop of 2 × 2 × 2 particles: each segment is offset to its own particles'
     // volume, so the drop is 8 (2r)³ (uncorrected, spheres of r̄ = 1.5 r around a 2r-spaced cube blow it up by

@@ -1,0 +1,234 @@
+#include "app/output/level_set_pieces.h"
+
+#include <tbb/parallel_for.h>
+
+#include <array>
+#include <cmath>
+#include <numeric>
+
+namespace swirl {
+
+using namespace vdb_leaves;
+
+namespace {
+
+// Union–find whose root is the least member, so the labels do not depend on the order of the unions.
+struct DisjointSets {
+    std::vector<std::uint32_t> parent;
+    explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+    std::uint32_t find(std::uint32_t x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    }
+    void unite(std::uint32_t a, std::uint32_t b) {
+        a = find(a), b = find(b);
+        if (a < b) parent[b] = a;
+        if (b < a) parent[a] = b;
+    }
+};
+
+// The edge (voxels) of a tile at tree depth d of OpenVDB's default 5-4-3 tree: root tiles, then the two levels of
+// internal nodes.
+using Internal1 = openvdb::FloatTree::RootNodeType::ChildNodeType;
+using Internal2 = Internal1::ChildNodeType;
+constexpr int kTileDim[3] = {int(Internal1::DIM), int(Internal2::DIM), int(Leaf::DIM)};
+constexpr int kStride[3] = {64, 8, 1};  // offset step along x, y, z inside a leaf
+
+// The offsets of the 64 voxels of a leaf's face k (−x, +x, −y, +y, −z, +z).
+std::array<int, 64> faceVoxels(int k) {
+    std::array<int, 64> out{};
+    const int axis = k >> 1, c = (k & 1) ? 7 : 0, u = (axis + 1) % 3, v = (axis + 2) % 3;
+    int n = 0;
+    for (int a = 0; a < 8; ++a)
+        for (int b = 0; b < 8; ++b) out[std::size_t(n++)] = c * kStride[axis] + a * kStride[u] + b * kStride[v];
+    return out;
+}
+
+// Components of φ < 0 inside one leaf (face neighbours), numbered from 0 in voxel order; kNone where φ ≥ 0.
+// Returns the count.
+std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label) {
+    std::array<std::uint16_t, kLeafVoxels> parent;
+    auto find = [&](int x) {
+        while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[parent[std::size_t(x)]];
+        return x;
+    };
+    const float* phi = leaf.buffer().data();
+    for (int i = 0; i < kLeafVoxels; ++i) {
+        parent[std::size_t(i)] = std::uint16_t(i);
+        if (!(phi[i] < 0)) continue;
+        for (int axis = 0; axis < 3; ++axis) {
+            const int s = kStride[axis];
+            if ((i / s) % 8 == 0 || !(phi[i - s] < 0)) continue;
+            const int a = find(i), b = find(i - s);
+            parent[std::size_t(std::max(a, b))] = std::uint16_t(std::min(a, b));
+        }
+    }
+    std::uint32_t n = 0;
+    for (int i = 0; i < kLeafVoxels; ++i) {
+        if (!(phi[i] < 0)) {
+            label[i] = LevelSetPieces::kNone;
+            continue;
+        }
+        const int root = find(i);
+        label[i] = root == i ? n++ : label[root];  // a root precedes its members
+    }
+    return n;
+}
+
+}  // namespace
+
+LevelSetPieces::LevelSetPieces(openvdb::FloatGrid& grid) : grid_(grid), table_(leafTable(grid.tree())) {
+    labelInside();
+    labelBand();
+}
+
+// Components within each leaf first (in parallel), then one union–find over those and the negative tiles:
+// leaf faces against the neighbouring leaf or tile, tile faces against the neighbouring tiles.
+void LevelSetPieces::labelInside() {
+    const std::size_t L = table_.leaves.size();
+    labels_.assign(L * kLeafVoxels, kNone);
+    std::vector<std::uint32_t> base(L + 1, 0);
+    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) { base[l + 1] = labelLeaf(*table_.leaves[l], &labels_[l * kLeafVoxels]); });
+    std::partial_sum(base.begin(), base.end(), base.begin());
+    std::vector<openvdb::CoordBBox> tileBoxes;
+    auto tile = grid_.tree().cbeginValueAll();
+    tile.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+    for (; tile; ++tile) {
+        if (!(*tile < 0)) continue;
+        openvdb::CoordBBox box;
+        tile.getBoundingBox(box);
+        tiles_.push_back({{int(tile.getDepth()), box.min()}, std::uint32_t(base[L] + tileBoxes.size())});
+        tileBoxes.push_back(box);
+    }
+    std::sort(tiles_.begin(), tiles_.end());
+    const openvdb::FloatTree& tree = grid_.tree();
+    auto tileNode = [&](const openvdb::Coord& c) -> std::uint32_t {  // the negative tile holding c, or kNone
+        const int d = tree.getValueDepth(c);
+        if (d < 0 || d > 2 || !(tree.getValue(c) < 0)) return kNone;
+        const auto key = std::make_pair(d, c & ~(kTileDim[d] - 1));
+        auto it = std::lower_bound(tiles_.begin(), tiles_.end(), std::make_pair(key, std::uint32_t(0)));
+        return it != tiles_.end() && it->first == key ? it->second : kNone;
+    };
+    DisjointSets sets(base[L] + tileBoxes.size());
+    const int d = int(Leaf::DIM);
+    const openvdb::Coord step[6] = {{-1, 0, 0}, {d, 0, 0}, {0, -1, 0}, {0, d, 0}, {0, 0, -1}, {0, 0, d}};
+    for (std::size_t l = 0; l < L; ++l)
+        for (int k = 0; k < 6; ++k) {
+            const int next = table_.next[l][std::size_t(k)];
+            if (next >= 0 && !(k & 1)) continue;  // each pair of leaves once, from the lower one
+            const std::array<int, 64> face = faceVoxels(k);
+            const std::uint32_t t = next < 0 ? tileNode(table_.leaves[l]->origin() + step[k]) : kNone;
+            if (next < 0 && t == kNone) continue;
+            const int shift = 7 * kStride[k >> 1];
+            for (int i : face) {
+                const std::uint32_t a = labels_[l * kLeafVoxels + std::size_t(i)];
+                if (a == kNone) continue;
+                const std::uint32_t b = next < 0 ? t : labels_[std::size_t(next) * kLeafVoxels + std::size_t(i - shift)];
+                if (b != kNone) sets.unite(std::uint32_t(base[l]) + a, next < 0 ? b : std::uint32_t(base[std::size_t(next)]) + b);
+            }
+        }
+    for (std::size_t t = 0; t < tileBoxes.size(); ++t) {  // tiles against the tiles beside them, sampled per 8³ block
+        const openvdb::CoordBBox& box = tileBoxes[t];
+        for (int axis = 0; axis < 3; ++axis)
+            for (int side = 0; side < 2; ++side) {
+                openvdb::Coord c = box.min();
+                c[axis] = side ? box.max()[axis] + 1 : box.min()[axis] - 1;
+                const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+                for (int a = box.min()[u]; a <= box.max()[u]; a += d)
+                    for (int b = box.min()[v]; b <= box.max()[v]; b += d) {
+                        c[u] = a, c[v] = b;
+                        const std::uint32_t other = table_.find(c) < 0 ? tileNode(c) : kNone;
+                        if (other != kNone) sets.unite(std::uint32_t(base[L] + t), other);
+                    }
+            }
+    }
+    // Compact labels in the order of the least member of each piece.
+    std::vector<std::uint32_t> labelOf(sets.parent.size());
+    for (std::uint32_t x = 0; x < labelOf.size(); ++x) labelOf[x] = sets.find(x) == x ? std::uint32_t(count_++) : labelOf[sets.find(x)];
+    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
+        for (int i = 0; i < kLeafVoxels; ++i) {
+            std::uint32_t& x = labels_[l * kLeafVoxels + std::size_t(i)];
+            if (x != kNone) x = labelOf[base[l] + x];
+        }
+    });
+    for (auto& entry : tiles_) entry.second = labelOf[entry.second];
+}
+
+// Outwards from the inside, one face step per pass (Jacobi: a pass reads only the labels of earlier passes).
+void LevelSetPieces::labelBand() {
+    const std::size_t L = table_.leaves.size();
+    std::vector<std::vector<std::pair<int, std::uint32_t>>> found(L);
+    for (bool any = true; any;) {
+        tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
+            found[l].clear();
+            for (auto v = table_.leaves[l]->cbeginValueOn(); v; ++v) {
+                const int i = int(v.pos());
+                if (labels_[l * kLeafVoxels + std::size_t(i)] != kNone) continue;
+                float closest = std::numeric_limits<float>::max();
+                std::uint32_t label = kNone;
+                for (int k = 0; k < 6; ++k) {
+                    const int n = neighbour(table_, int(l), i, k);
+                    if (n < 0 || labels_[std::size_t(n)] == kNone) continue;
+                    const float a = std::abs(table_.leaves[std::size_t(n / kLeafVoxels)]->getValue(openvdb::Index(n % kLeafVoxels)));
+                    if (a < closest) closest = a, label = labels_[std::size_t(n)];
+                }
+                if (label != kNone) found[l].push_back({i, label});
+            }
+        });
+        any = false;
+        for (std::size_t l = 0; l < L; ++l)
+            for (const auto& [i, label] : found[l]) labels_[l * kLeafVoxels + std::size_t(i)] = label, any = true;
+    }
+}
+
+std::uint32_t LevelSetPieces::pieceAt(const openvdb::Coord& ijk) const {
+    const openvdb::FloatTree& tree = grid_.tree();
+    if (!(tree.getValue(ijk) < 0)) return kNone;
+    const int l = table_.find(ijk);
+    if (l >= 0) return labels_[std::size_t(l) * kLeafVoxels + Leaf::coordToOffset(ijk)];
+    const int d = tree.getValueDepth(ijk);
+    if (d < 0 || d > 2) return kNone;
+    const auto key = std::make_pair(d, ijk & ~(kTileDim[d] - 1));
+    auto it = std::lower_bound(tiles_.begin(), tiles_.end(), std::make_pair(key, std::uint32_t(0)));
+    return it != tiles_.end() && it->first == key ? it->second : kNone;
+}
+
+std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
+    const std::size_t L = table_.leaves.size();
+    const double dx = grid_.voxelSize()[0];
+    constexpr double eps = 1.5;  // the Dirac δ's half width, voxels (LevelSetMeasure's)
+    std::vector<std::vector<std::pair<std::uint32_t, Measure>>> perLeaf(L);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, L, 16), [&](const tbb::blocked_range<std::size_t>& r) {
+        auto acc = grid_.getConstAccessor();
+        for (std::size_t l = r.begin(); l != r.end(); ++l)
+            for (auto v = table_.leaves[l]->cbeginValueOn(); v; ++v) {
+                const std::uint32_t label = labels_[l * kLeafVoxels + v.pos()];
+                const double x = *v / dx;
+                if (label == kNone || std::abs(x) > eps) continue;
+                const double dd = 0.5 / eps * (1 + std::cos(openvdb::math::pi<double>() / eps * x));
+                const openvdb::Coord c = v.getCoord();
+                double g[3], xg = 0, g2 = 0;
+                for (int a = 0; a < 3; ++a) {
+                    openvdb::Coord lo = c, hi = c;
+                    lo[a] -= 1, hi[a] += 1;
+                    g[a] = (double(acc.getValue(hi)) - double(acc.getValue(lo))) / (2 * dx);
+                    xg += g[a] * c[a], g2 += g[a] * g[a];
+                }
+                auto& sums = perLeaf[l];
+                if (sums.empty() || sums.back().first != label) {
+                    auto it = std::find_if(sums.begin(), sums.end(), [&](const auto& s) { return s.first == label; });
+                    if (it == sums.end()) sums.push_back({label, Measure{}});
+                    else std::iter_swap(it, sums.end() - 1);
+                }
+                sums.back().second.area += dd * std::sqrt(g2);
+                sums.back().second.volume += dd * xg;
+            }
+    });
+    std::vector<Measure> out(count_);
+    for (const auto& sums : perLeaf)
+        for (const auto& [label, m] : sums) out[label].area += m.area, out[label].volume += m.volume;
+    for (Measure& m : out) m.area *= dx * dx, m.volume *= dx * dx * dx / 3;
+    return out;
+}
+
+}  // namespace swirl

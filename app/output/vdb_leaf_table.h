@@ -1,0 +1,58 @@
+#pragma once
+
+// The leaves of a float grid in a flat table with their face neighbours, for the passes over a narrow band that
+// read a voxel's six neighbours (app/output/redistance.cpp, app/output/level_set_pieces.cpp). Internal to
+// app/output. The table holds pointers into the tree: it is valid while the tree's topology does not change.
+
+#include <openvdb/openvdb.h>
+
+#include <algorithm>
+#include <array>
+#include <utility>
+#include <vector>
+
+namespace swirl::vdb_leaves {
+
+using Leaf = openvdb::FloatTree::LeafNodeType;
+constexpr int kLeafVoxels = int(Leaf::SIZE);  // 8³, offset = x·64 + y·8 + z (OpenVDB's coordToOffset)
+
+// The leaves in the tree's order and, per leaf, the indices of its six face neighbours (−x, +x, −y, +y, −z, +z;
+// −1 where there is no leaf).
+struct LeafTable {
+    std::vector<Leaf*> leaves;
+    std::vector<std::array<int, 6>> next;
+    std::vector<std::pair<openvdb::Coord, int>> byOrigin;  // sorted
+
+    // The index of the leaf holding voxel ijk, or −1.
+    int find(const openvdb::Coord& ijk) const {
+        const openvdb::Coord o = ijk & ~(Leaf::DIM - 1);
+        auto it = std::lower_bound(byOrigin.begin(), byOrigin.end(), std::make_pair(o, -1));
+        return it != byOrigin.end() && it->first == o ? it->second : -1;
+    }
+};
+
+inline LeafTable leafTable(openvdb::FloatTree& tree) {
+    LeafTable t;
+    for (auto leaf = tree.beginLeaf(); leaf; ++leaf) t.leaves.push_back(leaf.getLeaf());
+    t.byOrigin.resize(t.leaves.size());
+    for (std::size_t l = 0; l < t.leaves.size(); ++l) t.byOrigin[l] = {t.leaves[l]->origin(), int(l)};
+    std::sort(t.byOrigin.begin(), t.byOrigin.end());
+    const int d = int(Leaf::DIM);
+    const openvdb::Coord step[6] = {{-d, 0, 0}, {d, 0, 0}, {0, -d, 0}, {0, d, 0}, {0, 0, -d}, {0, 0, d}};
+    t.next.resize(t.leaves.size());
+    for (std::size_t l = 0; l < t.leaves.size(); ++l)
+        for (int k = 0; k < 6; ++k) t.next[l][std::size_t(k)] = t.find(t.leaves[l]->origin() + step[k]);
+    return t;
+}
+
+// The global index (leaf · 512 + offset) of the face neighbour of voxel `i` of leaf `l` in direction k, or −1.
+inline int neighbour(const LeafTable& t, int l, int i, int k) {
+    constexpr int stride[3] = {64, 8, 1};
+    const int s = stride[k >> 1], c = (i / s) & 7;
+    const bool up = k & 1;
+    if (up ? c < 7 : c > 0) return l * kLeafVoxels + i + (up ? s : -s);  // in the same leaf
+    const int next = t.next[std::size_t(l)][std::size_t(k)];
+    return next < 0 ? -1 : next * kLeafVoxels + i + (up ? -7 * s : 7 * s);
+}
+
+}  // namespace swirl::vdb_leaves
