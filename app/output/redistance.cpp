@@ -67,40 +67,72 @@ InterfaceValues interfaceValues(const LeafTable& t, float h) {
     return out;
 }
 
+// A leaf's |φ| padded by one voxel on each face with its face neighbours' (10³, unknown where there is no leaf),
+// so that the sweep reads the six neighbours at fixed strides.
+struct PaddedLeaf {
+    static constexpr int kX = 100, kY = 10, kZ = 1;
+    static constexpr int at(int x, int y, int z) { return (x + 1) * kX + (y + 1) * kY + (z + 1) * kZ; }
+    std::array<float, 1000> m;
+
+    void load(const LeafTable& t, const std::vector<float*>& values, std::size_t l) {
+        m.fill(kUnknown);
+        const float* v = values[l];
+        for (int x = 0; x < 8; ++x)
+            for (int y = 0; y < 8; ++y)
+                for (int z = 0; z < 8; ++z) m[std::size_t(at(x, y, z))] = std::abs(v[x * 64 + y * 8 + z]);
+        for (int k = 0; k < 6; ++k) {
+            const int n = t.next[l][std::size_t(k)];
+            if (n < 0) continue;
+            const float* w = values[std::size_t(n)];
+            const int axis = k >> 1, from = (k & 1) ? 0 : 7, to = (k & 1) ? 8 : -1;
+            for (int a = 0; a < 8; ++a)
+                for (int b = 0; b < 8; ++b) {
+                    int src[3], dst[3];
+                    src[axis] = from, dst[axis] = to;
+                    src[(axis + 1) % 3] = dst[(axis + 1) % 3] = a;
+                    src[(axis + 2) % 3] = dst[(axis + 2) % 3] = b;
+                    m[std::size_t(at(dst[0], dst[1], dst[2]))] = std::abs(w[src[0] * 64 + src[1] * 8 + src[2]]);
+                }
+        }
+    }
+};
+
 // Gauss–Seidel sweeps of Godunov updates in place, leaf colour by leaf colour: the 8 colours of (x, y, z) leaf
 // parity, so that no two leaves swept at once share a face and the result does not depend on the threads. Each
-// leaf's voxels are visited in offset order, reversed every other sweep. A value keeps its sign; its magnitude
-// only decreases; values ≥ band stay unknown (no value below the band depends on them). Returns whether any
-// voxel changed.
-bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vector<openvdb::util::NodeMask<3>>& frozen,
+// leaf's voxels are visited in offset order, reversed every other sweep; a leaf none of whose face neighbours
+// (nor itself) changed in the last sweep is skipped. A value keeps its sign; its magnitude only decreases;
+// values ≥ band stay unknown (no value below the band depends on them). Returns whether any voxel changed.
+bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vector<openvdb::util::NodeMask<3>>& free,
            const std::vector<std::vector<int>>& byColour, float h, float band, bool reverse,
            std::vector<std::uint8_t>& changed) {
     const std::vector<std::uint8_t> before = changed;
-    auto nearChange = [&](int l) {
-        if (before[std::size_t(l)]) return true;
-        for (int n : t.next[std::size_t(l)])
+    auto nearChange = [&](std::size_t l) {
+        if (before[l]) return true;
+        for (int n : t.next[l])
             if (n >= 0 && before[std::size_t(n)]) return true;
         return false;
     };
-    auto magnitude = [&](int n) { return n < 0 ? kUnknown : std::abs(values[std::size_t(n / kLeafVoxels)][n % kLeafVoxels]); };
+    using P = PaddedLeaf;
     for (const std::vector<int>& colour : byColour)
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
+            P block;
             for (std::size_t c = r.begin(); c != r.end(); ++c) {
-                const int l = colour[c];
-                changed[std::size_t(l)] = 0;
-                if (!nearChange(l)) continue;
-                const Leaf& leaf = *t.leaves[std::size_t(l)];
-                float* phi = values[std::size_t(l)];
+                const std::size_t l = std::size_t(colour[c]);
+                changed[l] = 0;
+                if (!nearChange(l) || free[l].isOff()) continue;
+                block.load(t, values, l);
+                float* phi = values[l];
                 for (int k = 0; k < kLeafVoxels; ++k) {
                     const int i = reverse ? kLeafVoxels - 1 - k : k;
-                    if (!leaf.isValueOn(openvdb::Index(i)) || frozen[std::size_t(l)].isOn(openvdb::Index(i))) continue;
-                    std::array<float, 3> a;
-                    for (int axis = 0; axis < 3; ++axis)
-                        a[std::size_t(axis)] = std::min(magnitude(neighbour(t, l, i, 2 * axis)),
-                                                        magnitude(neighbour(t, l, i, 2 * axis + 1)));
+                    if (!free[l].isOn(openvdb::Index(i))) continue;
+                    const int b = P::at(i >> 6, (i >> 3) & 7, i & 7);
+                    const std::array<float, 3> a = {std::min(block.m[std::size_t(b - P::kX)], block.m[std::size_t(b + P::kX)]),
+                                                    std::min(block.m[std::size_t(b - P::kY)], block.m[std::size_t(b + P::kY)]),
+                                                    std::min(block.m[std::size_t(b - P::kZ)], block.m[std::size_t(b + P::kZ)])};
                     if (std::min({a[0], a[1], a[2]}) + h >= band) continue;  // nothing known close enough
                     const float x = godunov(a, h);
-                    if (x < band && x < std::abs(phi[i])) phi[i] = std::copysign(x, phi[i]), changed[std::size_t(l)] = 1;
+                    if (x < band && x < block.m[std::size_t(b)])
+                        block.m[std::size_t(b)] = x, phi[i] = std::copysign(x, phi[i]), changed[l] = 1;
                 }
             }
         });
@@ -131,8 +163,10 @@ void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
     // Each update adds at least h/√3 to the least neighbour it uses, so a value below the band is final after
     // ⌈√3 band / h⌉ + 1 sweeps (Gauss–Seidel needs at most as many as Jacobi: its values are never larger).
     const int maxSweeps = int(std::ceil(std::sqrt(3.0) * band / h)) + 1;
+    std::vector<openvdb::util::NodeMask<3>> free(t.leaves.size());
+    for (std::size_t l = 0; l < t.leaves.size(); ++l) free[l] = t.leaves[l]->getValueMask() & !frozen[l];
     std::vector<std::uint8_t> changed(t.leaves.size(), 1);
-    for (int s = 0; s < maxSweeps && sweep(t, values, frozen, byColour, h, band, s % 2 == 1, changed); ++s) {
+    for (int s = 0; s < maxSweeps && sweep(t, values, free, byColour, h, band, s % 2 == 1, changed); ++s) {
     }
     tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) {
         const Leaf& leaf = *t.leaves[l];
