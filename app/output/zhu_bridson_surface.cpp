@@ -114,8 +114,40 @@ double fullLatticeSum(double Rr) {
     return sum;
 }
 
+// A dilation that covers the ball of n voxels with the fewest voxels: `cube` steps over the 26 neighbours (a cube
+// of half width cube) then `diamond` steps over the 6 face neighbours (|x|₁ ≤ diamond); their sum holds the
+// voxels p with Σ_a max(0, |p_a| − cube) ≤ diamond. For n = 6: 2 and 4, 1,117 voxels around a lone seed against
+// the cube's 2,197 (the ball itself has 925), so a spray frame rasterises about half the voxels.
+std::pair<int, int> ballDilation(int n) {
+    auto covers = [n](int cube, int diamond) {
+        for (int x = 0; x <= n; ++x)
+            for (int y = 0; y <= n; ++y)
+                for (int z = 0; z <= n; ++z)
+                    if (x * x + y * y + z * z <= n * n &&
+                        std::max(0, x - cube) + std::max(0, y - cube) + std::max(0, z - cube) > diamond)
+                        return false;
+        return true;
+    };
+    auto size = [n](int cube, int diamond) {
+        long count = 0;
+        for (int x = -2 * n; x <= 2 * n; ++x)
+            for (int y = -2 * n; y <= 2 * n; ++y)
+                for (int z = -2 * n; z <= 2 * n; ++z)
+                    count += std::max(0, std::abs(x) - cube) + std::max(0, std::abs(y) - cube) +
+                                 std::max(0, std::abs(z) - cube) <= diamond;
+        return count;
+    };
+    std::pair<int, int> best{n, 0};
+    for (int cube = 0; cube < n; ++cube) {
+        int diamond = n - cube;
+        while (!covers(cube, diamond)) ++diamond;
+        if (size(cube, diamond) < size(best.first, best.second)) best = {cube, diamond};
+    }
+    return best;
+}
+
 // Seeds the band: the voxels of particles missing neighbours on some side, then dilated by `voxels` so that the
-// mask covers the surface's band on both sides. A particle seeds when its kernel sum is below 90 % of the full
+// mask covers the surface's band on both sides (a ball of that radius, ballDilation). A particle seeds when its kernel sum is below 90 % of the full
 // lattice's (a resting block's faces have about 80 %, its edges and spray less) or when the kernel-weighted mean
 // of its neighbours lies more than 0.2 r from it: in a settled pool the packing is denser than the lattice
 // (nearest neighbours at 1.6–1.9 r), so the top layer's sum reaches 91–93 % of the lattice's while its mean
@@ -148,8 +180,10 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
     auto acc = mask->getAccessor();
     for (std::size_t i = 0; i < p.size; ++i)
         if (seed[i]) acc.setValueOn(xf.worldToIndexCellCentered(cells.position(i)));
-    openvdb::tools::dilateActiveValues(mask->tree(), voxels, openvdb::tools::NN_FACE_EDGE_VERTEX,
+    const auto [cube, diamond] = ballDilation(voxels);
+    openvdb::tools::dilateActiveValues(mask->tree(), cube, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                        openvdb::tools::IGNORE_TILES);
+    openvdb::tools::dilateActiveValues(mask->tree(), diamond, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
     return mask;
 }
 
