@@ -34,56 +34,23 @@ inline float godunov(std::array<float, 3> a, float h) {
     return float((s + std::sqrt(std::max(0.0, s * s - 3 * (q - hh * hh)))) / 3);
 }
 
-// The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
-// inactive neighbours are unknown. Each leaf's list is sorted by voxel offset.
-using InterfaceValues = std::vector<std::vector<std::pair<openvdb::Index, float>>>;
-InterfaceValues interfaceValues(const LeafTable& t, float h) {
-    InterfaceValues out(t.leaves.size());
-    tbb::parallel_for(tbb::blocked_range<int>(0, int(t.leaves.size()), 16), [&](const tbb::blocked_range<int>& r) {
-        for (int l = r.begin(); l != r.end(); ++l) {
-            for (auto v = t.leaves[std::size_t(l)]->cbeginValueOn(); v; ++v) {
-                const int i = int(v.pos());
-                const float phi = *v;
-                double sum = 0;
-                for (int axis = 0; axis < 3; ++axis) {
-                    double d = std::numeric_limits<double>::max();
-                    for (int k = 2 * axis; k < 2 * axis + 2; ++k) {
-                        const int n = neighbour(t, l, i, k);
-                        if (n < 0) continue;
-                        const Leaf& nl = *t.leaves[std::size_t(n / kLeafVoxels)];
-                        const openvdb::Index ni = openvdb::Index(n % kLeafVoxels);
-                        if (!nl.isValueOn(ni)) continue;  // unknown, not outside
-                        const float phin = nl.getValue(ni);
-                        if ((phi < 0) == (phin < 0)) continue;
-                        d = std::min(d, std::abs(double(phi) / (double(phi) - double(phin))));
-                    }
-                    if (d < std::numeric_limits<double>::max()) sum += 1 / (d * d);
-                }
-                if (phi == 0 || sum > 0)
-                    out[std::size_t(l)].push_back({v.pos(), phi == 0 ? 0.f : std::copysign(float(h / std::sqrt(sum)), phi)});
-            }
-        }
-    });
-    return out;
-}
-
-// A leaf's |φ| padded by one voxel on each face with its face neighbours' (10³, unknown where there is no leaf),
-// so that the sweep reads the six neighbours at fixed strides.
+// A leaf's voxels padded by one voxel on each face with its face neighbours' (10³), so that a pass reads the six
+// neighbours at fixed strides: value(leaf, offset) for the voxels there are, `missing` where there is no leaf.
 struct PaddedLeaf {
     static constexpr int kX = 100, kY = 10, kZ = 1;
     static constexpr int at(int x, int y, int z) { return (x + 1) * kX + (y + 1) * kY + (z + 1) * kZ; }
+    static constexpr int at(int offset) { return at(offset >> 6, (offset >> 3) & 7, offset & 7); }
     std::array<float, 1000> m;
 
-    void load(const LeafTable& t, const std::vector<float*>& values, std::size_t l) {
-        m.fill(kUnknown);
-        const float* v = values[l];
-        for (int x = 0; x < 8; ++x)
-            for (int y = 0; y < 8; ++y)
-                for (int z = 0; z < 8; ++z) m[std::size_t(at(x, y, z))] = std::abs(v[x * 64 + y * 8 + z]);
+    template <class F>
+    void load(const LeafTable& t, std::size_t l, float missing, F value) {
+        m.fill(missing);
+        const Leaf& leaf = *t.leaves[l];
+        for (int i = 0; i < kLeafVoxels; ++i) m[std::size_t(at(i))] = value(leaf, i);
         for (int k = 0; k < 6; ++k) {
             const int n = t.next[l][std::size_t(k)];
             if (n < 0) continue;
-            const float* w = values[std::size_t(n)];
+            const Leaf& next = *t.leaves[std::size_t(n)];
             const int axis = k >> 1, from = (k & 1) ? 0 : 7, to = (k & 1) ? 8 : -1;
             for (int a = 0; a < 8; ++a)
                 for (int b = 0; b < 8; ++b) {
@@ -91,11 +58,44 @@ struct PaddedLeaf {
                     src[axis] = from, dst[axis] = to;
                     src[(axis + 1) % 3] = dst[(axis + 1) % 3] = a;
                     src[(axis + 2) % 3] = dst[(axis + 2) % 3] = b;
-                    m[std::size_t(at(dst[0], dst[1], dst[2]))] = std::abs(w[src[0] * 64 + src[1] * 8 + src[2]]);
+                    m[std::size_t(at(dst[0], dst[1], dst[2]))] = value(next, src[0] * 64 + src[1] * 8 + src[2]);
                 }
         }
     }
 };
+
+// The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
+// inactive neighbours are unknown (NaN in the padded copy). Each leaf's list is sorted by voxel offset.
+using InterfaceValues = std::vector<std::vector<std::pair<openvdb::Index, float>>>;
+InterfaceValues interfaceValues(const LeafTable& t, float h) {
+    InterfaceValues out(t.leaves.size());
+    const float unknown = std::numeric_limits<float>::quiet_NaN();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.leaves.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+        PaddedLeaf block;
+        for (std::size_t l = r.begin(); l != r.end(); ++l) {
+            block.load(t, l, unknown, [&](const Leaf& leaf, int i) {
+                return leaf.isValueOn(openvdb::Index(i)) ? leaf.getValue(openvdb::Index(i)) : unknown;
+            });
+            for (auto v = t.leaves[l]->cbeginValueOn(); v; ++v) {
+                const int b = PaddedLeaf::at(int(v.pos()));
+                const float phi = block.m[std::size_t(b)];
+                double sum = 0;
+                for (int stride : {PaddedLeaf::kX, PaddedLeaf::kY, PaddedLeaf::kZ}) {
+                    double d = std::numeric_limits<double>::max();
+                    for (int n : {b - stride, b + stride}) {
+                        const float phin = block.m[std::size_t(n)];
+                        if (std::isnan(phin) || (phi < 0) == (phin < 0)) continue;
+                        d = std::min(d, std::abs(double(phi) / (double(phi) - double(phin))));
+                    }
+                    if (d < std::numeric_limits<double>::max()) sum += 1 / (d * d);
+                }
+                if (phi == 0 || sum > 0)
+                    out[l].push_back({v.pos(), phi == 0 ? 0.f : std::copysign(float(h / std::sqrt(sum)), phi)});
+            }
+        }
+    });
+    return out;
+}
 
 // Gauss–Seidel sweeps of Godunov updates in place, leaf colour by leaf colour: the 8 colours of (x, y, z) leaf
 // parity, so that no two leaves swept at once share a face and the result does not depend on the threads. Each
@@ -120,7 +120,7 @@ bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vec
                 const std::size_t l = std::size_t(colour[c]);
                 changed[l] = 0;
                 if (!nearChange(l) || free[l].isOff()) continue;
-                block.load(t, values, l);
+                block.load(t, l, kUnknown, [](const Leaf& leaf, int i) { return std::abs(leaf.getValue(openvdb::Index(i))); });
                 float* phi = values[l];
                 for (int k = 0; k < kLeafVoxels; ++k) {
                     const int i = reverse ? kLeafVoxels - 1 - k : k;
