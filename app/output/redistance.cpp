@@ -22,16 +22,19 @@ namespace {
 using namespace vdb_leaves;
 constexpr float kUnknown = std::numeric_limits<float>::max();
 
-// Godunov's update: the largest x with Σ_a max(0, x − a_a)² = h², a sorted ascending (Zhao 2005, eq. 2.4).
+// Godunov's update: the largest x with Σ_a max(0, x − a_a)² = h² (Zhao 2005, eq. 2.4), a sorted first. In float,
+// as φ is stored: the double form made a splashing frame's export 10 % slower, for a few float ulps.
 inline float godunov(std::array<float, 3> a, float h) {
-    std::sort(a.begin(), a.end());
-    const double a1 = a[0], a2 = a[1], a3 = a[2], hh = h;
-    double x = a1 + hh;
-    if (x <= a2) return float(x);
-    x = 0.5 * (a1 + a2 + std::sqrt(2 * hh * hh - (a1 - a2) * (a1 - a2)));
-    if (x <= a3) return float(x);
-    const double s = a1 + a2 + a3, q = a1 * a1 + a2 * a2 + a3 * a3;
-    return float((s + std::sqrt(std::max(0.0, s * s - 3 * (q - hh * hh)))) / 3);
+    if (a[1] < a[0]) std::swap(a[0], a[1]);
+    if (a[2] < a[1]) std::swap(a[1], a[2]);
+    if (a[1] < a[0]) std::swap(a[0], a[1]);
+    const float a1 = a[0], a2 = a[1], a3 = a[2];
+    float x = a1 + h;
+    if (x <= a2) return x;
+    x = 0.5f * (a1 + a2 + std::sqrt(2 * h * h - (a1 - a2) * (a1 - a2)));
+    if (x <= a3) return x;
+    const float s = a1 + a2 + a3, q = a1 * a1 + a2 * a2 + a3 * a3;
+    return (s + std::sqrt(std::max(0.f, s * s - 3 * (q - h * h)))) / 3;
 }
 
 // A leaf's voxels padded by one voxel on each face with its face neighbours' (10³), so that a pass reads the six
