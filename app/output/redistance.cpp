@@ -45,15 +45,15 @@ struct PaddedLeaf {
     static constexpr int at(int offset) { return at(offset >> 6, (offset >> 3) & 7, offset & 7); }
     std::array<float, 1000> m;
 
+    // The 12 edges and 8 corners of the padding are never read (a face-neighbour stencil never leaves a face), so
+    // they are not written.
     template <class F>
     void load(const LeafTable& t, std::size_t l, float missing, F value) {
-        m.fill(missing);
         const Leaf& leaf = *t.leaves[l];
         for (int i = 0; i < kLeafVoxels; ++i) m[std::size_t(at(i))] = value(leaf, i);
         for (int k = 0; k < 6; ++k) {
             const int n = t.next[l][std::size_t(k)];
-            if (n < 0) continue;
-            const Leaf& next = *t.leaves[std::size_t(n)];
+            const Leaf* next = n < 0 ? nullptr : t.leaves[std::size_t(n)];
             const int axis = k >> 1, from = (k & 1) ? 0 : 7, to = (k & 1) ? 8 : -1;
             for (int a = 0; a < 8; ++a)
                 for (int b = 0; b < 8; ++b) {
@@ -61,7 +61,8 @@ struct PaddedLeaf {
                     src[axis] = from, dst[axis] = to;
                     src[(axis + 1) % 3] = dst[(axis + 1) % 3] = a;
                     src[(axis + 2) % 3] = dst[(axis + 2) % 3] = b;
-                    m[std::size_t(at(dst[0], dst[1], dst[2]))] = value(next, src[0] * 64 + src[1] * 8 + src[2]);
+                    m[std::size_t(at(dst[0], dst[1], dst[2]))] =
+                        next ? value(*next, src[0] * 64 + src[1] * 8 + src[2]) : missing;
                 }
         }
     }
