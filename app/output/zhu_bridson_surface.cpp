@@ -13,6 +13,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -64,10 +68,17 @@ public:
     // last), and `candidates` holds the positions of the particles in the 3³ cells around it in forEachInBox's
     // order, which is the order forEachNear visits them for any point of the cell (so sums over them are
     // bit-identical to forEachNear's, and the cells' runs are found once per cell instead of once per particle).
+    // The candidates are given as three coordinate arrays (struct of arrays, for the SIMD kernel sums).
+    struct Candidates {
+        std::vector<double> x, y, z;
+        void clear() { x.clear(), y.clear(), z.clear(); }
+        void push_back(const V3& p) { x.push_back(p[0]), y.push_back(p[1]), z.push_back(p[2]); }
+        std::size_t size() const { return x.size(); }
+    };
     template <class F>
     void forEachCellWithCandidates(F&& f) const {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells_.size()), [&](const tbb::blocked_range<std::size_t>& r) {
-            std::vector<V3> candidates;
+            Candidates candidates;
             for (std::size_t c = r.begin(); c != r.end(); ++c) {
                 candidates.clear();
                 const V3 x = position(order_[begin_[c]]);
@@ -114,6 +125,40 @@ double fullLatticeSum(double Rr) {
     return sum;
 }
 
+// Σ_j k(|x_j − x| / R) and Σ_j k(…) (x_j − x) over the candidates (R⁻² = invR2, m⁻²): eight candidates at a time
+// with AVX-512, else one at a time.
+void kernelSums(const CellIndex::Candidates& c, const V3& x, double invR2, double& sum, V3& moment) {
+    std::size_t j = 0;
+    sum = 0, moment = V3(0.0);
+#if defined(__AVX512F__)
+    const __m512d px = _mm512_set1_pd(x[0]), py = _mm512_set1_pd(x[1]), pz = _mm512_set1_pd(x[2]);
+    const __m512d inv = _mm512_set1_pd(invR2), one = _mm512_set1_pd(1.0);
+    __m512d s = _mm512_setzero_pd(), mx = s, my = s, mz = s;
+    for (; j < c.size(); j += 8) {
+        const __mmask8 in = j + 8 <= c.size() ? __mmask8(0xff) : __mmask8((1u << (c.size() - j)) - 1);
+        const __m512d dx = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, &c.x[j]), px);
+        const __m512d dy = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, &c.y[j]), py);
+        const __m512d dz = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, &c.z[j]), pz);
+        const __m512d s2 = _mm512_mul_pd(_mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx))), inv);
+        const __mmask8 near = _mm512_mask_cmp_pd_mask(in, s2, one, _CMP_LT_OQ);
+        const __m512d t = _mm512_sub_pd(one, s2);
+        const __m512d w = _mm512_maskz_mul_pd(near, _mm512_mul_pd(t, t), t);
+        s = _mm512_add_pd(s, w);
+        mx = _mm512_fmadd_pd(w, dx, mx), my = _mm512_fmadd_pd(w, dy, my), mz = _mm512_fmadd_pd(w, dz, mz);
+    }
+    sum = _mm512_reduce_add_pd(s);
+    moment = V3(_mm512_reduce_add_pd(mx), _mm512_reduce_add_pd(my), _mm512_reduce_add_pd(mz));
+#endif
+    for (; j < c.size(); ++j) {
+        const V3 d(c.x[j] - x[0], c.y[j] - x[1], c.z[j] - x[2]);
+        const double s2 = d.lengthSqr() * invR2;
+        if (s2 >= 1) continue;
+        const double w = kernel(s2);
+        sum += w;
+        moment += w * d;
+    }
+}
+
 // A dilation that covers the ball of n voxels with the fewest voxels: `cube` steps over the 26 neighbours (a cube
 // of half width cube) then `diamond` steps over the 6 face neighbours (|x|₁ ≤ diamond); their sum holds the
 // voxels p with Σ_a max(0, |p_a| − cube) ≤ diamond. For n = 6: 2 and 4, 1,117 voxels around a lone seed against
@@ -158,20 +203,12 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
     const double shift2 = std::pow(0.2 * p.radius, 2);
     std::vector<char> seed(p.size, 0);
     const double R2 = cells.radius() * cells.radius();
-    cells.forEachCellWithCandidates([&](std::size_t first, std::size_t last, const std::vector<V3>& candidates) {
+    cells.forEachCellWithCandidates([&](std::size_t first, std::size_t last, const CellIndex::Candidates& candidates) {
         for (std::size_t k = first; k < last; ++k) {
             const std::uint32_t i = cells.order()[k];
-            const V3 xi = cells.position(i);
-            double sum = 0;
-            V3 moment(0.0);
-            for (const V3& xj : candidates) {  // forEachNear(xi, …) over the cell's candidates
-                const V3 d = xj - xi;
-                const double s2 = d.lengthSqr() / R2;
-                if (s2 >= 1) continue;
-                const double w = kernel(s2);
-                sum += w;
-                moment += w * d;
-            }
+            double sum;
+            V3 moment;
+            kernelSums(candidates, cells.position(i), 1 / R2, sum, moment);
             seed[i] = sum < threshold || (moment / sum).lengthSqr() > shift2;
         }
     });
