@@ -228,7 +228,8 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
 struct LeafSums {
     static constexpr int N = openvdb::FloatTree::LeafNodeType::DIM;
     std::array<double, N * N * N> k{};
-    std::array<V3, N * N * N> moment{};
+    std::array<std::array<double, N * N * N>, 3> moment{};  // per axis, so that a row of N voxels is contiguous
+    V3 momentAt(int v) const { return V3(moment[0][std::size_t(v)], moment[1][std::size_t(v)], moment[2][std::size_t(v)]); }
 };
 
 // Scatters every particle that can reach the leaf into the voxels within R of it: each (particle, voxel) pair
@@ -251,13 +252,30 @@ void scatterIntoLeaf(const CellIndex& cells, const Coord& origin, double dx, dou
             for (int b = lo[1]; b <= hi[1]; ++b) {
                 const double sab = sa + (b - pv[1]) * (b - pv[1]);
                 if (sab >= Rv2) continue;
+                const int row = (a * N + b) * N;  // OpenVDB's leaf offset order: a row of N voxels along z
+#if defined(__AVX512F__)
+                static_assert(N == 8, "one AVX-512 register of doubles per row");
+                // The row's N voxels at once; each voxel's sums still take the particles in the same order.
+                const __mmask8 in = __mmask8(((1u << (hi[2] + 1)) - 1) & ~((1u << lo[2]) - 1));
+                const __m512d dc = _mm512_sub_pd(_mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0), _mm512_set1_pd(pv[2]));
+                const __m512d s2 = _mm512_div_pd(_mm512_fmadd_pd(dc, dc, _mm512_set1_pd(sab)), _mm512_set1_pd(Rv2));
+                const __mmask8 near = _mm512_mask_cmp_pd_mask(in, s2, _mm512_set1_pd(1.0), _CMP_LT_OQ);
+                const __m512d t = _mm512_sub_pd(_mm512_set1_pd(1.0), s2);
+                const __m512d w = _mm512_maskz_mul_pd(near, _mm512_mul_pd(t, t), t);
+                double* k = &s.k[std::size_t(row)];
+                _mm512_storeu_pd(k, _mm512_add_pd(_mm512_loadu_pd(k), w));
+                for (int axis = 0; axis < 3; ++axis) {
+                    double* m = &s.moment[std::size_t(axis)][std::size_t(row)];
+                    _mm512_storeu_pd(m, _mm512_fmadd_pd(w, _mm512_set1_pd(d[axis]), _mm512_loadu_pd(m)));
+                }
+#else
                 for (int c = lo[2]; c <= hi[2]; ++c) {
                     const double w = kernel((sab + (c - pv[2]) * (c - pv[2])) / Rv2);
                     if (w == 0) continue;
-                    const int v = (a * N + b) * N + c;  // OpenVDB's leaf offset order
-                    s.k[v] += w;
-                    s.moment[v] += w * d;
+                    s.k[std::size_t(row + c)] += w;
+                    for (int axis = 0; axis < 3; ++axis) s.moment[std::size_t(axis)][std::size_t(row + c)] += w * d[axis];
                 }
+#endif
             }
         }
     });
@@ -282,7 +300,7 @@ openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& cells, const openvdb::Mask
                 const openvdb::Index i = v.pos();
                 const Coord c = v.getCoord() - o;
                 const V3 local = V3(c.x(), c.y(), c.z()) * dx;  // x − o
-                const double phi = sums->k[i] > 0 ? (sums->moment[i] / sums->k[i] - local).length() - rbar : band;
+                const double phi = sums->k[i] > 0 ? (sums->momentAt(int(i)) / sums->k[i] - local).length() - rbar : band;
                 v.setValue(float(std::clamp(phi, -double(band), double(band))));
             }
         }
