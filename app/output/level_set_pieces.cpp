@@ -12,18 +12,20 @@ using namespace vdb_leaves;
 
 namespace {
 
-// Union–find whose root is the least member, so the labels do not depend on the order of the unions.
+// Union–find whose root is the least member, so the labels do not depend on the order of the unions; over any
+// random-access container of indices (a leaf's 512 voxels in 16 bits, or all the leaves' components and tiles).
+template <class Parents>
 struct DisjointSets {
-    std::vector<std::uint32_t> parent;
-    explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-    std::uint32_t find(std::uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    using Index = typename Parents::value_type;
+    Parents parent;
+    Index find(Index x) {
+        while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[std::size_t(parent[std::size_t(x)])];
         return x;
     }
-    void unite(std::uint32_t a, std::uint32_t b) {
+    void unite(Index a, Index b) {
         a = find(a), b = find(b);
-        if (a < b) parent[b] = a;
-        if (b < a) parent[a] = b;
+        if (a < b) parent[std::size_t(b)] = a;
+        if (b < a) parent[std::size_t(a)] = b;
     }
 };
 
@@ -32,44 +34,23 @@ struct DisjointSets {
 using Internal1 = openvdb::FloatTree::RootNodeType::ChildNodeType;
 using Internal2 = Internal1::ChildNodeType;
 constexpr int kTileDim[3] = {int(Internal1::DIM), int(Internal2::DIM), int(Leaf::DIM)};
-constexpr int kStride[3] = {64, 8, 1};  // offset step along x, y, z inside a leaf
-
-// The offsets of the 64 voxels of a leaf's face k (−x, +x, −y, +y, −z, +z).
-std::array<int, 64> faceVoxels(int k) {
-    std::array<int, 64> out{};
-    const int axis = k >> 1, c = (k & 1) ? 7 : 0, u = (axis + 1) % 3, v = (axis + 2) % 3;
-    int n = 0;
-    for (int a = 0; a < 8; ++a)
-        for (int b = 0; b < 8; ++b) out[std::size_t(n++)] = c * kStride[axis] + a * kStride[u] + b * kStride[v];
-    return out;
-}
 
 // Components of φ < 0 inside one leaf (face neighbours), numbered from 0 in voxel order; kNone where φ ≥ 0.
 // Returns the count.
 std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label) {
-    std::array<std::uint16_t, kLeafVoxels> parent;
-    auto find = [&](int x) {
-        while (parent[std::size_t(x)] != x) x = parent[std::size_t(x)] = parent[parent[std::size_t(x)]];
-        return x;
-    };
+    DisjointSets<std::array<std::uint16_t, kLeafVoxels>> sets;
+    std::iota(sets.parent.begin(), sets.parent.end(), std::uint16_t(0));
     const float* phi = leaf.buffer().data();
-    for (int i = 0; i < kLeafVoxels; ++i) {
-        parent[std::size_t(i)] = std::uint16_t(i);
-        if (!(phi[i] < 0)) continue;
-        for (int axis = 0; axis < 3; ++axis) {
-            const int s = kStride[axis];
-            if ((i / s) % 8 == 0 || !(phi[i - s] < 0)) continue;
-            const int a = find(i), b = find(i - s);
-            parent[std::size_t(std::max(a, b))] = std::uint16_t(std::min(a, b));
-        }
-    }
+    for (int i = 0; i < kLeafVoxels; ++i)
+        for (int s : kOffsetStride)
+            if (phi[i] < 0 && (i / s) % 8 != 0 && phi[i - s] < 0) sets.unite(std::uint16_t(i), std::uint16_t(i - s));
     std::uint32_t n = 0;
     for (int i = 0; i < kLeafVoxels; ++i) {
         if (!(phi[i] < 0)) {
             label[i] = LevelSetPieces::kNone;
             continue;
         }
-        const int root = find(i);
+        const int root = sets.find(std::uint16_t(i));
         label[i] = root == i ? n++ : label[root];  // a root precedes its members
     }
     return n;
@@ -101,26 +82,18 @@ void LevelSetPieces::labelInside() {
         tileBoxes.push_back(box);
     }
     std::sort(tiles_.begin(), tiles_.end());
-    const openvdb::FloatTree& tree = grid_.tree();
-    auto tileNode = [&](const openvdb::Coord& c) -> std::uint32_t {  // the negative tile holding c, or kNone
-        const int d = tree.getValueDepth(c);
-        if (d < 0 || d > 2 || !(tree.getValue(c) < 0)) return kNone;
-        const auto key = std::make_pair(d, c & ~(kTileDim[d] - 1));
-        auto it = std::lower_bound(tiles_.begin(), tiles_.end(), std::make_pair(key, std::uint32_t(0)));
-        return it != tiles_.end() && it->first == key ? it->second : kNone;
-    };
-    DisjointSets sets(base[L] + tileBoxes.size());
+    DisjointSets<std::vector<std::uint32_t>> sets{std::vector<std::uint32_t>(base[L] + tileBoxes.size())};
+    std::iota(sets.parent.begin(), sets.parent.end(), 0u);
     const int d = int(Leaf::DIM);
     const openvdb::Coord step[6] = {{-1, 0, 0}, {d, 0, 0}, {0, -1, 0}, {0, d, 0}, {0, 0, -1}, {0, 0, d}};
     for (std::size_t l = 0; l < L; ++l)
         for (int k = 0; k < 6; ++k) {
             const int next = table_.next[l][std::size_t(k)];
             if (next >= 0 && !(k & 1)) continue;  // each pair of leaves once, from the lower one
-            const std::array<int, 64> face = faceVoxels(k);
-            const std::uint32_t t = next < 0 ? tileNode(table_.leaves[l]->origin() + step[k]) : kNone;
+            const std::uint32_t t = next < 0 ? tileAt(table_.leaves[l]->origin() + step[k]) : kNone;
             if (next < 0 && t == kNone) continue;
-            const int shift = 7 * kStride[k >> 1];
-            for (int i : face) {
+            const int shift = 7 * kOffsetStride[k >> 1];
+            for (int i : faceOffsets(k)) {
                 const std::uint32_t a = labels_[l * kLeafVoxels + std::size_t(i)];
                 if (a == kNone) continue;
                 const std::uint32_t b = next < 0 ? t : labels_[std::size_t(next) * kLeafVoxels + std::size_t(i - shift)];
@@ -137,7 +110,7 @@ void LevelSetPieces::labelInside() {
                 for (int a = box.min()[u]; a <= box.max()[u]; a += d)
                     for (int b = box.min()[v]; b <= box.max()[v]; b += d) {
                         c[u] = a, c[v] = b;
-                        const std::uint32_t other = table_.find(c) < 0 ? tileNode(c) : kNone;
+                        const std::uint32_t other = table_.find(c) < 0 ? tileAt(c) : kNone;
                         if (other != kNone) sets.unite(std::uint32_t(base[L] + t), other);
                     }
             }
@@ -181,16 +154,19 @@ void LevelSetPieces::labelBand() {
     }
 }
 
-std::uint32_t LevelSetPieces::pieceAt(const openvdb::Coord& ijk) const {
+std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk) const {
     const openvdb::FloatTree& tree = grid_.tree();
-    if (!(tree.getValue(ijk) < 0)) return kNone;
-    const int l = table_.find(ijk);
-    if (l >= 0) return labels_[std::size_t(l) * kLeafVoxels + Leaf::coordToOffset(ijk)];
     const int d = tree.getValueDepth(ijk);
-    if (d < 0 || d > 2) return kNone;
+    if (d < 0 || d > 2 || !(tree.getValue(ijk) < 0)) return kNone;
     const auto key = std::make_pair(d, ijk & ~(kTileDim[d] - 1));
     auto it = std::lower_bound(tiles_.begin(), tiles_.end(), std::make_pair(key, std::uint32_t(0)));
     return it != tiles_.end() && it->first == key ? it->second : kNone;
+}
+
+std::uint32_t LevelSetPieces::pieceAt(const openvdb::Coord& ijk) const {
+    if (!(grid_.tree().getValue(ijk) < 0)) return kNone;
+    const int l = table_.find(ijk);
+    return l >= 0 ? labels_[std::size_t(l) * kLeafVoxels + Leaf::coordToOffset(ijk)] : tileAt(ijk);
 }
 
 std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {

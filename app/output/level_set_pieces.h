@@ -48,6 +48,8 @@ public:
 private:
     void labelInside();
     void labelBand();
+    // The entry of the negative tile holding ijk (its node while labelling, then its piece), or kNone.
+    std::uint32_t tileAt(const openvdb::Coord& ijk) const;
 
     openvdb::FloatGrid& grid_;
     vdb_leaves::LeafTable table_;

@@ -2,13 +2,10 @@
 
 #include "app/output/vdb_leaf_table.h"
 
-#include <openvdb/tree/LeafManager.h>
-
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -51,19 +48,13 @@ struct PaddedLeaf {
     void load(const LeafTable& t, std::size_t l, float missing, F value) {
         const Leaf& leaf = *t.leaves[l];
         for (int i = 0; i < kLeafVoxels; ++i) m[std::size_t(at(i))] = value(leaf, i);
+        constexpr int padded[3] = {kX, kY, kZ};
         for (int k = 0; k < 6; ++k) {
             const int n = t.next[l][std::size_t(k)];
             const Leaf* next = n < 0 ? nullptr : t.leaves[std::size_t(n)];
-            const int axis = k >> 1, from = (k & 1) ? 0 : 7, to = (k & 1) ? 8 : -1;
-            for (int a = 0; a < 8; ++a)
-                for (int b = 0; b < 8; ++b) {
-                    int src[3], dst[3];
-                    src[axis] = from, dst[axis] = to;
-                    src[(axis + 1) % 3] = dst[(axis + 1) % 3] = a;
-                    src[(axis + 2) % 3] = dst[(axis + 2) % 3] = b;
-                    m[std::size_t(at(dst[0], dst[1], dst[2]))] =
-                        next ? value(*next, src[0] * 64 + src[1] * 8 + src[2]) : missing;
-                }
+            const int axis = k >> 1, up = (k & 1) ? 1 : -1;
+            for (int i : faceOffsets(k))
+                m[std::size_t(at(i) + up * padded[axis])] = next ? value(*next, i - up * 7 * kOffsetStride[axis]) : missing;
         }
     }
 };

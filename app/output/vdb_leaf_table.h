@@ -45,10 +45,23 @@ inline LeafTable leafTable(openvdb::FloatTree& tree) {
     return t;
 }
 
+constexpr int kOffsetStride[3] = {64, 8, 1};  // a voxel's offset step along x, y, z inside a leaf
+
+// The offsets of the 64 voxels on a leaf's face k (−x, +x, −y, +y, −z, +z); the voxel beside offset i in the face
+// neighbour's leaf is i ∓ 7 · kOffsetStride[k / 2] (− for the + faces).
+inline std::array<int, 64> faceOffsets(int k) {
+    std::array<int, 64> out{};
+    const int axis = k >> 1, c = (k & 1) ? 7 : 0, u = (axis + 1) % 3, v = (axis + 2) % 3;
+    int n = 0;
+    for (int a = 0; a < 8; ++a)
+        for (int b = 0; b < 8; ++b)
+            out[std::size_t(n++)] = c * kOffsetStride[axis] + a * kOffsetStride[u] + b * kOffsetStride[v];
+    return out;
+}
+
 // The global index (leaf · 512 + offset) of the face neighbour of voxel `i` of leaf `l` in direction k, or −1.
 inline int neighbour(const LeafTable& t, int l, int i, int k) {
-    constexpr int stride[3] = {64, 8, 1};
-    const int s = stride[k >> 1], c = (i / s) & 7;
+    const int s = kOffsetStride[k >> 1], c = (i / s) & 7;
     const bool up = k & 1;
     if (up ? c < 7 : c > 0) return l * kLeafVoxels + i + (up ? s : -s);  // in the same leaf
     const int next = t.next[std::size_t(l)][std::size_t(k)];

@@ -4,8 +4,6 @@
 #include "app/output/redistance.h"
 
 #include <openvdb/tools/ChangeBackground.h>
-#include <openvdb/tools/LevelSetMeasure.h>
-#include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -65,10 +63,9 @@ public:
     }
 
     // Calls f(first, last, candidates) for every occupied cell, cells in parallel: its particles are order()[first,
-    // last), and `candidates` holds the positions of the particles in the 3³ cells around it in forEachInBox's
-    // order, which is the order forEachNear visits them for any point of the cell (so sums over them are
-    // bit-identical to forEachNear's, and the cells' runs are found once per cell instead of once per particle).
-    // The candidates are given as three coordinate arrays (struct of arrays, for the SIMD kernel sums).
+    // last), and `candidates` holds the positions of the particles in the 3³ cells around it (a superset of those
+    // within R of any point of the cell) in forEachInBox's order, as three coordinate arrays for the SIMD kernel
+    // sums. The cells' runs are found once per cell instead of once per particle.
     struct Candidates {
         std::vector<double> x, y, z;
         void clear() { x.clear(), y.clear(), z.clear(); }
@@ -191,12 +188,12 @@ std::pair<int, int> ballDilation(int n) {
     return best;
 }
 
-// Seeds the band: the voxels of particles missing neighbours on some side, then dilated by `voxels` so that the
-// mask covers the surface's band on both sides (a ball of that radius, ballDilation). A particle seeds when its kernel sum is below 90 % of the full
-// lattice's (a resting block's faces have about 80 %, its edges and spray less) or when the kernel-weighted mean
-// of its neighbours lies more than 0.2 r from it: in a settled pool the packing is denser than the lattice
-// (nearest neighbours at 1.6–1.9 r), so the top layer's sum reaches 91–93 % of the lattice's while its mean
-// neighbour sits about 0.4 r below it; interior particles' means lie within 0.1 r.
+// Seeds the band: the voxels of particles missing neighbours on some side, then dilated by a ball of `voxels`
+// (ballDilation) so that the mask covers the surface's band on both sides. A particle seeds when its kernel sum
+// is below 90 % of the full lattice's (a resting block's faces have about 80 %, its edges and spray less) or when
+// the kernel-weighted mean of its neighbours lies more than 0.2 r from it: in a settled pool the packing is denser
+// than the lattice (nearest neighbours at 1.6–1.9 r), so the top layer's sum reaches 91–93 % of the lattice's
+// while its mean neighbour sits about 0.4 r below it; interior particles' means lie within 0.1 r.
 openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, const openvdb::math::Transform& xf,
                                 double Rr, int voxels) {
     const double threshold = 0.9 * fullLatticeSum(Rr);
@@ -338,25 +335,29 @@ double tankDistance(const std::vector<Aabb>& tanks, const V3& x) {
     return d;
 }
 
-// φ = max(φ, φ_T) on the active voxels: the surface stays inside the tanks, so water meets a wall at the wall's
-// face (where the fluid blocks and the boundary samples put it) and the volume a rounded side would put beyond
-// the wall is not taken from the top. Clamped to ±band. Returns whether any voxel changed.
-template <class GridT>
-bool clipToTanks(GridT& grid, const std::vector<Aabb>& tanks, float band) {
+// φ = max(φ, φ_T) at voxel ijk, φ_T clamped to band: the surface stays inside the tanks, so water meets a wall at
+// the wall's face (where the fluid blocks and the boundary samples put it) and the volume a rounded side would
+// put beyond the wall is not taken from the top. Returns whether φ changed.
+bool clipVoxelToTanks(float& phi, const Coord& ijk, const openvdb::math::Transform& xf, const std::vector<Aabb>& tanks,
+                      float band) {
     if (tanks.empty()) return false;
-    const openvdb::math::Transform& xf = grid.transform();
-    openvdb::tree::LeafManager<typename GridT::TreeType> leaves(grid.tree());
-    std::atomic<bool> changed{false};
-    tbb::parallel_for(leaves.leafRange(), [&](const typename openvdb::tree::LeafManager<typename GridT::TreeType>::LeafRange& range) {
-        bool any = false;
+    const float wall = float(std::min(double(band), tankDistance(tanks, xf.indexToWorld(ijk))));
+    if (wall <= phi) return false;
+    phi = wall;
+    return true;
+}
+
+// clipVoxelToTanks on every active voxel.
+void clipToTanks(openvdb::FloatGrid& grid, const std::vector<Aabb>& tanks, float band) {
+    if (tanks.empty()) return;
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
+    tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
         for (auto leaf = range.begin(); leaf; ++leaf)
             for (auto v = leaf->beginValueOn(); v; ++v) {
-                const float wall = float(std::min(double(band), tankDistance(tanks, xf.indexToWorld(v.getCoord()))));
-                if (wall > *v) v.setValue(wall), any = true;
+                float phi = *v;
+                if (clipVoxelToTanks(phi, v.getCoord(), grid.transform(), tanks, band)) v.setValue(phi);
             }
-        if (any) changed = true;
     });
-    return changed;
 }
 
 // The particles' own volume Σ m / ρ_i (m³) per piece: a particle belongs to the piece whose inside holds the
@@ -382,9 +383,7 @@ std::vector<std::uint8_t> shiftPieces(const LevelSetPieces& pieces, const std::v
     std::vector<std::atomic<std::uint8_t>> clipped(pieces.count());
     pieces.forEachLabelledVoxel([&](std::uint32_t s, const Coord& ijk, float& phi) {
         phi -= delta[s];
-        if (tanks.empty()) return;
-        const float wall = float(std::min(double(band), tankDistance(tanks, xf.indexToWorld(ijk))));
-        if (wall > phi) phi = wall, clipped[s].store(1, std::memory_order_relaxed);
+        if (clipVoxelToTanks(phi, ijk, xf, tanks, band)) clipped[s].store(1, std::memory_order_relaxed);
     });
     return std::vector<std::uint8_t>(clipped.begin(), clipped.end());
 }
