@@ -4,6 +4,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -92,9 +96,80 @@ InterfaceValues interfaceValues(const LeafTable& t, float h) {
     return out;
 }
 
+#if defined(__AVX2__)
+// godunov() on 8 lanes at once, the same float operations (a negative root gives NaN, which fails x ≤ a3 as in
+// the scalar form); the values may differ from the scalar form's by its FMA contractions (a few float ulps).
+inline __m256 godunov8(__m256 a, __m256 b, __m256 c, __m256 h) {
+    const __m256 a1 = _mm256_min_ps(_mm256_min_ps(a, b), c), a3 = _mm256_max_ps(_mm256_max_ps(a, b), c);
+    const __m256 a2 = _mm256_max_ps(_mm256_min_ps(a, b), _mm256_min_ps(_mm256_max_ps(a, b), c));
+    const __m256 two = _mm256_set1_ps(2.f), three = _mm256_set1_ps(3.f);
+    const __m256 x1 = _mm256_add_ps(a1, h);
+    const __m256 d = _mm256_sub_ps(a1, a2);
+    const __m256 root2 = _mm256_sqrt_ps(_mm256_sub_ps(_mm256_mul_ps(_mm256_mul_ps(two, h), h), _mm256_mul_ps(d, d)));
+    const __m256 x2 = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(_mm256_add_ps(a1, a2), root2));
+    const __m256 s = _mm256_add_ps(_mm256_add_ps(a1, a2), a3);
+    const __m256 q = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a1, a1), _mm256_mul_ps(a2, a2)), _mm256_mul_ps(a3, a3));
+    const __m256 disc = _mm256_sub_ps(_mm256_mul_ps(s, s), _mm256_mul_ps(three, _mm256_sub_ps(q, _mm256_mul_ps(h, h))));
+    const __m256 x3 = _mm256_div_ps(_mm256_add_ps(s, _mm256_sqrt_ps(_mm256_max_ps(disc, _mm256_setzero_ps()))), three);
+    const __m256 x23 = _mm256_blendv_ps(x3, x2, _mm256_cmp_ps(x2, a3, _CMP_LE_OQ));
+    return _mm256_blendv_ps(x23, x1, _mm256_cmp_ps(x1, a2, _CMP_LE_OQ));
+}
+#endif
+
+// One sweep over one leaf loaded into `block` (|φ|, unknown where not known yet): each free voxel takes Godunov's
+// update of its neighbours where that is below both the band and its own value, keeping φ's sign; returns
+// whether any voxel changed. With AVX2 a row of 8 voxels along z is updated at once from the values before the
+// row's update (Jacobi along z, Gauss–Seidel across rows, rows in reverse every other sweep): the bound on the
+// sweeps needed (redistanceNarrowBand) holds for Jacobi too, so the fixed point is the same, to rounding.
+bool sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::NodeMask<3>& free, float h, float band, bool reverse) {
+    using P = PaddedLeaf;
+    bool changed = false;
+#if defined(__AVX2__)
+    const __m256 vh = _mm256_set1_ps(h), vband = _mm256_set1_ps(band), sign = _mm256_set1_ps(-0.f);
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    for (int k = 0; k < 64; ++k) {
+        const int row = reverse ? 63 - k : k;  // (x, y) = (row / 8, row % 8); its voxels' offsets are row·8 + z
+        const int word = free.getWord<std::uint8_t>(openvdb::Index(row));
+        if (word == 0) continue;
+        float* m = &block.m[std::size_t(P::at(row >> 3, row & 7, 0))];
+        const __m256 own = _mm256_loadu_ps(m);
+        const __m256 ax = _mm256_min_ps(_mm256_loadu_ps(m - P::kX), _mm256_loadu_ps(m + P::kX));
+        const __m256 ay = _mm256_min_ps(_mm256_loadu_ps(m - P::kY), _mm256_loadu_ps(m + P::kY));
+        const __m256 az = _mm256_min_ps(_mm256_loadu_ps(m - P::kZ), _mm256_loadu_ps(m + P::kZ));
+        const __m256 isFree = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(word), bit), bit));
+        const __m256 least = _mm256_min_ps(_mm256_min_ps(ax, ay), az);
+        const __m256 near = _mm256_and_ps(isFree, _mm256_cmp_ps(_mm256_add_ps(least, vh), vband, _CMP_LT_OQ));
+        if (_mm256_testz_ps(near, near)) continue;  // nothing known close enough
+        const __m256 x = godunov8(ax, ay, az, vh);
+        const __m256 take =
+            _mm256_and_ps(near, _mm256_and_ps(_mm256_cmp_ps(x, vband, _CMP_LT_OQ), _mm256_cmp_ps(x, own, _CMP_LT_OQ)));
+        if (_mm256_testz_ps(take, take)) continue;
+        _mm256_storeu_ps(m, _mm256_blendv_ps(own, x, take));
+        float* p = phi + row * 8;
+        const __m256 old = _mm256_loadu_ps(p);
+        _mm256_storeu_ps(p, _mm256_blendv_ps(old, _mm256_or_ps(x, _mm256_and_ps(old, sign)), take));
+        changed = true;
+    }
+#else
+    for (int k = 0; k < kLeafVoxels; ++k) {
+        const int i = reverse ? kLeafVoxels - 1 - k : k;
+        if (!free.isOn(openvdb::Index(i))) continue;
+        const int b = P::at(i >> 6, (i >> 3) & 7, i & 7);
+        const std::array<float, 3> a = {std::min(block.m[std::size_t(b - P::kX)], block.m[std::size_t(b + P::kX)]),
+                                        std::min(block.m[std::size_t(b - P::kY)], block.m[std::size_t(b + P::kY)]),
+                                        std::min(block.m[std::size_t(b - P::kZ)], block.m[std::size_t(b + P::kZ)])};
+        if (std::min({a[0], a[1], a[2]}) + h >= band) continue;  // nothing known close enough
+        const float x = godunov(a, h);
+        if (x < band && x < block.m[std::size_t(b)])
+            block.m[std::size_t(b)] = x, phi[i] = std::copysign(x, phi[i]), changed = true;
+    }
+#endif
+    return changed;
+}
+
 // Gauss–Seidel sweeps of Godunov updates in place, leaf colour by leaf colour: the 8 colours of (x, y, z) leaf
 // parity, so that no two leaves swept at once share a face and the result does not depend on the threads. Each
-// leaf's voxels are visited in offset order, reversed every other sweep; a leaf none of whose face neighbours
+// leaf's voxels are visited in offset order (sweepLeaf), reversed every other sweep; a leaf none of whose face neighbours
 // (nor itself) changed in the last sweep is skipped. A value keeps its sign; its magnitude only decreases;
 // values ≥ band stay unknown (no value below the band depends on them). Returns whether any voxel changed.
 bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vector<openvdb::util::NodeMask<3>>& free,
@@ -107,28 +182,15 @@ bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vec
             if (n >= 0 && before[std::size_t(n)]) return true;
         return false;
     };
-    using P = PaddedLeaf;
     for (const std::vector<int>& colour : byColour)
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
-            P block;
+            PaddedLeaf block;
             for (std::size_t c = r.begin(); c != r.end(); ++c) {
                 const std::size_t l = std::size_t(colour[c]);
                 changed[l] = 0;
                 if (!nearChange(l) || free[l].isOff()) continue;
                 block.load(t, l, kUnknown, [](const Leaf& leaf, int i) { return std::abs(leaf.getValue(openvdb::Index(i))); });
-                float* phi = values[l];
-                for (int k = 0; k < kLeafVoxels; ++k) {
-                    const int i = reverse ? kLeafVoxels - 1 - k : k;
-                    if (!free[l].isOn(openvdb::Index(i))) continue;
-                    const int b = P::at(i >> 6, (i >> 3) & 7, i & 7);
-                    const std::array<float, 3> a = {std::min(block.m[std::size_t(b - P::kX)], block.m[std::size_t(b + P::kX)]),
-                                                    std::min(block.m[std::size_t(b - P::kY)], block.m[std::size_t(b + P::kY)]),
-                                                    std::min(block.m[std::size_t(b - P::kZ)], block.m[std::size_t(b + P::kZ)])};
-                    if (std::min({a[0], a[1], a[2]}) + h >= band) continue;  // nothing known close enough
-                    const float x = godunov(a, h);
-                    if (x < band && x < block.m[std::size_t(b)])
-                        block.m[std::size_t(b)] = x, phi[i] = std::copysign(x, phi[i]), changed[l] = 1;
-                }
+                if (sweepLeaf(block, values[l], free[l], h, band, reverse)) changed[l] = 1;
             }
         });
     return std::find(changed.begin(), changed.end(), 1) != changed.end();
