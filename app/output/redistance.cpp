@@ -61,6 +61,20 @@ struct PaddedLeaf {
                 m[std::size_t(at(i) + up * padded[axis])] = next ? value(*next, i - up * 7 * kOffsetStride[axis]) : missing;
         }
     }
+    // load() of |φ| (the sweeps' input), the leaf's own voxels copied a row of 8 at a time from its buffer.
+    void loadMagnitudes(const LeafTable& t, std::size_t l, float missing) {
+        const float* own = t.leaves[l]->buffer().data();
+        for (int row = 0; row < 64; ++row)
+            for (int z = 0; z < 8; ++z) m[std::size_t(at(row >> 3, row & 7, z))] = std::abs(own[row * 8 + z]);
+        constexpr int padded[3] = {kX, kY, kZ};
+        for (int k = 0; k < 6; ++k) {
+            const int n = t.next[l][std::size_t(k)];
+            const float* next = n < 0 ? nullptr : t.leaves[std::size_t(n)]->buffer().data();
+            const int axis = k >> 1, up = (k & 1) ? 1 : -1;
+            for (int i : faceOffsets(k))
+                m[std::size_t(at(i) + up * padded[axis])] = next ? std::abs(next[i - up * 7 * kOffsetStride[axis]]) : missing;
+        }
+    }
 };
 
 // The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
@@ -189,7 +203,7 @@ bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vec
                 const std::size_t l = std::size_t(colour[c]);
                 changed[l] = 0;
                 if (!nearChange(l) || free[l].isOff()) continue;
-                block.load(t, l, kUnknown, [](const Leaf& leaf, int i) { return std::abs(leaf.getValue(openvdb::Index(i))); });
+                block.loadMagnitudes(t, l, kUnknown);
                 if (sweepLeaf(block, values[l], free[l], h, band, reverse)) changed[l] = 1;
             }
         });
