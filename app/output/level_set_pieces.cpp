@@ -67,7 +67,7 @@ LevelSetPieces::LevelSetPieces(openvdb::FloatGrid& grid) : grid_(grid), table_(l
 // leaf faces against the neighbouring leaf or tile, tile faces against the neighbouring tiles.
 void LevelSetPieces::labelInside() {
     const std::size_t L = table_.leaves.size();
-    labels_.assign(L * kLeafVoxels, kNone);
+    labels_.reset(new std::uint32_t[L * kLeafVoxels]);
     std::vector<std::uint32_t> base(L + 1, 0);
     tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) { base[l + 1] = labelLeaf(*table_.leaves[l], &labels_[l * kLeafVoxels]); });
     std::partial_sum(base.begin(), base.end(), base.begin());

@@ -3,6 +3,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -53,7 +54,9 @@ private:
 
     openvdb::FloatGrid& grid_;
     vdb_leaves::LeafTable table_;
-    std::vector<std::uint32_t> labels_;                                      // per leaf voxel
+    // Per leaf voxel. Left uninitialised when allocated: labelLeaf writes every entry, leaves in parallel, so a
+    // spray frame's 40 MB are not zero-filled first by one thread (83 ms of first-touch page faults).
+    std::unique_ptr<std::uint32_t[]> labels_;
     std::vector<std::pair<std::pair<int, openvdb::Coord>, std::uint32_t>> tiles_;  // ((depth, origin), label), sorted
     std::size_t count_ = 0;
 };
