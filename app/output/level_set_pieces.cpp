@@ -127,16 +127,58 @@ void LevelSetPieces::labelInside() {
     for (auto& entry : tiles_) entry.second = labelOf[entry.second];
 }
 
-// Outwards from the inside, one face step per pass (Jacobi: a pass reads only the labels of earlier passes).
+namespace {
+
+// The voxels of leaf l with a face neighbour in `from` (per leaf, as bits: word x holds (y, z) at bit 8y + z),
+// the neighbours in the six face-adjacent leaves included.
+openvdb::util::NodeMask<3> faceDilation(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& from,
+                                         std::size_t l) {
+    using Word = openvdb::util::NodeMask<3>::Word;
+    constexpr Word notZ0 = 0xFEFEFEFEFEFEFEFEull, notZ7 = 0x7F7F7F7F7F7F7F7Full, z0 = 0x0101010101010101ull;
+    const openvdb::util::NodeMask<3>& f = from[l];
+    const openvdb::util::NodeMask<3>* next[6];
+    for (int k = 0; k < 6; ++k) next[k] = t.next[l][std::size_t(k)] < 0 ? nullptr : &from[std::size_t(t.next[l][std::size_t(k)])];
+    openvdb::util::NodeMask<3> d;
+    for (openvdb::Index x = 0; x < 8; ++x) {
+        const Word w = f.getWord<Word>(x);
+        Word out = ((w << 1) & notZ0) | ((w >> 1) & notZ7) | (w << 8) | (w >> 8);
+        if (x > 0) out |= f.getWord<Word>(x - 1);
+        else if (next[0]) out |= next[0]->getWord<Word>(7);
+        if (x < 7) out |= f.getWord<Word>(x + 1);
+        else if (next[1]) out |= next[1]->getWord<Word>(0);
+        if (next[2]) out |= next[2]->getWord<Word>(x) >> 56;             // its row y = 7 beside our y = 0
+        if (next[3]) out |= next[3]->getWord<Word>(x) << 56;             // its row y = 0 beside our y = 7
+        if (next[4]) out |= (next[4]->getWord<Word>(x) >> 7) & z0;       // its z = 7 beside our z = 0
+        if (next[5]) out |= (next[5]->getWord<Word>(x) & z0) << 7;       // its z = 0 beside our z = 7
+        d.getWord<Word>(x) = out;
+    }
+    return d;
+}
+
+}  // namespace
+
+// Outwards from the inside, one face step per pass (Jacobi: a pass reads only the labels of earlier passes). A
+// voxel that gets a label in a pass borders one labelled in the pass before (else it would have been labelled
+// then), so each pass looks only at the unlabelled active voxels beside the last pass's labels, found as bits.
 void LevelSetPieces::labelBand() {
+    using Mask = openvdb::util::NodeMask<3>;
     const std::size_t L = table_.leaves.size();
+    std::vector<Mask> pending(L), fresh(L);  // active and unlabelled; labelled in the last pass (first: all)
+    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
+        const Mask& active = table_.leaves[l]->getValueMask();
+        for (int i = 0; i < kLeafVoxels; ++i) {
+            if (labels_[l * kLeafVoxels + std::size_t(i)] != kNone) fresh[l].setOn(openvdb::Index(i));
+            else if (active.isOn(openvdb::Index(i))) pending[l].setOn(openvdb::Index(i));
+        }
+    });
     std::vector<std::vector<std::pair<int, std::uint32_t>>> found(L);
     for (bool any = true; any;) {
         tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
             found[l].clear();
-            for (auto v = table_.leaves[l]->cbeginValueOn(); v; ++v) {
-                const int i = int(v.pos());
-                if (labels_[l * kLeafVoxels + std::size_t(i)] != kNone) continue;
+            if (pending[l].isOff()) return;
+            const Mask candidates = pending[l] & faceDilation(table_, fresh, l);
+            for (auto on = candidates.beginOn(); on; ++on) {
+                const int i = int(on.pos());
                 float closest = std::numeric_limits<float>::max();
                 std::uint32_t label = kNone;
                 for (int k = 0; k < 6; ++k) {
@@ -149,8 +191,13 @@ void LevelSetPieces::labelBand() {
             }
         });
         any = false;
-        for (std::size_t l = 0; l < L; ++l)
-            for (const auto& [i, label] : found[l]) labels_[l * kLeafVoxels + std::size_t(i)] = label, any = true;
+        for (std::size_t l = 0; l < L; ++l) {
+            fresh[l].setOff();
+            for (const auto& [i, label] : found[l]) {
+                labels_[l * kLeafVoxels + std::size_t(i)] = label, any = true;
+                pending[l].setOff(openvdb::Index(i)), fresh[l].setOn(openvdb::Index(i));
+            }
+        }
     }
 }
 
