@@ -211,7 +211,6 @@ std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk) const {
 }
 
 std::uint32_t LevelSetPieces::pieceAt(const openvdb::Coord& ijk) const {
-    if (!(grid_.tree().getValue(ijk) < 0)) return kNone;
     const int l = table_.find(ijk);
     return l >= 0 ? labels_[std::size_t(l) * kLeafVoxels + Leaf::coordToOffset(ijk)] : tileAt(ijk);
 }

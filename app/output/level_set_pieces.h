@@ -32,7 +32,8 @@ public:
 
     std::size_t count() const { return count_; }
 
-    // The piece whose inside holds the voxel ijk (φ < 0 there), or kNone.
+    // The piece whose inside holds the voxel ijk (φ < 0 there), or else the piece a band voxel at ijk was
+    // labelled with (the one it borders), or kNone.
     std::uint32_t pieceAt(const openvdb::Coord& ijk) const;
 
     // Per piece, OpenVDB's LevelSetMeasure over its labelled active voxels (a smeared Dirac δ of half width 1.5

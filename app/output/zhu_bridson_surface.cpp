@@ -361,7 +361,8 @@ void clipToTanks(openvdb::FloatGrid& grid, const std::vector<Aabb>& tanks, float
 }
 
 // The particles' own volume Σ m / ρ_i (m³) per piece: a particle belongs to the piece whose inside holds the
-// centre of its voxel.
+// centre of its voxel, or else to the piece its voxel borders in the band (a particle in a wall's rounded corner
+// at voxel r: without it the pool in its tank missed 0.9 % of its particles' volume).
 std::vector<double> particleVolumePerPiece(const ParticleView& p, const LevelSetPieces& pieces,
                                            const openvdb::math::Transform& xf) {
     std::vector<std::uint32_t> owner(p.size);
@@ -394,7 +395,10 @@ std::vector<std::uint8_t> shiftPieces(const LevelSetPieces& pieces, const std::v
 // (a resting block loses 3.6 %) and blows a lone particle up to a sphere of r̄ = 1.5 r (1.8× its volume); a
 // constraint per piece, not over the whole fluid, keeps the spray's excess from sinking the pool's surface.
 // A piece clipped by a tank moves only where it is free: its walls stay on the tank's faces, so the step is
-// measured once more after clipping and the rest divided by the free area, A_free = (V(δ) − V_s) / δ.
+// measured once more after clipping and the rest divided by the free area, A_free = (V(δ) − V_s) / δ; its free
+// surface may then move up to 2 maxOffset in all (a settled pool in its tank needs 0.69 r: before the offset it
+// encloses 2.5 % less than its particles), where the band outside it is thinner than the final one by what the
+// offset exceeds maxOffset.
 // Needs a sign-filled grid whose band is at least maxOffset wider than the final one.
 void conserveVolumePerPiece(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset,
                             const std::vector<Aabb>& tanks, float band) {
@@ -414,7 +418,7 @@ void conserveVolumePerPiece(openvdb::FloatGrid& grid, const ParticleView& p, dou
         if (!clipped[s] || delta[s] == 0) continue;
         const double freeArea = (after[s].volume - before[s].volume) / delta[s];
         if (freeArea > 0.05 * before[s].area)
-            rest[s] = float(std::clamp(delta[s] + (target[s] - after[s].volume) / freeArea, -maxOffset, maxOffset) - delta[s]);
+            rest[s] = float(std::clamp(delta[s] + (target[s] - after[s].volume) / freeArea, -2 * maxOffset, 2 * maxOffset) - delta[s]);
     }
     shiftPieces(pieces, rest, grid.transform(), tanks, band);
 }

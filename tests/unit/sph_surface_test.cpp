@@ -248,7 +248,9 @@ namespace {
 // Issue 18's own measure: hydrostatic_3d.json (a 0.3 m cube of water, r = 1 cm) after 1 s of simulation, its
 // particles disordered by the settling, both methods at voxel r/2 over the inner 0.1 × 0.1 m (y up in the scene,
 // z up in measureFlatness: the axes are swapped).
-Flatness simulatedPool(const std::string& name, bool inItsTank = false) {
+// `inner`: the half width of the measured square about the tank's centre (m); 0.05 m in the tests before
+// 2026-12-23, the issue's own 0.2 × 0.2 m is 0.1.
+Flatness simulatedPool(const std::string& name, bool inItsTank = false, double inner = 0.05) {
     static const Particles settled = [] {
         BuiltScene s = test::buildShipped("assets/scenes/hydrostatic_3d.json");
         Simulation& sim = *s.simulation;
@@ -265,7 +267,7 @@ Flatness simulatedPool(const std::string& name, bool inItsTank = false) {
     SurfaceSettings settings = method(name, kRadius / 2);
     if (inItsTank) settings.tanks = {Aabb{Vec3d(0, 0, 0), Vec3d(0.3, 0.3, 0.5)}};  // the scene's tank, y and z swapped
     const auto g = buildSurface(settled.view(), settings);
-    return measureFlatness(*g, 0.1, 0.2, 0.1, 0.2, 0.4);
+    return measureFlatness(*g, 0.15 - inner, 0.15 + inner, 0.15 - inner, 0.15 + inner, 0.4);
 }
 
 }  // namespace
@@ -289,12 +291,18 @@ TEST(SphSurface, SimulatedRestingPoolIsFlatterThanTheSpheres) {
 
 // The same pool clipped to its tank (outputs.vdb.clip_to_tanks, the default in a scene): the sides meet the walls
 // at their faces, so the volume offset no longer takes the rounded sides' excess off the top. Issue 18's mean
-// height target, 0.5 % of the depth (1.5 mm, 0.15 r).
+// height target, 0.5 % of the depth (1.5 mm, 0.15 r), over the inner 0.1 m and over the issue's own 0.2 m. The
+// free surface has to rise 6.9 mm (0.69 r) to enclose the particles' volume; with the offset limited to r/2, as
+// before 2026-12-23, the issue's region read −0.64 % (inner 0.1 m: −0.42 %). Measured now: −0.01 % and +0.21 %.
 TEST(SphSurface, SimulatedRestingPoolInItsTankKeepsItsDepth) {
     const double depth = 0.30;
     const Flatness clipped = simulatedPool("zhu_bridson", true);
+    const Flatness issueRegion = simulatedPool("zhu_bridson", true, 0.1);
     reportFlatness("simulated pool in its tank, zhu_bridson", clipped, depth);
+    reportFlatness("simulated pool in its tank over the inner 0.2 m, zhu_bridson", issueRegion, depth);
     EXPECT_NEAR(clipped.meanHeight / depth, 1.0, 0.005);
+    EXPECT_NEAR(issueRegion.meanHeight / depth, 1.0, 0.005);
     EXPECT_LE(clipped.areaRatio, 1.002);
+    EXPECT_LE(issueRegion.areaRatio, 1.002);
     EXPECT_LE(clipped.rms / kRadius, 0.05);
 }
