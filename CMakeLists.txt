@@ -146,6 +146,7 @@ target_link_libraries(swirl_scene PUBLIC coupling nlohmann_json::nlohmann_json)
 # app/output: what gets written (atomic files, PLY, bodies.csv, energy.csv, OpenVDB, PNG previews).
 add_library(swirl_output
   app/output/file_util.cpp
+  app/output/frame_memory.cpp
   app/output/particle_data.cpp
   app/output/ply_writer.cpp
   app/output/body_writer.cpp

@@ -2,6 +2,7 @@
 #include "app/analysis/cavity_sampling.h"
 #include "app/analysis/study.h"
 #include "app/exit_codes.h"
+#include "app/output/frame_memory.h"
 #include "app/run/runner.h"
 #ifdef SWIRL_WITH_MPI
 #include "app/run/distributed_run.h"
@@ -216,6 +217,7 @@ Command addParams(CLI::App& app) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    swirl::reuseLargeAllocationsAcrossFrames();
     CLI::App app{"swirl: micropolar SPH fluid simulation with rigid-body coupling"};
     app.require_subcommand(1);
     const std::vector<Command> commands = {addRun(app),       addResume(app), addCheck(app), addSample(app),

@@ -7,6 +7,7 @@
 // the narrow band.
 #include "app/output/ply_writer.h"
 #include "app/analysis/sampling.h"
+#include "app/output/frame_memory.h"
 #include "app/output/vdb_export.h"
 
 #include <openvdb/tools/ParticlesToLevelSet.h>
@@ -124,6 +125,7 @@ void surfaceBreakdown(const Input& in) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (!std::getenv("SWIRL_BENCH_DEFAULT_MALLOC")) reuseLargeAllocationsAcrossFrames();  // as the swirl binary does
     std::size_t n = 1000000;
     int repeats = 3, threads = 0;
     std::string framePath, method = "spheres";
