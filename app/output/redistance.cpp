@@ -39,7 +39,7 @@ inline float godunov(std::array<float, 3> a, float h) {
 }
 
 // A leaf's voxels padded by one voxel on each face with its face neighbours' (10³), so that a pass reads the six
-// neighbours at fixed strides: value(leaf, offset) for the voxels there are, `missing` where there is no leaf.
+// neighbours at fixed strides: the voxels' values where there is a leaf, `missing` where there is none.
 struct PaddedLeaf {
     static constexpr int kX = 100, kY = 10, kZ = 1;
     static constexpr int at(int x, int y, int z) { return (x + 1) * kX + (y + 1) * kY + (z + 1) * kZ; }
@@ -47,32 +47,20 @@ struct PaddedLeaf {
     std::array<float, 1000> m;
 
     // The 12 edges and 8 corners of the padding are never read (a face-neighbour stencil never leaves a face), so
-    // they are not written.
+    // they are not written. value(leaf, values, i) gives voxel i of a leaf from its buffer `values`.
     template <class F>
     void load(const LeafTable& t, std::size_t l, float missing, F value) {
         const Leaf& leaf = *t.leaves[l];
-        for (int i = 0; i < kLeafVoxels; ++i) m[std::size_t(at(i))] = value(leaf, i);
+        const float* own = leaf.buffer().data();
+        for (int i = 0; i < kLeafVoxels; ++i) m[std::size_t(at(i))] = value(leaf, own, i);
         constexpr int padded[3] = {kX, kY, kZ};
         for (int k = 0; k < 6; ++k) {
             const int n = t.next[l][std::size_t(k)];
             const Leaf* next = n < 0 ? nullptr : t.leaves[std::size_t(n)];
+            const float* values = next ? next->buffer().data() : nullptr;
             const int axis = k >> 1, up = (k & 1) ? 1 : -1;
             for (int i : faceOffsets(k))
-                m[std::size_t(at(i) + up * padded[axis])] = next ? value(*next, i - up * 7 * kOffsetStride[axis]) : missing;
-        }
-    }
-    // load() of |φ| (the sweeps' input), the leaf's own voxels copied a row of 8 at a time from its buffer.
-    void loadMagnitudes(const LeafTable& t, std::size_t l, float missing) {
-        const float* own = t.leaves[l]->buffer().data();
-        for (int row = 0; row < 64; ++row)
-            for (int z = 0; z < 8; ++z) m[std::size_t(at(row >> 3, row & 7, z))] = std::abs(own[row * 8 + z]);
-        constexpr int padded[3] = {kX, kY, kZ};
-        for (int k = 0; k < 6; ++k) {
-            const int n = t.next[l][std::size_t(k)];
-            const float* next = n < 0 ? nullptr : t.leaves[std::size_t(n)]->buffer().data();
-            const int axis = k >> 1, up = (k & 1) ? 1 : -1;
-            for (int i : faceOffsets(k))
-                m[std::size_t(at(i) + up * padded[axis])] = next ? std::abs(next[i - up * 7 * kOffsetStride[axis]]) : missing;
+                m[std::size_t(at(i) + up * padded[axis])] = next ? value(*next, values, i - up * 7 * kOffsetStride[axis]) : missing;
         }
     }
 };
@@ -86,8 +74,8 @@ InterfaceValues interfaceValues(const LeafTable& t, float h) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.leaves.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
         PaddedLeaf block;
         for (std::size_t l = r.begin(); l != r.end(); ++l) {
-            block.load(t, l, unknown, [&](const Leaf& leaf, int i) {
-                return leaf.isValueOn(openvdb::Index(i)) ? leaf.getValue(openvdb::Index(i)) : unknown;
+            block.load(t, l, unknown, [&](const Leaf& leaf, const float* values, int i) {
+                return leaf.isValueOn(openvdb::Index(i)) ? values[i] : unknown;
             });
             for (auto v = t.leaves[l]->cbeginValueOn(); v; ++v) {
                 const int b = PaddedLeaf::at(int(v.pos()));
@@ -203,7 +191,7 @@ bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vec
                 const std::size_t l = std::size_t(colour[c]);
                 changed[l] = 0;
                 if (!nearChange(l) || free[l].isOff()) continue;
-                block.loadMagnitudes(t, l, kUnknown);
+                block.load(t, l, kUnknown, [](const Leaf&, const float* values, int i) { return std::abs(values[i]); });
                 if (sweepLeaf(block, values[l], free[l], h, band, reverse)) changed[l] = 1;
             }
         });

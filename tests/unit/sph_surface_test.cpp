@@ -248,8 +248,8 @@ namespace {
 // Issue 18's own measure: hydrostatic_3d.json (a 0.3 m cube of water, r = 1 cm) after 1 s of simulation, its
 // particles disordered by the settling, both methods at voxel r/2 over the inner 0.1 × 0.1 m (y up in the scene,
 // z up in measureFlatness: the axes are swapped).
-// `inner`: the half width of the measured square about the tank's centre (m); 0.05 m in the tests before
-// 2026-12-23, the issue's own 0.2 × 0.2 m is 0.1.
+// `inner`: the half width (m) of the measured square about the tank's centre: 0.05 for the inner 0.1 × 0.1 m,
+// 0.1 for the issue's own 0.2 × 0.2 m.
 Flatness simulatedPool(const std::string& name, bool inItsTank = false, double inner = 0.05) {
     static const Particles settled = [] {
         BuiltScene s = test::buildShipped("assets/scenes/hydrostatic_3d.json");
