@@ -53,15 +53,19 @@ public:
     Real W(const Vec3& x) const { return W(x.norm()); }
 
     // W of a distance given as its square, with selects instead of branches (vectorises).
-    Real WFromSquared(Real r2) const {
+    Real WFromSquared(Real r2) const { return sigma_ * shapeFromSquared(r2); }
+
+    // W / σ of a distance given as its square: a sum of W written Σ σ · shape rounds as one FMA per term.
+    Real shapeFromSquared(Real r2) const {
         const Real q = std::sqrt(r2) * invH_;
         const Real q2 = q * q;
         const Real f = std::max(Real(1) - q, Real(0));
         const Real inner = Real(6) * q2 * q - Real(6) * q2 + Real(1);
         const Real outer = Real(2) * f * f * f;  // zero beyond the support
         const Real isInner = Real(q <= Real(0.5));
-        return sigma_ * (isInner * inner + (Real(1) - isInner) * outer);
+        return isInner * inner + (Real(1) - isInner) * outer;
     }
+    Real sigma() const { return sigma_; }
 
     // f(|x|²) such that ∇W(x) = f · x. Stored per neighbor pair by the neighborhood search, so that the
     // solver loops need three multiplications per pair instead of a square root, a division and a

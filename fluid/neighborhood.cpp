@@ -32,7 +32,7 @@ GridSpec GridSpec::covering(const Aabb& box, double cellSize, int dimension) {
     return g;
 }
 
-void CellGrid::build(const GridSpec& spec, const Vec3* x, std::size_t n) {
+void CellGrid::build(const GridSpec& spec, const Vec3* x, std::size_t n, bool markBlocks) {
     spec_ = spec;
     const std::size_t cells = spec.cellCount();
     cellStart_.assign(cells + 1, 0);
@@ -62,21 +62,85 @@ void CellGrid::build(const GridSpec& spec, const Vec3* x, std::size_t n) {
         sy_[k] = p[1];
         sz_[k] = p[2];
     });
+    if (markBlocks)
+        markOccupiedBlocks();
+    else
+        blockOccupied_.clear();
+}
+
+// A cell is marked if any cell within ±1 along each axis holds a particle: the occupancy dilated along x, then
+// y, then z (each pass parallel over z-planes; the result does not depend on the threads).
+void CellGrid::markOccupiedBlocks() {
+    const int nx = spec_.dims[0], ny = spec_.dims[1], nz = spec_.dims[2];
+    const std::size_t plane = std::size_t(nx) * ny;
+    blockOccupied_.resize(spec_.cellCount());
+    blockScratch_.resize(spec_.cellCount());
+    std::uint8_t* a = blockOccupied_.data();
+    std::uint8_t* t = blockScratch_.data();
+    const Index* start = cellStart_.data();
+    // a: occupied cells dilated along x.
+    parallelChunks(std::size_t(nz), [&](std::size_t z) {
+        for (std::size_t row = z * plane, end = row + plane; row < end; row += std::size_t(nx))
+            for (int i = 0; i < nx; ++i) {
+                const std::size_t lo = row + std::size_t(std::max(i - 1, 0)), hi = row + std::size_t(std::min(i + 1, nx - 1));
+                a[row + std::size_t(i)] = start[hi + 1] > start[lo];  // cells lo..hi are one run of sorted slots
+            }
+    });
+    // t: a dilated along y.
+    parallelChunks(std::size_t(nz), [&](std::size_t z) {
+        const std::uint8_t* az = a + z * plane;
+        std::uint8_t* tz = t + z * plane;
+        for (int y = 0; y < ny; ++y)
+            for (int i = 0; i < nx; ++i) {
+                std::uint8_t v = 0;
+                for (int k = std::max(y - 1, 0); k <= std::min(y + 1, ny - 1); ++k) v |= az[std::size_t(k) * nx + i];
+                tz[std::size_t(y) * nx + i] = v;
+            }
+    });
+    // a: t dilated along z.
+    parallelChunks(std::size_t(nz), [&](std::size_t z) {
+        std::uint8_t* az = a + z * plane;
+        for (std::size_t c = 0; c < plane; ++c) {
+            std::uint8_t v = 0;
+            for (int k = std::max(int(z) - 1, 0); k <= std::min(int(z) + 1, nz - 1); ++k) v |= t[std::size_t(k) * plane + c];
+            az[c] = v;
+        }
+    });
 }
 
 std::size_t CellGrid::memoryBytes() const {
     return (cellStart_.capacity() + sortedIds_.capacity() + cellOfParticle_.capacity()) * sizeof(Index) +
-           (sx_.capacity() + sy_.capacity() + sz_.capacity()) * sizeof(Real);
+           (sx_.capacity() + sy_.capacity() + sz_.capacity()) * sizeof(Real) + blockOccupied_.capacity() +
+           blockScratch_.capacity();
 }
 
 namespace {
 
+// The kernel's shape W_ij/σ of one chunk's pairs: per thread, grown to the largest chunk once.
+std::vector<Real>& kernelShapeScratch() {
+    thread_local std::vector<Real> y;
+    return y;
+}
+
+// v's data with room for at least n values (grown rarely: the buffers are kept between steps).
+Real* grownTo(std::vector<Real>& v, std::size_t n) {
+    if (v.size() < n) {
+        v.reserve(n);
+        v.resize(n);
+    }
+    return v.data();
+}
+
+// Room a scan needs past its candidates: the SIMD scan stores 16 lanes where it keeps fewer.
+constexpr std::size_t kScanSlack = 16;
+
 // Appends the candidates k in [begin, end) of the sorted grid closer than √r2 to xi (and not `self`) to o (ids)
 // and od (squared distances) from position cnt on, in candidate order; returns the new count. The buffers
-// must have room for all the candidates. With AVX-512 sixteen candidates at a time, the kept ones packed by a
-// compress store (the tail of a run masked). The arithmetic is what GCC makes of the scalar loop under its
-// default -ffp-contract=fast, fma(dz, dz, fma(dx, dx, dy²)), so both paths keep the same pairs with the same
-// bits (checked: the same particles, byte for byte, as the scalar build on the dragons scene).
+// must have room for all the candidates and kScanSlack more. With AVX-512 sixteen candidates at a time, the kept
+// ones packed in a register and stored whole (the lanes past them are overwritten later; a compress straight to
+// memory is slow on AMD's Zen 4 and 5: 4 % of the bench's search). The arithmetic is what GCC makes of the
+// scalar loop under its default -ffp-contract=fast, fma(dz, dz, fma(dx, dx, dy²)), so both paths keep the same
+// pairs with the same bits (checked: the same particles, byte for byte, as the scalar build on the dragons scene).
 inline std::size_t scanRun(Index begin, Index end, const Vec3& xi, Real r2, Index self, const Real* sx, const Real* sy,
                            const Real* sz, const Index* ids, Index* o, Real* od, std::size_t cnt) {
     Index k = begin;
@@ -93,8 +157,8 @@ inline std::size_t scanRun(Index begin, Index end, const Vec3& xi, Real r2, Inde
         const __m512i id = _mm512_maskz_loadu_epi32(lanes, ids + k);
         const __mmask16 keep = _mm512_mask_cmp_ps_mask(lanes, d2, radius2, _CMP_LT_OQ) &
                                _mm512_cmpneq_epi32_mask(id, selfId);
-        _mm512_mask_compressstoreu_epi32(o + cnt, keep, id);
-        _mm512_mask_compressstoreu_ps(od + cnt, keep, d2);
+        _mm512_storeu_si512(o + cnt, _mm512_maskz_compress_epi32(keep, id));
+        _mm512_storeu_ps(od + cnt, _mm512_maskz_compress_ps(keep, d2));
         cnt += std::size_t(__builtin_popcount(keep));
     }
 #endif
@@ -129,6 +193,7 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
     const Real* sz = grid.sortedZ();
     const int reach = int(std::ceil(double(radius) / grid.spec().cellSize - 1e-9));
     if (reach > 2) throw std::logic_error("findNeighbors: the grid's cells must be at least radius/2 wide");
+    const bool blocks = reach == 1;  // the marked blocks are one cell wide
     // Pairs used in each chunk buffer; kept in the list so that a step does not allocate.
     std::vector<std::size_t>& used = out.used_;
     used.assign(chunks, 0);
@@ -140,11 +205,16 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
         const std::size_t b = c * kChunk, e = std::min(nq, b + kChunk);
         for (std::size_t i = b; i < e; ++i) {
             const Vec3 xi = xq[i];
+            if (blocks && grid.blockEmpty(xi)) {
+                out.start_[i] = Index(n);
+                out.count_[i] = 0;
+                continue;
+            }
             Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
             const int runs = grid.candidateRuns(xi, radius, reach, rb, re);
             std::size_t candidates = 0;
             for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
-            if (buf.size() < n + candidates) {
+            if (buf.size() < n + candidates + kScanSlack) {
                 // Grows rarely (buffers are kept between steps). The size is the chunk's pairs so far
                 // extrapolated to the whole chunk, plus 6 %, plus room for one particle's candidates (the scan
                 // below writes every candidate before deciding to keep it): doubling left the buffers 1.5×
@@ -170,28 +240,35 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
         if (kernel) {
             const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
             Real* g = d2buf.data();
-            if (storeKernelValues) {
-                std::vector<Real>& wv = out.w_[c];
-                if (wv.size() < d2buf.size()) {
-                    wv.reserve(d2buf.size());
-                    wv.resize(d2buf.size());
+            // One loop over the chunk's pairs (one square root each) gives f_ij, the kernel's shape W_ij/σ for
+            // the sums and W_ij where the list keeps it. The sums then read the shapes: s += σ · shape is one FMA
+            // per pair, so the densities round exactly as when each sum computed W itself.
+            if (kernelSum || storeKernelValues) {
+                Real* y = grownTo(kernelShapeScratch(), n);
+                Real* wp = storeKernelValues ? grownTo(out.w_[c], d2buf.size()) : nullptr;
+                const Real sigma = kern.sigma();
+                for (std::size_t k = 0; k < n; ++k) {
+                    const Real r2 = g[k];
+                    y[k] = kern.shapeFromSquared(r2);
+                    g[k] = kern.gradFactor(r2);
                 }
-                Real* wp = wv.data();
-                for (std::size_t k = 0; k < n; ++k) wp[k] = kern.WFromSquared(g[k]);
-            }
-            if (kernelSum) {
-                const Index* o = buf.data();
-                for (std::size_t i = b; i < e; ++i) {
-                    Real s = 0;
-                    const std::size_t k0 = out.start_[i], k1 = k0 + out.count_[i];
-                    if (weights)
-                        for (std::size_t k = k0; k < k1; ++k) s += weights[o[k]] * kern.WFromSquared(g[k]);
-                    else
-                        for (std::size_t k = k0; k < k1; ++k) s += kern.WFromSquared(g[k]);
-                    kernelSum[i] = s;
+                if (wp)
+                    for (std::size_t k = 0; k < n; ++k) wp[k] = sigma * y[k];
+                if (kernelSum) {
+                    const Index* o = buf.data();
+                    for (std::size_t i = b; i < e; ++i) {
+                        Real s = 0;
+                        const std::size_t k0 = out.start_[i], k1 = k0 + out.count_[i];
+                        if (weights)
+                            for (std::size_t k = k0; k < k1; ++k) s += weights[o[k]] * (sigma * y[k]);
+                        else
+                            for (std::size_t k = k0; k < k1; ++k) s += sigma * y[k];
+                        kernelSum[i] = s;
+                    }
                 }
+            } else {
+                for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
             }
-            for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
         }
         used[c] = n;
     });

@@ -50,7 +50,21 @@ struct GridSpec {
 
 class CellGrid {
 public:
-    void build(const GridSpec& spec, const Vec3* x, std::size_t n);
+    // With `markBlocks`, also marks each cell whose 3 × 3 × 3 block of cells holds a particle, so that a search
+    // of a sparse grid (the walls' samples: most fluid particles have none within reach) rejects a query point
+    // in an empty block by one load: blockEmpty.
+    void build(const GridSpec& spec, const Vec3* x, std::size_t n, bool markBlocks = false);
+
+    // The linear index of x's (clamped) cell.
+    std::size_t cellIndex(const Vec3& x) const {
+        const auto c = spec_.cellOf(x);
+        return spec_.linear(c[0], c[1], c[2]);
+    }
+
+    // Whether the grid was built with markBlocks and no particle lies in the cells within one cell of x's cell.
+    bool blockEmpty(const Vec3& x) const {
+        return !blockOccupied_.empty() && !blockOccupied_[cellIndex(x)];
+    }
 
     const GridSpec& spec() const { return spec_; }
     std::size_t size() const { return sortedIds_.size(); }
@@ -72,25 +86,27 @@ public:
         const int y0 = std::max(c[1] - reach, 0), y1 = std::min(c[1] + reach, spec_.dims[1] - 1);
         const int z0 = std::max(c[2] - reach, 0), z1 = std::min(c[2] + reach, spec_.dims[2] - 1);
         const double cs = spec_.cellSize, r2 = double(radius) * radius;
-        int runs = 0;
         // Distance from x to the slab of cells k along axis a, 0 inside it, and 0 for the border slabs:
         // those also hold every clamped particle beyond the grid, so they are never pruned.
-        auto slabDistance = [&](int a, int k) {
+        auto slabDistance2 = [&](int a, int k) {
             if (k == 0 || k == spec_.dims[a] - 1) return 0.0;
             const double lo = spec_.origin[a] + k * cs;
-            return std::max({lo - double(x[a]), double(x[a]) - (lo + cs), 0.0});
+            const double d = std::max({lo - double(x[a]), double(x[a]) - (lo + cs), 0.0});
+            return d * d;
         };
-        for (int z = z0; z <= z1; ++z) {
-            const double dz = slabDistance(2, z);
-            if (dz * dz >= r2) continue;
+        double dy2[5], dz2[5];  // reach ≤ 2
+        for (int y = y0; y <= y1; ++y) dy2[y - y0] = slabDistance2(1, y);
+        for (int z = z0; z <= z1; ++z) dz2[z - z0] = slabDistance2(2, z);
+        // Every row is written and kept only if near enough: which rows are pruned depends on where x lies in
+        // its cell, so a branch on it is mispredicted often (6 % of the bench's search).
+        int runs = 0;
+        for (int z = z0; z <= z1; ++z)
             for (int y = y0; y <= y1; ++y) {
-                const double dy = slabDistance(1, y);
-                if (dy * dy + dz * dz >= r2) continue;
-                begin[runs] = cellStart_[spec_.linear(x0, y, z)];
-                end[runs] = cellStart_[spec_.linear(x1, y, z) + 1];
-                ++runs;
+                const Index* row = cellStart_.data() + spec_.linear(x0, y, z);
+                begin[runs] = row[0];
+                end[runs] = row[x1 - x0 + 1];
+                runs += int(dy2[y - y0] + dz2[z - z0] < r2);
             }
-        }
         return runs;
     }
 
@@ -102,6 +118,9 @@ private:
     std::vector<Index> sortedIds_;
     std::vector<Real> sx_, sy_, sz_;
     std::vector<Index> cellOfParticle_;
+    std::vector<std::uint8_t> blockOccupied_, blockScratch_;  // per cell, with markBlocks only
+
+    void markOccupiedBlocks();
 };
 
 // Compact neighbor lists, stored in the per-chunk buffers they were built in (no concatenation copy).

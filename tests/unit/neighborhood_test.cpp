@@ -19,9 +19,9 @@ std::vector<Vec3> randomPoints(std::size_t n, int dim, double extent, unsigned s
 }
 
 void expectMatchesBruteForceOnGrid(const std::vector<Vec3>& x, const std::vector<Vec3>& targets, const GridSpec& spec,
-                                   Real h, bool excludeSelf) {
+                                   Real h, bool excludeSelf, bool markBlocks = false) {
     CellGrid grid;
-    grid.build(spec, targets.data(), targets.size());
+    grid.build(spec, targets.data(), targets.size(), markBlocks);
     NeighborList list;
     const CubicSplineKernel kernel(h, 3);
     findNeighbors(x.data(), x.size(), grid, h, excludeSelf, &kernel, list);
@@ -50,12 +50,12 @@ void expectMatchesBruteForceOnGrid(const std::vector<Vec3>& x, const std::vector
 
 // On grids with cells of h (3^d block) and of h/2 (5^d block with row pruning, the production grid).
 void expectMatchesBruteForce(const std::vector<Vec3>& x, const std::vector<Vec3>& targets, const GridSpec& spec,
-                             Real h, bool excludeSelf) {
+                             Real h, bool excludeSelf, bool markBlocks = false) {
     const int dim = spec.dims[2] == 1 ? 2 : 3;
     const Aabb box{spec.origin, spec.origin + Vec3d(spec.dims[0], spec.dims[1], dim == 3 ? spec.dims[2] : 0) * spec.cellSize};
     for (double fraction : {1.0, 0.5}) {
         SCOPED_TRACE("cell size " + std::to_string(fraction) + " h");
-        expectMatchesBruteForceOnGrid(x, targets, GridSpec::covering(box, h * fraction, dim), h, excludeSelf);
+        expectMatchesBruteForceOnGrid(x, targets, GridSpec::covering(box, h * fraction, dim), h, excludeSelf, markBlocks);
     }
 }
 
@@ -110,6 +110,26 @@ TEST_P(NeighborSearchTest, FindsNeighborsInAnotherSet) {
     const auto b = randomPoints(1200, dim, 1.0, 6);
     const GridSpec spec = GridSpec::covering({Vec3d::Zero(), Vec3d::Ones()}, h, dim);
     expectMatchesBruteForce(x, b, spec, h, false);
+}
+
+// Wall-like targets (a plane, a small cluster, points clamped in from beyond the grid) found through a grid whose
+// occupied blocks are marked, as the walls' grid is: a query point in an unmarked block is skipped without a scan,
+// so a block marked too narrowly (an axis not dilated, an edge cell missed) loses the pairs across its border.
+TEST_P(NeighborSearchTest, SparseTargetsAreFoundThroughMarkedBlocks) {
+    const int dim = GetParam();
+    const Real h = 0.1f;
+    const auto x = randomPoints(dim == 3 ? 3000 : 1500, dim, 1.0, 7);
+    std::vector<Vec3> walls;
+    for (float u = 0.f; u <= 1.f; u += 0.02f) {
+        walls.emplace_back(u, 0.51f, 0.f);  // a wall across the middle (a plane in 3D)
+        if (dim == 3)
+            for (float w = 0.02f; w <= 1.f; w += 0.02f) walls.emplace_back(u, 0.51f, w);
+    }
+    for (int k = 0; k < 20; ++k) walls.emplace_back(0.23f + 0.003f * k, 0.87f, dim == 3 ? 0.64f : 0.f);  // a cluster
+    walls.emplace_back(1.3f, 0.2f, dim == 3 ? 0.5f : 0.f);   // beyond the grid: clamped into its border cells
+    walls.emplace_back(0.5f, -0.4f, dim == 3 ? 1.2f : 0.f);
+    const GridSpec spec = GridSpec::covering({Vec3d::Zero(), Vec3d::Ones()}, h, dim);
+    expectMatchesBruteForce(x, walls, spec, h, false, true);
 }
 
 INSTANTIATE_TEST_SUITE_P(Dimensions, NeighborSearchTest, ::testing::Values(2, 3),
