@@ -55,7 +55,8 @@ public:
     // W of a distance given as its square, with selects instead of branches (vectorises).
     Real WFromSquared(Real r2) const { return sigma_ * shapeFromSquared(r2); }
 
-    // W / σ of a distance given as its square: a sum of W written Σ σ · shape rounds as one FMA per term.
+    // W / σ of a distance given as its square: WFromSquared is σ times it, so a sum Σ σ · shape of stored shapes
+    // rounds as the same sum of WFromSquared would.
     Real shapeFromSquared(Real r2) const {
         const Real q = std::sqrt(r2) * invH_;
         const Real q2 = q * q;

@@ -241,8 +241,10 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
             const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
             Real* g = d2buf.data();
             // One loop over the chunk's pairs (one square root each) gives f_ij, the kernel's shape W_ij/σ for
-            // the sums and W_ij where the list keeps it. The sums then read the shapes: s += σ · shape is one FMA
-            // per pair, so the densities round exactly as when each sum computed W itself.
+            // the sums and W_ij where the list keeps it. The sums then read the shapes as s += σ · shape: the
+            // expression each sum had when it computed W itself, so the compiler rounds it the same way (an
+            // in-order vector reduction for whole groups of sixteen pairs, scalar FMAs for the rest: the rounding
+            // depends on this form, and the probe tests' resting column notices a change).
             if (kernelSum || storeKernelValues) {
                 Real* y = grownTo(kernelShapeScratch(), n);
                 Real* wp = storeKernelValues ? grownTo(out.w_[c], d2buf.size()) : nullptr;
