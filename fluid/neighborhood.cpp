@@ -249,13 +249,15 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
                 Real* y = grownTo(kernelShapeScratch(), n);
                 Real* wp = storeKernelValues ? grownTo(out.w_[c], d2buf.size()) : nullptr;
                 const Real sigma = kern.sigma();
-                for (std::size_t k = 0; k < n; ++k) {
+                auto pairTerms = [&](std::size_t k) {
                     const Real r2 = g[k];
                     y[k] = kern.shapeFromSquared(r2);
                     g[k] = kern.gradFactor(r2);
-                }
+                };
                 if (wp)
-                    for (std::size_t k = 0; k < n; ++k) wp[k] = sigma * y[k];
+                    for (std::size_t k = 0; k < n; ++k) pairTerms(k), wp[k] = sigma * y[k];
+                else
+                    for (std::size_t k = 0; k < n; ++k) pairTerms(k);
                 if (kernelSum) {
                     const Index* o = buf.data();
                     for (std::size_t i = b; i < e; ++i) {

@@ -117,7 +117,7 @@ void Simulation::initialize() {
     // shorter runs cost as much as they save: no measurable difference on the bench scene, and 8× the cells.
     gridSpec_ = GridSpec::covering(settings_.domain.expanded(settings_.supportRadius()),
                                    settings_.supportRadius() * kCellFraction, settings_.dimension);
-    boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size(), true);
+    buildBoundaryGrid();
     computeBoundaryVolumes(boundary_, boundaryGrid_, kernel_);
     volumeSubset_.reserve(boundary_.size());
 
@@ -270,10 +270,14 @@ void Simulation::sortParticles() {
     fluid_.permute(sortOrder_);
 }
 
+void Simulation::buildBoundaryGrid() {
+    boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size(), /*markBlocks=*/true);
+}
+
 void Simulation::refreshMovingBoundary() {
     const std::size_t nb = boundary_.size();
     const Vec3* xb = boundary_.get<Vec3>("x").data();
-    boundaryGrid_.build(gridSpec_, xb, nb, true);
+    buildBoundaryGrid();
     // ψ changes for the moving samples and for static samples within one support radius of them
     // (a propeller next to the floor); the rest of the walls keep theirs.
     Aabb reach;
@@ -438,7 +442,7 @@ void Simulation::restoreState(const SimulationState& s) {
     boundaryWork_ = s.boundaryWork;
     report_ = s.lastStep;
     // ψ came back with the boundary fields; the grid is a function of the positions alone.
-    boundaryGrid_.build(gridSpec_, boundary_.get<Vec3>("x").data(), boundary_.size(), true);
+    buildBoundaryGrid();
 }
 
 std::size_t Simulation::pendingMemoryBytes(std::size_t fluidParticlesAtPeak) const {

@@ -228,6 +228,9 @@ public:
     void restoreState(const SimulationState& state);
 
 private:
+    // The walls' and bodies' samples into boundaryGrid_, with their occupied blocks marked (most fluid particles
+    // have no sample within reach and skip the boundary search on that mark).
+    void buildBoundaryGrid();
     void computeTimeStep(double untilTime);
     double particleEnergy(const Vec3& x, const Vec3& v) const;  // m (½|v|² − g·x), J
     void integrateVelocities();

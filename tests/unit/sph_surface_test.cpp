@@ -292,8 +292,8 @@ TEST(SphSurface, SimulatedRestingPoolIsFlatterThanTheSpheres) {
 // The same pool clipped to its tank (outputs.vdb.clip_to_tanks, the default in a scene): the sides meet the walls
 // at their faces, so the volume offset no longer takes the rounded sides' excess off the top. Issue 18's mean
 // height target, 0.5 % of the depth (1.5 mm, 0.15 r), over the inner 0.1 m and over the issue's own 0.2 m. The
-// free surface has to rise 6.9 mm (0.69 r) to enclose the particles' volume; with the offset limited to r/2, as
-// before 2026-12-23, the issue's region read −0.64 % (inner 0.1 m: −0.42 %). Measured now: −0.01 % and +0.21 %.
+// free surface has to rise 6.9 mm (0.69 r) to enclose the particles' volume, more than the r/2 offset limit that
+// holds for pieces not clipped; limited to r/2 it reads −0.64 % over the issue's region (docs/outputs.md).
 TEST(SphSurface, SimulatedRestingPoolInItsTankKeepsItsDepth) {
     const double depth = 0.30;
     const Flatness clipped = simulatedPool("zhu_bridson", true);
