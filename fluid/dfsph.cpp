@@ -258,9 +258,7 @@ void DfsphSolver::computeFactors(Simulation& sim) {
         const Index* nb = d.bn.begin(i);
         const Real* fb = d.bn.gradFactors(i);
         for (Index n = 0, c = d.bn.count(i); n < c; ++n) g += (d.psi[nb[n]] * fb[n]) * (xi - d.xb[nb[n]]);
-        const Real denom = g.squaredNorm() + s;
-        // An isolated particle has no gradient to push along: it gets no pressure.
-        alpha[i] = denom > Real(1e-9) * d.V * d.V ? Real(1) / denom : Real(0);
+        alpha[i] = factorFromSums(g, s, d.V);
     });
 }
 

@@ -73,6 +73,12 @@ public:
     void applySystem(Simulation& sim, const Real* p, Real* q, double dt);
 
     Field<Real>& factor() { return *alpha_; }
+    // α_i from its sums over i's neighbours, g = Σ_j V ∇W_ij + Σ_b ψ_b ∇W_ib and s = Σ_j |V ∇W_ij|² (m⁻¹, m⁻²).
+    // An isolated particle has no gradient to push along: it gets no pressure (α = 0).
+    static Real factorFromSums(const Vec3& g, Real s, Real V) {
+        const Real denom = g.squaredNorm() + s;
+        return denom > Real(1e-9) * V * V ? Real(1) / denom : Real(0);
+    }
     // Δt the last divergence solve applied its κ over (s): the pressure reactions scale by it (checkpoints).
     double divergenceStep() const { return divergenceDt_; }
     // w = Δt_div / Δt when the divergence solve ran (0 without it, or before the first step): the stiffness both

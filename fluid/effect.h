@@ -16,6 +16,8 @@ enum class StageHook : unsigned {  // in the order Simulation::step runs them
     None = 0,
     BeforeNeighborhood = 1u << 0,  // move boundaries, emit particles (before the search sees them)
     AfterNeighborhood = 1u << 1,   // after the neighbor search, before the densities (wall ghosts)
+    Factors = 1u << 6,             // compute the DFSPH factors α_i in the effect's own pass over the neighbours,
+                                   // with its sums (micropolar): one pass instead of two; at most one effect
     Accelerations = 1u << 2,       // add non-pressure accelerations to "a"
     BeforePressure = 1u << 3,      // act on the predicted v* = v + Δt a before the density solve (XSPH smooths
                                    // v*; micropolar integrates ω and applies its bounded transfer)
@@ -39,6 +41,9 @@ public:
 
     virtual void beforeNeighborhood(Simulation&) {}
     virtual void afterNeighborhood(Simulation&) {}
+    // With StageHook::Factors: fill the pressure solver's factor field (DfsphSolver::factor, from
+    // DfsphSolver::factorFromSums) for every owned particle, instead of DfsphSolver::computeFactors.
+    virtual void computeFactors(Simulation&) {}
     virtual void addAccelerations(Simulation&) {}
     virtual void beforePressure(Simulation&) {}
     virtual void afterPressure(Simulation&) {}

@@ -134,7 +134,13 @@ void Simulation::initialize() {
     stages_.neighborhood = timer_.add("neighborhood search");
     schedule(StageHook::AfterNeighborhood, afterNeighborhood_);
     stages_.densities = timer_.add("densities");
-    stages_.factors = timer_.add("dfsph factors");
+    for (auto& e : effects_) {
+        if (!has(e->hooks(), StageHook::Factors)) continue;
+        if (factorsEffect_) throw std::invalid_argument("effects '" + factorsEffect_->name() + "' and '" + e->name() +
+                                                        "' both compute the DFSPH factors");
+        factorsEffect_ = e.get();
+    }
+    stages_.factors = timer_.add(factorsEffect_ ? "dfsph factors + " + factorsEffect_->name() : "dfsph factors");
     if (settings_.pressure.divergenceSolve) stages_.divergence = timer_.add("divergence solve");
     schedule(StageHook::Accelerations, accelerations_);
     stages_.timeStep = timer_.add("time step");
@@ -202,7 +208,10 @@ void Simulation::step(double untilTime) {
     stage(stages_.neighborhood, [&] { updateNeighborhoods(); });
     for (auto& s : afterNeighborhood_) stage(s.stage, [&] { s.effect->afterNeighborhood(*this); });
     stage(stages_.densities, [&] { computeDensities(); });
-    stage(stages_.factors, [&] { dfsph_.computeFactors(*this); });
+    stage(stages_.factors, [&] {
+        if (factorsEffect_) factorsEffect_->computeFactors(*this);
+        else dfsph_.computeFactors(*this);
+    });
     if (settings_.pressure.divergenceSolve)
         stage(stages_.divergence, [&] { dfsph_.solveDivergence(*this, report_); });
     for (auto& s : accelerations_) stage(s.stage, [&] { s.effect->addAccelerations(*this); });

@@ -270,6 +270,7 @@ private:
         StageTimer::Id stage;
     };
     std::vector<Scheduled> beforeNeighborhood_, afterNeighborhood_, accelerations_, beforePressure_, afterPressure_, afterStep_;
+    Effect* factorsEffect_ = nullptr;  // the effect that computes the DFSPH factors in its own pass (StageHook::Factors)
     std::unique_ptr<BoundaryReactions> reactions_;
     const WallGhosts* wallGhosts_ = nullptr;
     Distribution* distribution_ = nullptr;

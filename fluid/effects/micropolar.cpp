@@ -2,6 +2,8 @@
 
 #include "fluid/effects/micropolar_pairs.h"
 
+#include "fluid/dfsph.h"
+
 #include "fluid/simulation.h"
 #include "fluid/sph_operators.h"
 
@@ -14,6 +16,7 @@ namespace swirl {
 //   linear  symmetric: Σ m_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij; difference: Σ V_j (ω_i − ω_j) × ∇W_ij
 //   curl    Σ m_j (v_i − v_j) × ∇W_ij
 //   smooth  Σ ½ m (1/ρ_i + 1/ρ_j)(ω_j − ω_i) W_ij
+// and the fluid pairs' Σ ∇W_ij and Σ |∇W_ij|² for the DFSPH factor (no mass).
 struct Micropolar::PairSums : MicropolarFluidSums {};
 
 // The arrays and constants of one addAccelerations pass, looked up once.
@@ -53,7 +56,7 @@ Micropolar::PairSums Micropolar::fluidPairSums(const Context& c, std::size_t i) 
     const MicropolarPairInput in{c.x, c.v, c.w, c.invRho, c.fn.begin(i), c.fn.gradFactors(i),
                                  Smoothing ? c.fn.kernelValues(i) : nullptr, c.fn.count(i)};
     PairSums s;
-    static_cast<MicropolarFluidSums&>(s) = micropolarFluidPairSums<Smoothing, Curl == MicropolarCurl::Symmetric>(in, i);
+    static_cast<MicropolarFluidSums&>(s) = micropolarFluidPairSums<Smoothing, Curl == MicropolarCurl::Symmetric, true>(in, i);
     s.linear *= c.m;
     s.curl *= c.m;
     s.smooth *= Real(0.5) * c.m;
@@ -124,83 +127,127 @@ void Micropolar::ghostPairSums(const Context& c, std::size_t i, PairSums& s) con
     s.curl += c.m * gc;
 }
 
-void Micropolar::addAccelerations(Simulation& sim) {
+// The model's pair sums of every owned particle (fluid, walls, ghosts), the transfer's accelerations and the
+// ω-XSPH rate from them, and the DFSPH factors over the same fluid pairs: one pass before the divergence solve
+// (StageHook::Factors). The factors' pass loads x_j and ∇W_ij anyway; one pass for both saves the model a pass
+// over the neighbours (docs/performance.md, "Micropolar overhead"). The curl so reads v before the divergence
+// solve, which changes v by a discrete pressure gradient, whose curl vanishes in the continuum; the other sums
+// do not read v. Paper mode adds the linear transfer to "a" (zero until the accelerations stage adds the rest);
+// bounded mode keeps it apart until the step size is known.
+void Micropolar::computeFactors(Simulation& sim) { pairPass(sim, sim.pressureSolver().factor().data()); }
+
+// Without a transfer (ν + ν_t = 0) the pass runs here instead, after the divergence solve, and the solver
+// computes its own factors: the run is then bit-identical to one without the effect, as long as ω stays zero.
+bool Micropolar::fusedWithFactors() const { return s_.viscosity + s_.transferCoefficient != 0; }
+
+void Micropolar::pairPass(Simulation& sim, Real* factor) {
     const std::size_t n = sim.ownedCount();
     const Real* rho = sim.fluid().get<Real>("density").data();
-    Vec3* a = sim.fluid().get<Vec3>("a").data();
-    Vec3* alpha = alpha_->data();
-    const bool bounded = s_.mode == MicropolarMode::Bounded;
-    Vec3* at = bounded ? transferLinear_->data() : nullptr;
-    Vec3* alphaT = bounded ? transferAngular_->data() : nullptr;
-    const Real m = sim.particleMass(), rho0 = sim.restDensity();
-    const Real transfer = Real(s_.viscosity + s_.transferCoefficient);  // ν + ν_t
-    const Real nu = Real(s_.viscosity), zeta = Real(s_.rotationalViscosity);
-    const Real invTheta = Real(1.0 / s_.microinertia);
-    const Vec3 tau = s_.torque.cast<Real>();
-    const bool hasTorque = !s_.torque.isZero();
-    const OperatorContext ops = sim.operators();
-
     // 1/ρ per particle, so that the pair loop neither divides nor loads more than ω_j and 1/ρ_j for the
     // ω_j/ρ_j² of the curl and the ½ m (1/ρ_i + 1/ρ_j) of the ω-XSPH sum (16 bytes per neighbor instead of 28).
     Real* invRho = inverseDensity_->data();
     forEachParticle(n, [&](std::size_t i) { invRho[i] = Real(1) / rho[i]; });
-    // The pair sums read v_j, ω_j, 1/ρ_j and (the Laplacians) ρ_j. A distributed simulation's halo has this
-    // step's ω from the exchange (ω changes only in beforePressure); v, ρ and 1/ρ are refreshed.
+    // The pair sums read v_j, ω_j and 1/ρ_j. A distributed simulation's halo has this step's ω from the
+    // exchange (ω changes only in beforePressure); v and 1/ρ are refreshed.
     sim.refreshHalo(invRho);
     sim.refreshHalo(sim.fluid().get<Vec3>("v").data());
-    sim.refreshHalo(sim.fluid().get<Real>("density").data());
-    const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt'
+    const Real m = sim.particleMass(), rho0 = sim.restDensity();
+    const Real transfer = Real(s_.viscosity + s_.transferCoefficient);  // ν + ν_t
     const Context c{sim.fluidNeighbors(), sim.boundaryNeighbors(), sim.fluid().get<Vec3>("x").data(),
                     sim.fluid().get<Vec3>("v").data(), omega_->data(), sim.boundary().get<Vec3>("x").data(),
                     sim.boundary().get<Vec3>("v").data(), sim.boundary().get<Vec3>("omega").data(), invRho,
                     sim.boundary().get<Real>("volume").data(), sim.wallGhosts(), m, rho0, transfer, sim.movingBoundaryBegin()};
-    // Rigid bodies feel the opposite of the linear transfer force (and ν Δv) their particles exert; in bounded
-    // mode the transfer's share is collected apart and handed on scaled by s (beforePressure).
-    BoundaryReactions* reactions = sim.boundaryReactions();
-    BoundaryReactions* transferSink = reactions;
-    if (bounded && reactions) {
+    // Rigid bodies feel the opposite of the linear transfer force their particles exert; in bounded mode the
+    // transfer's share is collected apart and handed on scaled by s (beforePressure).
+    const bool bounded = s_.mode == MicropolarMode::Bounded;
+    BoundaryReactions* transferSink = sim.boundaryReactions();
+    if (bounded && transferSink) {
         transferReactions_.reset(n);
         transferSink = &transferReactions_;
     }
-    const Real linearFactor = s_.curl == MicropolarCurl::Symmetric ? -rho0 * transfer : transfer;
-    const bool smooth = smoothingRate != Real(0);
+    const bool smooth = s_.omegaSmoothing != 0;
     const bool symmetric = s_.curl == MicropolarCurl::Symmetric;
-    // A lid's power through this effect's ν Δv (bounded mode's budget): per particle, summed below.
-    double* lidPower = nullptr;
-    if (bounded && nu != Real(0) && sim.hasSlidingWalls()) {
-        if (lidPower_.size() < n) lidPower_.resize(n);
-        lidPower = lidPower_.data();
-    }
-    const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
-
+    const Real linearFactor = symmetric ? -rho0 * transfer : transfer;
+    const Real invTheta = Real(1.0 / s_.microinertia);
+    const Real smoothingRate = Real(s_.omegaSmoothing / sim.dt());  // η/Δt', Δt' the previous step's
+    const Real V = sim.particleVolume();
+    Vec3* a = sim.fluid().get<Vec3>("a").data();
+    Vec3* alpha = alpha_->data();
+    Vec3* at = bounded ? transferLinear_->data() : nullptr;
+    Vec3* alphaT = bounded ? transferAngular_->data() : nullptr;
     forEachParticle(n, [&](std::size_t i) {
         PairSums s = symmetric ? (smooth ? fluidPairSums<true, MicropolarCurl::Symmetric>(c, i)
                                          : fluidPairSums<false, MicropolarCurl::Symmetric>(c, i))
                                : (smooth ? fluidPairSums<true, MicropolarCurl::Difference>(c, i)
                                          : fluidPairSums<false, MicropolarCurl::Difference>(c, i));
+        if (factor) factor[i] = DfsphSolver::factorFromSums(V * s.gradient + boundaryGradient(c, i), (V * V) * s.gradientSquared, V);
         boundaryPairSums(c, i, s, transferSink);
         ghostPairSums(c, i, s);
-
-        // Eq. (9) times Θ: the transfer's part and the rest (ζ Δω, τ/ρ); the ω-XSPH rate is added after 1/Θ.
+        // Eq. (9) times Θ, the transfer's part; the ω-XSPH rate is added after 1/Θ.
         const Vec3 angularTransfer = transfer * ((rho0 / (rho[i] * rho[i])) * s.curl - Real(2) * c.w[i]);
-        Vec3 angularRest = Vec3::Zero();
-        if (zeta != Real(0)) angularRest += zeta * laplacian(ops, i, c.w, c.wb, GhostMirror::Microrotation);
-        if (hasTorque) angularRest += tau / rho[i];
-        if (nu != Real(0)) {
-            a[i] += nu * laplacian(ops, i, c.v, c.vb);
-            if (lidPower) lidPower[i] = double(m) * double(nu) * double(laplacianWallVelocityPart(ops, i, c.vb, staticEnd).dot(c.v[i]));
-            if (reactions)
-                forEachLaplacianBoundaryTerm(ops, i, c.v, c.vb, [&](Index b, const Vec3& term) {
-                    reactions->add(i, b, c.xb[b], -double(m) * double(nu) * term.cast<double>());
-                });
-        }
         if (bounded) {
             at[i] = linearFactor * s.linear;
             alphaT[i] = invTheta * angularTransfer;
-            alpha[i] = invTheta * angularRest + smoothingRate * s.smooth;
+            alpha[i] = smoothingRate * s.smooth;
         } else {
             if (transfer != Real(0)) a[i] += linearFactor * s.linear;
-            alpha[i] = invTheta * (angularTransfer + angularRest) + smoothingRate * s.smooth;
+            alpha[i] = invTheta * angularTransfer + smoothingRate * s.smooth;
+        }
+    });
+}
+
+// Σ_b ψ_b ∇W_ib over all of i's boundary samples (the factor's wall part).
+Vec3 Micropolar::boundaryGradient(const Context& c, std::size_t i) const {
+    const Vec3 xi = c.x[i];
+    const Index* nb = c.bn.begin(i);
+    const Real* fb = c.bn.gradFactors(i);
+    Vec3 g = Vec3::Zero();
+    for (Index k = 0, count = c.bn.count(i); k < count; ++k) g += (c.psi[nb[k]] * fb[k]) * (xi - c.xb[nb[k]]);
+    return g;
+}
+
+// The rest of eqs. (6)–(7), where a scene sets it: ν Δv (with its reactions on bodies), ζ Δω and τ/ρ.
+void Micropolar::addAccelerations(Simulation& sim) {
+    if (!fusedWithFactors()) pairPass(sim, nullptr);
+    const Real nu = Real(s_.viscosity), zeta = Real(s_.rotationalViscosity);
+    const bool hasTorque = !s_.torque.isZero();
+    if (nu == Real(0) && zeta == Real(0) && !hasTorque) return;
+    const std::size_t n = sim.ownedCount();
+    const Real* rho = sim.fluid().get<Real>("density").data();
+    const Vec3* v = sim.fluid().get<Vec3>("v").data();
+    const Vec3* w = omega_->data();
+    const Vec3* vb = sim.boundary().get<Vec3>("v").data();
+    const Vec3* wb = sim.boundary().get<Vec3>("omega").data();
+    const Vec3* xb = sim.boundary().get<Vec3>("x").data();
+    Vec3* a = sim.fluid().get<Vec3>("a").data();
+    Vec3* alpha = alpha_->data();
+    const Real m = sim.particleMass();
+    const Real invTheta = Real(1.0 / s_.microinertia);
+    const Vec3 tau = s_.torque.cast<Real>();
+    const OperatorContext ops = sim.operators();
+    // The Laplacians read v_j and ρ_j after the divergence solve.
+    sim.refreshHalo(sim.fluid().get<Vec3>("v").data());
+    sim.refreshHalo(sim.fluid().get<Real>("density").data());
+    BoundaryReactions* reactions = sim.boundaryReactions();
+    // A lid's power through this effect's ν Δv (bounded mode's budget): per particle, summed below.
+    double* lidPower = nullptr;
+    if (s_.mode == MicropolarMode::Bounded && nu != Real(0) && sim.hasSlidingWalls()) {
+        if (lidPower_.size() < n) lidPower_.resize(n);
+        lidPower = lidPower_.data();
+    }
+    const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
+    forEachParticle(n, [&](std::size_t i) {
+        Vec3 angularRest = Vec3::Zero();
+        if (zeta != Real(0)) angularRest += zeta * laplacian(ops, i, w, wb, GhostMirror::Microrotation);
+        if (hasTorque) angularRest += tau / rho[i];
+        alpha[i] += invTheta * angularRest;
+        if (nu != Real(0)) {
+            a[i] += nu * laplacian(ops, i, v, vb);
+            if (lidPower) lidPower[i] = double(m) * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+            if (reactions)
+                forEachLaplacianBoundaryTerm(ops, i, v, vb, [&](Index b, const Vec3& term) {
+                    reactions->add(i, b, xb[b], -double(m) * double(nu) * term.cast<double>());
+                });
         }
     });
     if (lidPower) sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return lidPower[i]; })));

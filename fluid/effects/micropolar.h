@@ -116,11 +116,17 @@ class Micropolar final : public Effect {
 public:
     explicit Micropolar(const MicropolarSettings& s) : s_(s) {}
     std::string name() const override { return "micropolar"; }
-    StageHook hooks() const override { return StageHook::Accelerations | StageHook::BeforePressure; }
+    StageHook hooks() const override {
+        const StageHook h = StageHook::Accelerations | StageHook::BeforePressure;
+        return fusedWithFactors() ? h | StageHook::Factors : h;
+    }
     void attach(Simulation& sim) override;
     double diffusivity() const override { return std::max(s_.viscosity, s_.rotationalViscosity / s_.microinertia); }
-    // Linear transfer (+ ν Δv) and the angular acceleration α of eq. (7) with the ω-XSPH rate: one neighbor
-    // loop. Paper mode adds the transfer to "a"; bounded mode keeps it apart until the step size is known.
+    // The linear transfer and the angular acceleration α of eq. (7) with the ω-XSPH rate, and the DFSPH
+    // factors α_i: one neighbor loop, before the divergence solve. Paper mode adds the transfer to "a";
+    // bounded mode keeps it apart until the step size is known.
+    void computeFactors(Simulation& sim) override;
+    // ν Δv, ζ Δω and τ/ρ, where set (after the divergence solve); the loop above too without a transfer.
     void addAccelerations(Simulation& sim) override;
     // Paper: ω += Δt α. Bounded: the scale s from the energy budget, then v += s Δt a_t, ω += Δt (s α_t + α_r).
     void beforePressure(Simulation& sim) override;
@@ -150,6 +156,10 @@ private:
     PairSums fluidPairSums(const Context& c, std::size_t i) const;
     void boundaryPairSums(const Context& c, std::size_t i, PairSums& sums, BoundaryReactions* transferSink) const;
     void ghostPairSums(const Context& c, std::size_t i, PairSums& sums) const;
+    Vec3 boundaryGradient(const Context& c, std::size_t i) const;
+    bool fusedWithFactors() const;
+    // The pair loop of computeFactors, writing the factors where `factor` is given.
+    void pairPass(Simulation& sim, Real* factor);
     double transferScale(Simulation& sim);
 
     MicropolarSettings s_;

@@ -3,6 +3,8 @@
 //   linear  symmetric:  Σ_j (ω_i/ρ_i² + ω_j/ρ_j²) × ∇W_ij      difference: Σ_j (1/ρ_j) (ω_i − ω_j) × ∇W_ij
 //   curl    Σ_j (v_i − v_j) × ∇W_ij
 //   smooth  Σ_j (1/ρ_i + 1/ρ_j) (ω_j − ω_i) W_ij
+// and, with `Factors`, the two sums of the DFSPH factor α_i over the same pairs (dfsph.h, DfsphSolver::factor):
+//   gradient Σ_j ∇W_ij,  gradientSquared Σ_j |∇W_ij|²
 // with ∇W_ij = f_ij (x_i − x_j) (the neighbour list's gradient factors). The caller applies the mass m
 // (and ½ m for smooth).
 //
@@ -22,6 +24,8 @@ struct MicropolarFluidSums {
     Vec3 linear = Vec3::Zero();
     Vec3 curl = Vec3::Zero();
     Vec3 smooth = Vec3::Zero();
+    Vec3 gradient = Vec3::Zero();  // with Factors only
+    Real gradientSquared = 0;      // with Factors only
 };
 
 // One particle's neighbour list and the fields the sums read.
@@ -35,7 +39,7 @@ struct MicropolarPairInput {
 };
 
 // The reference form, one Eigen expression per sum.
-template <bool Smoothing, bool Symmetric>
+template <bool Smoothing, bool Symmetric, bool Factors = false>
 MicropolarFluidSums micropolarFluidPairSumsScalar(const MicropolarPairInput& in, std::size_t i) {
     const Vec3 *x = in.x, *v = in.v, *w = in.w;
     const Real ii = in.invRho[i];
@@ -52,6 +56,10 @@ MicropolarFluidSums micropolarFluidPairSumsScalar(const MicropolarPairInput& in,
             s.linear += ij * (wi - wj).cross(g);
         s.curl += (vi - v[j]).cross(g);
         if constexpr (Smoothing) s.smooth += ((ii + ij) * in.kernelValues[n]) * (wj - wi);
+        if constexpr (Factors) {
+            s.gradient += g;
+            s.gradientSquared += g.squaredNorm();
+        }
     }
     return s;
 }
@@ -70,13 +78,14 @@ inline __m128 halves(__m256 a) { return _mm_add_ps(_mm256_castps256_ps128(a), _m
 }  // namespace micropolar_simd
 
 // Two pairs per iteration, one in each 128-bit half of a 256-bit register.
-template <bool Smoothing, bool Symmetric>
+template <bool Smoothing, bool Symmetric, bool Factors = false>
 inline __attribute__((always_inline)) MicropolarFluidSums micropolarFluidPairSums(const MicropolarPairInput& in, std::size_t i) {
     using namespace micropolar_simd;
     const Real ii = in.invRho[i];
     const __m256 xi = both(load(in.x[i])), vi = both(load(in.v[i])), wi = both(load(in.w[i]));
     const __m256 wri = _mm256_mul_ps(wi, _mm256_set1_ps(ii * ii)), iiv = _mm256_set1_ps(ii);
     __m256 linear = _mm256_setzero_ps(), curl = _mm256_setzero_ps(), smooth = _mm256_setzero_ps();
+    __m256 gradient = _mm256_setzero_ps(), gradientSquared = _mm256_setzero_ps();
     // Pairs n and m (m = n for the odd one out, with f and W zero in its upper half: it adds nothing there).
     auto pairs = [&](Index n, Index m, float upper) {
         const Index j = in.neighbors[n], k = in.neighbors[m];
@@ -91,6 +100,10 @@ inline __attribute__((always_inline)) MicropolarFluidSums micropolarFluidPairSum
         if constexpr (Smoothing)
             smooth = _mm256_fmadd_ps(_mm256_mul_ps(_mm256_add_ps(iiv, ij), broadcast(in.kernelValues[n], upper * in.kernelValues[m])),
                                      _mm256_sub_ps(wj, wi), smooth);
+        if constexpr (Factors) {
+            gradient = _mm256_add_ps(gradient, g);
+            gradientSquared = _mm256_fmadd_ps(g, g, gradientSquared);
+        }
     };
     Index n = 0;
     for (; n + 1 < in.count; n += 2) pairs(n, n + 1, 1.f);
@@ -99,12 +112,16 @@ inline __attribute__((always_inline)) MicropolarFluidSums micropolarFluidPairSum
     s.linear = store(rot(halves(linear)));
     s.curl = store(rot(halves(curl)));
     s.smooth = store(halves(smooth));
+    if constexpr (Factors) {
+        s.gradient = store(halves(gradient));
+        s.gradientSquared = store(halves(gradientSquared)).sum();  // lane 3 is zero
+    }
     return s;
 }
 #else
-template <bool Smoothing, bool Symmetric>
+template <bool Smoothing, bool Symmetric, bool Factors = false>
 inline __attribute__((always_inline)) MicropolarFluidSums micropolarFluidPairSums(const MicropolarPairInput& in, std::size_t i) {
-    return micropolarFluidPairSumsScalar<Smoothing, Symmetric>(in, i);
+    return micropolarFluidPairSumsScalar<Smoothing, Symmetric, Factors>(in, i);
 }
 #endif
 

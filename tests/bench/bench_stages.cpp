@@ -9,7 +9,9 @@
 //   DensityIteration    DfsphSolver::applySystem after solveDensity: the two neighbor passes of one CG
 //                       iteration on the density solve's active set (q = Δt² D M p)
 //   DivergenceIteration the same on the divergence solve's active set
-//   Micropolar          Micropolar::addAccelerations (transfer terms + ω-XSPH rate; one neighbor loop)
+//   MicropolarTerms     Micropolar::computeFactors + addAccelerations: the model's one neighbor loop (transfer
+//                       terms, ω-XSPH rate), which also computes the DFSPH factors: the model's own share is
+//                       this less DfsphFactor
 //   Xsph                Xsph::beforePressure
 //   BodyReplacement     RigidCoupling::replaceSamples + Simulation::refreshMovingBoundary (propeller bench)
 //   VdbSurface          buildSurface (OpenVDB level set) of the moving dam break
@@ -132,9 +134,11 @@ void MicropolarTerms(benchmark::State& state) {
     if (!mp) return state.SkipWithError("the micropolar bench scene has no micropolar effect");
     sim.updateNeighborhoods();
     sim.computeDensities();
-    // addAccelerations accumulates into a; the step zeroes it in integrateVelocities.
+    // The paper mode would accumulate into a (the bench scene's bounded mode does not); the step zeroes it in
+    // integrateVelocities.
     auto& a = sim.fluid().get<Vec3>("a");
     for (auto _ : state) {
+        mp->computeFactors(sim);
         mp->addAccelerations(sim);
         state.PauseTiming();
         for (std::size_t i = 0; i < sim.fluid().size(); ++i) a[i].setZero();

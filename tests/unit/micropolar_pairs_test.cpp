@@ -89,6 +89,25 @@ void expectSameSums(const Cloud& c) {
         const MicropolarFluidSums noSmoothing = micropolarFluidPairSums<false, Symmetric>(input(c, i), i);
         EXPECT_EQ(noSmoothing.smooth, Vec3::Zero());
         EXPECT_EQ(noSmoothing.curl, a.curl);
+        // The DFSPH factor's sums, against Σ ∇W_ij and Σ |∇W_ij|² in double, in both forms; the model's sums
+        // do not change for them.
+        const MicropolarFluidSums fa = micropolarFluidPairSums<true, Symmetric, true>(input(c, i), i);
+        const MicropolarFluidSums fb = micropolarFluidPairSumsScalar<true, Symmetric, true>(input(c, i), i);
+        EXPECT_EQ(fa.linear, a.linear);
+        EXPECT_EQ(fa.curl, a.curl);
+        EXPECT_EQ(fa.smooth, a.smooth);
+        Vec3d gradient = Vec3d::Zero();
+        double gradientSquared = 0, gradientScale = 0;
+        for (std::size_t n = 0; n < c.neighbors[i].size(); ++n) {
+            const Vec3d g = double(c.gradFactors[i][n]) * (c.x[i] - c.x[c.neighbors[i][n]]).cast<double>();
+            gradient += g;
+            gradientSquared += g.squaredNorm();
+            gradientScale += g.norm();
+        }
+        for (const MicropolarFluidSums* f : {&fa, &fb}) {
+            worst = std::max(worst, (f->gradient.cast<double>() - gradient).norm() / gradientScale);
+            worst = std::max(worst, std::abs(double(f->gradientSquared) - gradientSquared) / gradientSquared);
+        }
     }
     EXPECT_LT(worst, tolerance);
 }

@@ -58,6 +58,13 @@ Energies energies(const Simulation& sim, double theta) {
     return e;
 }
 
+// Everything the model adds before the step size is known: its pair pass (which runs as the DFSPH factors' stage)
+// and the accelerations stage.
+void addMicropolarAccelerations(Effect& micropolar, Simulation& sim) {
+    micropolar.computeFactors(sim);
+    micropolar.addAccelerations(sim);
+}
+
 }  // namespace
 
 TEST(Micropolar, LinearMomentumExchangeIsPairwiseAntisymmetric) {
@@ -66,7 +73,7 @@ TEST(Micropolar, LinearMomentumExchangeIsPairwiseAntisymmetric) {
     randomise(sim, 0.5, 20.0, 1);
     sim.updateNeighborhoods();
     sim.computeDensities();
-    effectNamed(sim, "micropolar").addAccelerations(sim);
+    addMicropolarAccelerations(effectNamed(sim, "micropolar"), sim);
     const auto& a = sim.fluid().get<Vec3>("a");
     Vec3d total = Vec3d::Zero();
     double scale = 0;
@@ -91,7 +98,7 @@ TEST(Micropolar, CurlOfRigidRotationIsTwiceTheAngularVelocity) {
     for (std::size_t i = 0; i < sim.fluid().size(); ++i) v[i] = omega.cross(x[i] - centre);
     sim.updateNeighborhoods();
     sim.computeDensities();
-    effectNamed(sim, "micropolar").addAccelerations(sim);
+    addMicropolarAccelerations(effectNamed(sim, "micropolar"), sim);
     const auto& alpha = sim.fluid().get<Vec3>("micropolar.alpha");
     const OperatorContext ops{sim.fluidNeighbors(), sim.boundaryNeighbors(), x.data(),
                               sim.fluid().get<Real>("density").data(), sim.particleMass(), nullptr, nullptr,
@@ -190,7 +197,7 @@ TEST(Micropolar, TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl) {
     sim.updateNeighborhoods();
     sim.computeDensities();
     Effect& mp = effectNamed(sim, "micropolar");
-    mp.addAccelerations(sim);  // ω = 0: α = (ν_t/Θ) c
+    addMicropolarAccelerations(mp, sim);  // ω = 0: α = (ν_t/Θ) c
     const double m = sim.particleMass();
     double curlSquared = 0;
     for (std::size_t i = 0; i < sim.fluid().size(); ++i) {
@@ -199,7 +206,7 @@ TEST(Micropolar, TransferPowerIsANegativeViscosityOnceOmegaFollowsTheCurl) {
         a[i].setZero();
         curlSquared += m * c.cast<double>().squaredNorm();
     }
-    mp.addAccelerations(sim);
+    addMicropolarAccelerations(mp, sim);
     double power = 0;
     for (std::size_t i = 0; i < sim.fluid().size(); ++i)
         power += m * (v[i].cast<double>().dot(a[i].cast<double>()) + theta * w[i].cast<double>().dot(alpha[i].cast<double>()));
