@@ -657,6 +657,7 @@ std::unique_ptr<Effect> makeMicropolar(const EffectInputs& in, const Json& mp, c
     ms.mode = mp["mode"].get<std::string>() == "paper" ? MicropolarMode::Paper : MicropolarMode::Bounded;
     ms.curl = mp["curl"].get<std::string>() == "difference" ? MicropolarCurl::Difference : MicropolarCurl::Symmetric;
     ms.wallsInCurl = mp["walls_in_curl"].get<bool>();
+    ms.onePass = mp["one_pass"].get<bool>();
     ms.bodySpinExchange = mp["body_spin"].get<bool>();
     ms.restitution = mp["restitution"].get<double>();
     // Second law (paper Section 3.2): μ ≥ 0 and μ_t ≥ −μ.

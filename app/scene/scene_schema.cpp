@@ -183,6 +183,10 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("effects.micropolar.walls_in_curl", T::Boolean, true, "", -inf, inf,
                      "whether wall and body samples (and no-slip ghosts) enter both curls; false: fluid neighbors "
                      "only, as the authors' library"));
+    p.push_back(leaf("effects.micropolar.one_pass", T::Boolean, true, "", -inf, inf,
+                     "the model's neighbour sums run in the DFSPH factors' pass, before the divergence solve (the "
+                     "curl reads v before it: 0.8-3.4 % different on the bench); false: after the divergence solve, in a "
+                     "pass of their own, ~3.5 ms (5 %) more per step on the 118k bench (docs/micropolar.md, section 6)"));
     p.push_back(leaf("effects.micropolar.body_spin", T::Boolean, false, "", -inf, inf,
                      "moving rigid bodies enter the ω smoothing with their angular velocity, solved implicitly with "
                      "the body, which receives the opposite torque; conserves fluid + body angular momentum, but at "

@@ -136,9 +136,10 @@ void Micropolar::ghostPairSums(const Context& c, std::size_t i, PairSums& s) con
 // bounded mode keeps it apart until the step size is known.
 void Micropolar::computeFactors(Simulation& sim) { pairPass(sim, sim.pressureSolver().factor().data()); }
 
-// Without a transfer (ν + ν_t = 0) the pass runs here instead, after the divergence solve, and the solver
-// computes its own factors: the run is then bit-identical to one without the effect, as long as ω stays zero.
-bool Micropolar::fusedWithFactors() const { return s_.viscosity + s_.transferCoefficient != 0; }
+// Without `onePass`, or without a transfer (ν + ν_t = 0), the pass runs in addAccelerations instead, after the
+// divergence solve, and the solver computes its own factors. Without a transfer the run is then bit-identical
+// to one without the effect, as long as ω stays zero.
+bool Micropolar::fusedWithFactors() const { return s_.onePass && s_.viscosity + s_.transferCoefficient != 0; }
 
 void Micropolar::pairPass(Simulation& sim, Real* factor) {
     const std::size_t n = sim.ownedCount();

@@ -27,6 +27,11 @@
 //   from nowhere, tests/unit/micropolar_body_spin_test.cpp). The two agree where ρ_i = ρ_j. Static walls
 //   enter with ψ_b and their zero spin; moving bodies are exchanged with after the update, implicitly
 //   (micropolar_body_spin.h). After v += Δt a, ω += Δt α (no neighbor loop).
+// - Where the loop runs: as the DFSPH factors' pass (StageHook::Factors), which loads x_j and ∇W_ij anyway, so
+//   the model costs part of a pass instead of a pass of its own. Its curl so reads v before the divergence
+//   solve, whose correction is a discrete pressure gradient, curl-free in the continuum: on the 118k bench the
+//   curl before and after that solve differ by 0.8–3.4 % (L1, over the run). `onePass = false` runs the loop
+//   after the divergence solve, as the authors' library does, for ~3.5 ms more per step on that bench.
 //
 // Stability note (derived, tested, measured; keep it in mind when choosing ν_t). Because the two curls
 // are adjoint, the transfer's power is exactly P = Σ m v·a + Σ m Θ ω·α = 2 ν_t Σ m (ω·c − |ω|²), c ≈ ∇×v
@@ -97,6 +102,8 @@ struct MicropolarSettings {
     MicropolarMode mode = MicropolarMode::Bounded;
     MicropolarCurl curl = MicropolarCurl::Symmetric;
     bool wallsInCurl = true;           // wall samples (and no-slip ghosts) enter both curls
+    bool onePass = true;               // the pair sums run in the DFSPH factors' pass, before the divergence solve
+                                       // (StageHook::Factors); false: after it, in a pass of their own
     bool bodySpinExchange = false;     // moving bodies' samples enter the ω smoothing with their Ω, implicitly,
                                        // and receive the opposite torque (micropolar_body_spin.h); off by
                                        // default: at Θ = 2 m² it loads a paddle with ~100× its pressure torque
@@ -126,7 +133,8 @@ public:
     // factors α_i: one neighbor loop, before the divergence solve. Paper mode adds the transfer to "a";
     // bounded mode keeps it apart until the step size is known.
     void computeFactors(Simulation& sim) override;
-    // ν Δv, ζ Δω and τ/ρ, where set (after the divergence solve); the loop above too without a transfer.
+    // ν Δv, ζ Δω and τ/ρ, where set (after the divergence solve); the loop above too without one pass or
+    // without a transfer.
     void addAccelerations(Simulation& sim) override;
     // Paper: ω += Δt α. Bounded: the scale s from the energy budget, then v += s Δt a_t, ω += Δt (s α_t + α_r).
     void beforePressure(Simulation& sim) override;

@@ -134,6 +134,35 @@ TEST(Micropolar, ZeroTransferIsBitIdenticalToNoEffect) {
     EXPECT_EQ(hashState(*plain.simulation), hashState(*zero.simulation));
 }
 
+// The model's one pass computes the DFSPH factors too (StageHook::Factors): they must be the solver's own, to
+// float rounding (~30 terms of a few ulps each in another order), at walls as inside, in 2D and in 3D.
+TEST(Micropolar, OnePassFactorsAreTheSolversFactors) {
+    for (const char* scene : {"assets/scenes/dam_break_2d.json", "assets/scenes/bench/dam_break_118k.json"}) {
+        BuiltScene s = test::buildShipped(scene, {"simulation.particle_radius=" + std::string(std::strstr(scene, "2d") ? "0.004" : "0.04"),
+                                                  "effects.micropolar={\"transfer\":0.1}"});
+        Simulation& sim = *s.simulation;
+        for (int i = 0; i < 20; ++i) sim.step();  // moving, against the walls
+        sim.updateNeighborhoods();
+        sim.computeDensities();
+        effectNamed(sim, "micropolar").computeFactors(sim);
+        const auto& alpha = sim.pressureSolver().factor();
+        const std::vector<Real> onePass(alpha.data(), alpha.data() + sim.ownedCount());
+        sim.pressureSolver().computeFactors(sim);
+        double worst = 0;
+        int atWalls = 0;
+        for (std::size_t i = 0; i < sim.ownedCount(); ++i) {
+            if (alpha[i] == Real(0)) {  // isolated: no pressure, in both
+                EXPECT_EQ(onePass[i], Real(0)) << scene << ": particle " << i;
+                continue;
+            }
+            worst = std::max(worst, std::abs(double(onePass[i]) / double(alpha[i]) - 1));
+            atWalls += sim.boundaryNeighbors().count(i) > 0;
+        }
+        EXPECT_GT(atWalls, 30) << scene;
+        EXPECT_LT(worst, 1e-5) << scene;
+    }
+}
+
 // Closed box, no gravity, the paper's Fig. 4 comparison: MPSPH at ν_t = 0.05 (with η = 0.125) does not
 // create kinetic + rotational energy, vorticity confinement with a large ε does. (At ν_t = 0.3 in this
 // 5 mm-particle box the micropolar run gains energy: see the stability note in micropolar.h.)
