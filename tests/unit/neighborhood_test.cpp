@@ -24,7 +24,11 @@ void expectMatchesBruteForceOnGrid(const std::vector<Vec3>& x, const std::vector
     grid.build(spec, targets.data(), targets.size(), markBlocks);
     NeighborList list;
     const CubicSplineKernel kernel(h, 3);
-    findNeighbors(x.data(), x.size(), grid, h, excludeSelf, &kernel, list);
+    // With weights (a wall's ψ_b) the search also sums Σ_j w_j W_ij per query and keeps W_ij per pair. The sums
+    // start as garbage: a query with nothing near (skipped through an empty block, too) must still get 0.
+    std::vector<Real> weights(targets.size()), sums(x.size(), Real(1e30));
+    for (std::size_t j = 0; j < targets.size(); ++j) weights[j] = Real(0.5) + Real(0.1) * Real(j % 7);
+    findNeighbors(x.data(), x.size(), grid, h, excludeSelf, &kernel, list, weights.data(), sums.data(), true);
     ASSERT_EQ(list.particleCount(), x.size());
     std::size_t pairs = 0;
     for (std::size_t i = 0; i < x.size(); ++i) {
@@ -42,7 +46,12 @@ void expectMatchesBruteForceOnGrid(const std::vector<Vec3>& x, const std::vector
             // the kernel's steepest gradient (at q = 1/3).
             const Real steepest = kernel.gradW(Vec3(h / 3, 0, 0)).norm();
             ASSERT_LE((f[k] * d - kernel.gradW(d)).norm(), 1e-6f * steepest);
+            ASSERT_NEAR(list.kernelValues(i)[k], kernel.W(d.norm()), 1e-6f * kernel.W0());
         }
+        // Float sums of the same terms in another order: ~1e-6 of the largest possible sum.
+        double expectedSum = 0;
+        for (Index j : expected) expectedSum += double(weights[j]) * double(kernel.W((x[i] - targets[j]).norm()));
+        ASSERT_NEAR(sums[i], expectedSum, 1e-5 * (1 + expectedSum)) << "kernel sum of particle " << i;
         pairs += expected.size();
     }
     EXPECT_GT(pairs, x.size());  // the test has neighbors to find
