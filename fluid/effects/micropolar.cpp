@@ -19,7 +19,7 @@ namespace swirl {
 // and the fluid pairs' Σ ∇W_ij and Σ |∇W_ij|² for the DFSPH factor (no mass).
 struct Micropolar::PairSums : MicropolarFluidSums {};
 
-// The arrays and constants of one addAccelerations pass, looked up once.
+// The arrays and constants of one pair pass, looked up once.
 struct Micropolar::Context {
     const NeighborList& fn;
     const NeighborList& bn;
