@@ -155,6 +155,7 @@ add_library(swirl_output
   app/output/vdb_export.cpp
   app/output/level_set_pieces.cpp
   app/output/redistance.cpp
+  app/output/field_surface.cpp
   app/output/zhu_bridson_surface.cpp
   app/output/preview.cpp
   app/output/frame_outputs.cpp

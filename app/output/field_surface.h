@@ -1,0 +1,119 @@
+// The stages shared by the surfaces built from the SPH field (Zhu & Bridson's distance to the weighted mean,
+// app/output/zhu_bridson_surface.h; Yu & Turk's anisotropic colour field, app/output/yu_turk_surface.h):
+//   band mask (particles missing neighbours on some side, dilated) → the method's raw φ on the mask's voxels →
+//   redistancing (|∇φ| = 1, crossing kept) → clip to the tanks → trim to the band → each piece offset to its own
+//   particles' volume → trim to the final band.
+// Only the φ stage differs between the methods.
+#pragma once
+
+#include "app/output/vdb_export.h"
+
+#include <openvdb/openvdb.h>
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <utility>
+#include <vector>
+
+namespace swirl::field_surface {
+
+using openvdb::Coord;
+using V3 = openvdb::Vec3d;  // swirl::Vec3d is Eigen's
+using LeafRange = openvdb::tree::LeafManager<openvdb::FloatTree>::LeafRange;
+
+// Zhu & Bridson's kernel k(s) = max(0, 1 − s²)³ of s² = |d|² / R²: smooth, compact, no square root.
+inline double kernel(double s2) { return s2 < 1 ? (1 - s2) * (1 - s2) * (1 - s2) : 0; }
+
+// Particles binned in cubic cells of side R: a ball of radius R meets the 3³ cells around its centre's.
+class CellIndex {
+public:
+    CellIndex(const ParticleView& p, double R) : p_(p), R_(R) {
+        std::vector<std::pair<Coord, std::uint32_t>> e(p.size);
+        for (std::size_t i = 0; i < p.size; ++i) e[i] = {cellOf(position(i)), std::uint32_t(i)};
+        tbb::parallel_sort(e.begin(), e.end());  // by cell, then index: reproducible summation order
+        for (std::size_t k = 0; k < e.size(); ++k) {
+            if (k == 0 || e[k].first != e[k - 1].first) cells_.push_back(e[k].first), begin_.push_back(k);
+            order_.push_back(e[k].second);
+        }
+        begin_.push_back(e.size());
+    }
+    V3 position(std::size_t i) const { return V3(p_.position[i][0], p_.position[i][1], p_.position[i][2]); }
+    // Calls f(i) for every particle in the cells that meet the box [lo − R, hi + R] (a superset of those within R
+    // of the box). The cells are sorted by (x, y, z), so each (x, y) column's run is found by one binary search.
+    template <class F>
+    void forEachInBox(const V3& lo, const V3& hi, F&& f) const {
+        const Coord a = cellOf(lo) - Coord(1), b = cellOf(hi) + Coord(1);
+        for (int cx = a.x(); cx <= b.x(); ++cx)
+            for (int cy = a.y(); cy <= b.y(); ++cy) {
+                auto it = std::lower_bound(cells_.begin(), cells_.end(), Coord(cx, cy, a.z()));
+                for (; it != cells_.end() && it->x() == cx && it->y() == cy && it->z() <= b.z(); ++it) {
+                    const std::size_t ci = std::size_t(it - cells_.begin());
+                    for (std::size_t k = begin_[ci]; k < begin_[ci + 1]; ++k) f(order_[k]);
+                }
+            }
+    }
+
+    // Calls f(first, last, candidates) for every occupied cell, cells in parallel: its particles are order()[first,
+    // last), and `candidates` holds the positions of the particles in the 3³ cells around it (a superset of those
+    // within R of any point of the cell) in forEachInBox's order, as three coordinate arrays for the SIMD kernel
+    // sums. The cells' runs are found once per cell instead of once per particle.
+    struct Candidates {
+        std::vector<double> x, y, z;
+        void clear() { x.clear(), y.clear(), z.clear(); }
+        void push_back(const V3& p) { x.push_back(p[0]), y.push_back(p[1]), z.push_back(p[2]); }
+        std::size_t size() const { return x.size(); }
+    };
+    template <class F>
+    void forEachCellWithCandidates(F&& f) const {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells_.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+            Candidates candidates;
+            for (std::size_t c = r.begin(); c != r.end(); ++c) {
+                candidates.clear();
+                const V3 x = position(order_[begin_[c]]);
+                forEachInBox(x, x, [&](std::uint32_t j) { candidates.push_back(position(j)); });
+                f(begin_[c], begin_[c + 1], candidates);
+            }
+        });
+    }
+    const std::vector<std::uint32_t>& order() const { return order_; }
+    double radius() const { return R_; }
+
+private:
+    Coord cellOf(const V3& x) const {
+        return Coord(int(std::floor(x[0] / R_)), int(std::floor(x[1] / R_)), int(std::floor(x[2] / R_)));
+    }
+    const ParticleView& p_;
+    double R_;
+    std::vector<Coord> cells_;
+    std::vector<std::size_t> begin_;
+    std::vector<std::uint32_t> order_;
+};
+
+// Σ_j k(|x_j − x|² / R²) and Σ_j k (x_j − x) over the resting lattice of spacing 2r, outer layer at z = 0 when
+// halfSpace (else the full lattice), for x = (u, v, h) in units of r (R in units of r: Rr).
+void latticeSums(double Rr, double u, double v, double h, bool halfSpace, double& sum, V3& moment);
+
+// The kernel sum at a particle of the full resting lattice (itself included).
+double fullLatticeSum(double Rr);
+
+// Σ_j k(|x_j − x| / R) and Σ_j k(…) (x_j − x) over the candidates (R⁻² = invR2, m⁻²).
+void kernelSums(const CellIndex::Candidates& c, const V3& x, double invR2, double& sum, V3& moment);
+
+// The method's φ stage: the raw φ (< 0 inside, its zero crossing the surface, clamped to ±wideBand, m) on every
+// voxel of the band mask. `seeds[i]` is 1 for the particles that seeded the mask (the outer layer and spray).
+using PhiStage = std::function<openvdb::FloatGrid::Ptr(const CellIndex& cells, const openvdb::MaskGrid& mask,
+                                                       const std::vector<char>& seeds, float wideBand)>;
+
+// The pipeline above on voxels of size dx (m), final half width halfWidth (voxels), kernel radius R (m) of the
+// cell index and the band mask. `reach` (m): how far beyond a seed's centre the surface may lie (the mask is
+// dilated by reach + the wide band). Empty input: an empty level set. With tanks the surface is clipped to their
+// union (φ = max(φ, φ_tanks)). The grid is named "surface", class level set.
+openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, double halfWidth, double R, double reach,
+                                          const std::vector<Aabb>& tanks, const PhiStage& phi);
+
+}  // namespace swirl::field_surface
