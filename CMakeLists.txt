@@ -157,6 +157,7 @@ add_library(swirl_output
   app/output/redistance.cpp
   app/output/field_surface.cpp
   app/output/zhu_bridson_surface.cpp
+  app/output/yu_turk_surface.cpp
   app/output/preview.cpp
   app/output/frame_outputs.cpp
 )

@@ -70,9 +70,15 @@ public:
     };
     template <class F>
     void forEachCellWithCandidates(F&& f) const {
+        forEachCellWithCandidates(f, [](std::size_t, std::size_t) { return true; });
+    }
+    // The same for the cells where wanted(first, last) holds; the others' candidates are not gathered.
+    template <class F, class W>
+    void forEachCellWithCandidates(F&& f, W&& wanted) const {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells_.size()), [&](const tbb::blocked_range<std::size_t>& r) {
             Candidates candidates;
             for (std::size_t c = r.begin(); c != r.end(); ++c) {
+                if (!wanted(begin_[c], begin_[c + 1])) continue;
                 candidates.clear();
                 const V3 x = position(order_[begin_[c]]);
                 forEachInBox(x, x, [&](std::uint32_t j) { candidates.push_back(position(j)); });

@@ -1,6 +1,7 @@
 #include "app/output/vdb_export.h"
 
 #include "app/output/file_util.h"
+#include "app/output/yu_turk_surface.h"
 #include "app/output/zhu_bridson_surface.h"
 
 #include <openvdb/io/Stream.h>
@@ -106,6 +107,8 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
     s.enabled = true;
     s.surface.method = o["surface_method"].get<std::string>();
     s.surface.smoothingRadius = o["smoothing_radius"].get<double>();
+    s.surface.anisotropyRatio = o["anisotropy_ratio"].get<double>();
+    s.surface.centreSmoothing = o["centre_smoothing"].get<double>();
     s.surface.voxelSize = o["voxel_size"].get<double>();
     s.surface.radiusScale = o["radius_scale"].get<double>();
     s.surface.smoothingIterations = o["smoothing_iterations"].get<int>();
@@ -124,9 +127,11 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
 openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s) {
     initOpenVdb();
     const double dx = s.voxelSizeFor(p.radius);
-    if (s.method == "zhu_bridson")
-        return buildZhuBridsonSurface(p, dx, s.halfWidth, s.smoothingRadiusFor(p.radius),
-                                      s.clipToTanks ? s.tanks : std::vector<Aabb>{});
+    const std::vector<Aabb> tanks = s.clipToTanks ? s.tanks : std::vector<Aabb>{};
+    if (s.method == "zhu_bridson") return buildZhuBridsonSurface(p, dx, s.halfWidth, s.smoothingRadiusFor(p.radius), tanks);
+    if (s.method == "yu_turk")
+        return buildYuTurkSurface(p, dx, s.halfWidth, {s.smoothingRadiusFor(p.radius), s.anisotropyRatio, s.centreSmoothing},
+                                  tanks);
     const double sphereRadius = s.radiusScale * p.radius;
     const double erosion = std::max(0.0, (meanLatticeFaceHeight(s.radiusScale) - 1) * p.radius);
     const float band = float(s.halfWidth * dx);

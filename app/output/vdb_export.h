@@ -35,10 +35,15 @@ ParticleView viewOf(const Simulation& sim);
 // Defaults equal the registry's (outputs.vdb.*; scene_schema.cpp), so a preview without outputs.vdb builds the
 // same surface.
 // method "zhu_bridson" instead builds φ from the SPH field (app/output/zhu_bridson_surface.h) with smoothing
-// radius R; radiusScale and smoothingIterations then do not apply.
+// radius R, "yu_turk" from an anisotropic colour field (app/output/yu_turk_surface.h); radiusScale and
+// smoothingIterations then do not apply.
 struct SurfaceSettings {
-    std::string method = "zhu_bridson";  // "zhu_bridson" (app/output/zhu_bridson_surface.h) or "spheres" (the union above)
+    // "zhu_bridson" (app/output/zhu_bridson_surface.h), "yu_turk" (app/output/yu_turk_surface.h) or "spheres" (the
+    // union above)
+    std::string method = "zhu_bridson";
     double smoothingRadius = 0;      // R, m; 0: 4r (two lattice spacings)
+    double anisotropyRatio = 4;      // yu_turk: k_r, the kernels' longest over shortest axis at most
+    double centreSmoothing = 0.9;    // yu_turk: λ, the particle centres' smoothing towards their neighbours' mean
     double voxelSize = 0;        // m; 0: the particle radius r
     double radiusScale = 2.0;    // sphere radius over r before the erosion
     int smoothingIterations = 1; // mean-curvature flow steps after the erosion

@@ -284,11 +284,18 @@ std::vector<ParamSpec> buildRegistry() {
     // OpenVDB exports and previews (app/output/vdb_export.h, app/output/preview.h); SurfaceSettings repeats these defaults.
     p.push_back(object("outputs.vdb", T::OptionalObject,
                        "OpenVDB per frame, fluid.0001.vdb: level set `surface`, optional grids and points"));
-    p.push_back(choice("outputs.vdb.surface_method", "zhu_bridson", {"zhu_bridson", "spheres"},
-                       "level set from a union of particle spheres, or from the SPH field: distance to the "
-                       "kernel-weighted mean position (Zhu & Bridson 2005), flat on calm water"));
+    p.push_back(choice("outputs.vdb.surface_method", "zhu_bridson", {"zhu_bridson", "yu_turk", "spheres"},
+                       "level set from the SPH field: distance to the kernel-weighted mean position (Zhu & Bridson "
+                       "2005), flat on calm water; or a colour field of anisotropic kernels from the neighbours' "
+                       "covariance (Yu & Turk 2013), sharper sheets and edges; or a union of particle spheres"));
     p.push_back(leaf("outputs.vdb.smoothing_radius", T::Number, 0.0, "m", 0, 10,
-                     "zhu_bridson: kernel radius R of the weighted mean position (0: 4r, two lattice spacings)"));
+                     "zhu_bridson, yu_turk: kernel radius R of the weighted mean position and covariance (0: 4r, two "
+                     "lattice spacings)"));
+    p.push_back(leaf("outputs.vdb.anisotropy_ratio", T::Number, 4.0, "", 1, 16,
+                     "yu_turk: k_r, a kernel's longest axis over its shortest at most (1: isotropic kernels)"));
+    p.push_back(leaf("outputs.vdb.centre_smoothing", T::Number, 0.9, "", 0, 1,
+                     "yu_turk: λ, each surface particle's kernel centred at x + λ (x̄ − x), x̄ its neighbours' "
+                     "weighted mean (Laplacian smoothing of the surface layer)"));
     p.push_back(leaf("outputs.vdb.voxel_size", T::Number, 0.0, "m", 0, 10, "surface voxel size (0: the particle radius r)"));
     p.push_back(leaf("outputs.vdb.radius_scale", T::Number, 2.0, "", 1.5, 10,
                      "spheres of radius scale·r are unioned (≥ 1.75 closes the lattice gaps), then eroded so a flat "
@@ -297,7 +304,7 @@ std::vector<ParamSpec> buildRegistry() {
                      "mean-curvature smoothing passes on the surface"));
     p.push_back(leaf("outputs.vdb.half_width", T::Number, 3.0, "voxels", 2, 100, "narrow-band half width of the level set"));
     p.push_back(leaf("outputs.vdb.clip_to_tanks", T::Boolean, true, "", -inf, inf,
-                     "zhu_bridson: clip the surface to the tanks' inner faces, so water meets a wall where it is and "
+                     "zhu_bridson, yu_turk: clip the surface to the tanks' inner faces, so water meets a wall where it is and "
                      "a calm pool keeps its depth"));
     p.push_back(leaf("outputs.vdb.velocity", T::Boolean, false, "", -inf, inf,
                      "add grid `vel` (Vec3, contravariant-relative): trilinear average of particle velocities"));

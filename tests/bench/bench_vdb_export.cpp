@@ -1,7 +1,9 @@
 // VDB export benchmark: time per frame and file size, per million particles, for the surface alone and for the
 // surface with every grid and the points (the mesh separately). Prints a Markdown table for docs/performance.md.
 //   bench_vdb_export [--particles N] [--frame particles.NNNN.ply --radius R] [--repeats K] [--threads T]
-//                    [--method spheres|zhu_bridson] [--surface-only]
+//                    [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape]
+// --shape prints the surface's area and volume (OpenVDB's LevelSetMeasure) instead of timings: on a frame of
+// flowing water, a grainier surface has more area.
 // Default input: a resting cube of N = 1,000,000 particles (100³, r = 5 mm) with a shear flow, and the same
 // particles with every layer above half height thrown up as spray (random jitter of 20 r), the hard case for
 // the narrow band.
@@ -10,6 +12,7 @@
 #include "app/output/frame_memory.h"
 #include "app/output/vdb_export.h"
 
+#include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
 
 #include <tbb/global_control.h>
@@ -129,7 +132,7 @@ int main(int argc, char** argv) {
     std::size_t n = 1000000;
     int repeats = 3, threads = 0;
     std::string framePath, method = "spheres";
-    bool surfaceOnlyRows = false;
+    bool surfaceOnlyRows = false, shapeOnly = false;
     double frameRadius = 0;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--particles") && i + 1 < argc) n = std::size_t(std::atof(argv[++i]));
@@ -139,6 +142,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--method") && i + 1 < argc) method = argv[++i];
         else if (!std::strcmp(argv[i], "--surface-only")) surfaceOnlyRows = true;
+        else if (!std::strcmp(argv[i], "--shape")) shapeOnly = true;
         else {
             std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method M] [--surface-only]\n", argv[0]);
             return 2;
@@ -170,6 +174,19 @@ int main(int argc, char** argv) {
     full.velocity = full.omega = full.density = full.points = true;
     VdbSettings mesh = surfaceOnly;
     mesh.mesh = "ply";
+    if (shapeOnly) {
+        std::printf("| input | method | area m² | volume m³ | particles' volume m³ |\n|---|---|---|---|---|\n");
+        for (const Input& in : inputs) {
+            const ParticleView p = in.view();
+            const auto g = buildSurface(p, surfaceOnly.surface);
+            openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> m(*g);
+            double particles = 0;
+            for (std::size_t i = 0; i < p.size; ++i) particles += p.mass / double(p.density[i]);
+            std::printf("| %s | %s | %.5f | %.6f | %.6f |\n", in.name.c_str(), method.c_str(), m.area(), m.volume(),
+                        particles);
+        }
+        return 0;
+    }
     const fs::path dir = fs::temp_directory_path() / ("swirl_bench_vdb_" + std::to_string(::getpid()));
     std::printf("%d threads, median of %d exports per row (build + encode + atomic write to %s)\n\n",
                 threads > 0 ? threads : tbb::info::default_concurrency(), repeats, fs::temp_directory_path().c_str());

@@ -112,20 +112,25 @@ std::size_t segments(const openvdb::FloatGrid& g) {
 }
 
 // Records and prints the calm pool's measures for `method` (the figures of docs/outputs.md come from these lines).
-void reportFlatness(const char* method, const Flatness& f, double depth) {
+void reportFlatness(const std::string& method, const Flatness& f, double depth) {
     ::testing::Test::RecordProperty("rms_over_r", std::to_string(f.rms / kRadius));
     ::testing::Test::RecordProperty("area_ratio", std::to_string(f.areaRatio));
     ::testing::Test::RecordProperty("mean_height_error", std::to_string(f.meanHeight / depth - 1));
-    std::printf("%s: RMS %.4f r, area ratio %.5f, mean height %.5f m (%.3f %% of depth)\n", method, f.rms / kRadius,
+    std::printf("%s: RMS %.4f r, area ratio %.5f, mean height %.5f m (%.3f %% of depth)\n", method.c_str(), f.rms / kRadius,
                 f.areaRatio, f.meanHeight, 100 * (f.meanHeight / depth - 1));
 }
 
+// The methods that build the surface from the SPH field: the same properties hold for both.
+class FieldSurface : public ::testing::TestWithParam<std::string> {};
+INSTANTIATE_TEST_SUITE_P(Methods, FieldSurface, ::testing::Values("zhu_bridson", "yu_turk"),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
 }  // namespace
 
-TEST(SphSurface, CalmPoolIsFlatWithinTheIssueTargets) {
-    const Flatness f = calmPool("zhu_bridson");
+TEST_P(FieldSurface, CalmPoolIsFlatWithinTheIssueTargets) {
+    const Flatness f = calmPool(GetParam());
     const double depth = 0.30;
-    reportFlatness("zhu_bridson", f, depth);
+    reportFlatness(GetParam(), f, depth);
     EXPECT_LE(f.rms / kRadius, 0.03);                   // issue 18's target
     EXPECT_LE(f.areaRatio, 1.003);                      // issue 18's target
     EXPECT_NEAR(f.meanHeight / depth, 1.0, 0.005);      // issue 18's target: within 0.5 % of the depth
@@ -141,22 +146,22 @@ TEST(SphSurface, UnionOfSpheresOnTheCalmPoolKeepsItsLatticeRipple) {
     EXPECT_NEAR(f.meanHeight / depth, 1.0, 0.05);
 }
 
-TEST(SphSurface, RestingBlockEnclosesItsVolumeWithinOnePercentAndMoreThanTheSpheres) {
+TEST_P(FieldSurface, RestingBlockEnclosesItsVolumeWithinOnePercentAndMoreThanTheSpheres) {
     Particles p;
     addBlock(p, 12, 10, 8, Vec3d(0.013, -0.021, 0.007));  // 0.24 × 0.20 × 0.16 m
     const double blockVolume = 0.24 * 0.20 * 0.16;
-    const double zb = openvdb::tools::levelSetVolume(*buildSurface(p.view(), method("zhu_bridson"))) / blockVolume;
+    const double zb = openvdb::tools::levelSetVolume(*buildSurface(p.view(), method(GetParam()))) / blockVolume;
     const double spheres = openvdb::tools::levelSetVolume(*buildSurface(p.view(), method("spheres"))) / blockVolume;
-    RecordProperty("zhu_bridson_volume_ratio", std::to_string(zb));
+    RecordProperty("volume_ratio", std::to_string(zb));
     RecordProperty("spheres_volume_ratio", std::to_string(spheres));
-    std::printf("volume ratio: zhu_bridson %.5f, spheres %.5f\n", zb, spheres);
+    std::printf("volume ratio: %s %.5f, spheres %.5f\n", GetParam().c_str(), zb, spheres);
     // Issue 18's 1 %. Without the per-segment volume offset the edges and corners round over R and lose 3.6 %;
     // with it the offset's one Newton step leaves VOLUME_RESIDUAL (measured below), far inside 1 %.
     EXPECT_NEAR(zb, 1.0, 0.01);
     EXPECT_GT(zb, spheres);
 }
 
-TEST(SphSurface, DeepBodyOfWaterHasNoSurfaceInsideItsBand) {
+TEST_P(FieldSurface, DeepBodyOfWaterHasNoSurfaceInsideItsBand) {
     // A block 48 r thick: the band mask reaches 4 r in from its faces and ends inside the water. The level
     // set's own measures (OpenVDB's, as a renderer or a mesher reads the band) must be the block's: a spurious
     // near-zero shell where the mask ends (what fast sweeping made of the inactive voxels there, +47 % area and
@@ -164,7 +169,7 @@ TEST(SphSurface, DeepBodyOfWaterHasNoSurfaceInsideItsBand) {
     Particles p;
     addBlock(p, 24, 24, 24, Vec3d(0.003, -0.011, 0.002));  // 0.48 m cube
     const double side = 0.48;
-    const auto g = buildSurface(p.view(), method("zhu_bridson", kRadius / 2));  // the issue's voxel
+    const auto g = buildSurface(p.view(), method(GetParam(), kRadius / 2));  // the issue's voxel
     openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> measure(*g);
     const double volume = measure.volume() / (side * side * side), area = measure.area() / (6 * side * side);
     std::printf("deep block: volume %.5f, area %.5f of the cube's\n", volume, area);
@@ -181,7 +186,7 @@ TEST(SphSurface, DeepBodyOfWaterHasNoSurfaceInsideItsBand) {
     EXPECT_EQ(outside, 0u);
 }
 
-TEST(SphSurface, EachDropEnclosesItsOwnParticlesVolumeNotThePools) {
+TEST_P(FieldSurface, EachDropEnclosesItsOwnParticlesVolumeNotThePools) {
     // A pool and, far above it, a drop of 2 × 2 × 2 particles: each segment is offset to its own particles'
     // volume, so the drop is 8 (2r)³ (uncorrected, spheres of r̄ = 1.5 r around a 2r-spaced cube blow it up by
     // about half) and the pool's correction does not leak into it.
@@ -189,7 +194,7 @@ TEST(SphSurface, EachDropEnclosesItsOwnParticlesVolumeNotThePools) {
     addBlock(p, 12, 12, 6, Vec3d::Zero());
     addBlock(p, 2, 2, 2, Vec3d(0.1, 0.1, 0.3));
     std::vector<openvdb::FloatGrid::Ptr> parts;
-    openvdb::tools::segmentSDF(*buildSurface(p.view(), method("zhu_bridson")), parts);
+    openvdb::tools::segmentSDF(*buildSurface(p.view(), method(GetParam())), parts);
     ASSERT_EQ(parts.size(), 2u);
     std::vector<double> v;
     for (auto& g : parts) v.push_back(openvdb::tools::levelSetVolume(*g));
@@ -200,10 +205,10 @@ TEST(SphSurface, EachDropEnclosesItsOwnParticlesVolumeNotThePools) {
     EXPECT_NEAR(v[1] / (12 * 12 * 6 * cell), 1.0, 0.01);  // as the block's
 }
 
-TEST(SphSurface, SheetTwoParticlesThickStaysOneConnectedSurface) {
+TEST_P(FieldSurface, SheetTwoParticlesThickStaysOneConnectedSurface) {
     Particles p;
     addBlock(p, 20, 20, 2, Vec3d::Zero());  // 0.4 × 0.4 m, 4r thick
-    const auto g = buildSurface(p.view(), method("zhu_bridson"));
+    const auto g = buildSurface(p.view(), method(GetParam()));
     EXPECT_EQ(segments(*g), 1u);
     // The mid-plane (z = 2r) is inside everywhere over the sheet's inner area, so no hole opens.
     auto acc = g->getConstAccessor();
@@ -218,18 +223,18 @@ TEST(SphSurface, SheetTwoParticlesThickStaysOneConnectedSurface) {
     EXPECT_EQ(outside, 0);
 }
 
-TEST(SphSurface, IsolatedDropOfTwelveParticlesStaysAClosedBlobBesideAPool) {
+TEST_P(FieldSurface, IsolatedDropOfTwelveParticlesStaysAClosedBlobBesideAPool) {
     Particles p;
     addBlock(p, 12, 12, 6, Vec3d::Zero());
     std::mt19937 rng(3);
-    std::uniform_real_distribution<double> jitter(-0.3 * kRadius, 0.3 * kRadius);
+    std::uniform_real_distribution<double> jitter(-0.3, 0.3);  // in units of r
     const Vec3d c(0.12, 0.12, 0.24);  // 0.12 m above the pool's surface
     std::vector<Vec3d> drop;
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 2; ++j)
             for (int k = 0; k < 2; ++k) drop.push_back(c + kRadius * Vec3d(2 * i + jitter(rng), 2 * j + jitter(rng), 2 * k + jitter(rng)));
     for (const Vec3d& x : drop) p.add(x);
-    const auto g = buildSurface(p.view(), method("zhu_bridson"));
+    const auto g = buildSurface(p.view(), method(GetParam()));
     EXPECT_EQ(segments(*g), 2u);  // the pool and the drop, each one closed component
     auto acc = g->getConstAccessor();
     for (const Vec3d& x : drop)
@@ -277,10 +282,10 @@ Flatness simulatedPool(const std::string& name, bool inItsTank = false, double i
 // measured values with margin, and that it is flatter than the spheres. Both lose 2.3 % of the depth: the
 // surface is built without the tank, so the pool's sides round off outside the walls and the volume they take
 // comes off the top.
-TEST(SphSurface, SimulatedRestingPoolIsFlatterThanTheSpheres) {
+TEST_P(FieldSurface, SimulatedRestingPoolIsFlatterThanTheSpheres) {
     const double depth = 0.30;
-    const Flatness zb = simulatedPool("zhu_bridson"), spheres = simulatedPool("spheres");
-    reportFlatness("simulated pool, zhu_bridson", zb, depth);
+    const Flatness zb = simulatedPool(GetParam()), spheres = simulatedPool("spheres");
+    reportFlatness("simulated pool, " + GetParam(), zb, depth);
     reportFlatness("simulated pool, spheres", spheres, depth);
     EXPECT_LE(zb.rms / kRadius, 0.05);
     EXPECT_LE(zb.areaRatio, 1.002);
@@ -294,15 +299,74 @@ TEST(SphSurface, SimulatedRestingPoolIsFlatterThanTheSpheres) {
 // height target, 0.5 % of the depth (1.5 mm, 0.15 r), over the inner 0.1 m and over the issue's own 0.2 m. The
 // free surface has to rise 6.9 mm (0.69 r) to enclose the particles' volume, more than the r/2 offset limit that
 // holds for pieces not clipped; limited to r/2 it reads −0.64 % over the issue's region (docs/outputs.md).
-TEST(SphSurface, SimulatedRestingPoolInItsTankKeepsItsDepth) {
+TEST_P(FieldSurface, SimulatedRestingPoolInItsTankKeepsItsDepth) {
     const double depth = 0.30;
-    const Flatness clipped = simulatedPool("zhu_bridson", true);
-    const Flatness issueRegion = simulatedPool("zhu_bridson", true, 0.1);
-    reportFlatness("simulated pool in its tank, zhu_bridson", clipped, depth);
-    reportFlatness("simulated pool in its tank over the inner 0.2 m, zhu_bridson", issueRegion, depth);
+    const Flatness clipped = simulatedPool(GetParam(), true);
+    const Flatness issueRegion = simulatedPool(GetParam(), true, 0.1);
+    reportFlatness("simulated pool in its tank, " + GetParam(), clipped, depth);
+    reportFlatness("simulated pool in its tank over the inner 0.2 m, " + GetParam(), issueRegion, depth);
     EXPECT_NEAR(clipped.meanHeight / depth, 1.0, 0.005);
     EXPECT_NEAR(issueRegion.meanHeight / depth, 1.0, 0.005);
     EXPECT_LE(clipped.areaRatio, 1.002);
     EXPECT_LE(issueRegion.areaRatio, 1.002);
     EXPECT_LE(clipped.rms / kRadius, 0.05);
+}
+
+namespace {
+
+// A sheet of 20 × 20 particles, `layers` thick (from z = r), jittered by up to ±amp r on every axis; its top
+// surface's flatness over the inner 0.3 × 0.3 m.
+Flatness jitteredSheet(const SurfaceSettings& s, double amp, int layers = 1) {
+    Particles p;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> jitter(-amp, amp);  // in units of r
+    for (int i = 0; i < 20; ++i)
+        for (int j = 0; j < 20; ++j)
+            for (int k = 0; k < layers; ++k)
+                p.add(kRadius * Vec3d(1 + 2 * i + jitter(rng), 1 + 2 * j + jitter(rng), 1 + 2 * k + jitter(rng)));
+    return measureFlatness(*buildSurface(p.view(), s), 0.05, 0.35, 0.05, 0.35, 0.1);
+}
+
+SurfaceSettings yuTurk(double anisotropyRatio) {
+    SurfaceSettings s = method("yu_turk");
+    s.anisotropyRatio = anisotropyRatio;
+    return s;
+}
+
+}  // namespace
+
+// What the anisotropic kernels are for: a one-layer sheet's neighbours lie in its plane, so its kernels flatten
+// to 1/k_r across it and its centres are smoothed into the plane, where the isotropic fields follow every
+// particle's height. Measured (±0.3 r jitter): yu_turk RMS 0.0079 r, with k_r = 1 0.114 r, zhu_bridson 0.0745 r.
+// On a two-layer sheet with the same jitter the colour field is the rougher one, 0.158 against 0.125 r
+// (docs/outputs.md).
+TEST(YuTurkSurface, OneLayerSheetIsSmootherThanWithIsotropicKernels) {
+    const double amp = 0.3;
+    const Flatness yt = jitteredSheet(yuTurk(4), amp), iso = jitteredSheet(yuTurk(1), amp),
+                   zb = jitteredSheet(method("zhu_bridson"), amp);
+    std::printf("one-layer sheet, top RMS: yu_turk %.4f r, k_r = 1 %.4f r, zhu_bridson %.4f r\n", yt.rms / kRadius,
+                iso.rms / kRadius, zb.rms / kRadius);
+    EXPECT_LT(yt.rms, 0.5 * iso.rms);
+    EXPECT_LT(yt.rms, 0.5 * zb.rms);
+    // Reported, not bounded: on two layers the colour field is the rougher one (docs/outputs.md).
+    const Flatness yt2 = jitteredSheet(yuTurk(4), amp, 2), zb2 = jitteredSheet(method("zhu_bridson"), amp, 2);
+    std::printf("two-layer sheet, top RMS: yu_turk %.4f r, zhu_bridson %.4f r\n", yt2.rms / kRadius, zb2.rms / kRadius);
+}
+
+// A face's kernels flatten along its normal, so a block's edges round over less than R: measured area over the
+// sharp block's 0.970 (k_r = 4), 0.961 (k_r = 1), zhu_bridson 0.961 (voxel r).
+TEST(YuTurkSurface, BlockEdgesAreSharperThanWithIsotropicKernels) {
+    Particles p;
+    addBlock(p, 24, 24, 24, Vec3d(0.003, -0.011, 0.002));
+    const double side = 0.48;
+    auto area = [&](const SurfaceSettings& s) {
+        const auto g = buildSurface(p.view(), s);
+        openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> m(*g);
+        return m.area() / (6 * side * side);
+    };
+    const double yt = area(yuTurk(4)), iso = area(yuTurk(1)), zb = area(method("zhu_bridson"));
+    std::printf("deep block's area over the cube's: yu_turk %.5f, k_r = 1 %.5f, zhu_bridson %.5f\n", yt, iso, zb);
+    EXPECT_GT(yt - iso, 0.005);  // measured 0.0088
+    EXPECT_GT(yt, zb);
+    EXPECT_LE(yt, 1.0);
 }

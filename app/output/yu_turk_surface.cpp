@@ -1,0 +1,191 @@
+#include "app/output/yu_turk_surface.h"
+
+#include "app/output/field_surface.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+
+namespace swirl {
+
+namespace {
+
+using namespace field_surface;
+
+constexpr int kMinNeighbours = 6;  // N_ε: fewer neighbours within R and the covariance says little
+constexpr double kLoneScale = 0.5;  // k_n
+// The surface's colour c: the lowest of 0.25 / 0.3 / 0.35 / 0.5 at which every piece's raw surface needs less than
+// the offset's r/2 (the resting block's raw volume is 0.91 of its particles' at ½, 1.03 at 0.25) and the roughest
+// measured case, the settled pool, is smoothest (docs/outputs.md).
+constexpr double kIsoLevel = 0.3;
+
+// One particle's kernel W(x) = weight · k((x − x̃)ᵀ G (x − x̃)) with support the ellipsoid (x − x̃)ᵀ G (x − x̃) < 1,
+// whose bounding box has half extents `extent` (m).
+struct Ellipsoid {
+    double g[6];  // G's xx, xy, xz, yy, yz, zz (m⁻²)
+    V3 extent;
+    double weight;
+};
+
+Ellipsoid isotropic(double radius, double weight) {
+    const double g = 1 / (radius * radius);
+    return Ellipsoid{{g, 0, 0, g, 0, g}, V3(radius), weight};
+}
+
+// G = Q (A R)⁻² Qᵀ from the neighbours' covariance C (m²): axes √(σ_k / σ_max), at least 1 / k_r.
+Ellipsoid fromCovariance(const Eigen::Matrix3d& C, double R, double ratio) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect(C);
+    const Eigen::Vector3d sigma = es.eigenvalues();  // ascending
+    if (!(sigma[2] > 0)) return isotropic(R, 1);
+    Eigen::Vector3d a;
+    for (int k = 0; k < 3; ++k) a[k] = std::max(std::sqrt(std::max(sigma[k], 0.0) / sigma[2]), 1 / ratio);
+    const Eigen::Matrix3d& Q = es.eigenvectors();
+    const Eigen::Matrix3d G = Q * (a * R).cwiseAbs2().cwiseInverse().asDiagonal() * Q.transpose();
+    const Eigen::Matrix3d Ginv = Q * (a * R).cwiseAbs2().asDiagonal() * Q.transpose();
+    return Ellipsoid{{G(0, 0), G(0, 1), G(0, 2), G(1, 1), G(1, 2), G(2, 2)},
+                     V3(std::sqrt(Ginv(0, 0)), std::sqrt(Ginv(1, 1)), std::sqrt(Ginv(2, 2))), 1 / a.prod()};
+}
+
+// Every particle's kernel: the seeds' smoothed centres and ellipsoids, the rest the isotropic kernel of radius R.
+struct Kernels {
+    static constexpr std::uint32_t kInterior = 0xffffffffu;
+    std::vector<Vec3> centre;          // x̃_i, m
+    std::vector<std::uint32_t> slot;   // into ellipsoid, or kInterior
+    std::vector<Ellipsoid> ellipsoid;
+    Ellipsoid interior;
+    const Ellipsoid& of(std::uint32_t i) const { return slot[i] == kInterior ? interior : ellipsoid[slot[i]]; }
+};
+
+// The weighted mean offset and covariance of the neighbours within R of each seed (Yu & Turk's eqs. 5–7 with
+// Zhu & Bridson's weights), their centres smoothed and their ellipsoids; cells without seeds are skipped.
+Kernels buildKernels(const ParticleView& p, const CellIndex& cells, const std::vector<char>& seeds,
+                     const YuTurkSettings& s) {
+    const double R = s.smoothingRadius, invR2 = 1 / (R * R);
+    Kernels k;
+    k.centre.assign(p.position, p.position + p.size);
+    k.slot.assign(p.size, Kernels::kInterior);
+    std::uint32_t n = 0;
+    for (std::size_t i = 0; i < p.size; ++i)
+        if (seeds[i]) k.slot[i] = n++;
+    k.ellipsoid.resize(n);
+    k.interior = isotropic(R, 1);
+    const auto& order = cells.order();
+    cells.forEachCellWithCandidates(
+        [&](std::size_t first, std::size_t last, const CellIndex::Candidates& c) {
+            for (std::size_t q = first; q < last; ++q) {
+                const std::uint32_t i = order[q];
+                if (!seeds[i]) continue;
+                const V3 x = cells.position(i);
+                double sum = 0;
+                Eigen::Vector3d m = Eigen::Vector3d::Zero();
+                Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+                int neighbours = -1;  // itself
+                for (std::size_t j = 0; j < c.size(); ++j) {
+                    const Eigen::Vector3d d(c.x[j] - x[0], c.y[j] - x[1], c.z[j] - x[2]);
+                    const double w = kernel(d.squaredNorm() * invR2);
+                    if (w == 0) continue;
+                    ++neighbours, sum += w, m += w * d, second += w * d * d.transpose();
+                }
+                m /= sum;
+                const Eigen::Matrix3d C = second / sum - m * m.transpose();
+                k.ellipsoid[k.slot[i]] = neighbours < kMinNeighbours
+                                             ? isotropic(kLoneScale * R, 1 / std::pow(kLoneScale, 3))
+                                             : fromCovariance(C, R, s.anisotropyRatio);
+                for (int a = 0; a < 3; ++a) k.centre[i][a] = Real(x[a] + s.centreSmoothing * m[a]);
+            }
+        },
+        [&](std::size_t first, std::size_t last) {
+            for (std::size_t q = first; q < last; ++q)
+                if (seeds[order[q]]) return true;
+            return false;
+        });
+    return k;
+}
+
+// Σ_j W_j at the 8³ voxels of the leaf at `origin`: every kernel whose box meets the leaf is scattered into the
+// voxels of its ellipsoid, row by row along z (a row's range from the quadratic's roots). Summation order is the
+// cell index's, so the result is reproducible. `centres` indexes the smoothed centres with cells of side R, the
+// longest axis of any kernel.
+void scatterIntoLeaf(const CellIndex& centres, const Kernels& k, const Coord& origin, double dx, double* colour) {
+    constexpr int N = openvdb::FloatTree::LeafNodeType::DIM;
+    const V3 o = V3(origin.x(), origin.y(), origin.z()) * dx;
+    centres.forEachInBox(o, o + V3((N - 1) * dx), [&](std::uint32_t j) {
+        const Ellipsoid& e = k.of(j);
+        const V3 d = centres.position(j) - o;  // the centre in leaf-local metres
+        int lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::max(0, int(std::ceil((d[a] - e.extent[a]) / dx)));
+            hi[a] = std::min(N - 1, int(std::floor((d[a] + e.extent[a]) / dx)));
+            if (lo[a] > hi[a]) return;
+        }
+        const double* g = e.g;
+        for (int a = lo[0]; a <= hi[0]; ++a) {
+            const double u = a * dx - d[0];
+            for (int b = lo[1]; b <= hi[1]; ++b) {
+                const double v = b * dx - d[1];
+                // q(w) = A + B w + g_zz w² along the row, w = c dx − d_z.
+                const double A = g[0] * u * u + 2 * g[1] * u * v + g[3] * v * v, B = 2 * (g[2] * u + g[4] * v);
+                const double disc = B * B - 4 * g[5] * (A - 1);
+                if (disc <= 0) continue;
+                const double root = std::sqrt(disc), w0 = (-B - root) / (2 * g[5]), w1 = (-B + root) / (2 * g[5]);
+                const int c0 = std::max(lo[2], int(std::ceil((w0 + d[2]) / dx)));
+                const int c1 = std::min(hi[2], int(std::floor((w1 + d[2]) / dx)));
+                double* row = colour + (a * N + b) * N;  // OpenVDB's leaf offset order: a row of N voxels along z
+                for (int c = c0; c <= c1; ++c) {
+                    const double w = c * dx - d[2], t = 1 - (A + w * (B + g[5] * w));
+                    if (t > 0) row[c] += e.weight * t * t * t;
+                }
+            }
+        }
+    });
+}
+
+// φ = (c_surface − c) R at every mask voxel, clamped to ±band (m): negative inside, its zero crossing the surface (the
+// pipeline makes it a distance). Leaves run in parallel, one scatter per leaf.
+openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& centres, const Kernels& k, const openvdb::MaskGrid& mask,
+                                     double R, double latticeSum, float band) {
+    auto grid = openvdb::FloatGrid::create(band);
+    grid->setTransform(mask.transform().copy());
+    grid->tree().topologyUnion(mask.tree());
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
+    const double dx = grid->voxelSize()[0];
+    constexpr int N3 = int(openvdb::FloatTree::LeafNodeType::SIZE);
+    tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
+        std::array<double, N3> colour;
+        for (auto leaf = range.begin(); leaf; ++leaf) {
+            colour.fill(0);
+            scatterIntoLeaf(centres, k, leaf->origin(), dx, colour.data());
+            for (auto v = leaf->beginValueOn(); v; ++v) {
+                const double phi = (kIsoLevel - colour[v.pos()] / latticeSum) * R;
+                v.setValue(float(std::clamp(phi, -double(band), double(band))));
+            }
+        }
+    });
+    return grid;
+}
+
+}  // namespace
+
+openvdb::FloatGrid::Ptr buildYuTurkSurface(const ParticleView& p, double dx, double halfWidth, const YuTurkSettings& s,
+                                           const std::vector<Aabb>& tanks) {
+    const double R = s.smoothingRadius, latticeSum = fullLatticeSum(R / p.radius);
+    // A face's surface lies about r beyond its outer centres, a lone particle's 1.3 r, within its support k_n R.
+    const double reach = std::max(p.radius, kLoneScale * R);
+    return field_surface::buildFieldSurface(
+        p, dx, halfWidth, R, reach, tanks,
+        [&](const CellIndex& cells, const openvdb::MaskGrid& mask, const std::vector<char>& seeds, float wideBand) {
+            const Kernels k = buildKernels(p, cells, seeds, s);
+            ParticleView smoothed = p;
+            smoothed.position = k.centre.data();
+            const CellIndex centres(smoothed, R);
+            return rasterisePhi(centres, k, mask, R, latticeSum, wideBand);
+        });
+}
+
+}  // namespace swirl

@@ -1,0 +1,36 @@
+// Level-set surface from an anisotropic colour field (Yu & Turk 2013, "Reconstructing surfaces of particle-based
+// fluids using anisotropic kernels", §4–5):
+//   c(x) = Σ_i W_i(x − x̃_i) / S,   W_i(d) = det(A_i)⁻¹ k(dᵀ G_i d),   G_i = Q_i (A_i R)⁻² Q_iᵀ,
+// with k(s²) = max(0, 1 − s²)³ (Zhu & Bridson's kernel, as the rest of the field surface), S the sum of k over the
+// full resting lattice (so c = 1 inside calm water) and the surface at c = 0.3 (a lone particle's at 1.3 r).
+// - x̃_i = x_i + λ (x̄_i − x_i): the centres smoothed towards their neighbours' kernel-weighted mean x̄_i (§5).
+// - Q_i, A_i: the principal axes of the neighbours' weighted covariance C_i = Σ_j w_ij (x_j − x̄_i)(x_j − x̄_i)ᵀ / Σ_j w_ij
+//   (w_ij = k(|x_j − x_i|² / R²)) and their lengths √(σ_k / σ_max), at least 1 / k_r (§4). Yu & Turk scale
+//   the kernel by the eigenvalues σ themselves; their square roots keep the kernel's axes in proportion to the
+//   neighbourhood's spread (a top layer's normal axis is 0.67 of its tangent ones on the resting lattice), and
+//   the longest axis is R, so no kernel reaches beyond the isotropic one's support.
+// - Particles with fewer than N_ε = 6 neighbours within R (drops, threads) get the isotropic kernel of radius
+//   k_n R, k_n = ½, weight k_n⁻³ (Yu & Turk's k_n); particles that did not seed the band mask (full
+//   neighbourhoods, far from any surface) the isotropic kernel of radius R, centre unsmoothed.
+// On a flat face the kernels flatten along the normal, so the surface follows the top layer rather than rounding
+// over R; a sheet's kernels stretch along it, so a sheet two particles thick stays closed.
+// The rest of the pipeline is field_surface.h's: redistanced to |∇φ| = 1, clipped to the tanks, each piece offset
+// to its own particles' volume.
+#pragma once
+
+#include "app/output/vdb_export.h"
+
+namespace swirl {
+
+struct YuTurkSettings {
+    double smoothingRadius = 0;     // R, m: the covariance's neighbourhood and the kernels' longest axis (> 0)
+    double anisotropyRatio = 4;     // k_r: longest over shortest kernel axis at most (≥ 1; 1: isotropic kernels)
+    double centreSmoothing = 0.9;   // λ in [0, 1]: the centres' Laplacian smoothing (Yu & Turk's 0.9)
+};
+
+// Narrow-band SDF of voxel size dx (m) and half width halfWidth (voxels), named "surface", grid class level set;
+// φ < 0 inside. Tanks (boxes, m) clip it as in buildZhuBridsonSurface.
+openvdb::FloatGrid::Ptr buildYuTurkSurface(const ParticleView& p, double dx, double halfWidth, const YuTurkSettings& s,
+                                           const std::vector<Aabb>& tanks = {});
+
+}  // namespace swirl
