@@ -123,18 +123,28 @@ TEST(MicropolarBounded, ClosedTankEnergyNeverExceedsItsStartIn3D) {
     EXPECT_LE(maxEnergy(run), e0 * (1 + 1e-6));
 }
 
-// Turbulence kept: over 2–8 s of the tank, ν_t = 0.2 bounded at the default β = 0.5 keeps 1.7 times the kinetic
-// energy and 1.6 times the enstrophy of classical SPH (β = 1: 4.1 and 5.9 times; measured 2026-12-17,
-// docs/micropolar.md); 1.3 times is the bound.
+// Turbulence kept: over 2–8 s of the tank, ν_t = 0.2 bounded at the default β = 0.5 keeps more enstrophy and
+// more kinetic energy than classical SPH. The flow after the collapse is chaotic, so one run says little: over
+// 23 starts that differ by a uniform initial velocity of 0–9 cm/s (2026-12-24, docs/micropolar.md section 6),
+// the enstrophy ratio was 1.37–1.61 (mean 1.51) and the kinetic energy ratio 0.97–1.50 (mean 1.30). The test
+// averages three starts (0, 1 and 2 cm/s; measured 1.44× and 1.22×, the 2 cm/s start among the worst); the
+// bounds are 1.3× for the enstrophy and 1.1× for the kinetic energy.
 TEST(MicropolarBounded, KeepsMoreKineticEnergyAndEnstrophyThanClassicalSph) {
-    const auto csph = runTank({"effects.micropolar.transfer=0"}, 8.0);
-    const auto mpsph = runTank({"effects.micropolar.transfer=0.2"}, 8.0);
-    const double kc = mean(csph, 2.0, &Sample::kinetic), km = mean(mpsph, 2.0, &Sample::kinetic);
-    const double ec = mean(csph, 2.0, &Sample::enstrophy), em = mean(mpsph, 2.0, &Sample::enstrophy);
-    std::printf("  mean over 2-8 s: kinetic CSPH %.2f, bounded %.2f J/m; enstrophy CSPH %.4g, bounded %.4g\n", kc, km, ec, em);
-    EXPECT_GT(km, 1.3 * kc);
+    double kc = 0, km = 0, ec = 0, em = 0;
+    for (const char* u : {"0", "0.01", "0.02"}) {
+        const std::string start = std::string("fluid.blocks[0].velocity=[") + u + ",0]";
+        const auto csph = runTank({"effects.micropolar.transfer=0", start}, 8.0);
+        const auto mpsph = runTank({"effects.micropolar.transfer=0.2", start}, 8.0);
+        const double k1 = mean(csph, 2.0, &Sample::kinetic), k2 = mean(mpsph, 2.0, &Sample::kinetic);
+        const double e1 = mean(csph, 2.0, &Sample::enstrophy), e2 = mean(mpsph, 2.0, &Sample::enstrophy);
+        std::printf("  u0 = %s m/s, mean over 2-8 s: kinetic CSPH %.2f, bounded %.2f J/m (%.2fx); enstrophy %.4g, %.4g (%.2fx)\n",
+                    u, k1, k2, k2 / k1, e1, e2, e2 / e1);
+        kc += k1, km += k2, ec += e1, em += e2;
+        EXPECT_LE(maxEnergy(mpsph), mpsph.front().energy * (1 + 1e-6));
+    }
+    std::printf("  means' ratio: kinetic %.2fx, enstrophy %.2fx\n", km / kc, em / ec);
     EXPECT_GT(em, 1.3 * ec);
-    EXPECT_LE(maxEnergy(mpsph), mpsph.front().energy * (1 + 1e-6));
+    EXPECT_GT(km, 1.1 * kc);
 }
 
 // A free blob (no walls, no gravity) turning as a rigid body, with ω at eq. (9)'s fixed point ½ ∇×v = Ω:
