@@ -6,6 +6,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -30,11 +34,12 @@ struct Ellipsoid {
     double g[6];  // G's xx, xy, xz, yy, yz, zz (m⁻²)
     V3 extent;
     double weight;
+    double quarterInvGzz;  // 1 / (4 g_zz): a row's least q is A − B² / (4 g_zz)
 };
 
 Ellipsoid isotropic(double radius, double weight) {
     const double g = 1 / (radius * radius);
-    return Ellipsoid{{g, 0, 0, g, 0, g}, V3(radius), weight};
+    return Ellipsoid{{g, 0, 0, g, 0, g}, V3(radius), weight, 0.25 / g};
 }
 
 // G = Q (A R)⁻² Qᵀ from the neighbours' covariance C (m²): axes √(σ_k / σ_max), at least 1 / k_r.
@@ -49,7 +54,7 @@ Ellipsoid fromCovariance(const Eigen::Matrix3d& C, double R, double ratio) {
     const Eigen::Matrix3d G = Q * (a * R).cwiseAbs2().cwiseInverse().asDiagonal() * Q.transpose();
     const Eigen::Matrix3d Ginv = Q * (a * R).cwiseAbs2().asDiagonal() * Q.transpose();
     return Ellipsoid{{G(0, 0), G(0, 1), G(0, 2), G(1, 1), G(1, 2), G(2, 2)},
-                     V3(std::sqrt(Ginv(0, 0)), std::sqrt(Ginv(1, 1)), std::sqrt(Ginv(2, 2))), 1 / a.prod()};
+                     V3(std::sqrt(Ginv(0, 0)), std::sqrt(Ginv(1, 1)), std::sqrt(Ginv(2, 2))), 1 / a.prod(), 0.25 / G(2, 2)};
 }
 
 // Every particle's kernel: the seeds' smoothed centres and ellipsoids, the rest the isotropic kernel of radius R.
@@ -109,7 +114,7 @@ Kernels buildKernels(const ParticleView& p, const CellIndex& cells, const std::v
 }
 
 // Σ_j W_j at the 8³ voxels of the leaf at `origin`: every kernel whose box meets the leaf is scattered into the
-// voxels of its ellipsoid, row by row along z (a row's range from the quadratic's roots). Summation order is the
+// voxels of its ellipsoid, row by row along z (eight voxels at once with AVX-512). Summation order is the
 // cell index's, so the result is reproducible. `centres` indexes the smoothed centres with cells of side R, the
 // longest axis of any kernel.
 void scatterIntoLeaf(const CellIndex& centres, const Kernels& k, const Coord& origin, double dx, double* colour) {
@@ -131,16 +136,26 @@ void scatterIntoLeaf(const CellIndex& centres, const Kernels& k, const Coord& or
                 const double v = b * dx - d[1];
                 // q(w) = A + B w + g_zz w² along the row, w = c dx − d_z.
                 const double A = g[0] * u * u + 2 * g[1] * u * v + g[3] * v * v, B = 2 * (g[2] * u + g[4] * v);
-                const double disc = B * B - 4 * g[5] * (A - 1);
-                if (disc <= 0) continue;
-                const double root = std::sqrt(disc), w0 = (-B - root) / (2 * g[5]), w1 = (-B + root) / (2 * g[5]);
-                const int c0 = std::max(lo[2], int(std::ceil((w0 + d[2]) / dx)));
-                const int c1 = std::min(hi[2], int(std::floor((w1 + d[2]) / dx)));
+                if (A - B * B * e.quarterInvGzz >= 1) continue;  // the row's least q, at w = −B / (2 g_zz)
                 double* row = colour + (a * N + b) * N;  // OpenVDB's leaf offset order: a row of N voxels along z
-                for (int c = c0; c <= c1; ++c) {
+#if defined(__AVX512F__)
+                static_assert(N == 8, "one AVX-512 register of doubles per row");
+                // The row's N voxels at once (within the box's z range); each voxel's sum takes the kernels in the
+                // same order.
+                const __mmask8 in = __mmask8(((1u << (hi[2] + 1)) - 1) & ~((1u << lo[2]) - 1));
+                const __m512d w = _mm512_fmsub_pd(_mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0), _mm512_set1_pd(dx), _mm512_set1_pd(d[2]));
+                const __m512d q = _mm512_fmadd_pd(w, _mm512_fmadd_pd(_mm512_set1_pd(g[5]), w, _mm512_set1_pd(B)), _mm512_set1_pd(A));
+                const __m512d one = _mm512_set1_pd(1.0);
+                const __mmask8 near = _mm512_mask_cmp_pd_mask(in, q, one, _CMP_LT_OQ);
+                const __m512d t = _mm512_sub_pd(one, q);
+                const __m512d k = _mm512_maskz_mul_pd(near, _mm512_mul_pd(_mm512_mul_pd(t, t), t), _mm512_set1_pd(e.weight));
+                _mm512_storeu_pd(row, _mm512_add_pd(_mm512_loadu_pd(row), k));
+#else
+                for (int c = lo[2]; c <= hi[2]; ++c) {
                     const double w = c * dx - d[2], t = 1 - (A + w * (B + g[5] * w));
                     if (t > 0) row[c] += e.weight * t * t * t;
                 }
+#endif
             }
         }
     });
