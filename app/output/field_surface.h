@@ -72,16 +72,18 @@ public:
     void forEachCellWithCandidates(F&& f) const {
         forEachCellWithCandidates(f, [](std::size_t, std::size_t) { return true; });
     }
-    // The same for the cells where wanted(first, last) holds; the others' candidates are not gathered.
+    // The same for the cells where wanted(first, last) holds; the others' candidates are not gathered. With
+    // reach k the candidates come from the (2k + 1)³ cells around (a superset of those within k R).
     template <class F, class W>
-    void forEachCellWithCandidates(F&& f, W&& wanted) const {
+    void forEachCellWithCandidates(F&& f, W&& wanted, int reach = 1) const {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells_.size()), [&](const tbb::blocked_range<std::size_t>& r) {
             Candidates candidates;
+            const V3 extra((reach - 1) * R_);
             for (std::size_t c = r.begin(); c != r.end(); ++c) {
                 if (!wanted(begin_[c], begin_[c + 1])) continue;
                 candidates.clear();
                 const V3 x = position(order_[begin_[c]]);
-                forEachInBox(x, x, [&](std::uint32_t j) { candidates.push_back(position(j)); });
+                forEachInBox(x - extra, x + extra, [&](std::uint32_t j) { candidates.push_back(position(j)); });
                 f(begin_[c], begin_[c + 1], candidates);
             }
         });

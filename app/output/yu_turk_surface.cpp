@@ -27,6 +27,7 @@ constexpr double kLoneScale = 0.5;  // k_n
 // the offset's r/2 (the resting block's raw volume is 0.91 of its particles' at ½, 1.03 at 0.25) and the roughest
 // measured case, the settled pool, is smoothest (docs/outputs.md).
 constexpr double kIsoLevel = 0.3;
+constexpr int kCovarianceReach = 2;  // the covariance's neighbourhood, in R
 
 // One particle's kernel W(x) = weight · k((x − x̃)ᵀ G (x − x̃)) with support the ellipsoid (x − x̃)ᵀ G (x − x̃) < 1,
 // whose bounding box has half extents `extent` (m).
@@ -67,11 +68,70 @@ struct Kernels {
     const Ellipsoid& of(std::uint32_t i) const { return slot[i] == kInterior ? interior : ellipsoid[slot[i]]; }
 };
 
-// The weighted mean offset and covariance of the neighbours within R of each seed (Yu & Turk's eqs. 5–7 with
-// Zhu & Bridson's weights), their centres smoothed and their ellipsoids; cells without seeds are skipped.
+// Over the candidates within 2R of x: Σ w_C, Σ w_C d, Σ w_C d dᵀ (w_C = k(|d|² / (2R)²), d = x_j − x), and over
+// those within R: their count, Σ w and Σ w d (w = k(|d|² / R²)). Eight candidates at a time with AVX-512.
+struct NeighbourMoments {
+    double sum = 0, sumC = 0;
+    int neighbours = 0;
+    Eigen::Vector3d m = Eigen::Vector3d::Zero(), mC = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+};
+NeighbourMoments neighbourMoments(const CellIndex::Candidates& c, const V3& x, double invR2, double invRc2) {
+    NeighbourMoments r;
+    std::size_t j = 0;
+#if defined(__AVX512F__)
+    const __m512d px = _mm512_set1_pd(x[0]), py = _mm512_set1_pd(x[1]), pz = _mm512_set1_pd(x[2]);
+    const __m512d one = _mm512_set1_pd(1.0), inv = _mm512_set1_pd(invR2), invC = _mm512_set1_pd(invRc2);
+    __m512d s = _mm512_setzero_pd(), sx = s, sy = s, sz = s, sC = s, cx = s, cy = s, cz = s;
+    __m512d xx = s, xy = s, xz = s, yy = s, yz = s, zz = s;
+    int count = 0;
+    for (; j < c.size(); j += 8) {
+        const __mmask8 in = j + 8 <= c.size() ? __mmask8(0xff) : __mmask8((1u << (c.size() - j)) - 1);
+        const __m512d dx = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, &c.x[j]), px);
+        const __m512d dy = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, &c.y[j]), py);
+        const __m512d dz = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, &c.z[j]), pz);
+        const __m512d d2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
+        const __m512d qC = _mm512_mul_pd(d2, invC), q = _mm512_mul_pd(d2, inv);
+        const __mmask8 nearC = _mm512_mask_cmp_pd_mask(in, qC, one, _CMP_LT_OQ);
+        const __mmask8 near = _mm512_mask_cmp_pd_mask(in, q, one, _CMP_LT_OQ);
+        const __m512d tC = _mm512_sub_pd(one, qC), t = _mm512_sub_pd(one, q);
+        const __m512d wC = _mm512_maskz_mul_pd(nearC, _mm512_mul_pd(tC, tC), tC);
+        const __m512d w = _mm512_maskz_mul_pd(near, _mm512_mul_pd(t, t), t);
+        count += __builtin_popcount(near);
+        s = _mm512_add_pd(s, w);
+        sx = _mm512_fmadd_pd(w, dx, sx), sy = _mm512_fmadd_pd(w, dy, sy), sz = _mm512_fmadd_pd(w, dz, sz);
+        sC = _mm512_add_pd(sC, wC);
+        const __m512d wx = _mm512_mul_pd(wC, dx), wy = _mm512_mul_pd(wC, dy), wz = _mm512_mul_pd(wC, dz);
+        cx = _mm512_add_pd(cx, wx), cy = _mm512_add_pd(cy, wy), cz = _mm512_add_pd(cz, wz);
+        xx = _mm512_fmadd_pd(wx, dx, xx), xy = _mm512_fmadd_pd(wx, dy, xy), xz = _mm512_fmadd_pd(wx, dz, xz);
+        yy = _mm512_fmadd_pd(wy, dy, yy), yz = _mm512_fmadd_pd(wy, dz, yz), zz = _mm512_fmadd_pd(wz, dz, zz);
+    }
+    r.neighbours = count;
+    r.sum = _mm512_reduce_add_pd(s), r.sumC = _mm512_reduce_add_pd(sC);
+    r.m = Eigen::Vector3d(_mm512_reduce_add_pd(sx), _mm512_reduce_add_pd(sy), _mm512_reduce_add_pd(sz));
+    r.mC = Eigen::Vector3d(_mm512_reduce_add_pd(cx), _mm512_reduce_add_pd(cy), _mm512_reduce_add_pd(cz));
+    const double e[6] = {_mm512_reduce_add_pd(xx), _mm512_reduce_add_pd(xy), _mm512_reduce_add_pd(xz),
+                         _mm512_reduce_add_pd(yy), _mm512_reduce_add_pd(yz), _mm512_reduce_add_pd(zz)};
+    r.second << e[0], e[1], e[2], e[1], e[3], e[4], e[2], e[4], e[5];
+#endif
+    for (; j < c.size(); ++j) {
+        const Eigen::Vector3d d(c.x[j] - x[0], c.y[j] - x[1], c.z[j] - x[2]);
+        const double d2 = d.squaredNorm(), wC = kernel(d2 * invRc2);
+        if (wC == 0) continue;
+        r.sumC += wC, r.mC += wC * d, r.second += wC * d * d.transpose();
+        const double w = kernel(d2 * invR2);
+        if (w > 0) ++r.neighbours, r.sum += w, r.m += w * d;
+    }
+    return r;
+}
+
+// Each seed's neighbours' weighted mean offset within R (the centre's smoothing) and their weighted covariance
+// within 2R (Yu & Turk's neighbourhood r_i = 2h of a kernel of radius h; over R alone, ~20 neighbours, the axes are
+// noisy from particle to particle: docs/outputs.md), both with Zhu & Bridson's weights; then the ellipsoids.
+// Cells without seeds are skipped.
 Kernels buildKernels(const ParticleView& p, const CellIndex& cells, const std::vector<char>& seeds,
                      const YuTurkSettings& s) {
-    const double R = s.smoothingRadius, invR2 = 1 / (R * R);
+    const double R = s.smoothingRadius, invR2 = 1 / (R * R), invRc2 = invR2 / (kCovarianceReach * kCovarianceReach);
     Kernels k;
     k.centre.assign(p.position, p.position + p.size);
     k.slot.assign(p.size, Kernels::kInterior);
@@ -87,19 +147,10 @@ Kernels buildKernels(const ParticleView& p, const CellIndex& cells, const std::v
                 const std::uint32_t i = order[q];
                 if (!seeds[i]) continue;
                 const V3 x = cells.position(i);
-                double sum = 0;
-                Eigen::Vector3d m = Eigen::Vector3d::Zero();
-                Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-                int neighbours = -1;  // itself
-                for (std::size_t j = 0; j < c.size(); ++j) {
-                    const Eigen::Vector3d d(c.x[j] - x[0], c.y[j] - x[1], c.z[j] - x[2]);
-                    const double w = kernel(d.squaredNorm() * invR2);
-                    if (w == 0) continue;
-                    ++neighbours, sum += w, m += w * d, second += w * d * d.transpose();
-                }
-                m /= sum;
-                const Eigen::Matrix3d C = second / sum - m * m.transpose();
-                k.ellipsoid[k.slot[i]] = neighbours < kMinNeighbours
+                const NeighbourMoments nm = neighbourMoments(c, x, invR2, invRc2);
+                const Eigen::Vector3d m = nm.m / nm.sum, mC = nm.mC / nm.sumC;
+                const Eigen::Matrix3d C = nm.second / nm.sumC - mC * mC.transpose();
+                k.ellipsoid[k.slot[i]] = nm.neighbours - 1 < kMinNeighbours  // not counting itself
                                              ? isotropic(kLoneScale * R, 1 / std::pow(kLoneScale, 3))
                                              : fromCovariance(C, R, s.anisotropyRatio);
                 for (int a = 0; a < 3; ++a) k.centre[i][a] = Real(x[a] + s.centreSmoothing * m[a]);
@@ -109,7 +160,8 @@ Kernels buildKernels(const ParticleView& p, const CellIndex& cells, const std::v
             for (std::size_t q = first; q < last; ++q)
                 if (seeds[order[q]]) return true;
             return false;
-        });
+        },
+        kCovarianceReach);
     return k;
 }
 

@@ -335,12 +335,11 @@ SurfaceSettings yuTurk(double anisotropyRatio) {
 
 }  // namespace
 
-// What the anisotropic kernels are for: a one-layer sheet's neighbours lie in its plane, so its kernels flatten
-// to 1/k_r across it and its centres are smoothed into the plane, where the isotropic fields follow every
-// particle's height. Measured (±0.3 r jitter): yu_turk RMS 0.0079 r, with k_r = 1 0.114 r, zhu_bridson 0.0745 r.
-// On a two-layer sheet with the same jitter the colour field is the rougher one, 0.158 against 0.125 r
-// (docs/outputs.md).
-TEST(YuTurkSurface, OneLayerSheetIsSmootherThanWithIsotropicKernels) {
+// What the anisotropic kernels are for: a sheet's neighbours lie along it, so its kernels flatten across it and
+// its centres are smoothed towards it, where the isotropic fields follow every particle's height. Measured
+// (±0.3 r jitter): one layer, yu_turk RMS 0.0035 r, with k_r = 1 0.114 r, zhu_bridson 0.0745 r; two layers,
+// yu_turk 0.0556 r, zhu_bridson 0.125 r.
+TEST(YuTurkSurface, ThinSheetsAreSmootherThanWithIsotropicKernels) {
     const double amp = 0.3;
     const Flatness yt = jitteredSheet(yuTurk(4), amp), iso = jitteredSheet(yuTurk(1), amp),
                    zb = jitteredSheet(method("zhu_bridson"), amp);
@@ -348,13 +347,13 @@ TEST(YuTurkSurface, OneLayerSheetIsSmootherThanWithIsotropicKernels) {
                 iso.rms / kRadius, zb.rms / kRadius);
     EXPECT_LT(yt.rms, 0.5 * iso.rms);
     EXPECT_LT(yt.rms, 0.5 * zb.rms);
-    // Reported, not bounded: on two layers the colour field is the rougher one (docs/outputs.md).
     const Flatness yt2 = jitteredSheet(yuTurk(4), amp, 2), zb2 = jitteredSheet(method("zhu_bridson"), amp, 2);
     std::printf("two-layer sheet, top RMS: yu_turk %.4f r, zhu_bridson %.4f r\n", yt2.rms / kRadius, zb2.rms / kRadius);
+    EXPECT_LT(yt2.rms, 0.75 * zb2.rms);
 }
 
 // A face's kernels flatten along its normal, so a block's edges round over less than R: measured area over the
-// sharp block's 0.970 (k_r = 4), 0.961 (k_r = 1), zhu_bridson 0.961 (voxel r).
+// sharp block's 0.968 (k_r = 4), 0.961 (k_r = 1), zhu_bridson 0.961 (voxel r).
 TEST(YuTurkSurface, BlockEdgesAreSharperThanWithIsotropicKernels) {
     Particles p;
     addBlock(p, 24, 24, 24, Vec3d(0.003, -0.011, 0.002));
@@ -366,7 +365,7 @@ TEST(YuTurkSurface, BlockEdgesAreSharperThanWithIsotropicKernels) {
     };
     const double yt = area(yuTurk(4)), iso = area(yuTurk(1)), zb = area(method("zhu_bridson"));
     std::printf("deep block's area over the cube's: yu_turk %.5f, k_r = 1 %.5f, zhu_bridson %.5f\n", yt, iso, zb);
-    EXPECT_GT(yt - iso, 0.005);  // measured 0.0088
+    EXPECT_GT(yt - iso, 0.004);  // measured 0.0063
     EXPECT_GT(yt, zb);
     EXPECT_LE(yt, 1.0);
 }
