@@ -203,7 +203,7 @@ if(SWIRL_BLENDER_TESTS)
   find_program(BLENDER_EXECUTABLE blender)
   if(BLENDER_EXECUTABLE)
     set(blender_out ${CMAKE_CURRENT_BINARY_DIR}/blender_out)
-    foreach(method spheres zhu_bridson)
+    foreach(method spheres zhu_bridson yu_turk)
       add_test(NAME blender.write_frame_${method} COMMAND swirl run ${PROJECT_SOURCE_DIR}/assets/scenes/dam_break_3d.json
                --end-time 0 --set simulation.particle_radius=0.02 --set outputs.vdb.surface_method=${method}
                --set outputs.vdb.velocity=true --set outputs.vdb.density=true --out ${blender_out}/${method} --quiet)
