@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--surface-only")) surfaceOnlyRows = true;
         else if (!std::strcmp(argv[i], "--shape")) shapeOnly = true;
         else {
-            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method M] [--surface-only]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape]\n", argv[0]);
             return 2;
         }
     }
