@@ -11,6 +11,7 @@
 #include <openvdb/tools/LevelSetUtil.h>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
@@ -246,6 +247,33 @@ TEST_P(FieldSurface, IsolatedDropOfTwelveParticlesStaysAClosedBlobBesideAPool) {
     for (auto& t : m.triangles) v += P(t[0]).dot(P(t[1]).cross(P(t[2]))) / 6;
     for (auto& q : m.quads) v += (P(q[0]).dot(P(q[1]).cross(P(q[2]))) + P(q[0]).dot(P(q[2]).cross(P(q[3])))) / 6;
     EXPECT_NEAR(v / openvdb::tools::levelSetVolume(*g), 1.0, 0.02);
+}
+
+// The surface does not depend on the thread count: a pool with a splash of jittered drops above it, built on one
+// and on two threads, gives the same active voxels with the same values, bit for bit (every parallel stage writes
+// per particle or per leaf and sums in the cell index's order).
+TEST_P(FieldSurface, IsTheSameOnOneAndOnTwoThreads) {
+    Particles p;
+    addBlock(p, 16, 16, 6, Vec3d::Zero());
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> spread(0.0, 0.3), jitter(-0.5, 0.5);
+    for (int i = 0; i < 300; ++i) p.add(Vec3d(spread(rng), spread(rng), 0.15 + spread(rng) / 2));
+    for (int i = 0; i < 16; ++i)
+        for (int j = 0; j < 16; ++j) p.add(kRadius * Vec3d(1 + 2 * i + jitter(rng), 1 + 2 * j + jitter(rng), 13 + jitter(rng)));
+    auto build = [&](int threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+        return buildSurface(p.view(), method(GetParam()));
+    };
+    const auto one = build(1), two = build(2);
+    ASSERT_EQ(one->activeVoxelCount(), two->activeVoxelCount());
+    auto acc = two->getConstAccessor();
+    std::size_t differ = 0;
+    for (auto v = one->cbeginValueOn(); v; ++v) {
+        float other;
+        if (!acc.probeValue(v.getCoord(), other) || other != *v) ++differ;
+    }
+    EXPECT_EQ(differ, 0u);
+    EXPECT_GT(one->activeVoxelCount(), 10000u);  // the comparison covers a real band
 }
 
 namespace {
