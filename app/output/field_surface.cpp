@@ -262,6 +262,13 @@ void conserveVolumePerPiece(openvdb::FloatGrid& grid, const ParticleView& p, dou
 
 }  // namespace
 
+openvdb::FloatGrid::Ptr gridOnMask(const openvdb::MaskGrid& mask, float band) {
+    auto grid = openvdb::FloatGrid::create(band);
+    grid->setTransform(mask.transform().copy());
+    grid->tree().topologyUnion(mask.tree());
+    return grid;
+}
+
 openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, double halfWidth, double R, double reach,
                                           const std::vector<Aabb>& tanks, const PhiStage& phi) {
     const float band = float(halfWidth * dx);
@@ -271,7 +278,8 @@ openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, doub
     } else {
         const CellIndex cells(p, R);
         const auto xf = openvdb::math::Transform::createLinearTransform(dx);
-        // The largest volume offset (m): a lone particle's is −0.26 r (r̄ = 1.5 r down to the radius of (2r)³).
+        // The largest volume offset (m): zhu_bridson's lone particle needs −0.26 r (r̄ = 1.5 r down to the radius of
+        // (2r)³).
         const double maxOffset = 0.5 * p.radius;
         const float wideBand = float(band + maxOffset);  // so that the offset band still spans ±band
         // Outwards the mask must reach `reach` plus the wide band beyond a seed's voxel.

@@ -112,6 +112,9 @@ double fullLatticeSum(double Rr);
 // Σ_j k(|x_j − x| / R) and Σ_j k(…) (x_j − x) over the candidates (R⁻² = invR2, m⁻²).
 void kernelSums(const CellIndex::Candidates& c, const V3& x, double invR2, double& sum, V3& moment);
 
+// A grid with the mask's voxels active, background +band (m): what a φ stage fills, leaf by leaf.
+openvdb::FloatGrid::Ptr gridOnMask(const openvdb::MaskGrid& mask, float band);
+
 // The method's φ stage: the raw φ (< 0 inside, its zero crossing the surface, clamped to ±wideBand, m) on every
 // voxel of the band mask. `seeds[i]` is 1 for the particles that seeded the mask (the outer layer and spray).
 using PhiStage = std::function<openvdb::FloatGrid::Ptr(const CellIndex& cells, const openvdb::MaskGrid& mask,

@@ -35,12 +35,11 @@ struct Ellipsoid {
     double g[6];  // G's xx, xy, xz, yy, yz, zz (m⁻²)
     V3 extent;
     double weight;
-    double quarterInvGzz;  // 1 / (4 g_zz): a row's least q is A − B² / (4 g_zz)
 };
 
 Ellipsoid isotropic(double radius, double weight) {
     const double g = 1 / (radius * radius);
-    return Ellipsoid{{g, 0, 0, g, 0, g}, V3(radius), weight, 0.25 / g};
+    return Ellipsoid{{g, 0, 0, g, 0, g}, V3(radius), weight};
 }
 
 // G = Q (A R)⁻² Qᵀ from the neighbours' covariance C (m²): axes √(σ_k / σ_max), at least 1 / k_r.
@@ -55,7 +54,7 @@ Ellipsoid fromCovariance(const Eigen::Matrix3d& C, double R, double ratio) {
     const Eigen::Matrix3d G = Q * (a * R).cwiseAbs2().cwiseInverse().asDiagonal() * Q.transpose();
     const Eigen::Matrix3d Ginv = Q * (a * R).cwiseAbs2().asDiagonal() * Q.transpose();
     return Ellipsoid{{G(0, 0), G(0, 1), G(0, 2), G(1, 1), G(1, 2), G(2, 2)},
-                     V3(std::sqrt(Ginv(0, 0)), std::sqrt(Ginv(1, 1)), std::sqrt(Ginv(2, 2))), 1 / a.prod(), 0.25 / G(2, 2)};
+                     V3(std::sqrt(Ginv(0, 0)), std::sqrt(Ginv(1, 1)), std::sqrt(Ginv(2, 2))), 1 / a.prod()};
 }
 
 // Every particle's kernel: the seeds' smoothed centres and ellipsoids, the rest the isotropic kernel of radius R.
@@ -182,13 +181,14 @@ void scatterIntoLeaf(const CellIndex& centres, const Kernels& k, const Coord& or
             if (lo[a] > hi[a]) return;
         }
         const double* g = e.g;
+        const double quarterInvGzz = 0.25 / g[5];  // a row's least q is A − B² / (4 g_zz)
         for (int a = lo[0]; a <= hi[0]; ++a) {
             const double u = a * dx - d[0];
             for (int b = lo[1]; b <= hi[1]; ++b) {
                 const double v = b * dx - d[1];
                 // q(w) = A + B w + g_zz w² along the row, w = c dx − d_z.
                 const double A = g[0] * u * u + 2 * g[1] * u * v + g[3] * v * v, B = 2 * (g[2] * u + g[4] * v);
-                if (A - B * B * e.quarterInvGzz >= 1) continue;  // the row's least q, at w = −B / (2 g_zz)
+                if (A - B * B * quarterInvGzz >= 1) continue;  // the row's least q, at w = −B / (2 g_zz)
                 double* row = colour + (a * N + b) * N;  // OpenVDB's leaf offset order: a row of N voxels along z
 #if defined(__AVX512F__)
                 static_assert(N == 8, "one AVX-512 register of doubles per row");
@@ -217,9 +217,7 @@ void scatterIntoLeaf(const CellIndex& centres, const Kernels& k, const Coord& or
 // pipeline makes it a distance). Leaves run in parallel, one scatter per leaf.
 openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& centres, const Kernels& k, const openvdb::MaskGrid& mask,
                                      double R, double latticeSum, float band) {
-    auto grid = openvdb::FloatGrid::create(band);
-    grid->setTransform(mask.transform().copy());
-    grid->tree().topologyUnion(mask.tree());
+    auto grid = gridOnMask(mask, band);
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
     const double dx = grid->voxelSize()[0];
     constexpr int N3 = int(openvdb::FloatTree::LeafNodeType::SIZE);

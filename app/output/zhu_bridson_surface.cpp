@@ -80,9 +80,7 @@ void scatterIntoLeaf(const CellIndex& cells, const Coord& origin, double dx, dou
 // is within R (the distance there exceeds R − r̄ > 0). Leaves run in parallel (TBB), one scatter per leaf.
 openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& cells, const openvdb::MaskGrid& mask, double R, double rbar,
                                      float band) {
-    auto grid = openvdb::FloatGrid::create(band);
-    grid->setTransform(mask.transform().copy());
-    grid->tree().topologyUnion(mask.tree());
+    auto grid = gridOnMask(mask, band);
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
     const double dx = grid->voxelSize()[0];
     tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
