@@ -45,6 +45,7 @@ CASES=(
   "10000 0.01 ghosts vcsph_walls 60 -"  "10000 0.0045 ghosts vcsph_walls 60 -"
   "10000 0.0045 ghosts mpsph0.01 60 cw"  "10000 0.0045 ghosts mpsph0.02 60 cw"
   "10000 0.0045 ghosts csph 60 cw"    "10000 0.0045 ghosts vcsph 60 cw"   "10000 0.0045 ghosts mpsph 60 cw"
+  "10000 0.0045 ghosts mpsph0.2 60 cw"
 )
 failed=()
 
