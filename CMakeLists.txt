@@ -68,6 +68,7 @@ add_library(fluid
   fluid/neighborhood.cpp
   fluid/boundary.cpp
   fluid/dfsph.cpp
+  fluid/dfsph_bounded_cg.cpp
   fluid/simulation.cpp
   fluid/step_guard.cpp
   fluid/effects/gravity.cpp

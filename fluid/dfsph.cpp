@@ -1,6 +1,7 @@
 #include "fluid/dfsph.h"
 
 #include "fluid/boundary_reactions.h"
+#include "fluid/dfsph_pass_data.h"
 #include "fluid/simulation.h"
 
 #include <algorithm>
@@ -9,161 +10,9 @@
 
 namespace swirl {
 
-// The data every DFSPH pass reads, gathered once per call.
-struct DfsphPassData {
-    const NeighborList& fn;
-    const NeighborList& bn;
-    const Vec3* x;
-    Vec3* v;
-    const Vec3* xb;
-    const Vec3* vb;
-    const Real* psi;
-    Real V;
-
-    explicit DfsphPassData(Simulation& sim)
-        : fn(sim.fluidNeighbors()),
-          bn(sim.boundaryNeighbors()),
-          x(sim.fluid().get<Vec3>("x").data()),
-          v(sim.fluid().get<Vec3>("v").data()),
-          xb(sim.boundary().get<Vec3>("x").data()),
-          vb(sim.boundary().get<Vec3>("v").data()),
-          psi(sim.boundary().get<Real>("volume").data()),
-          V(sim.particleVolume()) {}
-
-    // (M κ)_i = V Σ_j (κ_i + κ_j) ∇W_ij + κ_i Σ_b ψ_b ∇W_ib.
-    Vec3 pressureGradient(std::size_t i, const Real* k) const {
-        const Vec3 xi = x[i];
-        const Real ki = k[i];
-        const Index* nj = fn.begin(i);
-        const Real* fj = fn.gradFactors(i);
-        Vec3 a = Vec3::Zero();
-        for (Index n = 0, c = fn.count(i); n < c; ++n) {
-            const Index j = nj[n];
-            a += ((ki + k[j]) * fj[n]) * (xi - x[j]);
-        }
-        return pressureGradientBoundary(i, k, a);
-    }
-
-    // pressureGradient of i0 and i1 together. Each particle's sum runs in its own list order, so the results
-    // are bit-identical to two calls; but the two chains of dependent FMAs are independent and overlap, where
-    // one particle's chain alone waits on the FMA latency every pair (docs/performance.md, "physical floor").
-    void pressureGradient2(std::size_t i0, std::size_t i1, const Real* k, Vec3& out0, Vec3& out1) const {
-        const Vec3 x0 = x[i0], x1 = x[i1];
-        const Real k0 = k[i0], k1 = k[i1];
-        const Index *nj0 = fn.begin(i0), *nj1 = fn.begin(i1);
-        const Real *fj0 = fn.gradFactors(i0), *fj1 = fn.gradFactors(i1);
-        const Index c0 = fn.count(i0), c1 = fn.count(i1);
-        Vec3 a0 = Vec3::Zero(), a1 = Vec3::Zero();
-        Index n = 0;
-        for (const Index c = std::min(c0, c1); n < c; ++n) {
-            const Index j0 = nj0[n], j1 = nj1[n];
-            a0 += ((k0 + k[j0]) * fj0[n]) * (x0 - x[j0]);
-            a1 += ((k1 + k[j1]) * fj1[n]) * (x1 - x[j1]);
-        }
-        for (Index m = n; m < c0; ++m) a0 += ((k0 + k[nj0[m]]) * fj0[m]) * (x0 - x[nj0[m]]);
-        for (Index m = n; m < c1; ++m) a1 += ((k1 + k[nj1[m]]) * fj1[m]) * (x1 - x[nj1[m]]);
-        out0 = pressureGradientBoundary(i0, k, a0);
-        out1 = pressureGradientBoundary(i1, k, a1);
-    }
-
-    // V times the fluid sum `a`, plus κ_i Σ_b ψ_b ∇W_ib.
-    Vec3 pressureGradientBoundary(std::size_t i, const Real* k, Vec3 a) const {
-        const Vec3 xi = x[i];
-        const Real ki = k[i];
-        a *= V;
-        if (ki != Real(0)) {
-            const Index* nb = bn.begin(i);
-            const Real* fb = bn.gradFactors(i);
-            Vec3 gb = Vec3::Zero();
-            for (Index n = 0, c = bn.count(i); n < c; ++n) gb += (psi[nb[n]] * fb[n]) * (xi - xb[nb[n]]);
-            a += ki * gb;
-        }
-        return a;
-    }
-
-    // (D u)_i = V Σ_j (u_i − u_j)·∇W_ij + Σ_b ψ_b (u_i − u_b)·∇W_ib, with u_b the boundary velocity
-    // when `boundaryU` is given, else 0.
-    Real divergence(std::size_t i, const Vec3* u, const Vec3* boundaryU) const {
-        const Vec3 xi = x[i], ui = u[i];
-        const Index* nj = fn.begin(i);
-        const Real* fj = fn.gradFactors(i);
-        Real s = 0;
-        for (Index n = 0, c = fn.count(i); n < c; ++n) {
-            const Index j = nj[n];
-            s += fj[n] * (ui - u[j]).dot(xi - x[j]);
-        }
-        return divergenceBoundary(i, u, boundaryU, s);
-    }
-
-    // divergence of i0 and i1 together, bit-identical to two calls (see pressureGradient2).
-    void divergence2(std::size_t i0, std::size_t i1, const Vec3* u, const Vec3* boundaryU, Real& out0,
-                     Real& out1) const {
-        const Vec3 x0 = x[i0], u0 = u[i0], x1 = x[i1], u1 = u[i1];
-        const Index *nj0 = fn.begin(i0), *nj1 = fn.begin(i1);
-        const Real *fj0 = fn.gradFactors(i0), *fj1 = fn.gradFactors(i1);
-        const Index c0 = fn.count(i0), c1 = fn.count(i1);
-        Real s0 = 0, s1 = 0;
-        Index n = 0;
-        for (const Index c = std::min(c0, c1); n < c; ++n) {
-            const Index j0 = nj0[n], j1 = nj1[n];
-            s0 += fj0[n] * (u0 - u[j0]).dot(x0 - x[j0]);
-            s1 += fj1[n] * (u1 - u[j1]).dot(x1 - x[j1]);
-        }
-        for (Index m = n; m < c0; ++m) s0 += fj0[m] * (u0 - u[nj0[m]]).dot(x0 - x[nj0[m]]);
-        for (Index m = n; m < c1; ++m) s1 += fj1[m] * (u1 - u[nj1[m]]).dot(x1 - x[nj1[m]]);
-        out0 = divergenceBoundary(i0, u, boundaryU, s0);
-        out1 = divergenceBoundary(i1, u, boundaryU, s1);
-    }
-
-    // V times the fluid sum `s`, plus the boundary sum.
-    Real divergenceBoundary(std::size_t i, const Vec3* u, const Vec3* boundaryU, Real s) const {
-        const Vec3 xi = x[i], ui = u[i];
-        s *= V;
-        const Index* nb = bn.begin(i);
-        const Real* fb = bn.gradFactors(i);
-        for (Index n = 0, c = bn.count(i); n < c; ++n) {
-            const Index b = nb[n];
-            const Vec3 ub = boundaryU ? Vec3(ui - boundaryU[b]) : ui;
-            s += psi[b] * fb[n] * ub.dot(xi - xb[b]);
-        }
-        return s;
-    }
-};
-
-namespace {
-
-using PassData = DfsphPassData;
-
-// mp = M p over all particles, two at a time (bit-identical to one at a time, faster: see pressureGradient2).
-void multiplyPressureGradient(const PassData& d, std::size_t n, const Real* p, Vec3* mp) {
-    forEachChunk(n, [&](std::size_t b, std::size_t e) {
-        std::size_t i = b;
-        for (; i + 1 < e; i += 2) d.pressureGradient2(i, i + 1, p, mp[i], mp[i + 1]);
-        if (i < e) mp[i] = d.pressureGradient(i, p);
-    });
-}
-
-// q = Δt² D mp on the active set (0 elsewhere), pairs of active particles two at a time.
-void multiplyDivergence(const PassData& d, std::size_t n, const Vec3* mp, const std::uint8_t* active, Real dt2,
-                        Real* q) {
-    forEachChunk(n, [&](std::size_t b, std::size_t e) {
-        std::size_t i = b;
-        for (; i + 1 < e; i += 2) {
-            if (active[i] && active[i + 1]) {
-                Real s0, s1;
-                d.divergence2(i, i + 1, mp, nullptr, s0, s1);
-                q[i] = dt2 * s0;
-                q[i + 1] = dt2 * s1;
-            } else {
-                q[i] = active[i] ? dt2 * d.divergence(i, mp, nullptr) : Real(0);
-                q[i + 1] = active[i + 1] ? dt2 * d.divergence(i + 1, mp, nullptr) : Real(0);
-            }
-        }
-        if (i < e) q[i] = active[i] ? dt2 * d.divergence(i, mp, nullptr) : Real(0);
-    });
-}
-
-}  // namespace
+using dfsph_detail::PassData;
+using dfsph_detail::multiplyDivergence;
+using dfsph_detail::multiplyPressureGradient;
 
 DfsphSolver::DfsphSolver() = default;
 DfsphSolver::~DfsphSolver() = default;
@@ -234,7 +83,7 @@ void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
     kappaStep_ = &fluid.addScratch<Real>("dfsph.kappa_step", Real(0));
     error_ = &fluid.addScratch<Real>("dfsph.error", Real(0));
     active_ = &fluid.addScratch<std::uint8_t>("dfsph.active", std::uint8_t(0));
-    if (iteration == PressureIteration::ConjugateGradient) {
+    if (iteration != PressureIteration::Jacobi) {
         direction_ = &fluid.addScratch<Real>("dfsph.cg_direction", Real(0));
         product_ = &fluid.addScratch<Real>("dfsph.cg_product", Real(0));
         mp_ = &fluid.addScratch<Vec3>("dfsph.cg_mp", Vec3::Zero());
@@ -329,11 +178,11 @@ double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) 
 
 template <class Pass>
 int DfsphSolver::solve(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations,
-                       double dt, Pass&& pass, double& error, bool& fellBack) {
+                       double dt, double warmStart, Index minNeighbors, Pass&& pass, double& error, bool& fellBack) {
     const std::size_t n = sim.ownedCount();
     Real* kt = total.data();
     Real* ks = kappaStep_->data();
-    const double warmStart = sim.settings().pressure.warmStartFactor;
+
     if (warmStart > 0) {
         // Warm start only inside the fluid (density within 1 % of ρ0 or above): last step's pressure on
         // a particle that is now at the free surface would only spray it off.
@@ -348,8 +197,19 @@ int DfsphSolver::solve(Simulation& sim, Field<Real>& total, double tolerance, in
     } else {
         forEachParticle(n, [&](std::size_t i) { kt[i] = 0; });
     }
-    if (sim.settings().pressure.iteration == PressureIteration::ConjugateGradient)
-        return solveConjugateGradient(sim, total, tolerance, minIterations, maxIterations, dt, pass, error, fellBack);
+    switch (sim.settings().pressure.iteration) {
+        case PressureIteration::ConjugateGradient:
+            return solveConjugateGradient(sim, total, tolerance, minIterations, maxIterations, dt, pass, error, fellBack);
+        case PressureIteration::BoundedConjugateGradient: {
+            error = pass(false);
+            const int it = solveBoundedConjugateGradient(sim, total, tolerance, minIterations, maxIterations, dt,
+                                                         minNeighbors, error, fellBack);
+            if (!fellBack) return it;
+            return it + solveJacobi(sim, total, tolerance, minIterations, std::max(0, maxIterations - it), dt, pass, error);
+        }
+        case PressureIteration::Jacobi:
+            break;
+    }
     return solveJacobi(sim, total, tolerance, minIterations, maxIterations, dt, pass, error);
 }
 
@@ -433,10 +293,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     const double dt2 = dt * dt;
     const Real precond = Real(1.0 / dt2);  // z = α r / Δt² ≈ (Δt² A_ii)⁻¹ r
     const Real dtR = Real(dt);
-    bodySink_ = sim.boundaryReactions();
-    const bool implicitBodies =
-        sim.settings().pressure.implicitBodies && bodySink_ && bodySink_->anyResponsive() && nearBody_;
-    if (implicitBodies) markParticlesNearBodies(d, n);
+    const bool implicitBodies = prepareImplicitBodies(sim, d);
 
     error = pass(false);
     int it = 0;
@@ -518,6 +375,17 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     return it;
 }
 
+// The bounded solve's divergence pass starts from zero: last step's κ_v, where the flow now expands, would be
+// taken back by a projection nearly every step (a fifth of the 118k bench's particles), one product more than
+// the one iteration the solve usually needs. Its density solve starts from a larger share than CG's, since what
+// the surface no longer needs is projected away instead of pulling (docs/performance.md, "bounded_cg").
+double DfsphSolver::divergenceWarmStart(const PressureSolverSettings& ps) {
+    return ps.iteration == PressureIteration::BoundedConjugateGradient ? 0.0 : ps.warmStartFactor;
+}
+double DfsphSolver::densityWarmStart(const PressureSolverSettings& ps) {
+    return ps.iteration == PressureIteration::BoundedConjugateGradient ? ps.boundedWarmStartFactor : ps.warmStartFactor;
+}
+
 void DfsphSolver::solveDivergence(Simulation& sim, StepReport& report) {
     const auto& ps = sim.settings().pressure;
     const double dt = sim.dt();
@@ -527,6 +395,7 @@ void DfsphSolver::solveDivergence(Simulation& sim, StepReport& report) {
     report.divergenceFellBack = false;
     report.divergenceIterations =
         solve(sim, *kappaV_, tolerance, ps.minDivergenceIterations, ps.maxDivergenceIterations, dt,
+              divergenceWarmStart(ps), Index(sim.dimension() == 2 ? ps.minNeighborsDivergence2d : ps.minNeighborsDivergence3d),
               [&](bool reuse) { return divergencePass(sim, dt, reuse); }, error,
               report.divergenceFellBack);
     report.divergenceErrorPercent = error * 100.0;
@@ -540,6 +409,7 @@ void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
     double error = 0;
     report.pressureFellBack = false;
     report.pressureIterations = solve(sim, *kappa_, tolerance, ps.minIterations, ps.maxIterations, dt,
+                                      densityWarmStart(ps), Index(0),
                                       [&](bool reuse) { return densityPass(sim, dt, reuse); }, error,
                                       report.pressureFellBack);
     report.densityErrorPercent = error * 100.0;

@@ -22,6 +22,10 @@
 //     column at Δt = 5 ms needs tens of Jacobi iterations per step and diverges when they are capped.
 //     When the solve is done, particles that the new pressure compressed join the set and the solve
 //     repeats (rarely more than once).
+//   - "bounded_cg" (fluid/dfsph_bounded_cg.cpp): the same CG inside a primal-dual active-set loop, so that
+//     κ ≥ 0 everywhere, as with Jacobi, and a free surface is never pulled: CG on the particles with κ > 0,
+//     then κ < 0 projected to 0 and compressed particles at κ = 0 released, repeated until both hold.
+//     About 1.2× CG's products per step; no tension to clump spray into pairs.
 // Rigid bodies (CG): a dynamic body's velocity responds to the pressure within the solve. For a
 // direction p, the body receives F_k = Σ m p_i ψ_b ∇W_ib and its torque, its samples change velocity by
 // Δt (F_k/M_k + (I_k⁻¹ τ_k) × r_b), and that enters the predicted divergence: A gains J M_b⁻¹ Jᵀ, still
@@ -100,15 +104,25 @@ private:
     // Warm start, then the chosen iteration until the mean error is below `tolerance` (after at least
     // minIterations) or maxIterations is reached. Returns the number of iterations after the warm start;
     // `fellBack` is set when a CG solve diverged and Jacobi finished it.
+    // Particles with fewer than minNeighbors neighbours (fluid + boundary) take no pressure ("bounded_cg";
+    // the passes leave them out of the others).
+    // `warmStart`: the share of last step's κ applied first.
     template <class Pass>
     int solve(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations, double dt,
-              Pass&& pass, double& error, bool& fellBack);
+              double warmStart, Index minNeighbors, Pass&& pass, double& error, bool& fellBack);
+    static double divergenceWarmStart(const PressureSolverSettings& ps);
+    static double densityWarmStart(const PressureSolverSettings& ps);
     template <class Pass>
     int solveJacobi(Simulation& sim, Field<Real>& total, double tolerance, int minIterations, int maxIterations,
                     double dt, Pass&& pass, double& error);
     template <class Pass>
     int solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack);
+    // "bounded_cg" (fluid/dfsph_bounded_cg.cpp): CG that keeps every κ ≥ 0, after the pass has filled b.
+    // Particles with fewer than minNeighbors neighbours stay out. Returns the products it took; `diverged`
+    // is set (and its velocity change undone) when the residual grew, for Jacobi to finish.
+    int solveBoundedConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
+                                      int maxIterations, double dt, Index minNeighbors, double& error, bool& diverged);
 
     // Implicit rigid bodies (CG only): the velocity change u_k = m_k⁻¹ F_k(p), Ω_k = I_k⁻¹ τ_k(p) that a
     // pressure direction p gives each body, per unit Δt.
@@ -116,6 +130,8 @@ private:
     // Σ_b ψ_b (u_k + Ω_k × r_b)·∇W_ib at fluid particle i, with the solve's pass data.
     Real bodyResponseDivergence(const DfsphPassData& d, std::size_t i) const;
     void markParticlesNearBodies(const DfsphPassData& d, std::size_t n);
+    // Whether the CG solves treat the responding bodies implicitly this step (and marks who touches them).
+    bool prepareImplicitBodies(Simulation& sim, const DfsphPassData& d);
     double applySystem(Simulation& sim, const DfsphPassData& d, bool implicitBodies, const Real* p, Vec3* mp, Real* q,
                        const std::uint8_t* active, Real dt2);
     BoundaryReactions* bodySink_ = nullptr;  // the coupling's bodies, for the responses (not owned)
@@ -149,7 +165,23 @@ private:
         }
     };
     ChunkReducer<SumPair> pairReducer_;
-    // CG only (registered when the scene chooses it):
+    // The sums of one sweep of the bounded CG (fluid/dfsph_bounded_cg.cpp), combined in chunk order.
+    struct BoundedSums {
+        double free = 0;        // Σ |r| (or max(r, 0)) over the free set F
+        double atZero = 0;      // Σ max(r, 0) over the particles held at κ = 0
+        double compressed = 0;  // Σ max(r, 0), the solve's reported error
+        double rz = 0;          // Σ_F r z, for CG
+        BoundedSums& operator+=(const BoundedSums& o) {
+            free += o.free;
+            atZero += o.atZero;
+            compressed += o.compressed;
+            rz += o.rz;
+            return *this;
+        }
+    };
+    struct BoundedCg;  // one bounded solve's state and stages
+    ChunkReducer<BoundedSums> boundedReducer_;
+    // CG and bounded CG only (registered when the scene chooses them):
     Field<Real>* direction_ = nullptr;  // scratch: search direction p
     Field<Real>* product_ = nullptr;    // scratch: Δt² A p
     Field<Vec3>* mp_ = nullptr;         // scratch: M p

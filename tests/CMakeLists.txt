@@ -34,6 +34,7 @@ add_executable(swirl_tests
   unit/output_content_test.cpp
   unit/sample_cli_test.cpp
   unit/solver_properties_test.cpp
+  unit/bounded_cg_test.cpp
   unit/probes_test.cpp
   unit/run_estimate_test.cpp
 )

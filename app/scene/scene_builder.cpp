@@ -148,8 +148,10 @@ FluidSettings readSimulationSettings(const Context& ctx, const Json& scene) {
     if (fs.timeStep.minStep > fs.timeStep.maxStep)
         ctx.fail("simulation.time_step", "min (" + ts["min"].dump() + " s) is larger than max (" + ts["max"].dump() + " s)");
     const Json& ps = sim["pressure"];
-    fs.pressure.iteration = ps["iteration"].get<std::string>() == "jacobi" ? PressureIteration::Jacobi
-                                                                            : PressureIteration::ConjugateGradient;
+    const std::string iteration = ps["iteration"].get<std::string>();
+    fs.pressure.iteration = iteration == "jacobi"       ? PressureIteration::Jacobi
+                            : iteration == "bounded_cg" ? PressureIteration::BoundedConjugateGradient
+                                                        : PressureIteration::ConjugateGradient;
     fs.pressure.maxDensityErrorPercent = ps["max_density_error_percent"].get<double>();
     fs.pressure.maxDivergenceErrorPercent = ps["max_divergence_error_percent"].get<double>();
     fs.pressure.minIterations = ps["min_iterations"].get<int>();
@@ -158,6 +160,7 @@ FluidSettings readSimulationSettings(const Context& ctx, const Json& scene) {
     fs.pressure.minDivergenceIterations = ps["min_divergence_iterations"].get<int>();
     fs.pressure.maxDivergenceIterations = ps["max_divergence_iterations"].get<int>();
     fs.pressure.warmStartFactor = ps["warm_start"].get<double>();
+    fs.pressure.boundedWarmStartFactor = ps["bounded_warm_start"].get<double>();
     fs.pressure.stopOnCompressionOnly = ps["cg_stop_on_compression"].get<bool>();
     fs.pressure.implicitBodies = ps["implicit_bodies"].get<bool>();
     if (fs.pressure.minIterations > fs.pressure.maxIterations)

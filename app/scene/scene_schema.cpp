@@ -64,8 +64,8 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.time_step.viscous", T::Number, 0.25, "", 0, 0.38,
                      "C_ν: with viscosity (or micropolar ν, ζ) Δt ≤ C_ν (2r)²/ν; the explicit SPH Laplacian is unstable above 0.38 in 2D, 0.34 in 3D", true));
     p.push_back(object("simulation.pressure", T::Object, "DFSPH pressure solver (Bender & Koschier 2017)"));
-    p.push_back(choice("simulation.pressure.iteration", "cg", {"cg", "jacobi"},
-                       "how each DFSPH solve iterates: preconditioned conjugate gradients (fast in deep columns; its pressure may go negative), or the paper's Jacobi (pressure ≥ 0: use it for boxes full of fluid driven by a lid)"));
+    p.push_back(choice("simulation.pressure.iteration", "cg", {"cg", "bounded_cg", "jacobi"},
+                       "how each DFSPH solve iterates: preconditioned conjugate gradients (fast in deep columns; its pressure may go negative, which clumps spray into pairs), bounded_cg (conjugate gradients inside an active-set loop that keeps the pressure ≥ 0: no tension, about CG's cost per run), or the paper's Jacobi (pressure ≥ 0, slow in deep columns)"));
     p.push_back(leaf("simulation.pressure.max_density_error_percent", T::Number, 0.01, "%", 0, 100,
                      "tolerance of the constant-density solve: mean (ρ − ρ0)/ρ0", true));
     p.push_back(leaf("simulation.pressure.max_divergence_error_percent", T::Number, 0.1, "%", 0, 100,
@@ -88,7 +88,9 @@ std::vector<ParamSpec> buildRegistry() {
                      "cg: dynamic rigid bodies respond to the pressure inside the solve (false: explicit coupling, "
                      "cheaper per iteration; bodies pressed on fluid films can be kicked away)"));
     p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
-                     "share of last step's pressure applied before iterating (0 disables the warm start)"));
+                     "cg, jacobi: share of last step's pressure applied before iterating (0 disables the warm start)"));
+    p.push_back(leaf("simulation.pressure.bounded_warm_start", T::Number, 0.9, "", 0, 1,
+                     "bounded_cg: the same share for its density solve (its divergence solve starts from zero)"));
     p.push_back(object("simulation.domain", T::OptionalObject,
                        "region the fluid must stay in: leaving it stops the run (default: the boundaries and fluid blocks, plus 4r; "
                        "fluid leaving it is then an error only when every block starts in a closed tank)"));

@@ -51,7 +51,7 @@ std::vector<BadInput> cases() {
         {"unknown_key", {at("unknown_key", "simulation.particle_radus", "unknown key; did you mean 'particle_radius'?")}},
         {"wrong_type", {at("wrong_type", "simulation.particle_radius", "expected a number in (0, 10] m, got the string \"0.02\"")}},
         {"wrong_type_bool", {at("wrong_type_bool", "boundaries[0].inside", "expected true or false, got the number 1")}},
-        {"bad_choice", {at("bad_choice", "simulation.pressure.iteration", "expected one of \"cg\", \"jacobi\", got \"gauss_seidel\"")}},
+        {"bad_choice", {at("bad_choice", "simulation.pressure.iteration", "expected one of \"cg\", \"bounded_cg\", \"jacobi\", got \"gauss_seidel\"")}},
         {"zero_particle_radius", {at("zero_particle_radius", "simulation.particle_radius", "expected a number in (0, 10] m, got 0")}},
         {"negative_body_radius", {at("negative_body_radius", "rigid_bodies[0].radius", "expected a number in (0, 10000] m, got -0.05")}},
         {"zero_fluid_density", {at("zero_fluid_density", "fluid.density", "expected a number in (0, 100000] kg/m³, got 0")}},

@@ -116,9 +116,10 @@ TEST(DfsphWarmStart, CutsTheDensitySolveIterationsOfAColumnAtRest) {
 // The pressure solver's options, each by what it promises (docs/scene_format.md, simulation.pressure.*), on the
 // 2D column at rest of restingColumn (CG unless said).
 
-// Jacobi adds only non-negative pressure increments (max(0, compression) α/Δt², fluid/dfsph.cpp): the stiffness
-// κ never goes below zero, so a free surface is never pulled in. CG solves the linear system as it is and does
-// produce negative κ at the surface of the same column (measured below), so the property is Jacobi's own.
+// Jacobi adds only non-negative pressure increments (max(0, compression) α/Δt², fluid/dfsph.cpp), and bounded_cg
+// projects κ < 0 to 0 (fluid/dfsph_bounded_cg.cpp): with either, the stiffness κ of both solves never goes below
+// zero, so a free surface is never pulled in. CG solves the linear system as it is and does produce negative κ at
+// the surface of the same column (measured below), so the property is theirs, not the column's.
 TEST(DfsphJacobi, PressureIsNeverNegativeWhereCgGoesBelowZero) {
     auto lowestKappa = [](const char* iteration) {
         BuiltScene b = restingColumn({{"iteration", iteration}});
@@ -126,15 +127,32 @@ TEST(DfsphJacobi, PressureIsNeverNegativeWhereCgGoesBelowZero) {
         double lowest = 0;
         for (int k = 0; k < 100; ++k) {
             sim.step();
-            const auto& kappa = sim.fluid().get<Real>("dfsph.kappa");
-            for (std::size_t i = 0; i < sim.fluid().size(); ++i) lowest = std::min(lowest, double(kappa[i]));
+            for (const char* field : {"dfsph.kappa", "dfsph.kappa_v"}) {
+                const auto& kappa = sim.fluid().get<Real>(field);
+                for (std::size_t i = 0; i < sim.fluid().size(); ++i) lowest = std::min(lowest, double(kappa[i]));
+            }
         }
         return lowest;
     };
-    const double jacobi = lowestKappa("jacobi"), cg = lowestKappa("cg");
-    std::printf("measured: lowest kappa over 100 steps: jacobi %.3e, cg %.3e\n", jacobi, cg);
+    const double jacobi = lowestKappa("jacobi"), bounded = lowestKappa("bounded_cg"), cg = lowestKappa("cg");
+    std::printf("measured: lowest kappa over 100 steps: jacobi %.3e, bounded_cg %.3e, cg %.3e\n", jacobi, bounded, cg);
     EXPECT_GE(jacobi, 0.0);
+    EXPECT_GE(bounded, 0.0);
     EXPECT_LT(cg, 0.0) << "CG is not clamped; if it stops going negative this test no longer tells them apart";
+}
+
+// bounded_cg is CG inside an active-set loop (fluid/dfsph_bounded_cg.cpp): in a 60-particle-deep column at rest it
+// must keep CG's pace, not fall back to Jacobi's. Measured over steps 50–150, per step: CG 19.2, bounded_cg 12.6
+// (its larger warm start, bounded_warm_start 0.9), Jacobi 100 (its cap: it does not converge at Δt = 2 ms).
+TEST(DfsphBoundedCg, KeepsCgsPaceInADeepColumn) {
+    auto iterations = [](const char* iteration) {
+        BuiltScene b = restingColumn({{"iteration", iteration}});
+        return meanDensityIterations(*b.simulation);
+    };
+    const double cg = iterations("cg"), bounded = iterations("bounded_cg"), jacobi = iterations("jacobi");
+    std::printf("measured: density iterations per step: cg %.2f, bounded_cg %.2f, jacobi %.2f\n", cg, bounded, jacobi);
+    EXPECT_LE(bounded, 1.2 * cg);
+    EXPECT_LT(bounded, 0.7 * jacobi);
 }
 
 // divergence_solver = false skips the divergence solve (Alg. 2): no divergence iteration runs, and the constant-
