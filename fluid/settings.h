@@ -31,7 +31,7 @@ struct PressureSolverSettings {
     double warmStartFactor = 0.5;  // share of last step's stiffness applied first (0 disables), 1
     // The same share for the bounded CG's density solve (its divergence solve starts from zero), 1. Higher than
     // CG's: what the surface no longer needs is projected away instead of pulling (fluid/dfsph_bounded_cg.cpp).
-    double boundedWarmStartFactor = 0.9;
+    double boundedWarmStartFactor = 0.7;
     bool stopOnCompressionOnly = false;  // CG: stop on the mean compression instead of the mean |error|
     bool implicitBodies = true;          // CG: dynamic rigid bodies respond to the pressure within the solve
     // Particles with fewer neighbors (fluid + boundary) are free-surface spray: the divergence solve

@@ -65,7 +65,7 @@ std::vector<ParamSpec> buildRegistry() {
                      "C_ν: with viscosity (or micropolar ν, ζ) Δt ≤ C_ν (2r)²/ν; the explicit SPH Laplacian is unstable above 0.38 in 2D, 0.34 in 3D", true));
     p.push_back(object("simulation.pressure", T::Object, "DFSPH pressure solver (Bender & Koschier 2017)"));
     p.push_back(choice("simulation.pressure.iteration", "cg", {"cg", "bounded_cg", "jacobi"},
-                       "how each DFSPH solve iterates: preconditioned conjugate gradients (fast in deep columns; its pressure may go negative, which clumps spray into pairs), bounded_cg (conjugate gradients inside an active-set loop that keeps the pressure ≥ 0: no tension, about CG's cost per run), or the paper's Jacobi (pressure ≥ 0, slow in deep columns)"));
+                       "how each DFSPH solve iterates: preconditioned conjugate gradients (fast in deep columns; its pressure may go negative, which clumps spray into pairs), bounded_cg (conjugate gradients inside an active-set loop that keeps the pressure ≥ 0: no tension, 1.07× CG's time on the 118k bench), or the paper's Jacobi (pressure ≥ 0, slow in deep columns)"));
     p.push_back(leaf("simulation.pressure.max_density_error_percent", T::Number, 0.01, "%", 0, 100,
                      "tolerance of the constant-density solve: mean (ρ − ρ0)/ρ0", true));
     p.push_back(leaf("simulation.pressure.max_divergence_error_percent", T::Number, 0.1, "%", 0, 100,

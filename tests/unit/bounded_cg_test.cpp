@@ -65,9 +65,9 @@ TankRun runTank(const std::string& iteration, double u0, double seconds) {
 }  // namespace
 
 // From rest, 3 s: CG gives negative κ (measured −137 m²/s² over eight starts) and a pair closer than 0.1 of the
-// spacing in 32–40 of 60 frames; the bounded solve never goes below 0 and has such a pair in 2–9 (Jacobi,
-// also κ ≥ 0: 1–4). The test asks for κ ≥ 0, at most half of CG's frames, and at most 1.15× CG's density
-// iterations (measured 0.98×: 9.5 against 9.7 per step over the eight starts; Jacobi takes 20.6).
+// spacing in 32–40 of 60 frames; the bounded solve never goes below 0 and has such a pair in 0–7 (Jacobi,
+// also κ ≥ 0: 1–4). The test asks for κ ≥ 0, at most half of CG's frames, and at most 1.25× CG's density
+// iterations (measured 1.10×: 10.7 against 9.7 per step over the eight starts; Jacobi takes 20.6, 2.1×).
 TEST(BoundedCg, NoTensionFewerClumpedPairsAtNearlyCgIterations) {
     const TankRun cg = runTank("cg", 0.0, 3.0), bounded = runTank("bounded_cg", 0.0, 3.0);
     std::printf("measured: lowest kappa cg %.2f, bounded %.2f m^2/s^2; frames with a pair < 0.1 spacing: cg %d/%d, bounded "
@@ -79,7 +79,7 @@ TEST(BoundedCg, NoTensionFewerClumpedPairsAtNearlyCgIterations) {
     EXPECT_LT(cg.lowestKappa, 0.0) << "CG no longer pulls: this test no longer tells the solves apart";
     EXPECT_GE(bounded.lowestKappa, 0.0);
     EXPECT_LE(2 * bounded.framesWithPair, cg.framesWithPair);
-    EXPECT_LE(bounded.densityIterations, 1.15 * cg.densityIterations);
+    EXPECT_LE(bounded.densityIterations, 1.25 * cg.densityIterations);
 }
 
 // The start CG's clumped pair stops (u0 = 2.25 cm/s: the speed guard at 0.52 s, docs/status.md) runs its

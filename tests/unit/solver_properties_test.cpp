@@ -142,8 +142,8 @@ TEST(DfsphJacobi, PressureIsNeverNegativeWhereCgGoesBelowZero) {
 }
 
 // bounded_cg is CG inside an active-set loop (fluid/dfsph_bounded_cg.cpp): in a 60-particle-deep column at rest it
-// must keep CG's pace, not fall back to Jacobi's. Measured over steps 50–150, per step: CG 19.2, bounded_cg 12.6
-// (its larger warm start, bounded_warm_start 0.9), Jacobi 100 (its cap: it does not converge at Δt = 2 ms).
+// must keep CG's pace, not fall back to Jacobi's. Measured over steps 50–150, per step: CG 19.2, bounded_cg 16.6
+// (with its larger warm start, bounded_warm_start 0.7), Jacobi 100 (its cap: it does not converge at Δt = 2 ms).
 TEST(DfsphBoundedCg, KeepsCgsPaceInADeepColumn) {
     auto iterations = [](const char* iteration) {
         BuiltScene b = restingColumn({{"iteration", iteration}});
@@ -151,7 +151,7 @@ TEST(DfsphBoundedCg, KeepsCgsPaceInADeepColumn) {
     };
     const double cg = iterations("cg"), bounded = iterations("bounded_cg"), jacobi = iterations("jacobi");
     std::printf("measured: density iterations per step: cg %.2f, bounded_cg %.2f, jacobi %.2f\n", cg, bounded, jacobi);
-    EXPECT_LE(bounded, 1.2 * cg);
+    EXPECT_LE(bounded, 1.1 * cg);
     EXPECT_LT(bounded, 0.7 * jacobi);
 }
 
