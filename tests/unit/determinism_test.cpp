@@ -35,7 +35,7 @@ TEST(Determinism, ResultDoesNotDependOnThreadCount) {
 
 // The thread-count independence for every kind of stage that reduces or scatters: the micropolar model
 // (its energy budget is a reduction), rigid bodies (per-chunk reaction accumulators, Bullet), no-slip ghosts,
-// an emitter and a sink (the store grows and shrinks), each with 1 and 4 threads (chunks are fixed, so the
+// an emitter and a sink (the store grows and shrinks), the bounded pressure solve, each with 1 and 4 threads (chunks are fixed, so the
 // partition must not matter; r = 2.5 mm gives 4,800 particles, 10 chunks). Bit-identical state (stateChecksum
 // over x and v) after 120 steps.
 namespace {
@@ -82,6 +82,11 @@ std::vector<DeterminismCase> determinismCases() {
     open["effects"]["emitter"] = {{"centre", {0.05, 0.5}}, {"direction", {1.0, 0.0}}, {"half_size", {0.04, 0.0}}, {"speed", 1.0}};
     open["effects"]["sink"] = {{"min", {0.2, 0.3}}, {"max", {0.35, 0.45}}};  // over the block's top corner
     c.push_back({"emitter_and_sink", open});
+    // The bounded CG's active-set rounds decide on reductions (how many were projected or released); the bodies
+    // take its implicit coupling path.
+    Json bounded = bodies;
+    bounded["simulation"]["pressure"] = {{"iteration", "bounded_cg"}};
+    c.push_back({"bounded_cg", bounded});
     return c;
 }
 
