@@ -89,7 +89,7 @@ std::vector<ParamSpec> buildRegistry() {
                      "cheaper per iteration; bodies pressed on fluid films can be kicked away)"));
     p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
                      "cg, jacobi: share of last step's pressure applied before iterating (0 disables the warm start)"));
-    p.push_back(leaf("simulation.pressure.bounded_warm_start", T::Number, 0.9, "", 0, 1,
+    p.push_back(leaf("simulation.pressure.bounded_warm_start", T::Number, 0.7, "", 0, 1,
                      "bounded_cg: the same share for its density solve (its divergence solve starts from zero)"));
     p.push_back(object("simulation.domain", T::OptionalObject,
                        "region the fluid must stay in: leaving it stops the run (default: the boundaries and fluid blocks, plus 4r; "
