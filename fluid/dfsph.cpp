@@ -10,9 +10,11 @@
 
 namespace swirl {
 
-using dfsph_detail::PassData;
+using dfsph_detail::divergenceMinNeighbors;
 using dfsph_detail::multiplyDivergence;
 using dfsph_detail::multiplyPressureGradient;
+using dfsph_detail::PassData;
+using dfsph_detail::undoVelocityChange;
 
 DfsphSolver::DfsphSolver() = default;
 DfsphSolver::~DfsphSolver() = default;
@@ -137,8 +139,7 @@ double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidua
     Real* b = error_->data();
     std::uint8_t* active = active_->data();
     const Real dtR = Real(dt);
-    const Index minNeighbors = Index(sim.dimension() == 2 ? sim.settings().pressure.minNeighborsDivergence2d
-                                                          : sim.settings().pressure.minNeighborsDivergence3d);
+    const Index minNeighbors = divergenceMinNeighbors(sim);
     const std::size_t n = sim.ownedCount();
     const double sum = sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) {
         Real e = 0;
@@ -363,9 +364,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
             });
         }
         if (diverged) {
-            sim.refreshHalo(xk);
-            multiplyPressureGradient(d, n, xk, mp);
-            forEachParticle(n, [&](std::size_t i) { d.v[i] += dtR * mp[i]; });
+            undoVelocityChange(sim, d, xk, mp, dtR);
             fellBack = true;
             return it + solveJacobi(sim, total, tolerance, minIterations, std::max(0, maxIterations - it), dt, pass, error);
         }
@@ -395,7 +394,7 @@ void DfsphSolver::solveDivergence(Simulation& sim, StepReport& report) {
     report.divergenceFellBack = false;
     report.divergenceIterations =
         solve(sim, *kappaV_, tolerance, ps.minDivergenceIterations, ps.maxDivergenceIterations, dt,
-              divergenceWarmStart(ps), Index(sim.dimension() == 2 ? ps.minNeighborsDivergence2d : ps.minNeighborsDivergence3d),
+              divergenceWarmStart(ps), divergenceMinNeighbors(sim),
               [&](bool reuse) { return divergencePass(sim, dt, reuse); }, error,
               report.divergenceFellBack);
     report.divergenceErrorPercent = error * 100.0;

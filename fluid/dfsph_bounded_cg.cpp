@@ -32,8 +32,8 @@
 
 namespace swirl {
 
-using dfsph_detail::multiplyPressureGradient;
 using dfsph_detail::PassData;
+using dfsph_detail::undoVelocityChange;
 
 namespace {
 
@@ -138,7 +138,7 @@ struct DfsphSolver::BoundedCg {
                 return measure(i);
             }));
             if (error(s) > kDivergenceGrowth * best) {
-                undo();
+                undoVelocityChange(sim, d, x, mp, dtR);
                 return false;
             }
             best = std::min(best, error(s));
@@ -181,12 +181,6 @@ struct DfsphSolver::BoundedCg {
         }));
     }
 
-    // v += Δt M x: the velocity before this solve (exact up to round-off: the change is linear in x).
-    void undo() {
-        sim.refreshHalo(x);
-        multiplyPressureGradient(d, n, x, mp);
-        forEachParticle(n, [&](std::size_t i) { d.v[i] += dtR * mp[i]; });
-    }
 };
 
 bool DfsphSolver::prepareImplicitBodies(Simulation& sim, const DfsphPassData& d) {

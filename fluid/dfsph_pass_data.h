@@ -166,6 +166,21 @@ inline void multiplyDivergence(const PassData& d, std::size_t n, const Vec3* mp,
     });
 }
 
+// v += Δt M x: takes back the velocity change a solve's κ increment x gave (exact up to round-off: the change
+// is linear in x). mp is scratch.
+inline void undoVelocityChange(Simulation& sim, const PassData& d, Real* x, Vec3* mp, Real dt) {
+    const std::size_t n = sim.ownedCount();
+    sim.refreshHalo(x);
+    multiplyPressureGradient(d, n, x, mp);
+    forEachParticle(n, [&](std::size_t i) { d.v[i] += dt * mp[i]; });
+}
+
+// The divergence solve leaves out particles with fewer neighbours (fluid + boundary): free-surface spray.
+inline Index divergenceMinNeighbors(const Simulation& sim) {
+    const auto& ps = sim.settings().pressure;
+    return Index(sim.dimension() == 2 ? ps.minNeighborsDivergence2d : ps.minNeighborsDivergence3d);
+}
+
 }  // namespace dfsph_detail
 
 }  // namespace swirl
