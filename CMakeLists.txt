@@ -126,7 +126,8 @@ target_compile_options(coupling PRIVATE -Wno-array-bounds -Wno-maybe-uninitializ
 # ---- app: scenes, outputs, runs, analysis, CLI -------------------------------------------------------
 # One library per sub-folder, linked one way: scene <- output <- run <- analysis. An
 # header that reaches the wrong way fails tests/check_layers.cmake (ctest layers.includes_point_down).
-# OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the output layer only. Debian's
+# OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the output layer only; the previews
+# also use Bullet's triangle BVH (btBvhTriangleMeshShape) to ray-cast the bodies' meshes. Debian's
 # libopenvdb-dev ships no CMake config, so find the library and headers directly.
 find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h)
 find_library(OPENVDB_LIBRARY openvdb)
@@ -163,7 +164,7 @@ add_library(swirl_output
   app/output/frame_outputs.cpp
 )
 target_include_directories(swirl_output SYSTEM PUBLIC ${OPENVDB_INCLUDE_DIR})
-target_link_libraries(swirl_output PUBLIC swirl_scene ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} TBB::tbb PRIVATE PNG::PNG)
+target_link_libraries(swirl_output PUBLIC swirl_scene ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} TBB::tbb PRIVATE PNG::PNG PkgConfig::BULLET)
 
 # app/run: how a run loops (runner, run-time limits, checkpoints).
 add_library(swirl_run

@@ -1,5 +1,7 @@
 #include "app/output/preview.h"
 
+#include <BulletCollision/CollisionShapes/btBvhTriangleMeshShape.h>
+#include <BulletCollision/CollisionShapes/btTriangleIndexVertexArray.h>
 #include <openvdb/tools/RayIntersector.h>
 
 #include <png.h>
@@ -43,22 +45,57 @@ std::optional<double> hitTriangle(const Vec3d& o, const Vec3d& d, const std::arr
     return t;
 }
 
-struct MeshBounds {
-    Vec3d lo, hi;
-};
-
-// Slab test: does the ray reach the box before `tMax`?
-bool hitBox(const Vec3d& o, const Vec3d& invD, const MeshBounds& b, double tMax) {
-    double t0 = 0, t1 = tMax;
-    for (int a = 0; a < 3; ++a) {
-        double ta = (b.lo[a] - o[a]) * invD[a], tb = (b.hi[a] - o[a]) * invD[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-        if (t0 > t1) return false;
+// One mesh's triangles in a bounding-volume tree (Bullet's quantized BVH, btBvhTriangleMeshShape), so that a ray
+// tests only the triangles whose boxes it crosses: a dragon of 48k triangles was tested whole by every ray that
+// entered its box (4.5 s of a 640 × 360 frame of dragons.json). The tree's float boxes are rounded outwards; the
+// hit itself is the exact double test above, and ties go to the lower index, as in a sweep over all triangles in
+// order, so the picture is the same.
+class TriangleTree {
+public:
+    explicit TriangleTree(const PreviewMesh& mesh) : mesh_(mesh) {
+        const std::size_t n = mesh.triangles.size();
+        vertices_.reserve(9 * n);
+        for (const auto& t : mesh.triangles)
+            for (const Vec3d& v : t)
+                for (int a = 0; a < 3; ++a) vertices_.push_back(btScalar(v[a]));
+        indices_.resize(3 * n);
+        for (std::size_t k = 0; k < 3 * n; ++k) indices_[k] = int(k);
+        if (n == 0) return;
+        array_ = std::make_unique<btTriangleIndexVertexArray>(int(n), indices_.data(), 3 * int(sizeof(int)), int(3 * n),
+                                                              vertices_.data(), 3 * int(sizeof(btScalar)));
+        shape_ = std::make_unique<btBvhTriangleMeshShape>(array_.get(), true);
     }
-    return true;
-}
+    // The nearest triangle the ray o + t d hits with t < best (t < far when best is infinite): sets best and
+    // returns its index, or returns `none` and leaves best as it was. Re-entrant: the tree is only read.
+    static constexpr std::size_t none = std::size_t(-1);
+    std::size_t nearest(const Vec3d& o, const Vec3d& d, double& best, double far) const {
+        struct Visit : btTriangleCallback {
+            const PreviewMesh* mesh;
+            Vec3d o, d;
+            double best;
+            std::size_t hit = none;
+            void processTriangle(btVector3*, int, int index) override {
+                const std::size_t k = std::size_t(index);
+                if (auto t = hitTriangle(o, d, mesh->triangles[k], 1e-9);
+                    t && (*t < best || (*t == best && hit != none && k < hit)))
+                    best = *t, hit = k;
+            }
+        } visit;
+        if (!shape_) return none;
+        visit.mesh = &mesh_, visit.o = o, visit.d = d, visit.best = best;
+        shape_->performRaycast(&visit, bt(o), bt(o + std::min(best, far) * d));
+        if (visit.hit != none) best = visit.best;
+        return visit.hit;
+    }
+
+private:
+    static btVector3 bt(const Vec3d& v) { return btVector3(btScalar(v[0]), btScalar(v[1]), btScalar(v[2])); }
+    const PreviewMesh& mesh_;
+    std::vector<btScalar> vertices_;  // three per triangle, unshared
+    std::vector<int> indices_;
+    std::unique_ptr<btTriangleIndexVertexArray> array_;
+    std::unique_ptr<btBvhTriangleMeshShape> shape_;  // performRaycast only reads it, but is not const
+};
 
 }  // namespace
 
@@ -104,12 +141,12 @@ Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<Preview
 
     std::unique_ptr<Intersector> prototype;
     if (surface && surface->activeVoxelCount() > 0) prototype = std::make_unique<Intersector>(*surface);
-    std::vector<MeshBounds> bounds;
+    std::vector<std::unique_ptr<TriangleTree>> trees;
+    double far = 0;  // beyond every mesh: the rays' length in the trees
     for (const PreviewMesh& m : meshes) {
-        MeshBounds b{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
+        trees.push_back(std::make_unique<TriangleTree>(m));
         for (auto& t : m.triangles)
-            for (auto& v : t) b.lo = b.lo.cwiseMin(v), b.hi = b.hi.cwiseMax(v);
-        bounds.push_back(b);
+            for (auto& v : t) far = std::max(far, 2 * (v - cam.position).norm() + 1);
     }
 
     tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
@@ -136,17 +173,13 @@ Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<Preview
                         glossy = true;
                     }
                 }
-                const Vec3d invD = d.cwiseInverse();
-                for (std::size_t m = 0; m < meshes.size(); ++m) {
-                    if (!hitBox(cam.position, invD, bounds[m], best)) continue;
-                    for (auto& tri : meshes[m].triangles)
-                        if (auto t = hitTriangle(cam.position, d, tri, 1e-9); t && *t < best) {
-                            best = *t;
-                            normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalized();
-                            base = meshes[m].colour;
-                            glossy = false;
-                        }
-                }
+                for (std::size_t m = 0; m < meshes.size(); ++m)
+                    if (const std::size_t k = trees[m]->nearest(cam.position, d, best, far); k != TriangleTree::none) {
+                        const auto& tri = meshes[m].triangles[k];
+                        normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalized();
+                        base = meshes[m].colour;
+                        glossy = false;
+                    }
                 std::uint8_t* px = img.pixel(x, y);
                 Vec3d c;
                 if (std::isfinite(best)) {

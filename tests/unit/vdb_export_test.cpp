@@ -348,6 +348,43 @@ TEST(Preview, RendersTheSurfaceAndMeshesWhereTheCameraLooks) {
     EXPECT_EQ(sheet.width, 2 * 40 + 3 * 4);
 }
 
+TEST(Preview, AMeshInItsTriangleTreeDrawsWhatItsTrianglesTestedOneByOneDraw) {
+    // A bumpy sphere of 7,200 triangles with overlapping layers (two shells), the water sphere in front of part
+    // of it: the tree (Bullet's BVH) must find, for every pixel, the nearest triangle a test of every triangle
+    // finds. One mesh per triangle makes each tree hold one triangle, so every ray tests every triangle.
+    PreviewMesh shells;
+    shells.colour = Vec3d(0.9, 0.5, 0.1);
+    const int nu = 60, nv = 30;
+    for (double radius : {0.40, 0.43}) {
+        auto at = [&](int i, int j) {
+            const double u = 2 * M_PI * i / nu, v = M_PI * j / nv;
+            const double r = radius * (1 + 0.08 * std::sin(5 * u) * std::sin(4 * v));
+            return Vec3d(0.9 + r * std::sin(v) * std::cos(u), r * std::cos(v), r * std::sin(v) * std::sin(u));
+        };
+        for (int i = 0; i < nu; ++i)
+            for (int j = 0; j < nv; ++j) {
+                shells.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+                shells.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+            }
+    }
+    std::vector<PreviewMesh> oneByOne;
+    for (const auto& t : shells.triangles) oneByOne.push_back(PreviewMesh{{t}, shells.colour});
+    auto water = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(0.3f, openvdb::Vec3f(0.4f, 0, 0.4f), 0.02f);
+    PreviewCamera cam;
+    cam.position = Vec3d(0.3, 0.4, 2.5);
+    cam.lookAt = Vec3d(0.7, 0, 0);
+    const Image tree = renderPreview(water.get(), {shells}, cam, 96, 54);
+    const Image each = renderPreview(water.get(), oneByOne, cam, 96, 54);
+    ASSERT_EQ(tree.rgb.size(), each.rgb.size());
+    std::size_t differ = 0, meshPixels = 0;
+    for (std::size_t k = 0; k < tree.rgb.size(); k += 3) {
+        differ += !std::equal(&tree.rgb[k], &tree.rgb[k] + 3, &each.rgb[k]);
+        meshPixels += tree.rgb[k] > tree.rgb[k + 2] + 20;  // orange: the shells
+    }
+    EXPECT_EQ(differ, 0u);
+    EXPECT_GT(meshPixels, 300u) << "the shells are in the picture";
+}
+
 TEST(VdbFile, TheSameStateGivesTheSameBytesApartFromTheFileUuid) {
     // Reproducible output: the rasterisation's union (min), the per-leaf gather in sorted particle order and the
     // point partitioning do not depend on thread scheduling.
