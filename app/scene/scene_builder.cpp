@@ -185,122 +185,124 @@ std::vector<Wall> readBoundaries(const Context& ctx, const Json& scene) {
     return walls;
 }
 
-// rigid_bodies[]: the Bullet world and its bodies (null without bodies).
+// rigid_bodies[i] at `path`: one body's settings, its JSON checked; `names` collects the names so far.
+RigidBodySettings readBody(const Context& ctx, const Json& b, const std::string& path,
+                           const std::filesystem::path& sceneDir, std::set<std::string>& names) {
+    RigidBodySettings rb;
+    rb.name = b["name"].get<std::string>();
+    if (rb.name.empty()) ctx.fail(path + ".name", "a body needs a non-empty name");
+    if (!names.insert(rb.name).second) ctx.fail(path + ".name", "two bodies are named '" + rb.name + "'");
+    const std::string shape = b["shape"].get<std::string>();
+    rb.shape = shape == "box" ? BodyShape::Box : shape == "sphere" ? BodyShape::Sphere
+             : shape == "cylinder" ? BodyShape::Cylinder : shape == "plane" ? BodyShape::Plane : BodyShape::Mesh;
+    if (rb.shape == BodyShape::Plane) {
+        const Json& size = b["size"];
+        rb.halfExtents = Vec3d(0.5 * size[0].get<double>(), 0, size.size() > 2 ? 0.5 * size[2].get<double>() : 0.5);
+    }
+    if (rb.shape == BodyShape::Box) {
+        // In 2D the depth is 1 m whatever a third number says (the default has one).
+        const Json& size = b["size"];
+        if (ctx.dimension == 3 && size.size() != 3) ctx.fail(path + ".size", "expected 3 edge lengths in a 3D scene");
+        for (int a = 0; a < ctx.dimension; ++a) rb.halfExtents[a] = 0.5 * size[a].get<double>();
+    }
+    rb.radius = b["radius"].get<double>();
+    rb.halfHeight = 0.5 * b["height"].get<double>();
+    if (rb.shape == BodyShape::Mesh) {
+        const std::string mesh = b["mesh"].get<std::string>();
+        if (mesh.empty()) ctx.fail(path + ".mesh", "a \"mesh\" body needs a mesh file");
+        const std::filesystem::path mp(mesh);
+        rb.meshFile = (mp.is_absolute() ? mp : sceneDir / mp).lexically_normal().string();
+        // Named here, with the JSON path; the loader's own errors (unreadable, no triangles) follow below.
+        std::error_code ec;
+        const auto status = std::filesystem::status(rb.meshFile, ec);
+        if (!std::filesystem::exists(status))
+            ctx.fail(path + ".mesh", "mesh file " + rb.meshFile + " not found (paths are relative to the scene file)");
+        if (!std::filesystem::is_regular_file(status))
+            ctx.fail(path + ".mesh", rb.meshFile + " is not a regular file; expected a mesh file");
+    } else if (!b["mesh"].get<std::string>().empty()) {
+        ctx.fail(path + ".mesh", "only bodies with shape \"mesh\" take a mesh file (this one is a " + shape + ")");
+    }
+    rb.scale = b["scale"].get<double>();
+    rb.position = ctx.vec(b["position"], path + ".position");
+    rb.rotation = rotationFromEulerDegrees(ctx.axial(b["rotation"], path + ".rotation"));
+    const std::string type = b["type"].get<std::string>();
+    rb.motion = type == "static" ? BodyMotion::Static : type == "dynamic" ? BodyMotion::Dynamic
+              : type == "kinematic" ? BodyMotion::Kinematic : BodyMotion::Motor;
+    rb.density = b["density"].get<double>();
+    rb.mass = b["mass"].get<double>();
+    rb.friction = b["friction"].get<double>();
+    rb.restitution = b["restitution"].get<double>();
+    rb.linearVelocity = ctx.vec(b["velocity"], path + ".velocity");
+    rb.angularVelocity = ctx.axial(b["angular_velocity"], path + ".angular_velocity");
+    rb.surfaceInset = b["surface_offset"].get<double>();
+    const Json& keyframes = b["path"];
+    if (!keyframes.empty() && type != "kinematic") ctx.fail(path + ".path", "only kinematic bodies follow a path");
+    for (std::size_t k = 0; k < keyframes.size(); ++k) {
+        const std::string kp = path + ".path[" + std::to_string(k) + "]";
+        const double t = keyframes[k]["time"].get<double>();
+        if (!rb.path.empty() && !(t > rb.path.back().first)) ctx.fail(kp + ".time", "keyframe times must increase");
+        rb.path.emplace_back(t, ctx.vec(keyframes[k]["position"], kp + ".position"));
+    }
+    if (!rb.path.empty() && !rb.linearVelocity.isZero())
+        ctx.fail(path + ".velocity", "a kinematic body follows either a path or a velocity, not both");
+    if (b.contains("motor")) {
+        if (type != "motor") ctx.fail(path + ".motor", "only bodies of type \"motor\" take a motor block");
+        const Json& m = b["motor"];
+        if (ctx.dimension == 3) {  // in 2D the hinge turns about z whatever the axis says (below)
+            rb.motor.axis = ctx.vec(m["axis"], path + ".motor.axis");
+            if (!(rb.motor.axis.norm() > 0)) ctx.fail(path + ".motor.axis", "the axis must not be zero");
+        }
+        rb.motor.rpm = m["rpm"].get<double>();
+        rb.motor.maxTorque = m["max_torque"].get<double>();
+    }
+    if (ctx.dimension == 2 && type == "motor") rb.motor.axis = Vec3d::UnitZ();
+    return rb;
+}
+
+// The coupling checks the bodies (validateBodySettings). A value it refuses is named by its JSON path; a body it
+// cannot build from valid values (its mesh file, too small to sample) also by the coupling's message, which
+// names the body.
+[[noreturn]] void throwBodyError(const std::string& file, const BodyError& e, const std::vector<RigidBodySettings>& specs) {
+    std::string where = "rigid_bodies[" + std::to_string(e.body) + "]";
+    switch (e.setting) {
+        case BodyError::Setting::Shape: where += ".shape"; break;
+        case BodyError::Setting::Size: where += ".size"; break;
+        case BodyError::Setting::Motion: where += ".type"; break;
+        case BodyError::Setting::Mass: break;  // density or mass
+        case BodyError::Setting::None:
+            if (specs[e.body].shape == BodyShape::Mesh) where += ".mesh";
+            break;
+    }
+    throw SceneError(file + ": " + where + ": " + (e.setting == BodyError::Setting::None ? e.what() : e.problem));
+}
+
+// rigid_bodies[]: the Bullet world and its bodies (null without bodies). Rigid bodies are an effect like the
+// others, built only when the scene has bodies (no Bullet world otherwise), and before the fluid so that lattice
+// points inside bodies can be removed.
 std::unique_ptr<RigidCoupling> readBodies(const Context& ctx, const Json& scene, const FluidSettings& fs,
                                           const std::vector<Wall>& walls) {
-    const std::string& file = ctx.file;
-    const Json& sim = scene["simulation"];
-    const double r = fs.particleRadius;
-    // Rigid bodies: an effect like the others, built only when the scene has bodies (no Bullet world
-    // otherwise). Built before the fluid so that lattice points inside bodies can be removed.
-    std::unique_ptr<RigidCoupling> rigid;
     const Json& bodies = scene["rigid_bodies"];
-    if (!bodies.empty()) {
-        RigidWorldSettings ws;
-        ws.dimension = ctx.dimension;
-        ws.particleRadius = r;
-        ws.restDensity = fs.restDensity;
-        ws.substeps = sim["rigid_substeps"].get<int>();
-        ws.contactGap = sim["rigid_contact_gap"].get<double>() * fs.spacing();
-        ws.gravity = scene["effects"].contains("gravity") ? ctx.vec(scene["effects"]["gravity"]["g"], "effects.gravity.g")
-                                                          : Vec3d::Zero();
-        for (const Wall& w : walls) ws.walls.push_back({w.box, w.inside, w.openTop});
-        std::vector<RigidBodySettings> specs;
-        std::set<std::string> names;
-        const std::filesystem::path sceneDir = std::filesystem::path(file).parent_path();
-        for (std::size_t i = 0; i < bodies.size(); ++i) {
-            const Json& b = bodies[i];
-            const std::string path = "rigid_bodies[" + std::to_string(i) + "]";
-            RigidBodySettings rb;
-            rb.name = b["name"].get<std::string>();
-            if (rb.name.empty()) ctx.fail(path + ".name", "a body needs a non-empty name");
-            if (!names.insert(rb.name).second) ctx.fail(path + ".name", "two bodies are named '" + rb.name + "'");
-            const std::string shape = b["shape"].get<std::string>();
-            rb.shape = shape == "box" ? BodyShape::Box : shape == "sphere" ? BodyShape::Sphere
-                     : shape == "cylinder" ? BodyShape::Cylinder : shape == "plane" ? BodyShape::Plane : BodyShape::Mesh;
-            if (rb.shape == BodyShape::Plane) {
-                const Json& size = b["size"];
-                rb.halfExtents = Vec3d(0.5 * size[0].get<double>(), 0, size.size() > 2 ? 0.5 * size[2].get<double>() : 0.5);
-            }
-            if (rb.shape == BodyShape::Box) {
-                // In 2D the depth is 1 m whatever a third number says (the default has one).
-                const Json& size = b["size"];
-                if (ctx.dimension == 3 && size.size() != 3) ctx.fail(path + ".size", "expected 3 edge lengths in a 3D scene");
-                for (int a = 0; a < ctx.dimension; ++a) rb.halfExtents[a] = 0.5 * size[a].get<double>();
-            }
-            rb.radius = b["radius"].get<double>();
-            rb.halfHeight = 0.5 * b["height"].get<double>();
-            if (rb.shape == BodyShape::Mesh) {
-                const std::string mesh = b["mesh"].get<std::string>();
-                if (mesh.empty()) ctx.fail(path + ".mesh", "a \"mesh\" body needs a mesh file");
-                const std::filesystem::path mp(mesh);
-                rb.meshFile = (mp.is_absolute() ? mp : sceneDir / mp).lexically_normal().string();
-                // Named here, with the JSON path; the loader's own errors (unreadable, no triangles) follow below.
-                std::error_code ec;
-                const auto status = std::filesystem::status(rb.meshFile, ec);
-                if (!std::filesystem::exists(status))
-                    ctx.fail(path + ".mesh", "mesh file " + rb.meshFile + " not found (paths are relative to the scene file)");
-                if (!std::filesystem::is_regular_file(status))
-                    ctx.fail(path + ".mesh", rb.meshFile + " is not a regular file; expected a mesh file");
-            } else if (!b["mesh"].get<std::string>().empty()) {
-                ctx.fail(path + ".mesh", "only bodies with shape \"mesh\" take a mesh file (this one is a " + shape + ")");
-            }
-            rb.scale = b["scale"].get<double>();
-            rb.position = ctx.vec(b["position"], path + ".position");
-            rb.rotation = rotationFromEulerDegrees(ctx.axial(b["rotation"], path + ".rotation"));
-            const std::string type = b["type"].get<std::string>();
-            rb.motion = type == "static" ? BodyMotion::Static : type == "dynamic" ? BodyMotion::Dynamic
-                      : type == "kinematic" ? BodyMotion::Kinematic : BodyMotion::Motor;
-            rb.density = b["density"].get<double>();
-            rb.mass = b["mass"].get<double>();
-            rb.friction = b["friction"].get<double>();
-            rb.restitution = b["restitution"].get<double>();
-            rb.linearVelocity = ctx.vec(b["velocity"], path + ".velocity");
-            rb.angularVelocity = ctx.axial(b["angular_velocity"], path + ".angular_velocity");
-            rb.surfaceInset = b["surface_offset"].get<double>();
-            const Json& keyframes = b["path"];
-            if (!keyframes.empty() && type != "kinematic") ctx.fail(path + ".path", "only kinematic bodies follow a path");
-            for (std::size_t k = 0; k < keyframes.size(); ++k) {
-                const std::string kp = path + ".path[" + std::to_string(k) + "]";
-                const double t = keyframes[k]["time"].get<double>();
-                if (!rb.path.empty() && !(t > rb.path.back().first)) ctx.fail(kp + ".time", "keyframe times must increase");
-                rb.path.emplace_back(t, ctx.vec(keyframes[k]["position"], kp + ".position"));
-            }
-            if (!rb.path.empty() && !rb.linearVelocity.isZero())
-                ctx.fail(path + ".velocity", "a kinematic body follows either a path or a velocity, not both");
-            if (b.contains("motor")) {
-                if (type != "motor") ctx.fail(path + ".motor", "only bodies of type \"motor\" take a motor block");
-                const Json& m = b["motor"];
-                if (ctx.dimension == 3) {  // in 2D the hinge turns about z whatever the axis says (below)
-                    rb.motor.axis = ctx.vec(m["axis"], path + ".motor.axis");
-                    if (!(rb.motor.axis.norm() > 0)) ctx.fail(path + ".motor.axis", "the axis must not be zero");
-                }
-                rb.motor.rpm = m["rpm"].get<double>();
-                rb.motor.maxTorque = m["max_torque"].get<double>();
-            }
-            if (ctx.dimension == 2 && type == "motor") rb.motor.axis = Vec3d::UnitZ();
-            specs.push_back(rb);
-        }
-        try {
-            rigid = std::make_unique<RigidCoupling>(ws, specs);
-        } catch (const BodyError& e) {
-            // The coupling checks the bodies (validateBodySettings). A value it refuses is named by its JSON
-            // path; a body it cannot build from valid values (its mesh file, too small to sample) also by the
-            // coupling's message, which names the body.
-            std::string where = "rigid_bodies[" + std::to_string(e.body) + "]";
-            switch (e.setting) {
-                case BodyError::Setting::Shape: where += ".shape"; break;
-                case BodyError::Setting::Size: where += ".size"; break;
-                case BodyError::Setting::Motion: where += ".type"; break;
-                case BodyError::Setting::Mass: break;  // density or mass
-                case BodyError::Setting::None:
-                    if (specs[e.body].shape == BodyShape::Mesh) where += ".mesh";
-                    break;
-            }
-            throw SceneError(file + ": " + where + ": " + (e.setting == BodyError::Setting::None ? e.what() : e.problem));
-        }
+    if (bodies.empty()) return nullptr;
+    const Json& sim = scene["simulation"];
+    RigidWorldSettings ws;
+    ws.dimension = ctx.dimension;
+    ws.particleRadius = fs.particleRadius;
+    ws.restDensity = fs.restDensity;
+    ws.substeps = sim["rigid_substeps"].get<int>();
+    ws.contactGap = sim["rigid_contact_gap"].get<double>() * fs.spacing();
+    ws.gravity = scene["effects"].contains("gravity") ? ctx.vec(scene["effects"]["gravity"]["g"], "effects.gravity.g")
+                                                      : Vec3d::Zero();
+    for (const Wall& w : walls) ws.walls.push_back({w.box, w.inside, w.openTop});
+    std::vector<RigidBodySettings> specs;
+    std::set<std::string> names;
+    const std::filesystem::path sceneDir = std::filesystem::path(ctx.file).parent_path();
+    for (std::size_t i = 0; i < bodies.size(); ++i)
+        specs.push_back(readBody(ctx, bodies[i], "rigid_bodies[" + std::to_string(i) + "]", sceneDir, names));
+    try {
+        return std::make_unique<RigidCoupling>(ws, specs);
+    } catch (const BodyError& e) {
+        throwBodyError(ctx.file, e, specs);
     }
-    return rigid;
 }
 
 // A particle must not start in a wall: at least r/2 inside a tank, at least r/2 outside an obstacle.
