@@ -183,115 +183,146 @@ openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSetting
     return grid;
 }
 
+namespace {
+
+// The particles binned by the 8³ leaf that holds each one's lower corner voxel, in index space (voxel centres at
+// integer coordinates). Sorted by leaf, then by particle index: the summation order per voxel is fixed, so the
+// output is reproducible.
+struct LeafBins {
+    struct Entry {
+        openvdb::Coord leaf;  // origin of the leaf holding the particle's lower corner voxel
+        std::uint32_t index;
+    };
+    std::vector<openvdb::Vec3d> ip;        // index-space position per particle
+    std::vector<Entry> entries;            // sorted
+    std::vector<openvdb::Coord> leaves;    // distinct leaves, sorted
+    std::vector<std::size_t> begin;        // leaves[k]'s entries are [begin[k], begin[k + 1])
+
+    LeafBins(const ParticleView& p, double dx) : ip(p.size), entries(p.size) {
+        using openvdb::Coord;
+        const std::size_t n = p.size;
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                ip[i] = toVdb(p.position[i]) / dx;
+                const Coord base(int(std::floor(ip[i][0])), int(std::floor(ip[i][1])), int(std::floor(ip[i][2])));
+                entries[i] = {base & ~7, std::uint32_t(i)};
+            }
+        });
+        tbb::parallel_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+            return a.leaf < b.leaf || (a.leaf == b.leaf && a.index < b.index);
+        });
+        for (std::size_t k = 0; k < n; ++k)
+            if (k == 0 || entries[k].leaf != entries[k - 1].leaf) leaves.push_back(entries[k].leaf), begin.push_back(k);
+        begin.push_back(n);
+    }
+
+    // The leaves the particles' tent weights reach: a particle's eight voxels lie in its own leaf or the next one
+    // along each axis. Sorted, distinct.
+    std::vector<openvdb::Coord> reachedLeaves() const {
+        using openvdb::Coord;
+        std::vector<Coord> targets;
+        targets.reserve(leaves.size() * 8);
+        for (const Coord& s : leaves)
+            for (int c = 0; c < 8; ++c) targets.push_back(s + Coord(c & 1 ? 8 : 0, c & 2 ? 8 : 0, c & 4 ? 8 : 0));
+        std::sort(targets.begin(), targets.end());
+        targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+        return targets;
+    }
+};
+
+// One target leaf's sums: Σ w_i, Σ w_i v_i, Σ w_i ω_i per voxel (offset (x << 6) | (y << 3) | z).
+struct LeafSums {
+    std::array<float, 512> w;
+    std::array<openvdb::Vec3s, 512> v, o;
+    // Sums the tent weights of the particles binned in the leaves below and beside T; false if none reaches it.
+    bool gather(const LeafBins& bins, const ParticleView& p, const openvdb::Coord& T, bool wantVelocity, bool wantOmega) {
+        using openvdb::Coord;
+        w.fill(0.f);
+        v.fill(openvdb::Vec3s(0.f));
+        o.fill(openvdb::Vec3s(0.f));
+        bool any = false;
+        for (int c = 0; c < 8; ++c) {
+            const Coord S = T - Coord(c & 1 ? 8 : 0, c & 2 ? 8 : 0, c & 4 ? 8 : 0);
+            const auto it = std::lower_bound(bins.leaves.begin(), bins.leaves.end(), S);
+            if (it == bins.leaves.end() || *it != S) continue;
+            const std::size_t si = std::size_t(it - bins.leaves.begin());
+            for (std::size_t k = bins.begin[si]; k < bins.begin[si + 1]; ++k) {
+                const std::uint32_t i = bins.entries[k].index;
+                const openvdb::Vec3d q = bins.ip[i];
+                const Coord base(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
+                const openvdb::Vec3d f = q - base.asVec3d();
+                for (int corner = 0; corner < 8; ++corner) {
+                    const int cx = corner & 1, cy = (corner >> 1) & 1, cz = (corner >> 2) & 1;
+                    const Coord local = base + Coord(cx, cy, cz) - T;
+                    if (local[0] < 0 || local[0] > 7 || local[1] < 0 || local[1] > 7 || local[2] < 0 || local[2] > 7)
+                        continue;
+                    const float wt = float((cx ? f[0] : 1 - f[0]) * (cy ? f[1] : 1 - f[1]) * (cz ? f[2] : 1 - f[2]));
+                    if (wt <= 0.f) continue;
+                    const int off = (local[0] << 6) | (local[1] << 3) | local[2];
+                    w[off] += wt;
+                    if (wantVelocity) v[off] += wt * toVdbS(p.velocity[i]);
+                    if (wantOmega) o[off] += wt * toVdbS(p.omega[i]);
+                    any = true;
+                }
+            }
+        }
+        return any;
+    }
+};
+
+template <typename GridT, typename LeafT>
+typename GridT::Ptr gridOfLeaves(std::vector<LeafT*>& leaves, const char* name, const openvdb::math::Transform& xform) {
+    auto grid = GridT::create(typename GridT::ValueType(0.f));
+    for (LeafT* l : leaves)
+        if (l) grid->tree().addLeaf(l);  // the tree takes ownership
+    grid->setName(name);
+    grid->setTransform(xform.copy());
+    return grid;
+}
+
+}  // namespace
+
 FieldGrids buildFieldGrids(const ParticleView& p, double dx, bool wantVelocity, bool wantOmega, bool wantDensity) {
     initOpenVdb();
-    using openvdb::Coord;
     using VLeaf = openvdb::Vec3STree::LeafNodeType;
     using FLeaf = openvdb::FloatTree::LeafNodeType;
     static_assert(VLeaf::DIM == 8 && FLeaf::DIM == 8, "the gather below assumes 8³ leaves");
     wantOmega = wantOmega && p.omega;
     const auto xform = openvdb::math::Transform::createLinearTransform(dx);
-
-    // Index-space positions (voxel centres at integer coordinates) and each particle's lower corner voxel.
-    struct Entry {
-        Coord leaf;  // origin of the leaf holding the particle's lower corner voxel
-        std::uint32_t index;
-    };
-    const std::size_t n = p.size;
-    std::vector<openvdb::Vec3d> ip(n);
-    std::vector<Entry> entries(n);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
-            ip[i] = toVdb(p.position[i]) / dx;
-            const Coord base(int(std::floor(ip[i][0])), int(std::floor(ip[i][1])), int(std::floor(ip[i][2])));
-            entries[i] = {base & ~7, std::uint32_t(i)};
-        }
-    });
-    // Sorted by leaf, then by particle index: the summation order per voxel is fixed, so output is reproducible.
-    tbb::parallel_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
-        return a.leaf < b.leaf || (a.leaf == b.leaf && a.index < b.index);
-    });
-    std::vector<Coord> sourceLeaves;
-    std::vector<std::size_t> sourceBegin;
-    for (std::size_t k = 0; k < n; ++k)
-        if (k == 0 || entries[k].leaf != entries[k - 1].leaf) sourceLeaves.push_back(entries[k].leaf), sourceBegin.push_back(k);
-    sourceBegin.push_back(n);
-    // A particle's eight voxels lie in its own leaf or the next one along each axis.
-    std::vector<Coord> targets;
-    targets.reserve(sourceLeaves.size() * 8);
-    for (const Coord& s : sourceLeaves)
-        for (int c = 0; c < 8; ++c) targets.push_back(s + Coord(c & 1 ? 8 : 0, c & 2 ? 8 : 0, c & 4 ? 8 : 0));
-    std::sort(targets.begin(), targets.end());
-    targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
+    const LeafBins bins(p, dx);
+    const std::vector<openvdb::Coord> targets = bins.reachedLeaves();
 
     std::vector<VLeaf*> velLeaves(targets.size(), nullptr), omegaLeaves(targets.size(), nullptr);
     std::vector<FLeaf*> densityLeaves(targets.size(), nullptr);
     const float massPerVoxel = float(p.mass / (p.restDensity * dx * dx * dx));  // density grid value per unit weight
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, targets.size()), [&](const tbb::blocked_range<std::size_t>& r) {
-        std::array<float, 512> w;
-        std::array<openvdb::Vec3s, 512> v, o;
+        LeafSums sums;
         for (std::size_t t = r.begin(); t != r.end(); ++t) {
-            const Coord T = targets[t];
-            w.fill(0.f);
-            v.fill(openvdb::Vec3s(0.f));
-            o.fill(openvdb::Vec3s(0.f));
-            bool any = false;
-            for (int c = 0; c < 8; ++c) {
-                const Coord S = T - Coord(c & 1 ? 8 : 0, c & 2 ? 8 : 0, c & 4 ? 8 : 0);
-                const auto it = std::lower_bound(sourceLeaves.begin(), sourceLeaves.end(), S);
-                if (it == sourceLeaves.end() || *it != S) continue;
-                const std::size_t si = std::size_t(it - sourceLeaves.begin());
-                for (std::size_t k = sourceBegin[si]; k < sourceBegin[si + 1]; ++k) {
-                    const std::uint32_t i = entries[k].index;
-                    const openvdb::Vec3d q = ip[i];
-                    const Coord base(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
-                    const openvdb::Vec3d f = q - base.asVec3d();
-                    for (int corner = 0; corner < 8; ++corner) {
-                        const int cx = corner & 1, cy = (corner >> 1) & 1, cz = (corner >> 2) & 1;
-                        const Coord local = base + Coord(cx, cy, cz) - T;
-                        if (local[0] < 0 || local[0] > 7 || local[1] < 0 || local[1] > 7 || local[2] < 0 || local[2] > 7)
-                            continue;
-                        const float wt = float((cx ? f[0] : 1 - f[0]) * (cy ? f[1] : 1 - f[1]) * (cz ? f[2] : 1 - f[2]));
-                        if (wt <= 0.f) continue;
-                        const int off = (local[0] << 6) | (local[1] << 3) | local[2];
-                        w[off] += wt;
-                        if (wantVelocity) v[off] += wt * toVdbS(p.velocity[i]);
-                        if (wantOmega) o[off] += wt * toVdbS(p.omega[i]);
-                        any = true;
-                    }
-                }
-            }
-            if (!any) continue;
+            const openvdb::Coord T = targets[t];
+            if (!sums.gather(bins, p, T, wantVelocity, wantOmega)) continue;
             if (wantVelocity) velLeaves[t] = new VLeaf(T, openvdb::Vec3s(0.f), false);
             if (wantOmega) omegaLeaves[t] = new VLeaf(T, openvdb::Vec3s(0.f), false);
             if (wantDensity) densityLeaves[t] = new FLeaf(T, 0.f, false);
             for (openvdb::Index off = 0; off < 512; ++off) {
-                if (w[off] <= 0.f) continue;
-                if (wantVelocity) velLeaves[t]->setValueOn(off, v[off] / w[off]);
-                if (wantOmega) omegaLeaves[t]->setValueOn(off, o[off] / w[off]);
-                if (wantDensity) densityLeaves[t]->setValueOn(off, w[off] * massPerVoxel);
+                if (sums.w[off] <= 0.f) continue;
+                if (wantVelocity) velLeaves[t]->setValueOn(off, sums.v[off] / sums.w[off]);
+                if (wantOmega) omegaLeaves[t]->setValueOn(off, sums.o[off] / sums.w[off]);
+                if (wantDensity) densityLeaves[t]->setValueOn(off, sums.w[off] * massPerVoxel);
             }
         }
     });
 
     FieldGrids g;
-    auto vectorGrid = [&](std::vector<VLeaf*>& leaves, const char* name) {
-        auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
-        for (VLeaf* l : leaves)
-            if (l) grid->tree().addLeaf(l);  // the tree takes ownership
-        grid->setName(name);
-        grid->setTransform(xform->copy());
-        grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
-        return grid;
-    };
-    if (wantVelocity) g.velocity = vectorGrid(velLeaves, "vel");
-    if (wantOmega) g.omega = vectorGrid(omegaLeaves, "omega");
+    if (wantVelocity) {
+        g.velocity = gridOfLeaves<openvdb::Vec3SGrid>(velLeaves, "vel", *xform);
+        g.velocity->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+    }
+    if (wantOmega) {
+        g.omega = gridOfLeaves<openvdb::Vec3SGrid>(omegaLeaves, "omega", *xform);
+        g.omega->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+    }
     if (wantDensity) {
-        g.density = openvdb::FloatGrid::create(0.f);
-        for (FLeaf* l : densityLeaves)
-            if (l) g.density->tree().addLeaf(l);
-        g.density->setName("density");
-        g.density->setTransform(xform->copy());
+        g.density = gridOfLeaves<openvdb::FloatGrid>(densityLeaves, "density", *xform);
         g.density->setGridClass(openvdb::GRID_FOG_VOLUME);
     }
     return g;
