@@ -18,6 +18,7 @@ struct FrameOutputs::Impl {
     // Contact-sheet tiles: every frame at thumbnail size (a few tens of kB each); the sheet picks evenly spaced ones.
     std::vector<Image> thumbnails;
     std::vector<PreviewMesh> backdrop;  // far walls and floor of the boundary's bounding box
+    PreviewMeshTrees meshTrees;         // the bodies' and backdrop's trees, rebuilt only for meshes that moved
 };
 
 std::vector<Image>& FrameOutputs::thumbnails() { return impl_->thumbnails; }
@@ -116,7 +117,7 @@ void FrameOutputs::writeFrame(const ParticleView& view, double time, const std::
             if (!surface) surface = buildSurface(view, m.vdb.surface);  // the registry's defaults without outputs.vdb
             std::vector<PreviewMesh> meshes = m.backdrop;
             meshes.insert(meshes.end(), bodies.begin(), bodies.end());
-            const Image img = renderPreview(surface.get(), meshes, m.preview.camera, m.preview.width, m.preview.height);
+            const Image img = renderPreview(surface.get(), meshes, m.preview.camera, m.preview.width, m.preview.height, &m.meshTrees);
             if (m.preview.frames)
                 writeFileAtomically((std::filesystem::path(dir) / frameFileName("preview", frame, "png")).string(),
                                     encodePng(img));

@@ -45,6 +45,8 @@ std::optional<double> hitTriangle(const Vec3d& o, const Vec3d& d, const std::arr
     return t;
 }
 
+}  // namespace
+
 // One mesh's triangles in a bounding-volume tree (Bullet's quantized BVH, btBvhTriangleMeshShape), so that a ray
 // tests only the triangles whose boxes it crosses: a dragon of 48k triangles was tested whole by every ray that
 // entered its box (4.5 s of a 640 × 360 frame of dragons.json). The tree's float boxes are rounded outwards; the
@@ -52,10 +54,10 @@ std::optional<double> hitTriangle(const Vec3d& o, const Vec3d& d, const std::arr
 // order, so the picture is the same.
 class TriangleTree {
 public:
-    explicit TriangleTree(const PreviewMesh& mesh) : mesh_(mesh) {
-        const std::size_t n = mesh.triangles.size();
+    explicit TriangleTree(const std::vector<std::array<Vec3d, 3>>& triangles) : triangles_(triangles) {
+        const std::size_t n = triangles.size();
         vertices_.reserve(9 * n);
-        for (const auto& t : mesh.triangles)
+        for (const auto& t : triangles)
             for (const Vec3d& v : t)
                 for (int a = 0; a < 3; ++a) vertices_.push_back(btScalar(v[a]));
         indices_.resize(3 * n);
@@ -70,34 +72,52 @@ public:
     static constexpr std::size_t none = std::size_t(-1);
     std::size_t nearest(const Vec3d& o, const Vec3d& d, double& best, double far) const {
         struct Visit : btTriangleCallback {
-            const PreviewMesh* mesh;
+            const std::vector<std::array<Vec3d, 3>>* triangles;
             Vec3d o, d;
             double best;
             std::size_t hit = none;
             void processTriangle(btVector3*, int, int index) override {
                 const std::size_t k = std::size_t(index);
-                if (auto t = hitTriangle(o, d, mesh->triangles[k], 1e-9);
+                if (auto t = hitTriangle(o, d, (*triangles)[k], 1e-9);
                     t && (*t < best || (*t == best && hit != none && k < hit)))
                     best = *t, hit = k;
             }
         } visit;
         if (!shape_) return none;
-        visit.mesh = &mesh_, visit.o = o, visit.d = d, visit.best = best;
+        visit.triangles = &triangles_, visit.o = o, visit.d = d, visit.best = best;
         shape_->performRaycast(&visit, bt(o), bt(o + std::min(best, far) * d));
         if (visit.hit != none) best = visit.best;
         return visit.hit;
     }
 
+    const std::vector<std::array<Vec3d, 3>>& triangles() const { return triangles_; }
+
 private:
     static btVector3 bt(const Vec3d& v) { return btVector3(btScalar(v[0]), btScalar(v[1]), btScalar(v[2])); }
-    const PreviewMesh& mesh_;
+    std::vector<std::array<Vec3d, 3>> triangles_;  // the mesh's, copied: a tree outlives the frame's meshes
     std::vector<btScalar> vertices_;  // three per triangle, unshared
     std::vector<int> indices_;
     std::unique_ptr<btTriangleIndexVertexArray> array_;
     std::unique_ptr<btBvhTriangleMeshShape> shape_;  // performRaycast only reads it, but is not const
 };
 
-}  // namespace
+
+PreviewMeshTrees::PreviewMeshTrees() = default;
+PreviewMeshTrees::~PreviewMeshTrees() = default;
+
+std::vector<const TriangleTree*> PreviewMeshTrees::treesFor(const std::vector<PreviewMesh>& meshes) {
+    std::vector<std::unique_ptr<TriangleTree>> kept;
+    std::vector<const TriangleTree*> out;
+    for (const PreviewMesh& m : meshes) {
+        auto same = std::find_if(trees_.begin(), trees_.end(), [&](const std::unique_ptr<TriangleTree>& t) {
+            return t && t->triangles() == m.triangles;
+        });
+        kept.push_back(same != trees_.end() ? std::move(*same) : std::make_unique<TriangleTree>(m.triangles));
+        out.push_back(kept.back().get());
+    }
+    trees_ = std::move(kept);
+    return out;
+}
 
 PreviewSettings previewSettingsFrom(const Json& outputs) {
     PreviewSettings s;
@@ -120,7 +140,7 @@ PreviewSettings previewSettingsFrom(const Json& outputs) {
 }
 
 Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<PreviewMesh>& meshes,
-                    const PreviewCamera& cam, int width, int height) {
+                    const PreviewCamera& cam, int width, int height, PreviewMeshTrees* cache) {
     using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
     using Ray = Intersector::RayType;
     Image img;
@@ -141,13 +161,12 @@ Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<Preview
 
     std::unique_ptr<Intersector> prototype;
     if (surface && surface->activeVoxelCount() > 0) prototype = std::make_unique<Intersector>(*surface);
-    std::vector<std::unique_ptr<TriangleTree>> trees;
+    PreviewMeshTrees ownTrees;
+    const std::vector<const TriangleTree*> trees = (cache ? *cache : ownTrees).treesFor(meshes);
     double far = 0;  // beyond every mesh: the rays' length in the trees
-    for (const PreviewMesh& m : meshes) {
-        trees.push_back(std::make_unique<TriangleTree>(m));
+    for (const PreviewMesh& m : meshes)
         for (auto& t : m.triangles)
             for (auto& v : t) far = std::max(far, 2 * (v - cam.position).norm() + 1);
-    }
 
     tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
         std::optional<Intersector> inter;

@@ -9,6 +9,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,11 +35,27 @@ struct PreviewSettings {
 // Reads the resolved `outputs.preview` block (absent: enabled = false).
 PreviewSettings previewSettingsFrom(const Json& outputs);
 
-// Ray-casts the level set (OpenVDB's LevelSetRayIntersector; null or empty: no fluid) and the meshes (brute force
-// over triangles, fine for a few thousand), shading the nearest hit with a key light, a fill light and a rim
-// highlight; rows run in parallel. The output depends only on the inputs.
+class TriangleTree;  // one mesh's triangles in Bullet's BVH (preview.cpp)
+
+// The meshes' trees, kept from one preview to the next: a mesh whose triangles have not changed (a static body,
+// the backdrop) is not built again (the three dragons of dragons.json took 0.3 s per frame to build).
+class PreviewMeshTrees {
+public:
+    PreviewMeshTrees();
+    ~PreviewMeshTrees();
+    // One tree per mesh, in order: the last call's where its triangles are the same, built otherwise; trees of
+    // meshes no longer drawn are dropped.
+    std::vector<const TriangleTree*> treesFor(const std::vector<PreviewMesh>& meshes);
+
+private:
+    std::vector<std::unique_ptr<TriangleTree>> trees_;
+};
+
+// Ray-casts the level set (OpenVDB's LevelSetRayIntersector; null or empty: no fluid) and the meshes (each in a
+// bounding-volume tree; `trees`, if given, keeps them for the next call), shading the nearest hit with a key
+// light, a fill light and a rim highlight; rows run in parallel. The output depends only on the inputs.
 Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<PreviewMesh>& meshes,
-                    const PreviewCamera& camera, int width, int height);
+                    const PreviewCamera& camera, int width, int height, PreviewMeshTrees* trees = nullptr);
 
 // Box-filtered reduction to `width` pixels (height keeps the aspect).
 Image downscale(const Image& in, int width);

@@ -383,6 +383,16 @@ TEST(Preview, AMeshInItsTriangleTreeDrawsWhatItsTrianglesTestedOneByOneDraw) {
     }
     EXPECT_EQ(differ, 0u);
     EXPECT_GT(meshPixels, 300u) << "the shells are in the picture";
+
+    // Trees kept between frames: the same mesh again reuses its tree, a moved one gets a new tree.
+    PreviewMeshTrees kept;
+    EXPECT_EQ(renderPreview(water.get(), {shells}, cam, 96, 54, &kept).rgb, tree.rgb);
+    EXPECT_EQ(renderPreview(water.get(), {shells}, cam, 96, 54, &kept).rgb, tree.rgb);
+    PreviewMesh moved = shells;
+    for (auto& t : moved.triangles)
+        for (Vec3d& v : t) v += Vec3d(-0.3, 0.1, 0);
+    EXPECT_EQ(renderPreview(water.get(), {moved}, cam, 96, 54, &kept).rgb, renderPreview(water.get(), {moved}, cam, 96, 54).rgb);
+    EXPECT_NE(renderPreview(water.get(), {moved}, cam, 96, 54, &kept).rgb, tree.rgb);
 }
 
 TEST(VdbFile, TheSameStateGivesTheSameBytesApartFromTheFileUuid) {
