@@ -76,10 +76,15 @@ RunEstimate estimateRun(const Simulation& sim, const RigidCoupling* rigid, doubl
     e.residentBytes = double(residentMemoryBytes());
     e.memoryBytes = e.residentBytes + double(sim.pendingMemoryBytes(sim.fluid().size() + std::size_t(emitted)));
     e.steps = std::max(0.0, endTime - sim.time()) / sim.stableStep(sceneSpeedScale(sim, rigid));
-    // Measured on 2 cores: 0.8 µs on the dam-break bench (6 pressure iterations), 2–3 µs in scenes with bodies
-    // and ~15–25 iterations; 1.5 µs in 2D (fewer neighbors, more iterations).
-    const double usPerParticleStep = sim.dimension() == 3 ? 2.0 : 1.5;
-    e.wallSeconds = e.steps * double(sim.fluid().size()) * usPerParticleStep * 1e-6;
+    // Measured on 2 cores: 2–3 µs per particle-step in the shipped 3D scenes of 30k–85k particles (bodies, ~8–25
+    // pressure iterations), 0.66–0.8 on the 125k bench, 0.86–1.13 at 1M (docs/scenes.md); 1.5 µs in 2D (fewer
+    // neighbors, more iterations). Above 100k the per-step costs that do not grow with the particles (bodies,
+    // walls, the step's fixed work) are shared by more of them; scaled by the fourth root of 100k / N, the
+    // constant is 1.89 µs at 125k and 1.12 at 1M.
+    const double n = double(sim.fluid().size());
+    const double usPerParticleStep =
+        sim.dimension() == 3 ? 2.0 * std::min(1.0, std::pow(1e5 / std::max(n, 1.0), 0.25)) : 1.5;
+    e.wallSeconds = e.steps * n * usPerParticleStep * 1e-6;
     return e;
 }
 
