@@ -48,10 +48,9 @@ std::optional<double> hitTriangle(const Vec3d& o, const Vec3d& d, const std::arr
 }  // namespace
 
 // One mesh's triangles in a bounding-volume tree (Bullet's quantized BVH, btBvhTriangleMeshShape), so that a ray
-// tests only the triangles whose boxes it crosses: a dragon of 48k triangles was tested whole by every ray that
-// entered its box (4.5 s of a 640 × 360 frame of dragons.json). The tree's float boxes are rounded outwards; the
-// hit itself is the exact double test above, and ties go to the lower index, as in a sweep over all triangles in
-// order, so the picture is the same.
+// tests only the triangles whose boxes it crosses, not every triangle of a body whose bounding box it enters. The
+// tree's float boxes are rounded outwards; the hit itself is the exact double test above, and ties go to the lower
+// index, as in a sweep over all triangles in order, so the picture is the one that sweep draws.
 class TriangleTree {
 public:
     explicit TriangleTree(const std::vector<std::array<Vec3d, 3>>& triangles) : triangles_(triangles) {
@@ -100,7 +99,6 @@ private:
     std::unique_ptr<btTriangleIndexVertexArray> array_;
     std::unique_ptr<btBvhTriangleMeshShape> shape_;  // performRaycast only reads it, but is not const
 };
-
 
 PreviewMeshTrees::PreviewMeshTrees() = default;
 PreviewMeshTrees::~PreviewMeshTrees() = default;
