@@ -54,16 +54,21 @@ std::optional<double> hitTriangle(const Vec3d& o, const Vec3d& d, const std::arr
 class TriangleTree {
 public:
     explicit TriangleTree(const std::vector<std::array<Vec3d, 3>>& triangles) : triangles_(triangles) {
-        const std::size_t n = triangles.size();
-        vertices_.reserve(9 * n);
-        for (const auto& t : triangles)
-            for (const Vec3d& v : t)
-                for (int a = 0; a < 3; ++a) vertices_.push_back(btScalar(v[a]));
+        static_assert(sizeof(std::array<Vec3d, 3>) == 9 * sizeof(double), "the tree reads the triangles as doubles");
+        const std::size_t n = triangles_.size();
+        if (n == 0) return;
         indices_.resize(3 * n);
         for (std::size_t k = 0; k < 3 * n; ++k) indices_[k] = int(k);
-        if (n == 0) return;
-        array_ = std::make_unique<btTriangleIndexVertexArray>(int(n), indices_.data(), 3 * int(sizeof(int)), int(3 * n),
-                                                              vertices_.data(), 3 * int(sizeof(btScalar)));
+        btIndexedMesh part;  // Bullet reads our doubles in place: three unshared vertices per triangle
+        part.m_numTriangles = int(n);
+        part.m_triangleIndexBase = reinterpret_cast<const unsigned char*>(indices_.data());
+        part.m_triangleIndexStride = 3 * int(sizeof(int));
+        part.m_numVertices = int(3 * n);
+        part.m_vertexBase = reinterpret_cast<const unsigned char*>(triangles_.data());
+        part.m_vertexStride = int(sizeof(Vec3d));
+        part.m_vertexType = PHY_DOUBLE;
+        array_ = std::make_unique<btTriangleIndexVertexArray>();
+        array_->addIndexedMesh(part, PHY_INTEGER);
         shape_ = std::make_unique<btBvhTriangleMeshShape>(array_.get(), true);
     }
     // The nearest triangle the ray o + t d hits with t < best (t < far when best is infinite): sets best and
@@ -94,7 +99,6 @@ public:
 private:
     static btVector3 bt(const Vec3d& v) { return btVector3(btScalar(v[0]), btScalar(v[1]), btScalar(v[2])); }
     std::vector<std::array<Vec3d, 3>> triangles_;  // the mesh's, copied: a tree outlives the frame's meshes
-    std::vector<btScalar> vertices_;  // three per triangle, unshared
     std::vector<int> indices_;
     std::unique_ptr<btTriangleIndexVertexArray> array_;
     std::unique_ptr<btBvhTriangleMeshShape> shape_;  // performRaycast only reads it, but is not const
