@@ -40,12 +40,18 @@ for m in csph bounded_nut0.2 bounded_nut0.3; do
 done
 cat "$OUT/propeller_${TAG}_runs.txt"
 
-/usr/bin/python3 - "$RUNS" "docs/gallery/propeller_${TAG}_fig5.png" <<'EOF' || echo "PIL not found: no gallery picture"
+/usr/bin/python3 - "$RUNS" "docs/gallery/propeller_${TAG}_fig5.png" <<'EOF' || true  # it says why when it draws no picture
 import os, sys
-from PIL import Image
+try:
+    from PIL import Image
+except ImportError:
+    sys.exit("no gallery picture: Python's PIL is missing (scripts/setup.sh --with-plots)")
 runs, out = sys.argv[1], sys.argv[2]
 models, times = ["csph", "bounded_nut0.2", "bounded_nut0.3"], [2, 6, 10]
-tiles = [[Image.open(os.path.join(runs, m, "preview.%04d.png" % (5 * t + 1))) for m in models] for t in times]
+paths = [[os.path.join(runs, m, "preview.%04d.png" % (5 * t + 1)) for m in models] for t in times]
+if not all(os.path.exists(f) for row in paths for f in row):
+    sys.exit("no gallery picture: it needs the previews at 2, 6 and 10 s (END >= 10)")
+tiles = [[Image.open(f) for f in row] for row in paths]
 w, h = tiles[0][0].width // 2, tiles[0][0].height // 2
 sheet = Image.new("RGB", (3 * w, 3 * h))
 for row, line in enumerate(tiles):
