@@ -13,7 +13,6 @@ namespace swirl {
 using dfsph_detail::divergenceMinNeighbors;
 using dfsph_detail::multiplyDivergence;
 using dfsph_detail::multiplyPressureGradient;
-using dfsph_detail::PassData;
 using dfsph_detail::undoVelocityChange;
 
 DfsphSolver::DfsphSolver() = default;
@@ -24,7 +23,7 @@ void DfsphSolver::computeBodyResponse(Simulation& sim, const Real* p) {
     const int nb = bodies.bodyCount();
     bodyForce_.assign(nb, Vec3d::Zero());
     bodyMoment_.assign(nb, Vec3d::Zero());
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     const double m = sim.particleMass();
     BoundaryReactions& sink = *responseSink_;
     sink.reset(sim.fluid().size());
@@ -93,7 +92,7 @@ void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
 }
 
 void DfsphSolver::computeFactors(Simulation& sim) {
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     Real* alpha = alpha_->data();
     forEachParticle(sim.ownedCount(), [&](std::size_t i) {
         const Vec3 xi = d.x[i];
@@ -115,7 +114,7 @@ void DfsphSolver::computeFactors(Simulation& sim) {
 
 void DfsphSolver::applySystem(Simulation& sim, const Real* p, Real* q, double dt) {
     if (!mp_) throw std::logic_error("DfsphSolver::applySystem needs the CG iteration");
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     const std::size_t n = sim.ownedCount();
     Vec3* mp = mp_->data();
     const std::uint8_t* active = active_->data();
@@ -128,13 +127,13 @@ void DfsphSolver::applySystem(Simulation& sim, const Real* p, Real* q, double dt
 
 void DfsphSolver::applyPressure(Simulation& sim, const Real* k, double dtD) {
     sim.refreshHalo(const_cast<Real*>(k));  // the gradient reads κ_j
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     const Real dt = Real(dtD);
     forEachParticle(sim.ownedCount(), [&](std::size_t i) { d.v[i] -= dt * d.pressureGradient(i, k); });
 }
 
 double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidual) {
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     sim.refreshHalo(d.v);  // the divergence reads v_j
     Real* b = error_->data();
     std::uint8_t* active = active_->data();
@@ -157,7 +156,7 @@ double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidua
 }
 
 double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) {
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     sim.refreshHalo(d.v);  // the divergence reads v_j
     const Real* rho = sim.fluid().get<Real>("density").data();
     const Real invRho0 = Real(1) / sim.restDensity();
@@ -282,7 +281,7 @@ template <class Pass>
 int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                         int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack) {
     const std::size_t n = sim.ownedCount();
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     Real* kt = total.data();
     Real* xk = kappaStep_->data();  // the κ this solve adds
     Real* r = error_->data();       // b, then the residual
@@ -420,7 +419,7 @@ double DfsphSolver::divergenceImpulseWeight(const Simulation& sim) const {
 }
 
 void DfsphSolver::addPressureReactions(Simulation& sim, BoundaryReactions& reactions) const {
-    const PassData d(sim);
+    const DfsphPassData d(sim);
     const Real* kd = kappa_->data();
     const Real* kv = kappaV_->data();
     const double wv = divergenceImpulseWeight(sim);  // the divergence impulse, as a force over this Δt

@@ -49,7 +49,7 @@ namespace swirl {
 class Simulation;
 class BoundaryReactions;
 struct StepReport;
-struct DfsphPassData;  // the per-pass pointers and constants every DFSPH pass reads (dfsph.cpp)
+struct DfsphPassData;  // the per-pass pointers and constants every DFSPH pass reads (dfsph_pass_data.h)
 
 class DfsphSolver {
 public:

@@ -32,7 +32,6 @@
 
 namespace swirl {
 
-using dfsph_detail::PassData;
 using dfsph_detail::undoVelocityChange;
 
 namespace {
@@ -48,7 +47,7 @@ constexpr int kMaxRounds = 8;
 struct DfsphSolver::BoundedCg {
     DfsphSolver& solver;
     Simulation& sim;
-    const PassData d;
+    const DfsphPassData d;
     const std::size_t n;
     const double count;  // fluid particles over all processes
     Real* kt;            // the total κ, the warm start's until the end
@@ -180,7 +179,6 @@ struct DfsphSolver::BoundedCg {
             return 1.0;
         }));
     }
-
 };
 
 bool DfsphSolver::prepareImplicitBodies(Simulation& sim, const DfsphPassData& d) {
@@ -210,7 +208,7 @@ int DfsphSolver::solveBoundedConjugateGradient(Simulation& sim, Field<Real>& tot
         if (projected == 0 && released == 0) break;
     }
     forEachParticle(solve.n, [&](std::size_t i) { solve.kt[i] += solve.x[i]; });
-    error = s.compressed / sim.totalFluidCount();
+    error = s.compressed / solve.count;
     return it;
 }
 

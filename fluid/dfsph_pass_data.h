@@ -135,10 +135,8 @@ struct DfsphPassData {
 
 namespace dfsph_detail {
 
-using PassData = DfsphPassData;
-
 // mp = M p over all particles, two at a time (bit-identical to one at a time, faster: see pressureGradient2).
-inline void multiplyPressureGradient(const PassData& d, std::size_t n, const Real* p, Vec3* mp) {
+inline void multiplyPressureGradient(const DfsphPassData& d, std::size_t n, const Real* p, Vec3* mp) {
     forEachChunk(n, [&](std::size_t b, std::size_t e) {
         std::size_t i = b;
         for (; i + 1 < e; i += 2) d.pressureGradient2(i, i + 1, p, mp[i], mp[i + 1]);
@@ -147,7 +145,7 @@ inline void multiplyPressureGradient(const PassData& d, std::size_t n, const Rea
 }
 
 // q = Δt² D mp on the active set (0 elsewhere), pairs of active particles two at a time.
-inline void multiplyDivergence(const PassData& d, std::size_t n, const Vec3* mp, const std::uint8_t* active,
+inline void multiplyDivergence(const DfsphPassData& d, std::size_t n, const Vec3* mp, const std::uint8_t* active,
                                Real dt2, Real* q) {
     forEachChunk(n, [&](std::size_t b, std::size_t e) {
         std::size_t i = b;
@@ -168,7 +166,7 @@ inline void multiplyDivergence(const PassData& d, std::size_t n, const Vec3* mp,
 
 // v += Δt M x: takes back the velocity change a solve's κ increment x gave (exact up to round-off: the change
 // is linear in x). mp is scratch.
-inline void undoVelocityChange(Simulation& sim, const PassData& d, Real* x, Vec3* mp, Real dt) {
+inline void undoVelocityChange(Simulation& sim, const DfsphPassData& d, Real* x, Vec3* mp, Real dt) {
     const std::size_t n = sim.ownedCount();
     sim.refreshHalo(x);
     multiplyPressureGradient(d, n, x, mp);
