@@ -191,6 +191,7 @@ void Simulation::step(double untilTime) {
     if (!initialized_) throw std::logic_error("step before initialize");
     exchangedEnergy_ = 0;
     externalPower_ = 0;
+    physicalPower_ = 0;
     // The store holds this process's particles only while the effects before the search add and remove some.
     if (distribution_) stage(stages_.exchange, [&] { distribution_->dropHalo(fluid_); });
     for (auto& s : beforeNeighborhood_) stage(s.stage, [&] { s.effect->beforeNeighborhood(*this); });

@@ -147,6 +147,11 @@ public:
     void addExchangedEnergy(double joules) { exchangedEnergy_ += joules; }
     void addExternalPower(double watts) { externalPower_ += watts; }
     double externalPower() const { return externalPower_; }
+    // Power (W, W/m in 2D; ≤ 0 in practice) of the scene's physical dissipation in this step, which the viscous
+    // effects report when an effect asked for the accounting: ν Δv inside the fluid and against walls and bodies
+    // (laplacianDissipation), ζ Δω. The bounded micropolar mode gives back numerical dissipation only, not this.
+    void addPhysicalPower(double watts) { physicalPower_ += watts; }
+    double physicalPower() const { return physicalPower_; }
     void requestEnergyAccounting() { energyAccounting_ = true; }
     bool energyAccounting() const { return energyAccounting_; }
     // Static boundary samples with a velocity (a lid) exist.
@@ -294,6 +299,7 @@ private:
     double boundaryWork_ = 0;          // J, see setBoundaryWork
     double exchangedEnergy_ = 0;       // J, see exchangedEnergy
     double externalPower_ = 0;         // W, see addExternalPower
+    double physicalPower_ = 0;         // W, see addPhysicalPower
     bool energyAccounting_ = false;
     double diffusionStep_ = 0;         // s, the explicit-diffusion limit C_ν (2r)²/D (∞ without diffusion)
     std::vector<Index> volumeSubset_;  // boundary particles whose ψ a move can change (reused)

@@ -127,6 +127,38 @@ inline Vec3 laplacianWallVelocityPart(const OperatorContext& c, std::size_t i, c
     return Real(2) * s;
 }
 
+// The part of laplacian(c, i, v, vb) · v_i that is dissipation, so that ν m times it is the power the viscosity
+// takes out of fluid particle i (≤ 0 where the densities are equal): the fluid pairs' 2 w_ij (v_i − v_j) · v_i;
+// a wall sample's or ghost's term with its wall velocity taken out (that part is laplacianWallVelocityPart, a
+// lid's power); a moving body's sample with v_i − v_b in place of v_i (the rest, 2 w_ib (v_i − v_b) · v_b, is the
+// body's work, counted through its reactions). With those two, ν m Σ_i laplacian · v_i is exactly lid power +
+// body work + this dissipation.
+inline Real laplacianDissipation(const OperatorContext& c, std::size_t i, const Vec3* v, const Vec3* vb,
+                                 std::size_t staticEnd) {
+    const Vec3 xi = c.x[i], vi = v[i];
+    const Real eps = Real(0.01) * c.h2;
+    Real s = 0;
+    const Index* nj = c.fluidNeighbors.begin(i);
+    const Real* fj = c.fluidNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.fluidNeighbors.count(i); n < cnt; ++n) {
+        const Index j = nj[n];
+        const Real r2 = (xi - c.x[j]).squaredNorm();
+        s += (c.mass / c.rho[j] * fj[n] * r2 / (r2 + eps)) * (vi - v[j]).dot(vi);
+    }
+    const Index* nb = c.boundaryNeighbors.begin(i);
+    const Real* fb = c.boundaryNeighbors.gradFactors(i);
+    for (Index n = 0, cnt = c.boundaryNeighbors.count(i); n < cnt; ++n) {
+        const Index b = nb[n];
+        if (c.ghosts && c.ghosts->replacesSample(b)) continue;
+        const Vec3 rel = std::size_t(b) < staticEnd ? vi : Vec3(vi - vb[b]);
+        s += laplacianBoundaryWeight(c, i, b, fb[n], eps) * rel.squaredNorm();
+    }
+    forEachLaplacianGhost(c, i, [&](Index k, Index j, Real w) {
+        s += w * (vi - (c.ghosts->velocity(k, v[j]) - c.ghosts->velocity(k, Vec3::Zero()))).dot(vi);
+    });
+    return Real(2) * s;
+}
+
 // The boundary pair terms of laplacian(): 2 w_ib (A_i − A_b) each, passed to f(b, term) (for the
 // reactions on rigid bodies).
 template <class F>

@@ -22,24 +22,25 @@ mkdir -p "$OUT"
 # These are the runs of docs/cavity.md; the Re = 10000 runs at r = 4.5 mm have the paper's 12k particles.
 # LIMITS (Re = 100, 1000): u L2, u max, v L2, v max of the last frame against Ghia, in lid speeds. Accuracy
 # limits: the larger of the two frames docs/cavity.md measured (last, 5 s earlier) + 0.02 on L2 and + 0.04 on
-# max (twice the ±0.01 frame-to-frame scatter measured at Re = 100, twice again for a single point); the two
-# micropolar spin-up cases (nu_t = 0.1 at Re = 100, 0.05 at Re = 1000: the errors grow in time, docs/cavity.md)
-# are regression pins, 1.25 x the measured error. LIMITS (Re = 10000): cw = the primary vortex turns clockwise
+# max (twice the ±0.01 frame-to-frame scatter measured at Re = 100, twice again for a single point), also for the
+# micropolar cases since the bounded mode stopped giving back the viscosity's dissipation (2026-12-24; before, nu_t
+# = 0.1 at Re = 100 and 0.05 at Re = 1000 spun the cavity up and were pinned at 1.25 x their errors, docs/cavity.md).
+# LIMITS (Re = 10000): cw = the primary vortex turns clockwise
 # (with the lid; docs/cavity.md measured it for CSPH, VCSPH and MPSPH), - = none (VCSPH with the wall samples
 # in omega is documented to turn against the lid).
 CASES=(
   "100 0.01 akinci viscous 30 0.109 0.211 0.074 0.154"
   "100 0.01 ghosts viscous 30 0.065 0.114 0.063 0.110"
-  "100 0.01 akinci micropolar 30 0.914 1.654 1.015 1.655"
-  "100 0.01 ghosts micropolar 30 0.950 1.800 1.060 1.696"
-  "100 0.01 ghosts micropolar05 30 0.079 0.149 0.110 0.184"
+  "100 0.01 akinci micropolar 30 0.102 0.193 0.075 0.158"
+  "100 0.01 ghosts micropolar 30 0.080 0.146 0.061 0.151"
+  "100 0.01 ghosts micropolar05 30 0.080 0.146 0.061 0.151"
   "100 0.005 akinci viscous 20 0.084 0.157 0.056 0.123"
   "100 0.005 ghosts viscous 20 0.066 0.112 0.058 0.124"
   "100 0.0045 akinci viscous 20 0.073 0.138 0.047 0.087"
   "100 0.0045 ghosts viscous 20 0.042 0.086 0.042 0.097"
   "1000 0.01 akinci viscous 60 0.188 0.304 0.213 0.347"
   "1000 0.01 ghosts viscous 60 0.158 0.307 0.206 0.323"
-  "1000 0.01 ghosts micropolar05 60 0.569 1.061 0.619 0.991"
+  "1000 0.01 ghosts micropolar05 60 0.152 0.291 0.191 0.301"
   "1000 0.0045 ghosts viscous 60 0.073 0.142 0.087 0.143"
   "10000 0.01 ghosts csph 60 cw"      "10000 0.01 ghosts vcsph 60 cw"     "10000 0.01 ghosts mpsph 60 cw"
   "10000 0.01 ghosts vcsph_walls 60 -"  "10000 0.0045 ghosts vcsph_walls 60 -"

@@ -42,7 +42,8 @@ void Micropolar::attach(Simulation& sim) {
     if (s_.mode == MicropolarMode::Bounded) {
         transferLinear_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_linear", Vec3::Zero());
         transferAngular_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_angular", Vec3::Zero());
-        if (s_.viscosity != 0) lidPower_.resize(sim.fluid().size());  // used with a lid; grows only with an emitter
+        if (s_.viscosity != 0 || s_.rotationalViscosity != 0 || !s_.torque.isZero())
+            externalPower_.resize(sim.fluid().size()), physicalPower_.resize(sim.fluid().size());  // grow only with an emitter
         if (const BoundaryReactions* r = sim.boundaryReactions()) transferReactions_.configure(r->bodies(), r->bodyCount());
         sim.requestEnergyAccounting();
     }
@@ -230,28 +231,47 @@ void Micropolar::addAccelerations(Simulation& sim) {
     sim.refreshHalo(sim.fluid().get<Vec3>("v").data());
     sim.refreshHalo(sim.fluid().get<Real>("density").data());
     BoundaryReactions* reactions = sim.boundaryReactions();
-    // A lid's power through this effect's ν Δv (bounded mode's budget): per particle, summed below.
-    double* lidPower = nullptr;
-    if (s_.mode == MicropolarMode::Bounded && nu != Real(0) && sim.hasSlidingWalls()) {
-        if (lidPower_.size() < n) lidPower_.resize(n);
-        lidPower = lidPower_.data();
+    // For the bounded mode's budget, per particle and summed below: the power from outside (a lid through ν Δv,
+    // the torque τ) and the physical dissipation (ν Δv's, laplacianDissipation; ζ Δω's, Θ m ω · (ζ/Θ) Δω, in full).
+    double* externalPower = nullptr;
+    double* physicalPower = nullptr;
+    if (s_.mode == MicropolarMode::Bounded) {
+        if (externalPower_.size() < n) externalPower_.resize(n), physicalPower_.resize(n);
+        externalPower = externalPower_.data();
+        physicalPower = physicalPower_.data();
     }
+    const bool lid = sim.hasSlidingWalls();
     const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
     forEachParticle(n, [&](std::size_t i) {
         Vec3 angularRest = Vec3::Zero();
-        if (zeta != Real(0)) angularRest += zeta * laplacian(ops, i, w, wb, GhostMirror::Microrotation);
-        if (hasTorque) angularRest += tau / rho[i];
+        double external = 0, physical = 0;
+        if (zeta != Real(0)) {
+            const Vec3 rotationalViscous = zeta * laplacian(ops, i, w, wb, GhostMirror::Microrotation);
+            angularRest += rotationalViscous;
+            physical += double(m) * double(rotationalViscous.dot(w[i]));
+        }
+        if (hasTorque) {
+            angularRest += tau / rho[i];
+            external += double(m) * double(tau.dot(w[i]) / rho[i]);
+        }
         alpha[i] += invTheta * angularRest;
         if (nu != Real(0)) {
             a[i] += nu * laplacian(ops, i, v, vb);
-            if (lidPower) lidPower[i] = double(m) * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+            if (externalPower) {
+                if (lid) external += double(m) * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+                physical += double(m) * double(nu) * double(laplacianDissipation(ops, i, v, vb, staticEnd));
+            }
             if (reactions)
                 forEachLaplacianBoundaryTerm(ops, i, v, vb, [&](Index b, const Vec3& term) {
                     reactions->add(i, b, xb[b], -double(m) * double(nu) * term.cast<double>());
                 });
         }
+        if (externalPower) externalPower[i] = external, physicalPower[i] = physical;
     });
-    if (lidPower) sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return lidPower[i]; })));
+    if (externalPower) {
+        sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return externalPower[i]; })));
+        sim.addPhysicalPower(sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return physicalPower[i]; })));
+    }
 }
 
 double Micropolar::fluidEnergy(Simulation& sim) const {
@@ -293,7 +313,7 @@ double Micropolar::transferScale(Simulation& sim) {
     // transfer has not yet been denied (the debt), per unit time: a shorter step gets less.
     double budget = 0;
     if (havePrevious_) {
-        const double work = sim.boundaryWork() + sim.exchangedEnergy() + sim.externalPower() * dt;
+        const double work = sim.boundaryWork() + sim.exchangedEnergy() + (sim.externalPower() + sim.physicalPower()) * dt;
         const double lost = previousEnergy_ + previousInjected_ + work - sums.energy + debt_;
         debt_ = std::min(0.0, lost);
         budget = s_.restitution * std::max(0.0, lost) * std::min(1.0, previousDt_ > 0 ? dt / previousDt_ : 1.0);

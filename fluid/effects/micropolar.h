@@ -59,8 +59,10 @@
 // previous step lost to everything else (pressure solves, XSPH, ω smoothing, time integration):
 //     D = E_before + ΔE_t + W − E_after,   E = Σ m (½|v|² − g·x + ½ Θ |ω|²),
 // with W the work moving bodies did on the fluid (reported by the coupling), the energy emitters brought in
-// less what sinks took out, and a lid's work through XSPH and ν Δv (reported by those effects), taken per
-// unit time: budget = β max(0, D) min(1, Δt/Δt_prev), β the restitution (0.5 by default, below).
+// less what sinks took out, a lid's work through XSPH and ν Δv and the torque τ's (reported by those effects),
+// and the physical dissipation of ν Δv and ζ Δω (Simulation::physicalPower: the model's viscosity is the
+// scene's physics, not numerics; given back, half of it would halve ν), taken per unit time:
+// budget = β max(0, D) min(1, Δt/Δt_prev), β the restitution (0.5 by default, below).
 // A step whose numerics added energy (D < 0) leaves a debt that later budgets pay first, so that over any
 // run Σ ΔE_t ≤ Σ D: the fluid's energy never grows through the transfer beyond what the scene's numerics
 // removed, and in a closed box E(t) ≤ E(0) up to one step's dissipation. A transfer that dissipates (A < 0) is
@@ -179,7 +181,8 @@ private:
     BoundaryReactions transferReactions_;    // bounded with bodies: the transfer's reactions before scaling
     MicropolarBodySpin bodySpin_;            // the ω smoothing at moving bodies, implicit, with their torque
     ChunkReducer<EnergySums> energyReducer_;
-    std::vector<double> lidPower_;           // scratch, bounded with ν and a lid: W per particle (grows only)
+    std::vector<double> externalPower_;      // scratch, bounded with ν, ζ or τ: W per particle (grows only)
+    std::vector<double> physicalPower_;      // the same for the physical dissipation (Simulation::addPhysicalPower)
     // Bounded-mode state carried from one step to the next (checkpointed).
     bool havePrevious_ = false;
     double previousEnergy_ = 0;    // J: E before the last transfer

@@ -17,12 +17,16 @@ void Viscosity::addAccelerations(Simulation& sim) {
     Vec3* a = sim.fluid().get<Vec3>("a").data();
     const Real nu = Real(nu_);
     forEachParticle(sim.ownedCount(), [&](std::size_t i) { a[i] += nu * laplacian(ops, i, v, vb); });
-    // A lid's power through ν Δv, for the bounded micropolar transfer's energy budget.
-    if (sim.energyAccounting() && sim.hasSlidingWalls()) {
+    // A lid's power through ν Δv and the viscosity's dissipation, for the bounded micropolar transfer's budget.
+    if (sim.energyAccounting()) {
         const double m = sim.particleMass();
         const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
-        sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) {
-            return m * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+        if (sim.hasSlidingWalls())
+            sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) {
+                return m * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+            })));
+        sim.addPhysicalPower(sim.sumOverProcesses(sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) {
+            return m * double(nu) * double(laplacianDissipation(ops, i, v, vb, staticEnd));
         })));
     }
     // Rigid bodies feel the opposite of the viscous force their particles exert on the fluid.

@@ -277,3 +277,35 @@ TEST(MicropolarBounded, LidDrivenCavityTransferActsWithinTheLidsWork) {
     EXPECT_GT(injected, 0.01 * lidWork);
     EXPECT_LT(worst, 0.01 * (lidWork - lid1));  // round-off and the step-to-step timing of the reported work
 }
+
+// The bounded transfer gives back numerical dissipation only (micropolar.h): what the physical viscosity ν Δv takes
+// out is reported by the viscous effects (Simulation::physicalPower) and kept out of its budget. The lid-driven
+// cavity at Re = 10000, r = 1 cm, β = 1 so that the transfer takes all it may, 0.1–5 s: the numerical loss
+// N = E(0.1 s) − E(5 s) + the lid's work + the physical power's energy + what the transfer added, and the
+// transfer may add at most β N (to one step's budget). ν Δv takes out 2.2 times N here (about 10 times over 60 s); while its
+// dissipation was in the budget, the transfer added β times the whole loss and the cavity spun up (docs/micropolar.md).
+TEST(MicropolarBounded, GivesBackNoneOfThePhysicalViscositysDissipation) {
+    BuiltScene s = test::buildShipped(
+        "assets/scenes/cavity_2d.json",
+        {"simulation.particle_radius=0.01",
+         "effects={\"micropolar\":{\"transfer\":0.05,\"viscosity\":0.0001,\"restitution\":1},\"xsph\":{\"epsilon\":0.002},\"no_slip_walls\":{}}"});
+    Simulation& sim = *s.simulation;
+    Micropolar& mp = micropolarOf(sim);
+    while (sim.time() < 0.1 - 1e-9) sim.step(0.1);
+    const double e1 = mp.fluidEnergy(sim);
+    double lidWork = 0, physical = 0, injected = 0, largestBudget = 0;
+    while (sim.time() < 5.0 - 1e-9) {
+        sim.step(5.0);
+        lidWork += sim.externalPower() * sim.dt() + sim.exchangedEnergy();
+        physical += sim.physicalPower() * sim.dt();
+        injected += mp.lastBudget().injected;
+        largestBudget = std::max(largestBudget, mp.lastBudget().budget);
+    }
+    const double numerical = e1 - mp.fluidEnergy(sim) + lidWork + physical + injected;
+    std::printf("  0.1-5 s: lid work %.3f J, viscous dissipation %.3f J, numerical loss %.3f J, transfer added %.3f J\n", lidWork,
+                -physical, numerical, injected);
+    ASSERT_GT(-physical, numerical);  // the case tells the two apart
+    ASSERT_GT(numerical, 0.0);
+    EXPECT_GT(injected, 0.1 * numerical);  // the transfer acts
+    EXPECT_LE(injected, numerical + largestBudget);
+}

@@ -4,10 +4,14 @@
 #include "test_util.h"
 
 #include "coupling/rigid_coupling.h"
+#include "fluid/sph_operators.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 using namespace swirl;
 
@@ -233,4 +237,68 @@ TEST(RigidOptions, ExplicitCouplingAndSubstepsFloatAHalfDensityBoxAtTheLevel) {
     for (double d : {implicitOne, explicitOne, implicitFour}) EXPECT_LT(std::abs(d), 0.05);
     EXPECT_NEAR(explicitOne, implicitOne, 0.02);
     EXPECT_NEAR(implicitFour, implicitOne, 0.02);
+}
+
+namespace {
+
+// ν m Σ_i v_i · (Δv)_i over the fluid and its split (laplacianDissipation): a lid's power, moving bodies' work and
+// the dissipation, for the state `sim` is in after a step, with every fluid velocity replaced by a random one.
+struct ViscousPowerSplit {
+    double total = 0, lid = 0, bodies = 0, dissipation = 0, magnitude = 0;  // magnitude: Σ_i of |each part|
+};
+
+ViscousPowerSplit splitViscousPower(Simulation& sim, double nu, unsigned seed) {
+    std::srand(seed);
+    auto& v = sim.fluid().get<Vec3>("v");
+    for (std::size_t i = 0; i < v.size(); ++i)
+        v[i] = Vec3(Real(std::rand() / double(RAND_MAX) - 0.5), Real(std::rand() / double(RAND_MAX) - 0.5),
+                  sim.dimension() == 3 ? Real(std::rand() / double(RAND_MAX) - 0.5) : Real(0));
+    const OperatorContext ops = sim.operators();
+    const Vec3* vb = sim.boundary().get<Vec3>("v").data();
+    const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
+    const double mnu = double(sim.particleMass()) * nu;
+    ViscousPowerSplit p;
+    for (std::size_t i = 0; i < sim.ownedCount(); ++i) {
+        const double total = mnu * double(laplacian(ops, i, v.data(), vb).dot(v[i]));
+        const double lid = mnu * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+        double bodies = 0;  // the fluid's force from each moving sample (ν m term), at the sample's velocity
+        forEachLaplacianBoundaryTerm(ops, i, v.data(), vb, [&](Index b, const Vec3& term) {
+            if (std::size_t(b) >= staticEnd) bodies += mnu * double(term.dot(vb[b]));
+        });
+        const double dissipation = mnu * double(laplacianDissipation(ops, i, v.data(), vb, staticEnd));
+        p.total += total, p.lid += lid, p.bodies += bodies, p.dissipation += dissipation;
+        p.magnitude += std::abs(total) + std::abs(lid) + std::abs(bodies) + std::abs(dissipation);
+    }
+    return p;
+}
+
+}  // namespace
+
+// The bounded micropolar mode gives back numerical dissipation only, so the viscous effects report ν Δv's
+// dissipation apart from what walls and bodies put in (Simulation::addPhysicalPower). The split must be exact:
+// lid power + bodies' work + dissipation = ν m Σ v_i · Δv_i, for the lid and ghost walls of the cavity and for a
+// motor's moving samples in the propeller basin, with random velocities (float sums over a few thousand
+// particles: 1e-5 of the parts' summed magnitudes is round-off, a missing term is of the order of the sums). The
+// dissipation is negative: summed over the fluid it is −Σ_pairs w |v_i − v_j|²-like (not per particle).
+TEST(Viscosity, PowerSplitsIntoWallPowerBodyWorkAndDissipation) {
+    struct Case {
+        const char* scene;
+        std::vector<std::string> sets;
+    };
+    const Case cases[] = {
+        {"assets/scenes/cavity_2d.json", {"simulation.particle_radius=0.01", "effects={\"viscosity\":{\"nu\":0.001},\"no_slip_walls\":{}}"}},
+        {"assets/scenes/propeller.json", {"simulation.particle_radius=0.03", "effects.viscosity={\"nu\":0.001}"}},
+    };
+    for (const Case& c : cases) {
+        BuiltScene s = test::buildShipped(c.scene, c.sets);
+        Simulation& sim = *s.simulation;
+        sim.step();
+        const ViscousPowerSplit p = splitViscousPower(sim, 0.001, 7);
+        std::printf("  %s: total %.5g W, lid %.5g, bodies %.5g, dissipation %.5g\n", c.scene, p.total, p.lid, p.bodies,
+                    p.dissipation);
+        EXPECT_NEAR(p.lid + p.bodies + p.dissipation, p.total, 1e-5 * p.magnitude) << c.scene;
+        EXPECT_LT(p.dissipation, 0.0) << c.scene;
+        if (std::string(c.scene).find("cavity") != std::string::npos) EXPECT_NE(p.lid, 0.0);
+        else EXPECT_NE(p.bodies, 0.0);
+    }
 }
