@@ -175,25 +175,117 @@ inline std::size_t scanRun(Index begin, Index end, const Vec3& xi, Real r2, Inde
 
 }  // namespace
 
+namespace {
+
+// What a scan of the query particles reads: the grid's sorted candidates and the search's reach.
+struct ScanQuery {
+    const Vec3* xq;
+    const CellGrid& grid;
+    Real radius, r2;
+    int reach;
+    bool blocks;       // the grid's marked blocks let a particle in an empty one skip its scan
+    bool excludeSelf;  // the query points are the grid's own particles
+    const Index* ids;
+    const Real *sx, *sy, *sz;
+};
+
+// Grows a chunk's buffers (rarely: they are kept between steps) so that n pairs and `candidates` more fit. The size
+// is the chunk's pairs so far (n after `done` of its `size` particles) extrapolated to the whole chunk, plus 6 %,
+// plus room for one particle's candidates (the scan writes every candidate before deciding to keep it): doubling
+// left the buffers 1.5× larger than their pairs on average (170 MB of 683 at 1M particles). (reserve first: resize
+// alone would double the capacity.)
+void growChunkBuffers(std::vector<Index>& buf, std::vector<Real>& d2buf, std::size_t n, std::size_t done,
+                      std::size_t chunkParticles, std::size_t candidates) {
+    const std::size_t projected = done ? n * chunkParticles / done : 0;
+    const std::size_t size = std::max(projected + projected / 16, n) + 2 * candidates + 256;
+    buf.reserve(size);
+    buf.resize(size);
+    d2buf.reserve(size);
+    d2buf.resize(size);
+}
+
+// The candidates of query particles [b, e) closer than the radius, appended to the chunk's buffers (ids, squared
+// distances), with each particle's start and count; returns the pairs written.
+std::size_t scanChunk(const ScanQuery& q, std::size_t b, std::size_t e, std::vector<Index>& buf, std::vector<Real>& d2buf,
+                      Index* start, Index* count) {
+    std::size_t n = 0;
+    for (std::size_t i = b; i < e; ++i) {
+        const Vec3 xi = q.xq[i];
+        if (q.blocks && q.grid.blockEmpty(xi)) {
+            start[i] = Index(n);
+            count[i] = 0;
+            continue;
+        }
+        Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
+        const int runs = q.grid.candidateRuns(xi, q.radius, q.reach, rb, re);
+        std::size_t candidates = 0;
+        for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
+        if (buf.size() < n + candidates + kScanSlack) growChunkBuffers(buf, d2buf, n, i - b, e - b, candidates);
+        Index* o = buf.data() + n;
+        Real* od = d2buf.data() + n;
+        const Index self = q.excludeSelf ? Index(i) : Index(~0u);
+        std::size_t cnt = 0;
+        for (int run = 0; run < runs; ++run) cnt = scanRun(rb[run], re[run], xi, q.r2, self, q.sx, q.sy, q.sz, q.ids, o, od, cnt);
+        start[i] = Index(n);
+        count[i] = Index(cnt);
+        n += cnt;
+    }
+    return n;
+}
+
+// The kernel terms of a chunk's n pairs, from their squared distances g: f_ij in place of g, W_ij into wp where
+// the list keeps it, and kernelSum[i] = Σ_j w_j W_ij for the chunk's particles [b, e) where asked. One loop over
+// the pairs (one square root each) gives f_ij and the kernel's shape W_ij/σ; the sums then read the shapes as
+// s += σ · shape: the expression each sum had when it computed W itself, so the compiler rounds it the same way
+// (an in-order vector reduction for whole groups of sixteen pairs, scalar FMAs for the rest: the rounding depends
+// on this form, and the probe tests' resting column notices a change).
+void kernelTerms(const CubicSplineKernel& kern, std::size_t n, Real* g, Real* wp, const Index* o, const Index* start,
+                 const Index* count, std::size_t b, std::size_t e, const Real* weights, Real* kernelSum) {
+    if (!kernelSum && !wp) {
+        for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
+        return;
+    }
+    Real* y = grownTo(kernelShapeScratch(), n);
+    const Real sigma = kern.sigma();
+    auto pairTerms = [&](std::size_t k) {
+        const Real r2 = g[k];
+        y[k] = kern.shapeFromSquared(r2);
+        g[k] = kern.gradFactor(r2);
+    };
+    if (wp)
+        for (std::size_t k = 0; k < n; ++k) pairTerms(k), wp[k] = sigma * y[k];
+    else
+        for (std::size_t k = 0; k < n; ++k) pairTerms(k);
+    if (!kernelSum) return;
+    for (std::size_t i = b; i < e; ++i) {
+        Real s = 0;
+        const std::size_t k0 = start[i], k1 = k0 + count[i];
+        if (weights)
+            for (std::size_t k = k0; k < k1; ++k) s += weights[o[k]] * (sigma * y[k]);
+        else
+            for (std::size_t k = k0; k < k1; ++k) s += sigma * y[k];
+        kernelSum[i] = s;
+    }
+}
+
+}  // namespace
+
 void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real radius, bool excludeSelf,
                    const CubicSplineKernel* kernel, NeighborList& out, const Real* weights, Real* kernelSum,
                    bool storeKernelValues) {
     storeKernelValues = storeKernelValues && kernel;
     static_assert(NeighborList::kChunkSize == kChunk, "neighbor lists are chunked like the particle loops");
-    const Real r2 = radius * radius;
     const std::size_t chunks = chunkCount(nq);
     if (out.ids_.size() < chunks) out.ids_.resize(chunks);
     if (out.grad_.size() < chunks) out.grad_.resize(chunks);
     if (storeKernelValues && out.w_.size() < chunks) out.w_.resize(chunks);
     out.start_.resize(nq);
     out.count_.resize(nq);
-    const Index* ids = grid.sortedIds();
-    const Real* sx = grid.sortedX();
-    const Real* sy = grid.sortedY();
-    const Real* sz = grid.sortedZ();
     const int reach = int(std::ceil(double(radius) / grid.spec().cellSize - 1e-9));
     if (reach > 2) throw std::logic_error("findNeighbors: the grid's cells must be at least radius/2 wide");
-    const bool blocks = reach == 1;  // the marked blocks are one cell wide
+    // blocks: the marked blocks are one cell wide.
+    const ScanQuery q{xq,      grid, radius, radius * radius, reach, reach == 1, excludeSelf, grid.sortedIds(), grid.sortedX(),
+                      grid.sortedY(), grid.sortedZ()};
     // Pairs used in each chunk buffer; kept in the list so that a step does not allocate.
     std::vector<std::size_t>& used = out.used_;
     used.assign(chunks, 0);
@@ -201,78 +293,13 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
     parallelChunks(chunks, [&](std::size_t c) {
         std::vector<Index>& buf = out.ids_[c];
         std::vector<Real>& d2buf = out.grad_[c];
-        std::size_t n = 0;
         const std::size_t b = c * kChunk, e = std::min(nq, b + kChunk);
-        for (std::size_t i = b; i < e; ++i) {
-            const Vec3 xi = xq[i];
-            if (blocks && grid.blockEmpty(xi)) {
-                out.start_[i] = Index(n);
-                out.count_[i] = 0;
-                continue;
-            }
-            Index rb[CellGrid::kMaxRuns], re[CellGrid::kMaxRuns];
-            const int runs = grid.candidateRuns(xi, radius, reach, rb, re);
-            std::size_t candidates = 0;
-            for (int k = 0; k < runs; ++k) candidates += re[k] - rb[k];
-            if (buf.size() < n + candidates + kScanSlack) {
-                // Grows rarely (buffers are kept between steps). The size is the chunk's pairs so far
-                // extrapolated to the whole chunk, plus 6 %, plus room for one particle's candidates (the scan
-                // below writes every candidate before deciding to keep it): doubling left the buffers 1.5×
-                // larger than their pairs on average (170 MB of 683 at 1M particles).
-                // (reserve first: resize alone would double the capacity.)
-                const std::size_t done = i - b;
-                const std::size_t projected = done ? n * (e - b) / done : 0;
-                const std::size_t size = std::max(projected + projected / 16, n) + 2 * candidates + 256;
-                buf.reserve(size);
-                buf.resize(size);
-                d2buf.reserve(size);
-                d2buf.resize(size);
-            }
-            Index* o = buf.data() + n;
-            Real* od = d2buf.data() + n;
-            const Index self = excludeSelf ? Index(i) : Index(~0u);
-            std::size_t cnt = 0;
-            for (int run = 0; run < runs; ++run) cnt = scanRun(rb[run], re[run], xi, r2, self, sx, sy, sz, ids, o, od, cnt);
-            out.start_[i] = Index(n);
-            out.count_[i] = Index(cnt);
-            n += cnt;
-        }
+        const std::size_t n = scanChunk(q, b, e, buf, d2buf, out.start_.data(), out.count_.data());
         if (kernel) {
-            const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with g
-            Real* g = d2buf.data();
-            // One loop over the chunk's pairs (one square root each) gives f_ij, the kernel's shape W_ij/σ for
-            // the sums and W_ij where the list keeps it. The sums then read the shapes as s += σ · shape: the
-            // expression each sum had when it computed W itself, so the compiler rounds it the same way (an
-            // in-order vector reduction for whole groups of sixteen pairs, scalar FMAs for the rest: the rounding
-            // depends on this form, and the probe tests' resting column notices a change).
-            if (kernelSum || storeKernelValues) {
-                Real* y = grownTo(kernelShapeScratch(), n);
-                Real* wp = storeKernelValues ? grownTo(out.w_[c], d2buf.size()) : nullptr;
-                const Real sigma = kern.sigma();
-                auto pairTerms = [&](std::size_t k) {
-                    const Real r2 = g[k];
-                    y[k] = kern.shapeFromSquared(r2);
-                    g[k] = kern.gradFactor(r2);
-                };
-                if (wp)
-                    for (std::size_t k = 0; k < n; ++k) pairTerms(k), wp[k] = sigma * y[k];
-                else
-                    for (std::size_t k = 0; k < n; ++k) pairTerms(k);
-                if (kernelSum) {
-                    const Index* o = buf.data();
-                    for (std::size_t i = b; i < e; ++i) {
-                        Real s = 0;
-                        const std::size_t k0 = out.start_[i], k1 = k0 + out.count_[i];
-                        if (weights)
-                            for (std::size_t k = k0; k < k1; ++k) s += weights[o[k]] * (sigma * y[k]);
-                        else
-                            for (std::size_t k = k0; k < k1; ++k) s += sigma * y[k];
-                        kernelSum[i] = s;
-                    }
-                }
-            } else {
-                for (std::size_t k = 0; k < n; ++k) g[k] = kern.gradFactor(g[k]);
-            }
+            const CubicSplineKernel kern = *kernel;  // a local copy: no aliasing with the pair buffers
+            Real* wp = storeKernelValues ? grownTo(out.w_[c], d2buf.size()) : nullptr;
+            kernelTerms(kern, n, d2buf.data(), wp, buf.data(), out.start_.data(), out.count_.data(), b, e, weights,
+                        kernelSum);
         }
         used[c] = n;
     });
