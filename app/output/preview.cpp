@@ -141,24 +141,67 @@ PreviewSettings previewSettingsFrom(const Json& outputs) {
     return s;
 }
 
+namespace {
+
+// The camera's axes and the rays through its pixels; lights fixed to it, so any camera position gives a readable
+// picture: key from the upper left behind the viewer, fill from the viewer.
+struct CameraFrame {
+    Vec3d position, forward, right, up, key;
+    double tanHalf, aspect;
+    int width, height;
+
+    CameraFrame(const PreviewCamera& cam, int w, int h) : position(cam.position), width(w), height(h) {
+        forward = (cam.lookAt - cam.position).normalized();
+        right = forward.cross(cam.up);
+        if (right.norm() < 1e-12) right = forward.unitOrthogonal();  // up parallel to the view: any sideways axis
+        right.normalize();
+        up = right.cross(forward);
+        tanHalf = std::tan(0.5 * cam.fovDegrees * M_PI / 180.0);
+        aspect = double(width) / height;
+        key = (-0.45 * right + 0.75 * up - 0.5 * forward).normalized();
+    }
+    Vec3d rayThrough(int x, int y) const {
+        const double sx = (2.0 * (x + 0.5) / width - 1.0) * tanHalf * aspect;
+        const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tanHalf;
+        return (forward + sx * right + sy * up).normalized();
+    }
+};
+
+// The nearest surface a ray meets: its distance (infinite for none), normal and colour; the water is glossy.
+struct Hit {
+    double distance = std::numeric_limits<double>::infinity();
+    Vec3d normal = Vec3d::Zero(), base = Vec3d::Zero();
+    bool glossy = false;
+};
+
+// Diffuse key and fill light with a specular highlight on the water; a soft vertical gradient where nothing is hit.
+Vec3d shade(const CameraFrame& cam, Hit hit, const Vec3d& d, int y) {
+    if (!std::isfinite(hit.distance)) {
+        const double s = double(y) / std::max(1, cam.height - 1);
+        return (1 - s) * Vec3d(0.20, 0.21, 0.25) + s * Vec3d(0.06, 0.06, 0.07);
+    }
+    if (hit.normal.dot(d) > 0) hit.normal = -hit.normal;  // two-sided
+    const double diffuse = std::max(0.0, hit.normal.dot(cam.key));
+    const double fill = std::max(0.0, -hit.normal.dot(d));
+    Vec3d c = hit.base * (0.12 + 0.7 * diffuse + 0.25 * fill);
+    if (hit.glossy) {
+        const double spec = std::pow(std::max(0.0, hit.normal.dot((cam.key - d).normalized())), 60.0);
+        c += Vec3d::Constant(0.5 * spec);
+    }
+    return c;
+}
+
+}  // namespace
+
 Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<PreviewMesh>& meshes,
-                    const PreviewCamera& cam, int width, int height, PreviewMeshTrees* cache) {
+                    const PreviewCamera& camera, int width, int height, PreviewMeshTrees* cache) {
     using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
     using Ray = Intersector::RayType;
     Image img;
     img.width = width;
     img.height = height;
     img.rgb.assign(std::size_t(width) * height * 3, 0);
-
-    const Vec3d forward = (cam.lookAt - cam.position).normalized();
-    Vec3d right = forward.cross(cam.up);
-    if (right.norm() < 1e-12) right = forward.unitOrthogonal();  // up parallel to the view: any sideways axis
-    right.normalize();
-    const Vec3d up = right.cross(forward);
-    const double tanHalf = std::tan(0.5 * cam.fovDegrees * M_PI / 180.0), aspect = double(width) / height;
-    // Lights fixed to the camera, so any camera position gives a readable picture: key from the upper left
-    // behind the viewer, fill from the viewer.
-    const Vec3d key = (-0.45 * right + 0.75 * up - 0.5 * forward).normalized();
+    const CameraFrame cam(camera, width, height);
     const Vec3d water(0.18, 0.45, 0.85);
 
     std::unique_ptr<Intersector> prototype;
@@ -175,47 +218,27 @@ Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<Preview
         if (prototype) inter.emplace(*prototype);  // its accessors are per thread
         for (int y = rows.begin(); y != rows.end(); ++y)
             for (int x = 0; x < width; ++x) {
-                const double sx = (2.0 * (x + 0.5) / width - 1.0) * tanHalf * aspect;
-                const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tanHalf;
-                const Vec3d d = (forward + sx * right + sy * up).normalized();
-                double best = std::numeric_limits<double>::infinity();
-                Vec3d normal = Vec3d::Zero(), base = Vec3d::Zero();
-                bool glossy = false;
+                const Vec3d d = cam.rayThrough(x, y);
+                Hit hit;
                 if (inter) {
                     Ray ray(openvdb::Vec3d(cam.position[0], cam.position[1], cam.position[2]),
                             openvdb::Vec3d(d[0], d[1], d[2]));
                     openvdb::Vec3d xyz, n;
                     double t;
                     if (inter->intersectsWS(ray, xyz, n, t) && n.length() > 0) {
-                        best = (Vec3d(xyz[0], xyz[1], xyz[2]) - cam.position).norm();
                         n.normalize();
-                        normal = Vec3d(n[0], n[1], n[2]);
-                        base = water;
-                        glossy = true;
+                        hit = {(Vec3d(xyz[0], xyz[1], xyz[2]) - cam.position).norm(), Vec3d(n[0], n[1], n[2]), water, true};
                     }
                 }
                 for (std::size_t m = 0; m < meshes.size(); ++m)
-                    if (const std::size_t k = trees[m]->nearest(cam.position, d, best, far); k != TriangleTree::none) {
+                    if (const std::size_t k = trees[m]->nearest(cam.position, d, hit.distance, far); k != TriangleTree::none) {
                         const auto& tri = meshes[m].triangles[k];
-                        normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalized();
-                        base = meshes[m].colour;
-                        glossy = false;
+                        hit.normal = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalized();
+                        hit.base = meshes[m].colour;
+                        hit.glossy = false;
                     }
+                const Vec3d c = shade(cam, hit, d, y);
                 std::uint8_t* px = img.pixel(x, y);
-                Vec3d c;
-                if (std::isfinite(best)) {
-                    if (normal.dot(d) > 0) normal = -normal;  // two-sided
-                    const double diffuse = std::max(0.0, normal.dot(key));
-                    const double fill = std::max(0.0, -normal.dot(d));
-                    c = base * (0.12 + 0.7 * diffuse + 0.25 * fill);
-                    if (glossy) {
-                        const double spec = std::pow(std::max(0.0, normal.dot((key - d).normalized())), 60.0);
-                        c += Vec3d::Constant(0.5 * spec);
-                    }
-                } else {
-                    const double s = double(y) / std::max(1, height - 1);  // background: a soft vertical gradient
-                    c = (1 - s) * Vec3d(0.20, 0.21, 0.25) + s * Vec3d(0.06, 0.06, 0.07);
-                }
                 for (int k = 0; k < 3; ++k) px[k] = toByte(c[k]);
             }
     });
