@@ -12,17 +12,29 @@ namespace {
 
 const char* kHeader =
     "frame,time_s,kinetic_J,potential_J,rotational_J,total_J,enstrophy_kg_per_s2,body_work_J,transfer_scale,"
-    "transfer_injected_J,region_kinetic_J,region_mean_curl_per_s,outside_particles,outside_kinetic_J\n";
+    "transfer_injected_J,region_kinetic_J,region_mean_curl_per_s,outside_particles,outside_kinetic_J,external_work_J,"
+    "viscous_dissipation_J,numerical_dissipation_J\n";
+
+// v as a row prints it (9 significant digits), which is what a resumed run reads back.
+double printed(double v) {
+    std::ostringstream o;
+    o.precision(9);
+    o << v;
+    return std::stod(o.str());
+}
 
 }  // namespace
 
 EnergyWriter::EnergyWriter(std::string outDir, const EnergyOutputSettings& s, Simulation& sim)
     : dir_(std::move(outDir)), s_(s), csv_(kHeader) {
     micropolar_ = sim.findEffect<const Micropolar>();
+    sim.requestEnergyAccounting();  // the lid's work and the viscosity's dissipation, reported by their effects
 }
 
 void EnergyWriter::afterStep(const Simulation& sim) {
     bodyWork_ += sim.boundaryWork();
+    externalWork_ += sim.externalPower() * sim.dt() + sim.exchangedEnergy();
+    viscousDissipation_ -= sim.physicalPower() * sim.dt();
     if (micropolar_ && micropolar_->settings().mode == MicropolarMode::Bounded) injected_ += micropolar_->lastBudget().injected;
 }
 
@@ -69,11 +81,20 @@ void EnergyWriter::writeFrame(Simulation& sim, int frame, bool write) {
     const double regionCurl = sums[kRegionCount] > 0 ? sums[kRegionCurl] / sums[kRegionCount] : 0.0;
     const double outsideCount = sums[kOutside], outsideKinetic = sums[kOutsideKinetic];
     const double scale = micropolar_ && micropolar_->settings().mode == MicropolarMode::Bounded ? micropolar_->lastBudget().scale : 1.0;
+    const double total = kinetic + potential + rotational;
+    // The sums carried from row to row are those the file holds, so that a run resumed from it (resume) goes on
+    // with the same bits as one that was not interrupted.
+    if (!initialEnergy_) initialEnergy_ = printed(total);
+    bodyWork_ = printed(bodyWork_), injected_ = printed(injected_);
+    externalWork_ = printed(externalWork_), viscousDissipation_ = printed(viscousDissipation_);
+    // What the numerics took since the first row, the transfer's input added back: Σ of the bounded mode's D.
+    const double numerical = *initialEnergy_ - total + bodyWork_ + externalWork_ - viscousDissipation_ + injected_;
     std::ostringstream row;
     row.precision(9);
-    row << frame << ',' << sim.time() << ',' << kinetic << ',' << potential << ',' << rotational << ','
-        << kinetic + potential + rotational << ',' << enstrophy << ',' << bodyWork_ << ',' << scale << ',' << injected_ << ','
-        << regionKinetic << ',' << regionCurl << ',' << outsideCount << ',' << outsideKinetic << '\n';
+    row << frame << ',' << sim.time() << ',' << kinetic << ',' << potential << ',' << rotational << ',' << total << ','
+        << enstrophy << ',' << bodyWork_ << ',' << scale << ',' << injected_ << ',' << regionKinetic << ',' << regionCurl << ','
+        << outsideCount << ',' << outsideKinetic << ',' << externalWork_ << ',' << viscousDissipation_ << ',' << numerical
+        << '\n';
     csv_ += row.str();
     writeFileAtomically(dir_ + "/energy.csv", csv_);
 }
@@ -89,8 +110,10 @@ void EnergyWriter::resume(int frames) {
         std::vector<double> values;
         while (std::getline(cells, cell, ',')) values.push_back(std::stod(cell));
         if (values.size() < 10 || values[0] > frames) break;
+        if (!initialEnergy_) initialEnergy_ = values[5];
         bodyWork_ = values[7];
         injected_ = values[9];
+        if (values.size() >= 16) externalWork_ = values[14], viscousDissipation_ = values[15];
         csv_ += line + "\n";
     }
 }

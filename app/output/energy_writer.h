@@ -11,7 +11,12 @@
 //   s of the last step; 1 in paper mode or without micropolar), transfer_injected_J (Σ over the run of what
 //   the transfer added), region_kinetic_J, region_mean_curl_per_s (0 without a region), outside_particles and
 //   outside_kinetic_J (fluid that has left simulation.domain, e.g. spray over an open basin's walls, falling
-//   freely; included in kinetic_J).
+//   freely; included in kinetic_J), external_work_J (∫ since t = 0 of a lid's work through ν Δv and XSPH, the
+//   micropolar torque τ's, and the energy emitters brought in less what sinks took out), viscous_dissipation_J
+//   (∫ of what ν Δv and ζ Δω took out, Simulation::physicalPower), numerical_dissipation_J = E(first row) −
+//   total_J + body_work_J + external_work_J − viscous_dissipation_J + transfer_injected_J: what the numerics
+//   (pressure solves, XSPH, ω smoothing, time integration) took, the sum the bounded transfer's budget draws on
+//   (transfer_injected_J ≤ β times it, to one step).
 #pragma once
 
 #include "app/scene/scene.h"
@@ -37,7 +42,8 @@ private:
     std::string dir_;
     EnergyOutputSettings s_;
     const class Micropolar* micropolar_ = nullptr;
-    double bodyWork_ = 0, injected_ = 0;  // J since t = 0
+    double bodyWork_ = 0, injected_ = 0, externalWork_ = 0, viscousDissipation_ = 0;  // J since t = 0
+    std::optional<double> initialEnergy_;  // total_J of the first row
     std::string csv_;
 };
 

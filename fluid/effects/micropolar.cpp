@@ -235,7 +235,7 @@ void Micropolar::addAccelerations(Simulation& sim) {
     // the torque τ) and the physical dissipation (ν Δv's, laplacianDissipation; ζ Δω's, Θ m ω · (ζ/Θ) Δω, in full).
     double* externalPower = nullptr;
     double* physicalPower = nullptr;
-    if (s_.mode == MicropolarMode::Bounded) {
+    if (sim.energyAccounting()) {  // the bounded mode asks for it, and so does outputs.energy
         if (externalPower_.size() < n) externalPower_.resize(n), physicalPower_.resize(n);
         externalPower = externalPower_.data();
         physicalPower = physicalPower_.data();

@@ -217,7 +217,9 @@ TEST(MicropolarBounded, MotorTankEnergyStaysWithinTheMotorsWork) {
 }
 
 // The CLI writes energy.csv as documented (app/output/energy_writer.h): one row per frame, total = kinetic +
-// potential + rotational, and in the closed tank the total never above its first row.
+// potential + rotational, and in the closed tank the total never above its first row. Nothing works on that tank
+// from outside and it has no viscosity, so everything it loses is the numerics', and the bounded transfer
+// (β = 0.5) has added at most half of that (plus one step's budget, 1 % of it here at most).
 TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
     const std::filesystem::path dir = test::scratchPath("energy_csv_test");
     std::filesystem::remove_all(dir);
@@ -235,7 +237,7 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
         std::vector<double> c;
         std::istringstream cells(line);
         for (std::string cell; std::getline(cells, cell, ',');) c.push_back(std::stod(cell));
-        ASSERT_EQ(c.size(), 14u) << line;
+        ASSERT_EQ(c.size(), 17u) << line;
         ++rows;
         EXPECT_EQ(int(c[0]), rows);
         EXPECT_NEAR(c[1], 0.05 * (rows - 1), 1e-9);                 // 20 fps
@@ -245,6 +247,10 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
         EXPECT_GE(c[8], 0.0);
         EXPECT_LE(c[8], 1.0);  // transfer scale s ∈ [0, 1]
         EXPECT_EQ(c[12], 0.0);  // a closed tank keeps its fluid
+        EXPECT_EQ(c[14], 0.0);  // no lid, emitter or torque
+        EXPECT_EQ(c[15], 0.0);  // no viscosity
+        EXPECT_NEAR(c[16], e0 - c[5] + c[9], 1e-6 * std::abs(e0));  // numerical = E0 − E + injected
+        EXPECT_LE(c[9], 0.5 * c[16] * 1.01 + 1e-8 * std::abs(e0)) << "frame " << rows;  // the file keeps 9 digits
     }
     EXPECT_EQ(rows, 11);  // t = 0, 0.05, …, 0.5
 }
