@@ -277,6 +277,22 @@ double DfsphSolver::applySystem(Simulation& sim, const DfsphPassData& d, bool im
     }));
 }
 
+DfsphSolver::SumPair DfsphSolver::overProcesses(const Simulation& sim, SumPair s) {
+    double v[2] = {s.first, s.second};
+    sim.sumOverProcesses(v, 2);
+    return SumPair{v[0], v[1]};
+}
+
+// The residual is the remaining predicted error of each active particle (the prediction is linear in v). By
+// default the solve stops on its mean magnitude, so expansion inside the fluid is corrected too; stopping on the
+// compressed part alone (what DFSPH reports) saves ~18 % of the iterations on the bench scene but lets a confined
+// swirl gain 13 % energy instead of 1.6 % (tests/unit/micropolar_test.cpp, measured).
+double DfsphSolver::residualMeasure(bool compressionOnly, std::size_t i) const {
+    const Real r = error_->data()[i];
+    if (!active_->data()[i]) return 0.0;
+    return double(compressionOnly ? std::max(Real(0), r) : std::abs(r));
+}
+
 template <class Pass>
 int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                         int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack) {
@@ -286,84 +302,26 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
     Real* xk = kappaStep_->data();  // the κ this solve adds
     Real* r = error_->data();       // b, then the residual
     Real* p = direction_->data();
-    Real* q = product_->data();
-    Vec3* mp = mp_->data();
     const std::uint8_t* active = active_->data();
     const Real* alpha = alpha_->data();
-    const double dt2 = dt * dt;
-    const Real precond = Real(1.0 / dt2);  // z = α r / Δt² ≈ (Δt² A_ii)⁻¹ r
-    const Real dtR = Real(dt);
+    const Real precond = Real(1.0 / (dt * dt));  // z = α r / Δt² ≈ (Δt² A_ii)⁻¹ r
     const bool implicitBodies = prepareImplicitBodies(sim, d);
+    const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
 
     error = pass(false);
     int it = 0;
-    const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
-    const auto overProcesses = [&](SumPair s) {
-        double v[2] = {s.first, s.second};
-        sim.sumOverProcesses(v, 2);
-        return SumPair{v[0], v[1]};
-    };
-    auto residualMeasure = [&](std::size_t i) {
-        return active[i] ? double(compressionOnly ? std::max(Real(0), r[i]) : std::abs(r[i])) : 0.0;
-    };
     // Outer loop: the active set is fixed during one CG solve; particles that the new pressure
     // compresses join it for the next (pass(true) re-evaluates only the inactive ones).
     for (int outer = 0; outer < 4 && (error > tolerance || it < minIterations) && it < maxIterations; ++outer) {
-        const SumPair start = overProcesses(pairReducer_.sum(n, [&](std::size_t i) {
+        const SumPair start = overProcesses(sim, pairReducer_.sum(n, [&](std::size_t i) {
             xk[i] = 0;
             if (!active[i]) r[i] = 0;
             p[i] = alpha[i] * precond * r[i];
-            return SumPair{residualMeasure(i), double(r[i]) * double(p[i])};
+            return SumPair{residualMeasure(compressionOnly, i), double(r[i]) * double(p[i])};
         }));
-        double rz = start.second;
-        if (!(rz > 0)) break;
-        // Divergence guard. A = D M = Mᵀ M is only semi-definite: the symmetric gradient has near-null modes
-        // (a constant κ in the interior, a checkerboard on a lattice) that a free surface pins at κ = 0. In a
-        // box full of fluid nothing pins them, and float CG can climb along them (measured: a 25 × 25 cavity
-        // at rest, mean |r| from 2.7e-4 to 1.8e-2 in 40 iterations, the fluid at 157 m/s after one step).
-        // When the residual grows past kDivergenceGrowth × the best it reached, this CG solve is undone
-        // (v += Δt M x, exact up to round-off: the velocity change is linear in x) and Jacobi, which clamps
-        // κ ≥ 0 and cannot climb, finishes the solve.
-        double bestResidual = start.first;
-        bool diverged = false;
-        while (it < maxIterations) {
-            // q = Δt² D M p on the active set; M p is kept, it is the velocity change of this direction.
-            // r·z is summed in the sweep that updates r (one sweep fewer; the same sums in the same chunk
-            // order, so the same bits).
-            const double pq = applySystem(sim, d, implicitBodies, p, mp, q, active, Real(dt2));
-            if (!(pq > 0)) break;
-            const Real a = Real(rz / pq);
-            // The residual is the remaining predicted error of each active particle (the prediction is
-            // linear in v). By default the solve stops on its mean magnitude, so expansion inside the fluid
-            // is corrected too; stopping on the compressed part alone (what DFSPH reports) saves ~18 % of
-            // the iterations on the bench scene but lets a confined swirl gain 13 % energy instead of 1.6 %
-            // (tests/unit/micropolar_test.cpp, measured).
-            const SumPair sums = overProcesses(pairReducer_.sum(n, [&](std::size_t i) {
-                d.v[i] -= (dtR * a) * mp[i];
-                if (active[i]) {
-                    xk[i] += a * p[i];
-                    r[i] -= a * q[i];
-                }
-                const double ri = double(r[i]);  // 0 outside the active set
-                return SumPair{residualMeasure(i), ri * alpha[i] * precond * ri};
-            }));
-            const double resid = sums.first;
-            ++it;
-            if (resid / sim.totalFluidCount() <= tolerance && it >= minIterations) break;
-            if (resid > kDivergenceGrowth * bestResidual) {
-                diverged = true;
-                break;
-            }
-            bestResidual = std::min(bestResidual, resid);
-            const double rzNew = sums.second;
-            const Real beta = Real(rzNew / rz);
-            rz = rzNew;
-            forEachParticle(n, [&](std::size_t i) {
-                if (active[i]) p[i] = alpha[i] * precond * r[i] + beta * p[i];
-            });
-        }
-        if (diverged) {
-            undoVelocityChange(sim, d, xk, mp, dtR);
+        if (!(start.second > 0)) break;
+        if (iterateConjugateGradient(sim, d, implicitBodies, tolerance, minIterations, maxIterations, dt, start, it)) {
+            undoVelocityChange(sim, d, xk, mp_->data(), Real(dt));
             fellBack = true;
             return it + solveJacobi(sim, total, tolerance, minIterations, std::max(0, maxIterations - it), dt, pass, error);
         }
@@ -371,6 +329,56 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
         error = pass(true);  // the true predicted error, including particles the new pressure compressed
     }
     return it;
+}
+
+// Divergence guard. A = D M = Mᵀ M is only semi-definite: the symmetric gradient has near-null modes (a constant
+// κ in the interior, a checkerboard on a lattice) that a free surface pins at κ = 0. In a box full of fluid
+// nothing pins them, and float CG can climb along them (measured: a 25 × 25 cavity at rest, mean |r| from 2.7e-4
+// to 1.8e-2 in 40 iterations, the fluid at 157 m/s after one step). When the residual grows past
+// kDivergenceGrowth × the best it reached, this returns true; the caller undoes the solve (v += Δt M x, exact up
+// to round-off: the velocity change is linear in x) and Jacobi, which clamps κ ≥ 0 and cannot climb, finishes it.
+bool DfsphSolver::iterateConjugateGradient(Simulation& sim, const DfsphPassData& d, bool implicitBodies, double tolerance,
+                                           int minIterations, int maxIterations, double dt, SumPair start, int& it) {
+    const std::size_t n = sim.ownedCount();
+    Real* xk = kappaStep_->data();
+    Real* r = error_->data();
+    Real* p = direction_->data();
+    Real* q = product_->data();
+    Vec3* mp = mp_->data();
+    const std::uint8_t* active = active_->data();
+    const Real* alpha = alpha_->data();
+    const double dt2 = dt * dt;
+    const Real precond = Real(1.0 / dt2), dtR = Real(dt);
+    const bool compressionOnly = sim.settings().pressure.stopOnCompressionOnly;
+    double rz = start.second, bestResidual = start.first;
+    while (it < maxIterations) {
+        // q = Δt² D M p on the active set; M p is kept, it is the velocity change of this direction. r·z is summed
+        // in the sweep that updates r (one sweep fewer; the same sums in the same chunk order, so the same bits).
+        const double pq = applySystem(sim, d, implicitBodies, p, mp, q, active, Real(dt2));
+        if (!(pq > 0)) break;
+        const Real a = Real(rz / pq);
+        const SumPair sums = overProcesses(sim, pairReducer_.sum(n, [&](std::size_t i) {
+            d.v[i] -= (dtR * a) * mp[i];
+            if (active[i]) {
+                xk[i] += a * p[i];
+                r[i] -= a * q[i];
+            }
+            const double ri = double(r[i]);  // 0 outside the active set
+            return SumPair{residualMeasure(compressionOnly, i), ri * alpha[i] * precond * ri};
+        }));
+        const double resid = sums.first;
+        ++it;
+        if (resid / sim.totalFluidCount() <= tolerance && it >= minIterations) break;
+        if (resid > kDivergenceGrowth * bestResidual) return true;
+        bestResidual = std::min(bestResidual, resid);
+        const double rzNew = sums.second;
+        const Real beta = Real(rzNew / rz);
+        rz = rzNew;
+        forEachParticle(n, [&](std::size_t i) {
+            if (active[i]) p[i] = alpha[i] * precond * r[i] + beta * p[i];
+        });
+    }
+    return false;
 }
 
 // The bounded solve's divergence pass starts from zero: last step's κ_v, where the flow now expands, would be

@@ -118,6 +118,16 @@ private:
     template <class Pass>
     int solveConjugateGradient(Simulation& sim, Field<Real>& total, double tolerance, int minIterations,
                                int maxIterations, double dt, Pass&& pass, double& error, bool& fellBack);
+    struct SumPair;
+    // solveConjugateGradient's iterations on a fixed active set, from p = z with start = (Σ|r|, r·z), counted in
+    // `it`: until the mean |r| meets `tolerance` (after minIterations) or `it` reaches maxIterations; true when the
+    // residual diverged (the caller undoes the solve).
+    bool iterateConjugateGradient(Simulation& sim, const DfsphPassData& d, bool implicitBodies, double tolerance,
+                                  int minIterations, int maxIterations, double dt, SumPair start, int& it);
+    // The CG's stopping measure of particle i's residual: |r_i|, or max(r_i, 0) with stop_on_compression_only; 0
+    // outside the active set.
+    double residualMeasure(bool compressionOnly, std::size_t i) const;
+    static SumPair overProcesses(const Simulation& sim, SumPair s);  // both sums over the processes
     // "bounded_cg" (fluid/dfsph_bounded_cg.cpp): CG that keeps every κ ≥ 0, after the pass has filled b.
     // Particles with fewer than minNeighbors neighbours stay out. Returns the products it took; `diverged`
     // is set (and its velocity change undone) when the residual grew, for Jacobi to finish.
