@@ -255,6 +255,18 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
     EXPECT_EQ(rows, 11);  // t = 0, 0.05, …, 0.5
 }
 
+namespace {
+
+// The lid-driven cavity at Re = 10000, r = 1 cm, ghost walls, MPSPH in the bounded mode at ν_t = 0.05, β = restitution.
+BuiltScene boundedCavity(double restitution) {
+    return test::buildShipped("assets/scenes/cavity_2d.json",
+                              {"simulation.particle_radius=0.01",
+                               "effects={\"micropolar\":{\"transfer\":0.05,\"viscosity\":0.0001,\"restitution\":" +
+                                   std::to_string(restitution) + "},\"xsph\":{\"epsilon\":0.002},\"no_slip_walls\":{}}"});
+}
+
+}  // namespace
+
 // A lid does work on the fluid through ν Δv (ghost walls) and XSPH; those effects report it, so that the bounded
 // transfer's budget does not take the lid's input for energy the numerics made. The lid-driven cavity at
 // Re = 10000 (r = 1 cm, 5 s): the transfer acts (before the lid's work was reported it never did: s = 0 in every
@@ -262,10 +274,7 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
 // (The lid's impulsive start puts 0.37 J more than its counted work into the fluid in the first 4 steps,
 // through the pressure solve, whose work at a lid is not counted; that is the solver's, with or without micropolar.)
 TEST(MicropolarBounded, LidDrivenCavityTransferActsWithinTheLidsWork) {
-    BuiltScene s = test::buildShipped(
-        "assets/scenes/cavity_2d.json",
-        {"simulation.particle_radius=0.01",
-         "effects={\"micropolar\":{\"transfer\":0.05,\"viscosity\":0.0001},\"xsph\":{\"epsilon\":0.002},\"no_slip_walls\":{}}"});
+    BuiltScene s = boundedCavity(0.5);
     Simulation& sim = *s.simulation;
     Micropolar& mp = micropolarOf(sim);
     double lidWork = 0, injected = 0, worst = -1e300, e1 = 0, lid1 = 0;
@@ -288,13 +297,11 @@ TEST(MicropolarBounded, LidDrivenCavityTransferActsWithinTheLidsWork) {
 // out is reported by the viscous effects (Simulation::physicalPower) and kept out of its budget. The lid-driven
 // cavity at Re = 10000, r = 1 cm, β = 1 so that the transfer takes all it may, 0.1–5 s: the numerical loss
 // N = E(0.1 s) − E(5 s) + the lid's work + the physical power's energy + what the transfer added, and the
-// transfer may add at most β N (to one step's budget). ν Δv takes out 2.2 times N here (about 10 times over 60 s); while its
-// dissipation was in the budget, the transfer added β times the whole loss and the cavity spun up (docs/micropolar.md).
+// transfer may add at most β N (to one step's budget). ν Δv takes out 2.2 times N here (about 10 times over
+// 60 s); while its dissipation was in the budget, the transfer added β times the whole loss and the cavity spun up
+// (docs/micropolar.md).
 TEST(MicropolarBounded, GivesBackNoneOfThePhysicalViscositysDissipation) {
-    BuiltScene s = test::buildShipped(
-        "assets/scenes/cavity_2d.json",
-        {"simulation.particle_radius=0.01",
-         "effects={\"micropolar\":{\"transfer\":0.05,\"viscosity\":0.0001,\"restitution\":1},\"xsph\":{\"epsilon\":0.002},\"no_slip_walls\":{}}"});
+    BuiltScene s = boundedCavity(1.0);
     Simulation& sim = *s.simulation;
     Micropolar& mp = micropolarOf(sim);
     while (sim.time() < 0.1 - 1e-9) sim.step(0.1);
