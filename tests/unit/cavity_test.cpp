@@ -20,9 +20,14 @@ struct CentrelineErrors {
 // t = 8–10 s, when the Re = 100 flow is close to steady: at 50 particles across, one snapshot's profile
 // carries particle noise of a few percent of the lid speed (measured with the ghosts: snapshot u L2 between
 // 0.034 and 0.062 over t = 8–20 s), so a snapshot test would depend on rounding (build flags, threads).
-CentrelineErrors cavityRe100(bool ghosts) {
+// With `micropolar`, ν moves into the micropolar model (bounded mode, ν_t = 0.1, the paper's Θ = 2 and η = 0.125).
+CentrelineErrors cavityRe100(bool ghosts, bool micropolar = false) {
     Json scene = loadScene(test::sourcePath("assets/scenes/cavity_2d.json"), {"simulation.particle_radius=0.01"});
     if (!ghosts) scene["effects"].erase("no_slip_walls");
+    if (micropolar) {
+        scene["effects"]["micropolar"] = {{"transfer", 0.1}, {"viscosity", scene["effects"]["viscosity"]["nu"]}};
+        scene["effects"].erase("viscosity");
+    }
     BuiltScene s = test::buildFromJson(scene);
     Simulation& sim = *s.simulation;
     const std::string ref = test::sourcePath("assets/reference/");
@@ -42,8 +47,8 @@ CentrelineErrors cavityRe100(bool ghosts) {
         for (std::size_t q = 0; q < vs.size(); ++q) vSum[q] += vs[q] / snapshots;
     }
     CentrelineErrors e{profileError(uSum, uRef), profileError(vSum, vRef)};
-    std::printf("  %s: u(x=0.5) L2 %.4f max %.4f;  v(y=0.5) L2 %.4f max %.4f\n", ghosts ? "ghosts" : "wall samples",
-                e.u.l2, e.u.max, e.v.l2, e.v.max);
+    std::printf("  %s%s: u(x=0.5) L2 %.4f max %.4f;  v(y=0.5) L2 %.4f max %.4f\n", ghosts ? "ghosts" : "wall samples",
+                micropolar ? ", micropolar" : "", e.u.l2, e.u.max, e.v.l2, e.v.max);
     return e;
 }
 
@@ -66,6 +71,20 @@ TEST(LidDrivenCavity, Re100CentrelinesFollowGhia) {
     // support, which thickens the boundary layers and slows the vortex.
     const CentrelineErrors w = cavityRe100(false);
     EXPECT_LT(g.u.l2, w.u.l2);
+}
+
+// The bounded micropolar transfer gives back what the numerics dissipate, not what the viscosity does
+// (fluid/effects/micropolar.h), so in the closed cavity at Re = 100 it must not undo the viscosity: the centre
+// lines stay within the viscous model's bounds above plus a half (measured: u L2 0.047 / max 0.074, v L2 0.039 /
+// max 0.081, the viscous model's own 0.043 / 0.068, 0.039 / 0.085). With the viscosity's dissipation back in
+// its budget, half of it came back and the vortex was too strong: u L2 0.162 / max 0.286, v L2 0.216 / max 0.311
+// (the printed model, which spins the cavity up: 0.76 at 30 s, docs/cavity.md).
+TEST(LidDrivenCavity, BoundedMicropolarAtRe100FollowsGhiaLikeTheViscousModel) {
+    const CentrelineErrors m = cavityRe100(true, true);
+    EXPECT_LT(m.u.l2, 1.5 * 0.057);
+    EXPECT_LT(m.u.max, 1.5 * 0.091);
+    EXPECT_LT(m.v.l2, 1.5 * 0.052);
+    EXPECT_LT(m.v.max, 1.5 * 0.113);
 }
 
 // A box full of fluid has no free surface to pin the pressure's near-null modes, and at 25 × 25 particles the
