@@ -29,7 +29,6 @@ Simulation::Simulation(const FluidSettings& settings) : settings_(settings) {
     x_ = &fluid_.add<Vec3>("x", Vec3::Zero());
     v_ = &fluid_.add<Vec3>("v", Vec3::Zero());
     a_ = &fluid_.add<Vec3>("a", Vec3::Zero());
-    fluid_.add<Real>("mass", mass_);
     density_ = &fluid_.add<Real>("density", Real(settings_.restDensity));
     fluidKernelSum_ = &fluid_.addScratch<Real>("kernel_sum.fluid", Real(0));
     boundaryKernelSum_ = &fluid_.addScratch<Real>("kernel_sum.boundary", Real(0));
