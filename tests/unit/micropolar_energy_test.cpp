@@ -297,7 +297,7 @@ TEST(MicropolarBounded, LidDrivenCavityTransferActsWithinTheLidsWork) {
 // out is reported by the viscous effects (Simulation::physicalPower) and kept out of its budget. The lid-driven
 // cavity at Re = 10000, r = 1 cm, β = 1 so that the transfer takes all it may, 0.1–5 s: the numerical loss
 // N = E(0.1 s) − E(5 s) + the lid's work + the physical power's energy + what the transfer added, and the
-// transfer may add at most β N (to one step's budget). ν Δv takes out 2.2 times N here (about 10 times over
+// transfer may add at most β N (to one step's budget). ν Δv takes out 2.2 times N here (3.1 times over
 // 60 s); while its dissipation was in the budget, the transfer added β times the whole loss and the cavity spun up
 // (docs/micropolar.md).
 TEST(MicropolarBounded, GivesBackNoneOfThePhysicalViscositysDissipation) {
