@@ -216,6 +216,24 @@ TEST(MicropolarBounded, MotorTankEnergyStaysWithinTheMotorsWork) {
     }
 }
 
+namespace {
+
+// The rows of an energy.csv after its header, each as its numbers; `header` gets the header line.
+std::vector<std::vector<double>> readEnergyCsv(const std::filesystem::path& file, std::string& header) {
+    std::ifstream in(file);
+    std::vector<std::vector<double>> rows;
+    if (!std::getline(in, header)) return rows;
+    for (std::string line; std::getline(in, line);) {
+        std::vector<double> c;
+        std::istringstream cells(line);
+        for (std::string cell; std::getline(cells, cell, ',');) c.push_back(std::stod(cell));
+        rows.push_back(c);
+    }
+    return rows;
+}
+
+}  // namespace
+
 // The CLI writes energy.csv as documented (app/output/energy_writer.h): one row per frame, total = kinetic +
 // potential + rotational, and in the closed tank the total never above its first row. Nothing works on that tank
 // from outside and it has no viscosity, so everything it loses is the numerics', and the bounded transfer
@@ -227,17 +245,13 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
                                       "--out", dir.string(), "--quiet"},
                                      dir.string() + ".log");
     ASSERT_EQ(r.exitCode, 0) << r.output;
-    std::ifstream in(dir / "energy.csv");
-    std::string line;
-    ASSERT_TRUE(std::getline(in, line));
-    EXPECT_EQ(line.rfind("frame,time_s,kinetic_J,potential_J,rotational_J,total_J,enstrophy_kg_per_s2", 0), 0u) << line;
+    std::string header;
+    const auto csv = readEnergyCsv(dir / "energy.csv", header);
+    EXPECT_EQ(header.rfind("frame,time_s,kinetic_J,potential_J,rotational_J,total_J,enstrophy_kg_per_s2", 0), 0u) << header;
     int rows = 0;
     double e0 = 0;
-    while (std::getline(in, line)) {
-        std::vector<double> c;
-        std::istringstream cells(line);
-        for (std::string cell; std::getline(cells, cell, ',');) c.push_back(std::stod(cell));
-        ASSERT_EQ(c.size(), 17u) << line;
+    for (const std::vector<double>& c : csv) {
+        ASSERT_EQ(c.size(), 17u);
         ++rows;
         EXPECT_EQ(int(c[0]), rows);
         EXPECT_NEAR(c[1], 0.05 * (rows - 1), 1e-9);                 // 20 fps
@@ -253,6 +267,31 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
         EXPECT_LE(c[9], 0.5 * c[16] * 1.01 + 1e-8 * std::abs(e0)) << "frame " << rows;  // the file keeps 9 digits
     }
     EXPECT_EQ(rows, 11);  // t = 0, 0.05, …, 0.5
+}
+
+// A driven scene: the propeller basin (r = 3 cm, 0.5 s, bounded ν_t = 0.2, β = 0.5), whose motor's work enters
+// energy.csv's numerical_dissipation_J through body_work_J. The transfer binds there (s < 1 from t ≈ 0.4 s), and
+// what it added stays within β times the numerics' loss at every frame: the file's columns add up as the
+// budget does (measured at 0.48 s: 44.9 J added, 97.3 J of numerical dissipation, 120 J of motor work).
+TEST(EnergyOutput, ThePropellersTransferStaysWithinHalfTheNumericalDissipationTheFileReports) {
+    const std::filesystem::path dir = test::scratchPath("energy_csv_propeller");
+    std::filesystem::remove_all(dir);
+    const test::ProcessResult r =
+        test::runSwirl({"run", test::sourcePath("assets/scenes/propeller.json"), "--set", "simulation.particle_radius=0.03",
+                        "--set", "outputs={\"energy\":{}}", "--end-time", "0.5", "--out", dir.string(), "--quiet"},
+                       dir.string() + ".log");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    std::string header;
+    const auto csv = readEnergyCsv(dir / "energy.csv", header);
+    ASSERT_GE(csv.size(), 12u);
+    bool bound = false;
+    for (const std::vector<double>& c : csv) {
+        ASSERT_EQ(c.size(), 17u);
+        bound = bound || c[8] < 1;
+        EXPECT_LE(c[9], 0.5 * c[16] * 1.01 + 1e-8 * std::abs(csv[0][5])) << "t = " << c[1];
+    }
+    EXPECT_TRUE(bound) << "the transfer never bound: the case does not test the budget";
+    EXPECT_GT(csv.back()[7], 10.0);  // the motor has worked on the fluid
 }
 
 namespace {
