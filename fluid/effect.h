@@ -10,6 +10,17 @@
 
 namespace swirl {
 
+// An effect's power on the fluid in one step, W (W/m in 2D): from outside (a lid, a torque) and the physical
+// dissipation (Simulation::addExternalPower, addPhysicalPower). Summed chunk by chunk like ChunkReducer<double>.
+struct PowerSums {
+    double external = 0, physical = 0;
+    PowerSums& operator+=(const PowerSums& o) {
+        external += o.external;
+        physical += o.physical;
+        return *this;
+    }
+};
+
 class Simulation;
 
 enum class StageHook : unsigned {  // in the order Simulation::step runs them

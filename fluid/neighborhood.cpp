@@ -177,7 +177,7 @@ inline std::size_t scanRun(Index begin, Index end, const Vec3& xi, Real r2, Inde
 
 namespace {
 
-// What a scan of the query particles reads: the grid's sorted candidates and the search's reach.
+// What a scan of the query particles reads: the points, the grid of candidates and the search's reach.
 struct ScanQuery {
     const Vec3* xq;
     const CellGrid& grid;
@@ -185,8 +185,6 @@ struct ScanQuery {
     int reach;
     bool blocks;       // the grid's marked blocks let a particle in an empty one skip its scan
     bool excludeSelf;  // the query points are the grid's own particles
-    const Index* ids;
-    const Real *sx, *sy, *sz;
 };
 
 // Grows a chunk's buffers (rarely: they are kept between steps) so that n pairs and `candidates` more fit. The size
@@ -208,6 +206,8 @@ void growChunkBuffers(std::vector<Index>& buf, std::vector<Real>& d2buf, std::si
 // distances), with each particle's start and count; returns the pairs written.
 std::size_t scanChunk(const ScanQuery& q, std::size_t b, std::size_t e, std::vector<Index>& buf, std::vector<Real>& d2buf,
                       Index* start, Index* count) {
+    const Index* ids = q.grid.sortedIds();
+    const Real *sx = q.grid.sortedX(), *sy = q.grid.sortedY(), *sz = q.grid.sortedZ();
     std::size_t n = 0;
     for (std::size_t i = b; i < e; ++i) {
         const Vec3 xi = q.xq[i];
@@ -225,7 +225,7 @@ std::size_t scanChunk(const ScanQuery& q, std::size_t b, std::size_t e, std::vec
         Real* od = d2buf.data() + n;
         const Index self = q.excludeSelf ? Index(i) : Index(~0u);
         std::size_t cnt = 0;
-        for (int run = 0; run < runs; ++run) cnt = scanRun(rb[run], re[run], xi, q.r2, self, q.sx, q.sy, q.sz, q.ids, o, od, cnt);
+        for (int run = 0; run < runs; ++run) cnt = scanRun(rb[run], re[run], xi, q.r2, self, sx, sy, sz, ids, o, od, cnt);
         start[i] = Index(n);
         count[i] = Index(cnt);
         n += cnt;
@@ -284,8 +284,7 @@ void findNeighbors(const Vec3* xq, std::size_t nq, const CellGrid& grid, Real ra
     const int reach = int(std::ceil(double(radius) / grid.spec().cellSize - 1e-9));
     if (reach > 2) throw std::logic_error("findNeighbors: the grid's cells must be at least radius/2 wide");
     // blocks: the marked blocks are one cell wide.
-    const ScanQuery q{xq,      grid, radius, radius * radius, reach, reach == 1, excludeSelf, grid.sortedIds(), grid.sortedX(),
-                      grid.sortedY(), grid.sortedZ()};
+    const ScanQuery q{xq, grid, radius, radius * radius, reach, reach == 1, excludeSelf};
     // Pairs used in each chunk buffer; kept in the list so that a step does not allocate.
     std::vector<std::size_t>& used = out.used_;
     used.assign(chunks, 0);

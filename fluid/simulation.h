@@ -57,6 +57,7 @@ struct SimulationState {
     StepReport lastStep;
 };
 
+
 class Simulation {
 public:
     explicit Simulation(const FluidSettings& settings);
@@ -152,6 +153,14 @@ public:
     // (laplacianDissipation), ζ Δω. The bounded micropolar mode gives back numerical dissipation only, not this.
     void addPhysicalPower(double watts) { physicalPower_ += watts; }
     double physicalPower() const { return physicalPower_; }
+    // Both, summed over this process's particles by an effect (in its own pass, ChunkReducer<PowerSums>), then
+    // over the processes.
+    void addPowers(const PowerSums& p) {
+        double v[2] = {p.external, p.physical};
+        sumOverProcesses(v, 2);
+        externalPower_ += v[0];
+        physicalPower_ += v[1];
+    }
     void requestEnergyAccounting() { energyAccounting_ = true; }
     bool energyAccounting() const { return energyAccounting_; }
     // Static boundary samples with a velocity (a lid) exist.

@@ -42,8 +42,6 @@ void Micropolar::attach(Simulation& sim) {
     if (s_.mode == MicropolarMode::Bounded) {
         transferLinear_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_linear", Vec3::Zero());
         transferAngular_ = &sim.fluid().addScratch<Vec3>("micropolar.transfer_angular", Vec3::Zero());
-        if (s_.viscosity != 0 || s_.rotationalViscosity != 0 || !s_.torque.isZero())
-            externalPower_.resize(sim.fluid().size()), physicalPower_.resize(sim.fluid().size());  // grow only with an emitter
         if (const BoundaryReactions* r = sim.boundaryReactions()) transferReactions_.configure(r->bodies(), r->bodyCount());
         sim.requestEnergyAccounting();
     }
@@ -231,47 +229,38 @@ void Micropolar::addAccelerations(Simulation& sim) {
     sim.refreshHalo(sim.fluid().get<Vec3>("v").data());
     sim.refreshHalo(sim.fluid().get<Real>("density").data());
     BoundaryReactions* reactions = sim.boundaryReactions();
-    // For the bounded mode's budget, per particle and summed below: the power from outside (a lid through ν Δv,
-    // the torque τ) and the physical dissipation (ν Δv's, laplacianDissipation; ζ Δω's, Θ m ω · (ζ/Θ) Δω, in full).
-    double* externalPower = nullptr;
-    double* physicalPower = nullptr;
-    if (sim.energyAccounting()) {  // the bounded mode asks for it, and so does outputs.energy
-        if (externalPower_.size() < n) externalPower_.resize(n), physicalPower_.resize(n);
-        externalPower = externalPower_.data();
-        physicalPower = physicalPower_.data();
-    }
-    const bool lid = sim.hasSlidingWalls();
+    // With the energy accounting on (the bounded mode asks for it, and so does outputs.energy), the same pass sums
+    // the power from outside (a lid through ν Δv, the torque τ) and the physical dissipation (ν Δv's,
+    // laplacianDissipation; ζ Δω's, Θ m ω · (ζ/Θ) Δω, in full).
+    const bool accounting = sim.energyAccounting(), lid = sim.hasSlidingWalls();
     const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
-    forEachParticle(n, [&](std::size_t i) {
+    const PowerSums power = powerReducer_.sum(n, [&](std::size_t i) {
         Vec3 angularRest = Vec3::Zero();
-        double external = 0, physical = 0;
+        PowerSums p;
         if (zeta != Real(0)) {
             const Vec3 rotationalViscous = zeta * laplacian(ops, i, w, wb, GhostMirror::Microrotation);
             angularRest += rotationalViscous;
-            physical += double(m) * double(rotationalViscous.dot(w[i]));
+            p.physical += double(m) * double(rotationalViscous.dot(w[i]));
         }
         if (hasTorque) {
             angularRest += tau / rho[i];
-            external += double(m) * double(tau.dot(w[i]) / rho[i]);
+            p.external += double(m) * double(tau.dot(w[i]) / rho[i]);
         }
         alpha[i] += invTheta * angularRest;
         if (nu != Real(0)) {
             a[i] += nu * laplacian(ops, i, v, vb);
-            if (externalPower) {
-                if (lid) external += double(m) * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
-                physical += double(m) * double(nu) * double(laplacianDissipation(ops, i, v, vb, staticEnd));
+            if (accounting) {
+                if (lid) p.external += double(m) * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+                p.physical += double(m) * double(nu) * double(laplacianDissipation(ops, i, v, vb, staticEnd));
             }
             if (reactions)
                 forEachLaplacianBoundaryTerm(ops, i, v, vb, [&](Index b, const Vec3& term) {
                     reactions->add(i, b, xb[b], -double(m) * double(nu) * term.cast<double>());
                 });
         }
-        if (externalPower) externalPower[i] = external, physicalPower[i] = physical;
+        return p;
     });
-    if (externalPower) {
-        sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return externalPower[i]; })));
-        sim.addPhysicalPower(sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) { return physicalPower[i]; })));
-    }
+    if (accounting) sim.addPowers(power);
 }
 
 double Micropolar::fluidEnergy(Simulation& sim) const {

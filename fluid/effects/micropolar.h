@@ -181,8 +181,7 @@ private:
     BoundaryReactions transferReactions_;    // bounded with bodies: the transfer's reactions before scaling
     MicropolarBodySpin bodySpin_;            // the ω smoothing at moving bodies, implicit, with their torque
     ChunkReducer<EnergySums> energyReducer_;
-    std::vector<double> externalPower_;      // scratch, bounded with ν, ζ or τ: W per particle (grows only)
-    std::vector<double> physicalPower_;      // the same for the physical dissipation (Simulation::addPhysicalPower)
+    ChunkReducer<PowerSums> powerReducer_;  // addAccelerations' powers for the energy accounting
     // Bounded-mode state carried from one step to the next (checkpointed).
     bool havePrevious_ = false;
     double previousEnergy_ = 0;    // J: E before the last transfer

@@ -16,18 +16,21 @@ void Viscosity::addAccelerations(Simulation& sim) {
     const Vec3* vb = sim.boundary().get<Vec3>("v").data();
     Vec3* a = sim.fluid().get<Vec3>("a").data();
     const Real nu = Real(nu_);
-    forEachParticle(sim.ownedCount(), [&](std::size_t i) { a[i] += nu * laplacian(ops, i, v, vb); });
-    // A lid's power through ν Δv and the viscosity's dissipation, for the bounded micropolar transfer's budget.
-    if (sim.energyAccounting()) {
-        const double m = sim.particleMass();
+    if (!sim.energyAccounting()) {
+        forEachParticle(sim.ownedCount(), [&](std::size_t i) { a[i] += nu * laplacian(ops, i, v, vb); });
+    } else {
+        // The same pass also sums, for the bounded micropolar transfer's budget and energy.csv, a lid's power
+        // through ν Δv (external) and the viscosity's dissipation (physical).
+        const double mnu = sim.particleMass() * double(nu);
+        const bool lid = sim.hasSlidingWalls();
         const std::size_t staticEnd = std::min(sim.movingBoundaryBegin(), sim.boundary().size());
-        if (sim.hasSlidingWalls())
-            sim.addExternalPower(sim.sumOverProcesses(sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) {
-                return m * double(nu) * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
-            })));
-        sim.addPhysicalPower(sim.sumOverProcesses(sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) {
-            return m * double(nu) * double(laplacianDissipation(ops, i, v, vb, staticEnd));
-        })));
+        sim.addPowers(powerReducer_.sum(sim.ownedCount(), [&](std::size_t i) {
+            a[i] += nu * laplacian(ops, i, v, vb);
+            PowerSums p;
+            if (lid) p.external = mnu * double(laplacianWallVelocityPart(ops, i, vb, staticEnd).dot(v[i]));
+            p.physical = mnu * double(laplacianDissipation(ops, i, v, vb, staticEnd));
+            return p;
+        }));
     }
     // Rigid bodies feel the opposite of the viscous force their particles exert on the fluid.
     if (BoundaryReactions* reactions = sim.boundaryReactions()) {

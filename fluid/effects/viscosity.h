@@ -3,6 +3,7 @@
 #pragma once
 
 #include "fluid/effect.h"
+#include "fluid/parallel.h"
 
 namespace swirl {
 
@@ -16,6 +17,7 @@ public:
 
 private:
     double nu_;
+    ChunkReducer<PowerSums> powerReducer_;  // the lid's power and the dissipation, when the accounting is on
 };
 
 }  // namespace swirl
