@@ -32,6 +32,8 @@ void MpiDistribution::migrate(ParticleStore& fluid, const std::vector<double>* w
         started_ = true;
     }
     owned_ = fluid.size();  // the halo was dropped; effects may have added or removed particles since
+    if (workWeights && workWeights->size() < owned_)
+        throw std::logic_error("MpiDistribution: fewer work weights than particles to re-cut");
     if (workWeights) imbalance_ = domain_->rebalance(fluid.get<Vec3>("x").data(), owned_, workWeights->data());
     domain_->migrate(fluid);
     owned_ = fluid.size();

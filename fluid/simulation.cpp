@@ -265,7 +265,9 @@ void Simulation::restoreDistributedState(const std::vector<std::uint64_t>& state
 void Simulation::migrateParticles() {
     const bool recut = settings_.sortEvery > 0 && steps_ % settings_.sortEvery == 0;
     if (recut) {
-        const std::size_t n = ownedCount();
+        // Every particle in the store is this process's here (the halo was dropped), including those the
+        // emitters added since the last exchange, which ownedCount() does not count yet.
+        const std::size_t n = fluid_.size();
         const float* pairs = pairs_->data();
         workWeights_.resize(n);
         for (std::size_t i = 0; i < n; ++i) workWeights_[i] = double(pairs[i]);
