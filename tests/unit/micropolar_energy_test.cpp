@@ -239,11 +239,11 @@ std::vector<std::vector<double>> readEnergyCsv(const std::filesystem::path& file
 // from outside and it has no viscosity, so everything it loses is the numerics', and the bounded transfer
 // (β = 0.5) has added at most half of that (plus one step's budget, 1 % of it here at most).
 TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
-    const std::filesystem::path dir = test::scratchPath("energy_csv_test");
-    std::filesystem::remove_all(dir);
+    const test::ScratchDir work("energy_csv_test");
+    const std::filesystem::path dir = work / "out";
     const test::ProcessResult r = test::runSwirl({"run", test::sourcePath("assets/scenes/closed_tank_2d.json"), "--end-time", "0.5",
                                       "--out", dir.string(), "--quiet"},
-                                     dir.string() + ".log");
+                                     (work / "log.txt").string());
     ASSERT_EQ(r.exitCode, 0) << r.output;
     std::string header;
     const auto csv = readEnergyCsv(dir / "energy.csv", header);
@@ -274,12 +274,12 @@ TEST(EnergyOutput, ClosedTankCsvHasOneRowPerFrameAndTheTotalNeverRises) {
 // what it added stays within β times the numerics' loss at every frame: the file's columns add up as the
 // budget does (measured at 0.48 s: 44.9 J added, 97.3 J of numerical dissipation, 120 J of motor work).
 TEST(EnergyOutput, ThePropellersTransferStaysWithinHalfTheNumericalDissipationTheFileReports) {
-    const std::filesystem::path dir = test::scratchPath("energy_csv_propeller");
-    std::filesystem::remove_all(dir);
+    const test::ScratchDir work("energy_csv_propeller");
+    const std::filesystem::path dir = work / "out";
     const test::ProcessResult r =
         test::runSwirl({"run", test::sourcePath("assets/scenes/propeller.json"), "--set", "simulation.particle_radius=0.03",
                         "--set", "outputs={\"energy\":{}}", "--end-time", "0.5", "--out", dir.string(), "--quiet"},
-                       dir.string() + ".log");
+                       (work / "log.txt").string());
     ASSERT_EQ(r.exitCode, 0) << r.output;
     std::string header;
     const auto csv = readEnergyCsv(dir / "energy.csv", header);

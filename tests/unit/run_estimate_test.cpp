@@ -31,9 +31,7 @@ class RunEstimate : public ::testing::TestWithParam<EstimateCase> {};
 
 TEST_P(RunEstimate, MemoryIsWithinAQuarterOfThePeakTheRunReaches) {
     const EstimateCase& c = GetParam();
-    const fs::path work = test::scratchPath(std::string("run_estimate_") + c.name);
-    fs::remove_all(work);
-    fs::create_directories(work);
+    const test::ScratchDir work(std::string("run_estimate_") + c.name);
     std::vector<std::string> args = {"run", test::sourcePath(c.scene), "--end-time", c.endTime, "--set", "outputs={}",
                                      "--quiet", "--out", (work / "out").string(), "--summary", (work / "s.json").string()};
     for (const std::string& s : c.sets) args.insert(args.end(), {"--set", s});

@@ -91,7 +91,8 @@ TEST(SceneErrors, InconsistentValuesAreErrors) {
 }
 
 TEST(SceneErrors, MalformedJsonNamesFileAndLine) {
-    const std::string path = testing::TempDir() + "/malformed.json";
+    const test::ScratchDir work("scene_malformed");
+    const std::string path = (work / "malformed.json").string();
     std::ofstream(path) << "{\n  \"simulation\": { \"dimension\": 2, }\n}\n";
     try {
         loadScene(path);
@@ -135,7 +136,8 @@ TEST(ShippedScenes, AllValidate) {
 
 // The CLI exits non-zero and prints the path for a bad scene.
 TEST(Cli, BadSceneExitsNonZeroWithMessage) {
-    const std::string out = testing::TempDir() + "/cli_err.txt";
+    const test::ScratchDir work("cli_bad_scene");
+    const std::string out = (work / "cli_err.txt").string();
     const std::string cmd = std::string(SWIRL_BINARY) + " check " + test::sourcePath("tests/data/bad_unknown_key.json") +
                             " >/dev/null 2>" + out;
     const int status = std::system(cmd.c_str());
