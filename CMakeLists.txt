@@ -80,6 +80,7 @@ add_library(fluid
   fluid/effects/emitter.cpp
   fluid/effects/no_slip_walls.cpp
   fluid/effects/wall_loads.cpp
+  fluid/effects/pressure_average.cpp
   fluid/wall_ghosts.cpp
 )
 target_include_directories(fluid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -235,7 +235,7 @@ void Simulation::setDistribution(Distribution* distribution) {
 static bool distributedEffect(const std::string& name) {
     return name == "gravity" || name == "xsph" || name == "viscosity" || name == "micropolar" ||
            name == "vorticity_confinement" || name == "rigid bodies" || name == "no-slip ghosts" || name == "emitter" ||
-           name == "sink" || name == "wall loads";
+           name == "sink" || name == "wall loads" || name == "pressure average";
 }
 
 void Simulation::refuseWhatCannotRunDistributed() const {

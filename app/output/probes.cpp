@@ -1,6 +1,7 @@
 #include "app/output/probes.h"
 
 #include "app/output/file_util.h"
+#include "fluid/effects/pressure_average.h"
 #include "fluid/effects/wall_loads.h"
 
 #include <algorithm>
@@ -151,7 +152,10 @@ const RegionLoad& ProbeWriter::lastLoad(std::size_t force) const {
 
 void ProbeWriter::afterStep(Simulation& sim, double stepStart) {
     const double t = sim.time();
-    if (!pressure_.empty() && SampleClock{s_.pressureRateHz}.dueAtEndOf(stepStart, t)) samplePressures(sim);
+    if (!pressure_.empty() && SampleClock{s_.pressureRateHz}.dueAtEndOf(stepStart, t)) {
+        samplePressures(sim);
+        if (PressureAverage* average = sim.findEffect<PressureAverage>()) average->restart(sim);
+    }
     if (!gauges_.empty() && SampleClock{s_.gaugeRateHz}.dueAtEndOf(stepStart, t)) sampleGauges(sim);
     if (!forces_.empty() && SampleClock{s_.forceRateHz}.dueAtEndOf(stepStart, t)) sampleForces(sim);
 }
@@ -170,10 +174,17 @@ void ProbeWriter::samplePressures(const Simulation& sim) {
     buildGrids(sim);
     const auto& F = sim.fluid();
     const Real* rho = F.get<Real>("density").data();
-    const Real* kd = F.get<Real>("dfsph.kappa").data();
+    // p_j from the mean k_j over the steps since the last sample (fluid/effects/pressure_average.h), or from
+    // the last step's when the window is empty.
+    const PressureAverage* average = sim.findEffect<const PressureAverage>();
+    if (!average && std::find(pressureRegion_.begin(), pressureRegion_.end(), -1) != pressureRegion_.end())
+        throw std::logic_error("pressure point probes need the PressureAverage effect (buildScene adds it)");
+    const bool mean = average && average->window() > 0;
+    const Real* kd = mean ? F.get<Real>(PressureAverage::kField).data() : F.get<Real>("dfsph.kappa").data();
     const Real* kv = F.get<Real>("dfsph.kappa_v").data();
     const Real* psi = sim.boundary().get<Real>("volume").data();
-    const double wv = sim.pressureSolver().divergenceImpulseWeight(sim);
+    const double kdScale = mean ? 1 / average->window() : 1.0;  // average is set where a point probe reads kd
+    const double wv = mean ? 0.0 : sim.pressureSolver().divergenceImpulseWeight(sim);
     const double m = sim.particleMass(), rho0 = sim.restDensity();
     const Vec3d g = sim.gravity();
     const CubicSplineKernel& kernel = sim.kernel();
@@ -183,7 +194,7 @@ void ProbeWriter::samplePressures(const Simulation& sim) {
     auto sumsAt = [&](const Vec3d& at, double* sums) {
         forEachWithin(fluidGrid_, at.cast<Real>(), h, [&](Index j, const Vec3& d) {
             const double W = kernel.W(d), rj = rho[j], V = m / rj;
-            const double pj = rj * rj * (double(kd[j]) + wv * double(kv[j])) / rho0;
+            const double pj = rj * rj * (kdScale * double(kd[j]) + wv * double(kv[j])) / rho0;
             sums[0] += V * (pj + rj * g.dot(d.cast<double>())) * W;
             sums[1] += V * W;
         });

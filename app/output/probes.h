@@ -5,8 +5,8 @@
 //     hydrostatically from each particle (Band et al. 2018, "Pressure boundaries for implicit
 //     incompressible SPH", eq. 16 without the boundary's own term):
 //       p(x) = Σ_j V_j [p_j + ρ_j g·(x − x_j)] W(x − x_j) / Σ_j V_j W(x − x_j),   V_j = m/ρ_j,
-//     with p_j = ρ_j² k_j / ρ0 the pressure both solves applied in the step (k_j as in
-//     fluid/effects/wall_loads.h). A point where the fluid and the walls fill less than half of the kernel
+//     with p_j = ρ_j² k̄_j / ρ0 and k̄_j the stiffness both solves applied (k_j as in fluid/effects/wall_loads.h),
+//     averaged over the steps since the previous sample (fluid/effects/pressure_average.h). A point where the fluid and the walls fill less than half of the kernel
 //     (Σ_j V_j W + Σ_b ψ_b W < ½) is in air and reads 0.
 //     With `size` > 0 the probe is a wall sensor, a flush-mounted transducer: a face of that edge (a segment
 //     in 2D, a square in 3D) on a wall or body surface, `normal` pointing into the fluid, that reads the
@@ -21,7 +21,8 @@
 //     reads it (spray and jets above an air gap do not count; a film under 2r reads 0); with "highest" the
 //     highest wet point on the line, spray included (a gauge hanging from above).
 //   forces (probes_forces.csv, N and N m; per metre of depth in 2D): the pressure force and moment on the
-//     boundary samples inside a box (fluid/effects/wall_loads.h), e.g. a wall panel or a static body.
+//     boundary samples inside a box (fluid/effects/wall_loads.h), e.g. a wall panel or a static body, averaged
+//     over the steps since the previous sample, as the wall sensors are.
 //
 // Each CSV is rewritten whole and atomically at every frame and at the end (after a crash it holds the
 // samples up to the last frame); a resumed run keeps the rows up to the checkpoint's time. At the end of a

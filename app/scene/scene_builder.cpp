@@ -10,6 +10,7 @@
 #include "fluid/effects/no_slip_walls.h"
 #include "fluid/effects/viscosity.h"
 #include "fluid/effects/vorticity_confinement.h"
+#include "fluid/effects/pressure_average.h"
 #include "fluid/effects/wall_loads.h"
 #include "fluid/effects/xsph.h"
 
@@ -535,6 +536,8 @@ ProbeSettings readProbes(const Context& ctx, const Json& o) {
 // Force probes and wall pressure sensors read the pressure solves' boundary terms between the solve and the
 // position update (the WallLoads effect); a sensor face with no wall sample behind it is an error.
 void addProbeLoads(const Context& ctx, const ProbeSettings& probes, Simulation& s) {
+    if (std::any_of(probes.pressure.begin(), probes.pressure.end(), [](const PressureProbe& p) { return !p.onWall(); }))
+        s.addEffect(std::make_unique<PressureAverage>());
     std::vector<LoadRegion> regions = probeLoadRegions(probes, ctx.dimension, s.settings().particleRadius);
     if (regions.empty()) return;
     if (regions.size() > std::size_t(WallLoads::kMaxRegions))

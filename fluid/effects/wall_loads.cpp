@@ -14,6 +14,9 @@ WallLoads::WallLoads(std::vector<LoadRegion> regions) : regions_(std::move(regio
     for (const LoadRegion& r : regions_)
         if (!(r.clock.rateHz > 0)) throw std::invalid_argument("wall loads: the sampling rate must be positive");
     loads_.resize(regions_.size());
+    impulse_.assign(2 * regions_.size(), Vec3d::Zero());
+    window_.assign(regions_.size(), 0.0);
+    due_.assign(regions_.size(), false);
 }
 
 void WallLoads::attach(Simulation& sim) {
@@ -22,11 +25,49 @@ void WallLoads::attach(Simulation& sim) {
 }
 
 void WallLoads::afterPressure(Simulation& sim) {
-    fresh_ = false;
-    for (const LoadRegion& r : regions_) fresh_ = fresh_ || r.clock.dueAtEndOf(sim.time(), sim.time() + sim.dt());
-    if (!fresh_) return;
+    const double dt = sim.dt();
     markSamples(sim);
     accumulate(sim);
+    // This process's impulse over each region's window; the processes' sums are added only when a sample is due.
+    for (std::size_t k = 0; k < totals_.size(); ++k) impulse_[k] += totals_[k] * dt;
+    fresh_ = false;
+    for (std::size_t r = 0; r < regions_.size(); ++r) {
+        window_[r] += dt;
+        due_[r] = regions_[r].clock.dueAtEndOf(sim.time(), sim.time() + dt);
+        fresh_ = fresh_ || due_[r];
+    }
+    if (!fresh_) return;
+    reduced_ = impulse_;
+    sim.sumOverProcesses(reduced_.data()->data(), int(3 * reduced_.size()));
+    for (std::size_t r = 0; r < regions_.size(); ++r) {
+        if (!due_[r]) continue;
+        loads_[r].force = reduced_[2 * r] / window_[r];
+        loads_[r].moment = reduced_[2 * r + 1] / window_[r];
+        impulse_[2 * r] = impulse_[2 * r + 1] = Vec3d::Zero();
+        window_[r] = 0;
+    }
+}
+
+std::vector<double> WallLoads::saveState() const {
+    std::vector<double> state;
+    for (std::size_t r = 0; r < regions_.size(); ++r) {
+        for (int k = 0; k < 2; ++k)
+            for (int a = 0; a < 3; ++a) state.push_back(impulse_[2 * r + std::size_t(k)][a]);
+        state.push_back(window_[r]);
+    }
+    return state;
+}
+
+void WallLoads::restoreState(const std::vector<double>& state) {
+    if (state.size() != 7 * regions_.size())
+        throw std::invalid_argument(name() + ": expected " + std::to_string(7 * regions_.size()) + " saved values, got " +
+                                    std::to_string(state.size()));
+    for (std::size_t r = 0; r < regions_.size(); ++r) {
+        const double* v = state.data() + 7 * r;
+        impulse_[2 * r] = Vec3d(v[0], v[1], v[2]);
+        impulse_[2 * r + 1] = Vec3d(v[3], v[4], v[5]);
+        window_[r] = v[6];
+    }
 }
 
 // Bodies' samples are re-placed every step, so membership is decided again at every evaluation.
@@ -83,16 +124,10 @@ void WallLoads::accumulate(Simulation& sim) {
             }
         }
     });
-    // The chunks' sums in chunk order, then over the processes sharing the fluid (each holds all the walls): force
-    // and moment per region, one reduction.
+    // The chunks' sums in chunk order: this process's force and moment per region in this step.
     totals_.assign(2 * regions, Vec3d::Zero());
     for (std::size_t c = 0; c < chunkCount(n); ++c)
         for (std::size_t k = 0; k < 2 * regions; ++k) totals_[k] += partial_[c * regions * 2 + k];
-    sim.sumOverProcesses(totals_.data()->data(), int(6 * regions));
-    for (std::size_t r = 0; r < regions; ++r) {
-        loads_[r].force = totals_[2 * r];
-        loads_[r].moment = totals_[2 * r + 1];
-    }
 }
 
 }  // namespace swirl

@@ -4,12 +4,16 @@
 // and the position update, where the solves' ∇W_ib are still those they applied; a scene without force
 // probes never constructs it.
 //
-// The load is exactly the opposite of the pressure impulse the step's two solves gave the fluid through
-// those samples (fluid/dfsph.h), as a force over Δt:
+// The load of one step is exactly the opposite of the pressure impulse the step's two solves gave the fluid
+// through those samples (fluid/dfsph.h), as a force over Δt:
 //   F_R = Σ_i Σ_{b ∈ R} m k_i ψ_b ∇W_ib,   k_i = κ_i + (Δt_div / Δt) κ^v_i,
 //   M_R = Σ_i Σ_{b ∈ R} (x_b − c_R) × m k_i ψ_b ∇W_ib,
 // the sums the coupling layer applies to rigid bodies (DfsphSolver::addPressureReactions), so over a floor
 // at rest F_R is the weight of the water above it. Viscous and XSPH drag on walls are not included.
+// A region's sample reports the mean over the steps since its previous sample, Σ F_R Δt / Σ Δt: a single
+// step's load carries the error the solves' tolerance leaves divided by Δt², which dominates a short step's
+// (one landing on a frame or sample time; fluid/effects/pressure_average.h), while the impulse is what the
+// fluid and the walls exchange. The loads are evaluated at every step.
 #pragma once
 
 #include "fluid/effect.h"
@@ -66,9 +70,11 @@ public:
     StageHook hooks() const override { return StageHook::AfterPressure; }
     void attach(Simulation& sim) override;
     void afterPressure(Simulation& sim) override;
+    std::vector<double> saveState() const override;  // per region: impulse of force and moment, window
+    void restoreState(const std::vector<double>& state) override;
 
-    // True when the last step evaluated the loads (a sample of some region was due at its end): then every
-    // region's load is that of the last step.
+    // True when a sample of some region was due at the end of the last step: that region's load is then the
+    // mean over its window, which ended there.
     bool fresh() const { return fresh_; }
     const std::vector<RegionLoad>& loads() const { return loads_; }
     const std::vector<LoadRegion>& regions() const { return regions_; }
@@ -81,7 +87,11 @@ private:
     std::vector<RegionLoad> loads_;
     std::vector<std::uint64_t> mask_;  // per boundary sample: bit R set when it lies in region R
     std::vector<Vec3d> partial_;       // [chunk][region][force, moment], summed in chunk order
-    std::vector<Vec3d> totals_;        // [region][force, moment] over the chunks (and the processes)
+    std::vector<Vec3d> totals_;        // [region][force, moment] of this step over the chunks (this process)
+    std::vector<Vec3d> impulse_;       // [region][force, moment] Σ totals Δt over the region's window (N s, N m s)
+    std::vector<Vec3d> reduced_;       // impulse_ summed over the processes, at a sample
+    std::vector<double> window_;       // per region: Σ Δt since its last sample, s
+    std::vector<bool> due_;            // per region: a sample is due at the end of this step
     bool fresh_ = false;
 };
 
