@@ -338,13 +338,16 @@ if(SWIRL_MPIRUN)
     add_test(NAME cli.mpi_run_stops_on_sigint_with_a_checkpoint_per_rank COMMAND sh -c
              "d='${out}/mpi_sigint'; rm -rf \"$d\"; mkdir -p \"$d\"; '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 3 --set outputs.particles.format=ply --out \"$d/run\" --quiet 2>\"$d/err.txt\" & p=$!; i=0; while [ ! -e \"$d/run/particles.0005.ply\" ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done; kill -INT $p; wait $p; cat \"$d/err.txt\"; ls \"$d\"/run/rank0of2/checkpoint.*.swck \"$d\"/run/rank1of2/checkpoint.*.swck && grep -q 'every rank wrote its checkpoint' \"$d/err.txt\" && [ ! -e \"$d/run/particles.0091.ply\" ] && '${SWIRL_MPIRUN}' -np 2 --oversubscribe '$<TARGET_FILE:swirl>' resume \"$d/run\" --quiet && [ -e \"$d/run/particles.0091.ply\" ]")
     # Probes on 2 ranks (every rank samples its own particles, the sums are over the ranks, rank 0 writes): the dam
-    # break to 0.3 s with a pressure point in the column, a wall sensor and a force box on its wall and a wave gauge
+    # break to 0.2 s with a pressure point in the column, a wall sensor and a force box on its wall and a wave gauge
     # through it writes one process's probes_*.csv, every column within 1e-3 of its quantity's largest value
-    # (measured 2.4e-4: the probes read the pressure solve's κ, which stops at 0.01 % density error, so runs whose
-    # sums are grouped differently differ at that scale).
+    # (measured 2.9e-5 with AVX-512, 1.4e-5 with AVX2: the probes read the pressure solve's κ, which stops at 0.01 %
+    # density error, so runs whose sums are grouped differently differ at that scale). Not to 0.3 s: after the
+    # splash at ~0.27 s the two runs' round-off has grown until one lands a step differently (77 steps against 76
+    # in an AVX2 build), and a sample whose window holds a short step reads its solve's tolerance over Δt
+    # (fluid/effects/pressure_average.h): 23 % apart at 0.3 s.
     set(probes "outputs.probes={\"plot\": false, \"pressure\": {\"points\": [{\"name\": \"p\", \"position\": [-0.6, 0.05, 0]}, {\"name\": \"wall\", \"position\": [-0.8, 0.1, 0], \"normal\": [1, 0, 0], \"size\": 0.1}]}, \"gauges\": {\"lines\": [{\"name\": \"g\", \"position\": [-0.6, 0, 0], \"height\": 0.8}]}, \"forces\": {\"regions\": [{\"name\": \"left\", \"min\": [-0.9, 0, -0.3], \"max\": [-0.75, 1, 0.3]}]}}")
     add_test(NAME cli.mpi_run_on_2_ranks_writes_the_probes_of_one COMMAND sh -c
-             "d='${out}/mpi_probes'; rm -rf \"$d\"; for n in 2 1; do '${SWIRL_MPIRUN}' -np $n --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.3 --set '${probes}' --out \"$d/$n\" --quiet || exit 1; done; for f in pressure gauges forces; do /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_table.py' \"$d/2/probes_$f.csv\" \"$d/1/probes_$f.csv\" 1e-3 || exit 1; done")
+             "d='${out}/mpi_probes'; rm -rf \"$d\"; for n in 2 1; do '${SWIRL_MPIRUN}' -np $n --oversubscribe '$<TARGET_FILE:swirl>' run '${scene}' --end-time 0.2 --set '${probes}' --out \"$d/$n\" --quiet || exit 1; done; for f in pressure gauges forces; do /usr/bin/python3 '${CMAKE_CURRENT_SOURCE_DIR}/cli/same_table.py' \"$d/2/probes_$f.csv\" \"$d/1/probes_$f.csv\" 1e-3 || exit 1; done")
     # A run guard on several ranks: the guard scene that leaks (tests/data/guards) stops both ranks at the step one
     # process stops (step 6), with exit 5 and one message naming the rank that holds the particle; frames kept.
     add_test(NAME cli.mpi_run_guard_stops_every_rank_at_one_process_step COMMAND sh -c

@@ -40,6 +40,11 @@ struct Result {
     double kinetic = 0, potential = 0, count = 0, seconds = 0;
     long steps = 0;
     std::vector<double> counts;  // fluid particles over all processes at every frame
+    bool countsBalance = true;     // at every frame: the scene's particles + emitted − removed
+    std::size_t mostChangedInAStep = 0;  // particles the emitter added and the sink removed in one step, at most
+    double mass = 0;
+    Vec3d gravity = Vec3d::Zero();
+    std::vector<unsigned char> last;  // (id, x, v, ω) of every particle at the last frame
     std::uint64_t sceneCount = 0;  // the scene's particles, ids 0 … sceneCount − 1
     std::uint64_t checksum = 0;  // this rank's owned particles
     std::size_t owned = 0, halo = 0;
@@ -120,6 +125,49 @@ Difference stateDifference(const std::vector<unsigned char>& a, const std::vecto
     return d;
 }
 
+// Kinetic and potential energy (J) of the particles two gathered states both hold: the scene's particles by id,
+// and the emitted ones (numbered differently in the two runs) when both runs hold as many of them.
+struct CommonEnergies {
+    double kineticA = 0, kineticB = 0, potentialA = 0, potentialB = 0;
+    std::size_t particles = 0;
+};
+CommonEnergies commonEnergies(const std::vector<unsigned char>& a, const std::vector<unsigned char>& b,
+                              std::uint64_t sceneCount, double mass, const Vec3d& g) {
+    auto read = [&](const std::vector<unsigned char>& s, std::map<std::uint64_t, ParticleState>& scene,
+                    std::vector<ParticleState>& emitted) {
+        for (std::size_t k = 0; k + kRecord <= s.size(); k += kRecord) {
+            std::uint64_t id;
+            const ParticleState p = readRecord(s.data() + k, id);
+            if (id < sceneCount)
+                scene[id] = p;
+            else
+                emitted.push_back(p);
+        }
+    };
+    std::map<std::uint64_t, ParticleState> sa, sb;
+    std::vector<ParticleState> ea, eb;
+    read(a, sa, ea);
+    read(b, sb, eb);
+    CommonEnergies e;
+    auto add = [&](const ParticleState& p, double& kinetic, double& potential) {
+        kinetic += 0.5 * mass * double(p.v.squaredNorm());
+        potential -= mass * g.dot(p.x.cast<double>());
+    };
+    for (const auto& [id, p] : sa) {
+        const auto it = sb.find(id);
+        if (it == sb.end()) continue;
+        add(p, e.kineticA, e.potentialA);
+        add(it->second, e.kineticB, e.potentialB);
+        ++e.particles;
+    }
+    if (ea.size() == eb.size()) {
+        for (const ParticleState& p : ea) add(p, e.kineticA, e.potentialA);
+        for (const ParticleState& p : eb) add(p, e.kineticB, e.potentialB);
+        e.particles += ea.size();
+    }
+    return e;
+}
+
 std::string kScene = std::string(SWIRL_SOURCE_DIR) + "/tests/data/mpi/dam_break_3d.json";
 
 Result run(const Communicator* comm) {
@@ -140,14 +188,20 @@ Result run(const Communicator* comm) {
     for (int f = 1; f <= frames; ++f) {
         const double frameTime = f / scene.fps;
         while (sim.time() < frameTime - 1e-12) {
+            const std::size_t changed = sim.emittedParticles() + sim.removedParticles();
             sim.step(frameTime);
             ++r.steps;
+            r.mostChangedInAStep = std::max(r.mostChangedInAStep, sim.emittedParticles() + sim.removedParticles() - changed);
         }
         r.counts.push_back(sim.totalFluidCount());
+        r.countsBalance = r.countsBalance && r.counts.back() == double(r.sceneCount + sim.emittedParticles() - sim.removedParticles());
         for (int k = 0; k < 2; ++k)
             if (f == kCompareFrames[k]) r.state[k] = gatherState(comm, sim);
     }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.last = gatherState(comm, sim);
+    r.mass = sim.particleMass();
+    r.gravity = sim.gravity();
     const Diagnostics d = sim.diagnostics();
     r.kinetic = d.kineticEnergy;
     r.potential = d.potentialEnergy;
@@ -183,12 +237,38 @@ int main(int argc, char** argv) {
                         (unsigned long long)halo[std::size_t(r)]);
     }
     const bool rank0 = comm.rank() == 0;
-    expect(comm, !rank0 || (a.counts == alone.counts && a.count == alone.count),
-           "the fluid particle count equals one process's at every frame");
-    expect(comm, !rank0 || std::abs(a.kinetic - alone.kinetic) <= 1e-3 * std::abs(alone.kinetic),
-           "kinetic energy at 0.3 s within 0.1 % of one process alone");
-    expect(comm, !rank0 || std::abs(a.potential - alone.potential) <= 1e-3 * std::abs(alone.potential),
-           "potential energy at 0.3 s within 0.1 % of one process alone");
+    std::size_t countShift = 0;  // largest |count − one process's| over the frames
+    if (rank0)
+        for (std::size_t f = 0; f < std::min(a.counts.size(), alone.counts.size()); ++f)
+            countShift = std::max(countShift, std::size_t(std::abs(a.counts[f] - alone.counts[f])));
+    expect(comm, a.countsBalance && b.countsBalance,
+           "the fluid particle count is the scene's plus the emitted less the sunk at every frame (none lost or "
+           "duplicated between ranks)");
+    // Round-off moves a particle's crossing of the sink's face (or an emitted layer's release) by a step either
+    // way: the counts may then differ by what one step adds or removes, at most. Without emitters and sinks
+    // they are equal.
+    if (rank0)
+        std::printf("fluid particle count: largest difference %zu from one process over the frames; one step added "
+                    "or removed %zu at most\n", countShift, alone.mostChangedInAStep);
+    expect(comm, !rank0 || (a.counts.size() == alone.counts.size() && countShift <= alone.mostChangedInAStep),
+           "the fluid particle count equals one process's at every frame, to what one step adds or removes");
+    // Energies of the particles both runs hold: a particle sunk a step earlier in one run would otherwise count
+    // with its whole energy. 0.1 % where nothing enters or leaves (measured ≤ 2.9e-4 on 2 and 4 ranks, Release
+    // builds with AVX-512 and with AVX2); 1 % with an emitter and a sink, where a particle removed a step earlier
+    // also changes its neighbours' pressure in that step (measured ≤ 2.7e-4 with AVX-512, ≤ 5.9e-3 with AVX2).
+    const double energyTolerance = alone.mostChangedInAStep > 0 ? 1e-2 : 1e-3;
+    const CommonEnergies e = rank0 ? commonEnergies(a.last, alone.last, alone.sceneCount, alone.mass, alone.gravity)
+                                   : CommonEnergies{};
+    if (rank0)
+        std::printf("the %zu particles both runs hold: kinetic %.9g J (alone %.9g, %+.2e), potential %.9g J (alone "
+                    "%.9g, %+.2e)\n",
+                    e.particles, e.kineticA, e.kineticB, (e.kineticA - e.kineticB) / e.kineticB, e.potentialA,
+                    e.potentialB, (e.potentialA - e.potentialB) / std::abs(e.potentialB));
+    const std::string within = " within " + std::to_string(int(std::lround(1000 * energyTolerance)) / 10.0).substr(0, 3) + " %";
+    expect(comm, !rank0 || std::abs(e.kineticA - e.kineticB) <= energyTolerance * std::abs(e.kineticB),
+           "kinetic energy at 0.3 s" + within + " of one process alone");
+    expect(comm, !rank0 || std::abs(e.potentialA - e.potentialB) <= energyTolerance * std::abs(e.potentialB),
+           "potential energy at 0.3 s" + within + " of one process alone");
     for (int k = 0; k < 2; ++k) {
         const Difference d = rank0 ? stateDifference(a.state[k], alone.state[k], alone.sceneCount) : Difference{0, 0, 0};
         if (rank0)

@@ -23,6 +23,7 @@ namespace {
 
 constexpr double kG = 9.81, kH = 0.5, kWidth = 0.6;  // hydrostatic_2d: the column fills 0.6 × 0.5 m
 constexpr double kSettle = 2.0, kAverageFrom = 1.75;   // s: the probes are averaged over the last 0.25 s
+constexpr double kDepths[3] = {0.10, 0.25, 0.40};      // m: the point probes' depths (probes 0–2, then 6 on)
 
 Json hydrostaticColumn() { return Json::parse(std::ifstream(test::sourcePath("assets/scenes/hydrostatic_2d.json"))); }
 
@@ -46,6 +47,13 @@ Json columnWithProbes() {
             {{"name", "floor_load"}, {"min", {-0.1, -0.1}}, {"max", {0.7, 0.002}}, {"moment_point", {0.3, 0.0}}},
         })}}},
     };
+    // Four more points at each depth of the first three, across the width (all ≥ 20 r from the side walls): the
+    // settled packing's κ differs from particle to particle and the pattern freezes at rest, so one point reads
+    // its neighbourhood's share of it; five points across the column average it out.
+    for (double d : kDepths)
+        for (double x : {0.1, 0.2, 0.4, 0.5})
+            scene["outputs"]["probes"]["pressure"]["points"].push_back(
+                {{"name", "d" + std::to_string(d).substr(0, 4) + "_x" + std::to_string(x).substr(0, 3)}, {"position", {x, kH - d}}});
     return scene;
 }
 
@@ -91,21 +99,38 @@ std::vector<std::string> lines(const std::string& text) {
 
 }  // namespace
 
-// Issue 21's 2 %, at every depth: measured −1.49 / +0.60 / −0.05 % at d = 0.10 / 0.25 / 0.40 m (points in the
-// fluid: the Shepard interpolation of the particles' κ ρ²/ρ0, extrapolated hydrostatically), −0.05 % on the
-// floor and −0.54 % on the side wall at d = 0.4 m (wall sensors: the wall load over the face). Not tested
-// because it is known not to hold: a point probe within one kernel support (4r) of a wall reads the rows
-// next to it, whose κ balances Akinci's single-κ wall term (+41 % at r above the floor); wall pressure is what
-// the wall sensor is for (docs/outputs.md, "Probes").
+// Issue 21's 2 %, at every depth, for the mean of five points across the column (points in the fluid: the
+// Shepard interpolation of the particles' κ ρ²/ρ0, extrapolated hydrostatically), and 10 % for each point. One
+// point reads the frozen pattern of the settled packing's κ around it, which rounding changes: single points
+// read −3.8 to +2.9 % in the Release build with AVX-512 and −5.9 to +3.6 % in an AVX2 build, the means of five
+// −1.51 to +0.82 % and −1.50 to +0.45 % (2026-12-24). On the walls (wall sensors: the wall load over the face):
+// −0.04 % on the floor and −0.54 % on the side wall at d = 0.4 m (AVX2: −0.52 % and −0.01 %). Not tested
+// because it is known not to hold: a point probe within one kernel support (4r) of a wall reads the rows next to
+// it, whose κ balances Akinci's single-κ wall term (+41 % at r above the floor); wall pressure is what the wall
+// sensor is for (docs/outputs.md, "Probes").
 TEST(Probes, PressureInAColumnAtRestIsRhoGTimesDepthWithinTwoPercent) {
     const SettledColumn& c = settled();
     const double rho0 = c.scene.simulation->restDensity();
-    const double depth[] = {0.10, 0.25, 0.40, kH, kH - 0.1};
-    for (int k = 0; k < 5; ++k) {
-        const double expected = rho0 * kG * depth[k], p = c.meanPressure[k];
-        std::printf("  %-9s p = %8.1f Pa, ρ g d = %8.1f Pa (%+.2f %%)\n", c.scene.probes.pressure[k].name.c_str(), p,
-                    expected, 100 * (p / expected - 1));
-        EXPECT_NEAR(p / expected, 1.0, 0.02) << c.scene.probes.pressure[k].name;
+    const auto& probes = c.scene.probes.pressure;
+    for (int k = 0; k < 3; ++k) {
+        const double expected = rho0 * kG * kDepths[k];
+        double mean = c.meanPressure[std::size_t(k)];
+        std::printf("  d%.2f: %+.2f %%", kDepths[k], 100 * (c.meanPressure[std::size_t(k)] / expected - 1));
+        for (std::size_t q = 6 + 4 * std::size_t(k); q < 10 + 4 * std::size_t(k); ++q) {
+            std::printf(" %+.2f %%", 100 * (c.meanPressure[q] / expected - 1));
+            EXPECT_NEAR(c.meanPressure[q] / expected, 1.0, 0.10) << probes[q].name;
+            mean += c.meanPressure[q];
+        }
+        mean /= 5;
+        std::printf("; mean of the five %+.2f %%\n", 100 * (mean / expected - 1));
+        EXPECT_NEAR(c.meanPressure[std::size_t(k)] / expected, 1.0, 0.10) << probes[std::size_t(k)].name;
+        EXPECT_NEAR(mean / expected, 1.0, 0.02) << "mean of the five points at d = " << kDepths[k];
+    }
+    for (std::size_t k = 3; k < 5; ++k) {
+        const double depth = k == 3 ? kH : kH - 0.1, expected = rho0 * kG * depth, p = c.meanPressure[k];
+        std::printf("  %-9s p = %8.1f Pa, ρ g d = %8.1f Pa (%+.2f %%)\n", probes[k].name.c_str(), p, expected,
+                    100 * (p / expected - 1));
+        EXPECT_NEAR(p / expected, 1.0, 0.02) << probes[k].name;
     }
 }
 

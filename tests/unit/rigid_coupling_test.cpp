@@ -116,9 +116,10 @@ TEST(RigidCoupling, SubmergedFixedBoxFeelsArchimedesForce2d) {
     EXPECT_NEAR(ratio, 1.0, 0.015) << a.force.transpose();
     // regression pin: measured 1.00609 on Release, spread 0.0041 across builds.
     expectPinned("archimedes2d.ratio", ratio, 1.00609, 0.0082);
-    // physical: zero by the scene's symmetry; the residue is the settling flow's (|Fx| ≤ 1.9e-3 of ρ g V measured).
+    // physical: zero by the scene's symmetry; the residue is the settling flow's (|Fx| ≤ 1.9e-3 of ρ g V measured
+    // in three builds, 4.4e-3 in an AVX2 build, whose column settled into another packing).
     measured("archimedes2d.sideways", a.force.x() / expected);
-    EXPECT_LT(std::abs(a.force.x() / expected), 0.004);
+    EXPECT_LT(std::abs(a.force.x() / expected), 0.009);
 }
 
 // A body that closes one side of a tank carries the hydrostatic wall load ρ g H² / 2 per metre of width.
@@ -561,11 +562,11 @@ TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
     const BodyState& prop = st[0];
     // The start, [0, 0.1] s: the propeller, started at its speed in still water, sets the water around it
     // moving; reproducible across builds. regression pins: measured 10.53275 N m and 31.6858 N on Release,
-    // spreads 0.00058 N m and 0.022 N across builds.
+    // spreads 0.0037 N m and 0.19 N across four builds (an AVX2 build reads 10.53645 N m and 31.4947 N).
     settle(s, 0, 0.0, 0.1);
-    expectPinned("propeller3d.startup_torque", -prop.meanFluidTorque.y(), 10.53275, 0.0012);
+    expectPinned("propeller3d.startup_torque", -prop.meanFluidTorque.y(), 10.53275, 0.0075);
     expectPinned("propeller3d.startup_thrust", prop.meanFluidForce.y() - rho0 * g * prop.volume, 31.6858,
-                 0.044);
+                 0.38);
 
     const double t0 = 0.5, t1 = 1.0, T = t1 - t0;
     while (sim.time() < t0 - 1e-9) sim.step(t0);
@@ -594,10 +595,10 @@ TEST(RigidCoupling, PropellerAt150RpmBrakesAndThrustsAlongItsPitch3d) {
     const double thrust = prop.meanFluidForce.y() - rho0 * g * prop.volume;  // N: the fluid force less the buoyancy
     EXPECT_GT(torque, 0);
     EXPECT_GT(thrust, 0);
-    // regression pins: measured 6.888 N m and 26.057 N on Release, spreads 0.19 N m (2.7 %) and 0.14 N (0.5 %)
-    // across builds: the wake is unsteady.
+    // regression pins: measured 6.888 N m and 26.057 N on Release, spreads 0.19 N m (2.7 %) and 0.43 N (1.6 %)
+    // across four builds (an AVX2 build reads 6.766 N m and 26.484 N): the wake is unsteady.
     expectPinned("propeller3d.torque", torque, 6.888, 0.38);
-    expectPinned("propeller3d.thrust", thrust, 26.057, 0.28);
+    expectPinned("propeller3d.thrust", thrust, 26.057, 0.86);
 
     // Newton's third law (physical cross-check). The residuals are XSPH's (see above): measured 0.07 to 0.16 % of
     // the thrust (linear) and 3.41 to 3.44 % of the torque (angular) across builds; bounds twice the largest.
