@@ -10,17 +10,19 @@
 
 namespace swirl {
 
-double sceneSpeedScale(const Simulation& sim, const RigidCoupling* rigid) {
-    double speed = 1.0;
+double freeFallSpeed(const Simulation& sim) {
     const Vec3d g = sim.gravity();
+    if (!(g.norm() > 0)) return 0;
+    // Height of the domain along g: the largest drop a particle inside it can make.
     const Aabb& dom = sim.settings().domain;
-    if (g.norm() > 0) {
-        // Height of the domain along g: the largest drop a particle inside it can make.
-        const Vec3d down = g.normalized();
-        double height = 0;
-        for (int d = 0; d < 3; ++d) height += std::abs(down[d]) * (dom.max[d] - dom.min[d]);
-        speed = std::max(speed, std::sqrt(2 * g.norm() * height));
-    }
+    const Vec3d down = g.normalized();
+    double height = 0;
+    for (int d = 0; d < 3; ++d) height += std::abs(down[d]) * (dom.max[d] - dom.min[d]);
+    return std::sqrt(2 * g.norm() * height);
+}
+
+double sceneInitialSpeed(const Simulation& sim, const RigidCoupling* rigid) {
+    double speed = 1.0;
     for (const ParticleStore* store : {&sim.fluid(), &sim.boundary()}) {
         const auto& v = store->get<Vec3>("v");
         for (std::size_t i = 0; i < v.size(); ++i) speed = std::max(speed, double(v[i].norm()));
@@ -36,6 +38,10 @@ double sceneSpeedScale(const Simulation& sim, const RigidCoupling* rigid) {
             speed = std::max(speed, b.linearVelocity.norm() + omega * reach);
         }
     return speed;
+}
+
+double sceneSpeedScale(const Simulation& sim, const RigidCoupling* rigid) {
+    return std::max(sceneInitialSpeed(sim, rigid), freeFallSpeed(sim));
 }
 
 double longestStableStep(const Simulation& sim) {
@@ -62,6 +68,23 @@ std::string formatDuration(double s) {
     return buf;
 }
 
+// The CFL steps to endTime at a speed that starts at the scene's initial speed and grows at 2 g up to its speed
+// scale: in the first 0.1–0.2 s of the shipped 3D scenes the fastest particle gains speed at 2–5 g (its CFL
+// speed: 3.2 m/s at 0.15 s in the dragons and the river, 3.7 m/s at 0.075 s in the dam break), and a run of a
+// few steps is over before the fluid has fallen far. Midpoint rule over 64 pieces of the run.
+static double estimateSteps(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
+    const double duration = std::max(0.0, endTime - sim.time());
+    const double v0 = sceneInitialSpeed(sim, rigid), vmax = std::max(v0, freeFallSpeed(sim));
+    const double rise = 2 * sim.gravity().norm();  // m/s²
+    constexpr int kPieces = 64;
+    double steps = 0;
+    for (int k = 0; k < kPieces; ++k) {
+        const double t = (k + 0.5) * duration / kPieces;
+        steps += duration / kPieces / sim.stableStep(std::min(vmax, v0 + rise * t));
+    }
+    return steps;
+}
+
 RunEstimate estimateRun(const Simulation& sim, const RigidCoupling* rigid, double endTime) {
     RunEstimate e;
     // Particles the emitters can still add (a sink may remove as many: an upper bound).
@@ -75,16 +98,14 @@ RunEstimate estimateRun(const Simulation& sim, const RigidCoupling* rigid, doubl
         }
     e.residentBytes = double(residentMemoryBytes());
     e.memoryBytes = e.residentBytes + double(sim.pendingMemoryBytes(sim.fluid().size() + std::size_t(emitted)));
-    e.steps = std::max(0.0, endTime - sim.time()) / sim.stableStep(sceneSpeedScale(sim, rigid));
-    // Measured on 2 cores: 2–3 µs per particle-step in the shipped 3D scenes of 30k–85k particles (bodies, ~8–25
-    // pressure iterations), 0.66–0.8 on the 125k bench, 0.86–1.13 at 1M (docs/scenes.md); 1.5 µs in 2D (fewer
-    // neighbors, more iterations). Above 100k the per-step costs that do not grow with the particles (bodies,
-    // walls, the step's fixed work) are shared by more of them; scaled by the fourth root of 100k / N, the
-    // constant is 1.89 µs at 125k and 1.12 at 1M.
+    e.steps = estimateSteps(sim, rigid, endTime);
+    // Measured on 2 cores, 2026-12-24, outputs off (docs/scenes.md): 0.9–1.1 µs per particle-step in the shipped
+    // 3D scenes of 11k–84k particles, 0.66–0.8 on the 118k bench, 0.86–1.10 at 1M, 0.79 at 12M; 0.5–1.1 in the
+    // 2D scenes of 1k–7k. Per step, about 1 ms that does not grow with the particles (the 3.4k-particle pool's
+    // steps take 9 ms at 26 pressure iterations).
     const double n = double(sim.fluid().size());
-    const double usPerParticleStep =
-        sim.dimension() == 3 ? 2.0 * std::min(1.0, std::pow(1e5 / std::max(n, 1.0), 0.25)) : 1.5;
-    e.wallSeconds = e.steps * n * usPerParticleStep * 1e-6;
+    const double usPerParticleStep = sim.dimension() == 3 ? 1.0 : 0.6;
+    e.wallSeconds = e.steps * (1e-3 + n * usPerParticleStep * 1e-6);
     return e;
 }
 

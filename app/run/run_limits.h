@@ -17,6 +17,10 @@ class RigidCoupling;
 // speed, the boundary samples' speeds (a lid), each emitter's inflow speed, and each body's surface speed
 // (|v| + |Ω| R, a motor at its target speed). At least 1 m/s.
 double sceneSpeedScale(const Simulation& sim, const RigidCoupling* rigid);
+// m/s: the same without the free fall: the speeds the scene has from its start (at least 1 m/s).
+double sceneInitialSpeed(const Simulation& sim, const RigidCoupling* rigid);
+// m/s: √(2 g H), H the domain's height along g (0 without gravity).
+double freeFallSpeed(const Simulation& sim);
 
 // A particle faster than this has been accelerated by an instability, not by the scene: 5× the speed
 // scale (25× the kinetic energy per unit mass). Splash jets measured in the stress suite reach 1.3–1.7×
@@ -39,9 +43,10 @@ std::string formatDuration(double seconds);
 
 // What a run will take, estimated before its first step. Memory: the process's resident memory now plus what the
 // first neighbor search and an emitter will still allocate (Simulation::pendingMemoryBytes); within 25 % of the
-// peak at 10k–12M particles (tests/unit/run_estimate_test.cpp, docs/scenes.md). Time: the step count at the CFL
-// step of the scene's speed scale times a per-particle cost measured on the shipped scenes; an order of
-// magnitude (docs/scenes.md compares it with the runs), which the progress line's ETA refines.
+// peak at 10k–12M particles (tests/unit/run_estimate_test.cpp, docs/scenes.md). Time: the CFL steps at a speed
+// that starts at the scene's initial speed and grows at 2 g up to sceneSpeedScale, times a cost per step and per
+// particle-step measured on the shipped scenes; an order of magnitude (docs/scenes.md compares it with the
+// runs), which the progress line's ETA refines.
 struct RunEstimate {
     double memoryBytes = 0;
     double residentBytes = 0;  // of the process when estimated; memoryBytes - residentBytes is still to come
