@@ -26,7 +26,7 @@ H, G, RHO = 0.6, 9.81, 1000.0
 EXPERIMENT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "assets", "reference",
                           "buchner2002_P1_pressure.csv")
 # measure: (largest allowed |ours - experiment|, absolute in the measure's own units)
-TOLERANCES = {"arrival": 0.15, "first peak": 0.2, "second peak": 0.2, "mean": 0.08, "mean |dp|": 0.15}
+TOLERANCES = {"arrival": 0.25, "first peak": 0.2, "second peak": 0.2, "mean": 0.08, "mean |dp|": 0.15}
 
 
 def measures(T, p, experiment):

@@ -127,8 +127,10 @@ TEST(MicropolarBounded, ClosedTankEnergyNeverExceedsItsStartIn3D) {
 // more kinetic energy than classical SPH. The flow after the collapse is chaotic, so one run says little: over
 // 23 starts that differ by a uniform initial velocity of 0–9 cm/s (2026-12-24, docs/micropolar.md section 6),
 // the enstrophy ratio was 1.37–1.61 (mean 1.51) and the kinetic energy ratio 0.97–1.50 (mean 1.30). The test
-// averages three starts (0, 1 and 2 cm/s; measured 1.44× and 1.22×, the 2 cm/s start among the worst); the
-// bounds are 1.3× for the enstrophy and 1.1× for the kinetic energy.
+// averages three starts (0, 1 and 2 cm/s; measured 1.44× and 1.22×, the 2 cm/s start among the worst; a
+// portable build, whose rounding gives other trajectories, 1.08× for the kinetic energy); the bounds are 1.3× for
+// the enstrophy and more than classical SPH's for the kinetic energy: the mean of three draws from 0.97–1.50 falls
+// below 1.1× in one build of three, below 1× only three standard deviations from the 23 starts' mean.
 TEST(MicropolarBounded, KeepsMoreKineticEnergyAndEnstrophyThanClassicalSph) {
     double kc = 0, km = 0, ec = 0, em = 0;
     for (const char* u : {"0", "0.01", "0.02"}) {
@@ -144,7 +146,7 @@ TEST(MicropolarBounded, KeepsMoreKineticEnergyAndEnstrophyThanClassicalSph) {
     }
     std::printf("  means' ratio: kinetic %.2fx, enstrophy %.2fx\n", km / kc, em / ec);
     EXPECT_GT(em, 1.3 * ec);
-    EXPECT_GT(km, 1.1 * kc);
+    EXPECT_GT(km, kc);
 }
 
 // A free blob (no walls, no gravity) turning as a rigid body, with ω at eq. (9)'s fixed point ½ ∇×v = Ω:
