@@ -8,9 +8,9 @@
 #include "fluid/effects/gravity.h"
 #include "fluid/effects/micropolar.h"
 #include "fluid/effects/no_slip_walls.h"
+#include "fluid/effects/pressure_average.h"
 #include "fluid/effects/viscosity.h"
 #include "fluid/effects/vorticity_confinement.h"
-#include "fluid/effects/pressure_average.h"
 #include "fluid/effects/wall_loads.h"
 #include "fluid/effects/xsph.h"
 

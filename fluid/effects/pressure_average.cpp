@@ -21,13 +21,6 @@ void PressureAverage::afterPressure(Simulation& sim) {
     window_ += sim.dt();
 }
 
-Real PressureAverage::meanStiffness(const Simulation& sim, std::size_t i) const {
-    const auto& F = sim.fluid();
-    if (window_ > 0) return Real(double(F.get<Real>(kField)[i]) / window_);
-    const double wv = sim.pressureSolver().divergenceImpulseWeight(sim);
-    return Real(double(F.get<Real>("dfsph.kappa")[i]) + wv * double(F.get<Real>("dfsph.kappa_v")[i]));
-}
-
 void PressureAverage::restart(Simulation& sim) {
     Real* impulse = sim.fluid().get<Real>(kField).data();
     forEachParticle(sim.fluid().size(), [&](std::size_t i) { impulse[i] = 0; });

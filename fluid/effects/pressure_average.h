@@ -7,8 +7,9 @@
 // Why not the last step's k_i: a step's κ is the pressure that removes that step's density error, and the error
 // the solves' tolerance leaves (0.01 % of ρ0) enters it divided by Δt². On a short step (one that lands on a frame
 // or sample time) that share dominates: a 0.5 ms landing step of a 3D dam break read 665 Pa at a point where the
-// steps around it read 4,400–4,800 Pa. The impulse k Δt is what moves the fluid, and the error one step leaves the
-// next removes, so the window's mean is accurate to that error over the whole window.
+// samples around it read 4,300–4,800 Pa (5,473 Pa as a window's mean). The impulse k Δt is what moves the fluid,
+// and the kick one step gives the next step's divergence solve takes back, so over a window of several steps the
+// kicks cancel; a window that holds a short step and not the next still reads high or low (docs/outputs.md).
 //
 // Only in scenes with pressure point probes (app/output/probes.h); the field is persistent, so a checkpoint
 // resumes the window bit for bit. Particles emitted during a window count from their first step.
@@ -31,8 +32,6 @@ public:
 
     // s: the window summed so far (0 right after restart).
     double window() const { return window_; }
-    // m²/s²: particle i's mean k over the window (its last step's k when the window is empty).
-    Real meanStiffness(const Simulation& sim, std::size_t i) const;
     // Starts the next window (after a sample).
     void restart(Simulation& sim);
 
