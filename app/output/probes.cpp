@@ -130,6 +130,10 @@ ProbeWriter::ProbeWriter(std::string outDir, ProbeSettings s, Simulation& sim) :
     for (const WaveGauge& g : s_.gauges) gauges_.add(g.name, "m");
     lastGauge_.assign(s_.gauges.size(), 0.0);
     forces_.file = "probes_forces.csv";
+    if (std::find(pressureRegion_.begin(), pressureRegion_.end(), -1) != pressureRegion_.end()) {
+        average_ = sim.findEffect<PressureAverage>();
+        if (!average_) throw std::logic_error("pressure point probes need the PressureAverage effect (buildScene adds it)");
+    }
     if (wallRegion > 0) {
         loads_ = sim.findEffect<const WallLoads>();
         if (!loads_ || loads_->regions().size() != std::size_t(wallRegion))
@@ -154,7 +158,7 @@ void ProbeWriter::afterStep(Simulation& sim, double stepStart) {
     const double t = sim.time();
     if (!pressure_.empty() && SampleClock{s_.pressureRateHz}.dueAtEndOf(stepStart, t)) {
         samplePressures(sim);
-        if (PressureAverage* average = sim.findEffect<PressureAverage>()) average->restart(sim);
+        if (average_) average_->restart(sim);
     }
     if (!gauges_.empty() && SampleClock{s_.gaugeRateHz}.dueAtEndOf(stepStart, t)) sampleGauges(sim);
     if (!forces_.empty() && SampleClock{s_.forceRateHz}.dueAtEndOf(stepStart, t)) sampleForces(sim);
@@ -174,17 +178,11 @@ void ProbeWriter::samplePressures(const Simulation& sim) {
     buildGrids(sim);
     const auto& F = sim.fluid();
     const Real* rho = F.get<Real>("density").data();
-    // p_j from the mean k_j over the steps since the last sample (fluid/effects/pressure_average.h), or from
-    // the last step's when the window is empty.
-    const PressureAverage* average = sim.findEffect<const PressureAverage>();
-    if (!average && std::find(pressureRegion_.begin(), pressureRegion_.end(), -1) != pressureRegion_.end())
-        throw std::logic_error("pressure point probes need the PressureAverage effect (buildScene adds it)");
-    const bool mean = average && average->window() > 0;
-    const Real* kd = mean ? F.get<Real>(PressureAverage::kField).data() : F.get<Real>("dfsph.kappa").data();
-    const Real* kv = F.get<Real>("dfsph.kappa_v").data();
+    // p_j from the mean k_j over the steps since the last sample (fluid/effects/pressure_average.h): a sample
+    // follows a step, so the window holds at least that step.
+    const Real* impulse = average_ ? F.get<Real>(PressureAverage::kField).data() : nullptr;
+    const double perWindow = average_ ? 1 / average_->window() : 0.0;
     const Real* psi = sim.boundary().get<Real>("volume").data();
-    const double kdScale = mean ? 1 / average->window() : 1.0;  // average is set where a point probe reads kd
-    const double wv = mean ? 0.0 : sim.pressureSolver().divergenceImpulseWeight(sim);
     const double m = sim.particleMass(), rho0 = sim.restDensity();
     const Vec3d g = sim.gravity();
     const CubicSplineKernel& kernel = sim.kernel();
@@ -194,7 +192,7 @@ void ProbeWriter::samplePressures(const Simulation& sim) {
     auto sumsAt = [&](const Vec3d& at, double* sums) {
         forEachWithin(fluidGrid_, at.cast<Real>(), h, [&](Index j, const Vec3& d) {
             const double W = kernel.W(d), rj = rho[j], V = m / rj;
-            const double pj = rj * rj * (kdScale * double(kd[j]) + wv * double(kv[j])) / rho0;
+            const double pj = rj * rj * perWindow * double(impulse[j]) / rho0;
             sums[0] += V * (pj + rj * g.dot(d.cast<double>())) * W;
             sums[1] += V * W;
         });

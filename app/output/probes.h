@@ -40,6 +40,7 @@
 
 namespace swirl {
 
+class PressureAverage;
 class WallLoads;
 
 // The points a wave gauge samples its line at: start + i step above its foot, i = 0 … steps (m; probes.cpp).
@@ -92,6 +93,7 @@ private:
     std::string dir_;
     ProbeSettings s_;
     const WallLoads* loads_ = nullptr;
+    PressureAverage* average_ = nullptr;  // the point probes' window means (restarted after each sample)
     Table pressure_, gauges_, forces_;
     double wallThickness_ = 0;  // m: δ, the boundary volume ψ per wall area of a flat sample lattice (probes.cpp)
     std::vector<int> pressureRegion_;  // per pressure probe: its WallLoads region (a wall sensor), or −1 (a point)

@@ -10,7 +10,8 @@
 
 namespace swirl {
 
-double freeFallSpeed(const Simulation& sim) {
+// m/s: √(2 g H), H the domain's height along g (0 without gravity).
+static double freeFallSpeed(const Simulation& sim) {
     const Vec3d g = sim.gravity();
     if (!(g.norm() > 0)) return 0;
     // Height of the domain along g: the largest drop a particle inside it can make.
@@ -21,7 +22,8 @@ double freeFallSpeed(const Simulation& sim) {
     return std::sqrt(2 * g.norm() * height);
 }
 
-double sceneInitialSpeed(const Simulation& sim, const RigidCoupling* rigid) {
+// m/s: sceneSpeedScale without the free fall: the speeds the scene has from its start (at least 1 m/s).
+static double sceneInitialSpeed(const Simulation& sim, const RigidCoupling* rigid) {
     double speed = 1.0;
     for (const ParticleStore* store : {&sim.fluid(), &sim.boundary()}) {
         const auto& v = store->get<Vec3>("v");

@@ -17,10 +17,6 @@ class RigidCoupling;
 // speed, the boundary samples' speeds (a lid), each emitter's inflow speed, and each body's surface speed
 // (|v| + |Ω| R, a motor at its target speed). At least 1 m/s.
 double sceneSpeedScale(const Simulation& sim, const RigidCoupling* rigid);
-// m/s: the same without the free fall: the speeds the scene has from its start (at least 1 m/s).
-double sceneInitialSpeed(const Simulation& sim, const RigidCoupling* rigid);
-// m/s: √(2 g H), H the domain's height along g (0 without gravity).
-double freeFallSpeed(const Simulation& sim);
 
 // A particle faster than this has been accelerated by an instability, not by the scene: 5× the speed
 // scale (25× the kinetic energy per unit mass). Splash jets measured in the stress suite reach 1.3–1.7×

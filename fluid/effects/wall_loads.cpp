@@ -30,13 +30,13 @@ void WallLoads::afterPressure(Simulation& sim) {
     accumulate(sim);
     // This process's impulse over each region's window; the processes' sums are added only when a sample is due.
     for (std::size_t k = 0; k < totals_.size(); ++k) impulse_[k] += totals_[k] * dt;
-    fresh_ = false;
+    bool anyDue = false;
     for (std::size_t r = 0; r < regions_.size(); ++r) {
         window_[r] += dt;
         due_[r] = regions_[r].clock.dueAtEndOf(sim.time(), sim.time() + dt);
-        fresh_ = fresh_ || due_[r];
+        anyDue = anyDue || due_[r];
     }
-    if (!fresh_) return;
+    if (!anyDue) return;
     reduced_ = impulse_;
     sim.sumOverProcesses(reduced_.data()->data(), int(3 * reduced_.size()));
     for (std::size_t r = 0; r < regions_.size(); ++r) {

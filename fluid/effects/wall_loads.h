@@ -73,9 +73,7 @@ public:
     std::vector<double> saveState() const override;  // per region: impulse of force and moment, window
     void restoreState(const std::vector<double>& state) override;
 
-    // True when a sample of some region was due at the end of the last step: that region's load is then the
-    // mean over its window, which ended there.
-    bool fresh() const { return fresh_; }
+    // Per region: the mean over the window that ended at its last sample.
     const std::vector<RegionLoad>& loads() const { return loads_; }
     const std::vector<LoadRegion>& regions() const { return regions_; }
 
@@ -92,7 +90,6 @@ private:
     std::vector<Vec3d> reduced_;       // impulse_ summed over the processes, at a sample
     std::vector<double> window_;       // per region: Σ Δt since its last sample, s
     std::vector<bool> due_;            // per region: a sample is due at the end of this step
-    bool fresh_ = false;
 };
 
 }  // namespace swirl
