@@ -143,6 +143,7 @@ add_library(swirl_scene
   app/scene/scene_schema.cpp
   app/scene/scene.cpp
   app/scene/scene_builder.cpp
+  app/scene/speed_scale.cpp
 )
 target_link_libraries(swirl_scene PUBLIC coupling nlohmann_json::nlohmann_json)
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace swirl {
@@ -155,6 +156,14 @@ double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidua
     return total > 0 ? sum / total : 0.0;
 }
 
+// The part of a particle's existing compression ρ_i/ρ0 − 1 one step may remove: d U_c Δt / 2r
+// (PressureSolverSettings::compressionCorrectionSpeed), unlimited without U_c.
+Real DfsphSolver::correctableCompression(const Simulation& sim, double dt) {
+    const double speed = sim.settings().pressure.compressionCorrectionSpeed;
+    if (!(speed > 0)) return std::numeric_limits<Real>::infinity();
+    return Real(sim.dimension() * speed * dt / sim.settings().spacing());
+}
+
 double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) {
     const DfsphPassData d(sim);
     sim.refreshHalo(d.v);  // the divergence reads v_j
@@ -163,10 +172,18 @@ double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) 
     Real* b = error_->data();
     std::uint8_t* active = active_->data();
     const Real dtR = Real(dt);
+    const Real correctable = correctableCompression(sim, dt);
     const std::size_t n = sim.ownedCount();
     const double sum = sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) {
-        const Real e = (reuseResidual && active[i]) ? b[i]
-                                                    : rho[i] * invRho0 + dtR * d.divergence(i, d.v, d.vb) - Real(1);
+        Real e;
+        if (reuseResidual && active[i]) {
+            e = b[i];
+        } else {
+            e = rho[i] * invRho0 + dtR * d.divergence(i, d.v, d.vb) - Real(1);
+            // What is beyond this step's share is left for the next steps (the same bits when nothing is).
+            const Real excess = rho[i] * invRho0 - Real(1) - correctable;
+            if (excess > 0) e -= excess;
+        }
         active[i] = e > -Real(kActiveMargin);
         b[i] = e;
         // Only compression counts: a free surface is allowed to be less dense (no tension).
@@ -174,6 +191,17 @@ double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) 
     }));
     const double total = sim.totalFluidCount();
     return total > 0 ? sum / total : 0.0;
+}
+
+std::size_t DfsphSolver::countLimitedCompressions(Simulation& sim, double dt) {
+    const Real correctable = correctableCompression(sim, dt);
+    if (!std::isfinite(correctable)) return 0;
+    const Real* rho = sim.fluid().get<Real>("density").data();
+    const Real invRho0 = Real(1) / sim.restDensity();
+    const double count = sim.reducer().sum(sim.ownedCount(), [&](std::size_t i) {
+        return rho[i] * invRho0 - Real(1) > correctable ? 1.0 : 0.0;
+    });
+    return std::size_t(sim.sumOverProcesses(count));
 }
 
 template <class Pass>
@@ -414,6 +442,7 @@ void DfsphSolver::solveDensity(Simulation& sim, StepReport& report) {
     const double tolerance = ps.maxDensityErrorPercent * 0.01;
     double error = 0;
     report.pressureFellBack = false;
+    report.limitedCompressions = countLimitedCompressions(sim, dt);
     report.pressureIterations = solve(sim, *kappa_, tolerance, ps.minIterations, ps.maxIterations, dt,
                                       densityWarmStart(ps), Index(0),
                                       [&](bool reuse) { return densityPass(sim, dt, reuse); }, error,

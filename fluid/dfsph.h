@@ -98,9 +98,14 @@ private:
     // Error pass for the divergence solve: fills error_ with the signed b_i = Δt Dρ̃/Dt and active_,
     // returns the mean of max(b_i, 0), the solve's error measure.
     double divergencePass(Simulation& sim, double dt, bool reuseResidual);
-    // Error pass for the density solve: b_i = ρ̃_i + Δt (D v)_i − 1. With `reuseResidual`, active
-    // particles take their CG residual instead of a neighbor loop.
+    // Error pass for the density solve: b_i = ρ̃_i + Δt (D v)_i − 1, of which the existing compression ρ̃_i − 1
+    // counts only up to correctableCompression. With `reuseResidual`, active particles take their CG residual
+    // instead of a neighbor loop.
     double densityPass(Simulation& sim, double dt, bool reuseResidual);
+    // The existing compression one step of Δt may remove: d U_c Δt / 2r; infinite without U_c.
+    static Real correctableCompression(const Simulation& sim, double dt);
+    // Fluid particles (over all processes) compressed beyond it.
+    static std::size_t countLimitedCompressions(Simulation& sim, double dt);
     // Warm start, then the chosen iteration until the mean error is below `tolerance` (after at least
     // minIterations) or maxIterations is reached. Returns the number of iterations after the warm start;
     // `fellBack` is set when a CG solve diverged and Jacobi finished it.

@@ -34,6 +34,15 @@ struct PressureSolverSettings {
     double boundedWarmStartFactor = 0.7;
     bool stopOnCompressionOnly = false;  // CG: stop on the mean compression instead of the mean |error|
     bool implicitBodies = true;          // CG: dynamic rigid bodies respond to the pressure within the solve
+    // U_c, m/s: the constant-density solve removes the compression the particles already have (ρ_i/ρ0 − 1, not
+    // the one their velocities are about to add, which it always removes) no faster than moving them apart at
+    // U_c would: at most d U_c Δt / 2r of it in one step, the rest in the next steps. 0: no limit.
+    // Why: a particle caught in the film under a landing body can be 20–50 % compressed. Removing that in one
+    // step pushes it and its neighbours out at ~c 2r / Δt; that speed shortens the CFL step, and the shorter step
+    // asks for a faster push (measured: 18 → 97 → 202 m/s and the fluid's energy ×15 in two steps). Limited, the
+    // push stays below ~U_c whatever Δt. Scenes set it to a share of their speed scale
+    // (simulation.pressure.correction_speed_share, docs/status.md "Known limits").
+    double compressionCorrectionSpeed = 0;
     // Particles with fewer neighbors (fluid + boundary) are free-surface spray: the divergence solve
     // leaves them alone, as in the reference implementation (20 in 3D, 7 in 2D).
     int minNeighborsDivergence3d = 20;

@@ -30,6 +30,9 @@ struct StepReport {
     bool divergenceCapped = false;
     bool pressureFellBack = false;        // the density solve's CG diverged; Jacobi finished it
     bool divergenceFellBack = false;      // the same for the divergence solve
+    // Fluid particles whose existing compression the density solve removed only in part, the rest left for the
+    // next steps (PressureSolverSettings::compressionCorrectionSpeed).
+    std::size_t limitedCompressions = 0;
     double maxSpeed = 0;                  // m/s, used for the CFL step
 };
 
@@ -135,6 +138,9 @@ public:
     // m/s: the fastest moving boundary sample whose velocity is imposed (a motor's blade tip, a kinematic
     // body), set by the coupling before each step so that the CFL step follows it.
     void setDrivenBoundarySpeed(double speed) { drivenBoundarySpeed_ = speed; }
+    // U_c, m/s (PressureSolverSettings::compressionCorrectionSpeed): set by a scene once it knows its speed
+    // scale, which needs the built simulation; takes effect from the next step.
+    void setCompressionCorrectionSpeed(double speed) { settings_.pressure.compressionCorrectionSpeed = speed; }
     // J (J/m in 2D): the work moving bodies did on the fluid in the last step, −Σ (F·V + τ·Ω) Δt with F, τ the
     // fluid's force and torque on each body (reported by the coupling after the density solve; 0 without
     // bodies). The bounded micropolar mode keeps it out of the dissipation it may give back.

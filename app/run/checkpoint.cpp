@@ -133,6 +133,7 @@ void writeStats(Writer& w, const RunStatistics& s) {
     w.pod(s.pressureCappedSteps);
     w.pod(s.divergenceCappedSteps);
     w.pod(s.cgFallbackSteps);
+    w.pod(s.limitedCompressionSteps);
     w.f64(s.minDt);
     w.f64(s.maxDt);
 }
@@ -151,6 +152,7 @@ RunStatistics readStats(Reader& r) {
     s.pressureCappedSteps = r.pod<long>();
     s.divergenceCappedSteps = r.pod<long>();
     s.cgFallbackSteps = r.pod<long>();
+    s.limitedCompressionSteps = r.pod<long>();
     s.minDt = r.f64();
     s.maxDt = r.f64();
     return s;
@@ -175,6 +177,7 @@ void writeState(Writer& w, const SimulationState& s) {
     w.pod(std::uint8_t(r.divergenceCapped));
     w.pod(std::uint8_t(r.pressureFellBack));
     w.pod(std::uint8_t(r.divergenceFellBack));
+    w.u64(r.limitedCompressions);
     w.f64(r.maxSpeed);
 }
 
@@ -198,6 +201,7 @@ SimulationState readState(Reader& r) {
     p.divergenceCapped = r.pod<std::uint8_t>() != 0;
     p.pressureFellBack = r.pod<std::uint8_t>() != 0;
     p.divergenceFellBack = r.pod<std::uint8_t>() != 0;
+    p.limitedCompressions = r.u64();
     p.maxSpeed = r.f64();
     return s;
 }

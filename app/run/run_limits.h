@@ -1,9 +1,10 @@
-// What a run may expect before it starts: the speed scale of a scene (the fastest flow its sources can drive,
-// for the pre-run estimate and the speed blow-up guard of fluid/step_guard.h), the longest stable Δt, and the
-// estimate printed at the start of a run.
+// What a run may expect before it starts: the speed blow-up guard of fluid/step_guard.h and the pre-run estimate,
+// both from the scene's speed scale (app/scene/speed_scale.h), the longest stable Δt, and the estimate printed at
+// the start of a run.
 #pragma once
 
 #include "app/scene/scene.h"
+#include "app/scene/speed_scale.h"
 #include "fluid/simulation.h"
 #include "fluid/step_guard.h"
 
@@ -12,11 +13,6 @@
 namespace swirl {
 
 class RigidCoupling;
-
-// m/s: the largest of the free-fall speed √(2 g H) over the domain's height along g, the fluid's initial
-// speed, the boundary samples' speeds (a lid), each emitter's inflow speed, and each body's surface speed
-// (|v| + |Ω| R, a motor at its target speed). At least 1 m/s.
-double sceneSpeedScale(const Simulation& sim, const RigidCoupling* rigid);
 
 // A particle faster than this has been accelerated by an instability, not by the scene: 5× the speed
 // scale (25× the kinetic energy per unit mass). Splash jets measured in the stress suite reach 1.3–1.7×

@@ -447,6 +447,10 @@ void RunLoop::printSummary(const Json& summary, const Diagnostics& d, double wal
     if (st.pressureCappedSteps)
         std::fprintf(stderr, "       %ld steps hit the pressure iteration cap (simulation.pressure.max_iterations)\n",
                      st.pressureCappedSteps);
+    if (st.limitedCompressionSteps)
+        std::fprintf(stderr, "       %ld steps left part of a particle's compression for the next steps (a particle "
+                             "squeezed under a landing body; simulation.pressure.correction_speed_share)\n",
+                     st.limitedCompressionSteps);
     if (st.cgFallbackSteps)
         std::fprintf(stderr, "       %ld steps had a CG pressure solve diverge and finished it with Jacobi "
                              "(a box full of fluid; simulation.pressure.iteration = \"jacobi\" avoids the retry)\n",

@@ -15,6 +15,8 @@ struct RunStatistics {
     double divergenceErrorSum = 0, divergenceErrorMax = 0;
     long pressureCappedSteps = 0, divergenceCappedSteps = 0;
     long cgFallbackSteps = 0;  // steps in which a CG solve diverged and Jacobi finished it
+    // Steps in which the density solve left part of a particle's compression for later (StepReport::limitedCompressions).
+    long limitedCompressionSteps = 0;
     double minDt = 1e300, maxDt = 0;
 
     void add(const StepReport& r);

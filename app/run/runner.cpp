@@ -30,6 +30,7 @@ void RunStatistics::add(const StepReport& r) {
     pressureCappedSteps += r.pressureCapped;
     divergenceCappedSteps += r.divergenceCapped;
     cgFallbackSteps += (r.pressureFellBack || r.divergenceFellBack);
+    limitedCompressionSteps += r.limitedCompressions > 0;
     minDt = std::min(minDt, r.dt);
     maxDt = std::max(maxDt, r.dt);
 }
@@ -69,6 +70,7 @@ Json makeSummary(const BuiltScene& scene, const RunStatistics& st, const Diagnos
     s["pressure_capped_steps"] = st.pressureCappedSteps;
     s["divergence_capped_steps"] = st.divergenceCappedSteps;
     s["pressure_cg_fallback_steps"] = st.cgFallbackSteps;
+    s["limited_compression_steps"] = st.limitedCompressionSteps;
     s["kinetic_energy"] = d.kineticEnergy;
     s["potential_energy"] = d.potentialEnergy;
     s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};

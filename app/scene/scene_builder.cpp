@@ -1,6 +1,7 @@
 // Resolved scene -> Simulation: settings, fluid lattice, wall samples and the named effects, in the
 // order the scene lists them.
 #include "app/scene/scene.h"
+#include "app/scene/speed_scale.h"
 
 #include "coupling/rigid_coupling.h"
 #include "fluid/boundary.h"
@@ -764,6 +765,9 @@ BuiltScene buildScene(const Json& scene, const std::string& file, Distribution* 
     addProbeLoads(ctx, out.probes, s);
     if (distribution) s.setDistribution(distribution);
     s.initialize();
+    // On several processes each holds its own particles by now: the largest scale, so that all limit alike.
+    const double share = scene["simulation"]["pressure"]["correction_speed_share"].get<double>();
+    s.setCompressionCorrectionSpeed(share * s.maxOverProcesses(sceneSpeedScale(s, out.rigid)));
     return out;
 }
 

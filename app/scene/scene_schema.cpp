@@ -87,6 +87,11 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("simulation.pressure.implicit_bodies", T::Boolean, true, "", -inf, inf,
                      "cg: dynamic rigid bodies respond to the pressure inside the solve (false: explicit coupling, "
                      "cheaper per iteration; bodies pressed on fluid films can be kicked away)"));
+    p.push_back(leaf("simulation.pressure.correction_speed_share", T::Number, 0.33, "", 0, 10,
+                     "κ_c: the constant-density solve removes a compression the particles already have no faster than "
+                     "moving them apart at κ_c × the scene's speed scale (free fall over the domain's height, or the "
+                     "fastest inflow, lid or body): a particle squeezed under a landing body is pushed out over a few "
+                     "steps instead of blown out in one. 0: no limit"));
     p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
                      "cg, jacobi: share of last step's pressure applied before iterating (0 disables the warm start)"));
     p.push_back(leaf("simulation.pressure.bounded_warm_start", T::Number, 0.7, "", 0, 1,

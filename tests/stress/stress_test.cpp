@@ -246,8 +246,8 @@ void runCase(const StressCase& c, double endTime, const std::vector<std::string>
             if (s.rigid)
                 for (std::size_t k = 0; k < s.rigid->states().size(); ++k) {
                     const BodyState& b = s.rigid->states()[k];
-                    std::printf(" body%zu y %.5f vy %.4f w %.2f tau %.1f E %.3f", k, b.centreOfMass.y(), b.linearVelocity.y(),
-                                b.angularVelocity.norm(), b.motorTorque, bodyEnergy(b, geometry[k], dim, g));
+                    std::printf(" body%zu y %.5f vy %.4f w %.2f tau %.1f fy %.1f E %.3f", k, b.centreOfMass.y(), b.linearVelocity.y(),
+                                b.angularVelocity.norm(), b.motorTorque, b.fluidForce.y(), bodyEnergy(b, geometry[k], dim, g));
                 }
             const auto& rho = sim.fluid().get<Real>("density");
             const auto& v = sim.fluid().get<Vec3>("v");
@@ -294,8 +294,14 @@ std::vector<std::string> withExtraOverrides(std::vector<std::string> o) {
     return o;
 }
 
+// SWIRL_STRESS_END=T ends the run at T s instead (for sweeps over many variants of one event, such as a landing).
+double endTimeOr(double end) {
+    const char* t = std::getenv("SWIRL_STRESS_END");
+    return t ? std::atof(t) : end;
+}
+
 TEST_P(StressShort, StaysStable) {
-    runCase(GetParam(), GetParam().shortEnd, withExtraOverrides(GetParam().shortOverrides));
+    runCase(GetParam(), endTimeOr(GetParam().shortEnd), withExtraOverrides(GetParam().shortOverrides));
 }
 // At r = 5 mm the default Δt_max of 5 ms is too long for a 0.4 m pool: even without a body, the pool at rest
 // explodes at step 27 (the leak guard stops it; the solver converges on the mean and never hits its cap).
@@ -304,7 +310,7 @@ TEST_P(StressFull, StaysStable) {
     const char* known = std::getenv("SWIRL_STRESS_KNOWN_ISSUES");
     if (!GetParam().knownIssue.empty() && !(known && std::string(known) == "1"))
         GTEST_SKIP() << "known issue: " << GetParam().knownIssue;
-    runCase(GetParam(), GetParam().fullEnd, withExtraOverrides(GetParam().fullOverrides));
+    runCase(GetParam(), endTimeOr(GetParam().fullEnd), withExtraOverrides(GetParam().fullOverrides));
 }
 
 auto caseName = [](const ::testing::TestParamInfo<StressCase>& info) { return caseId(info.param); };

@@ -302,3 +302,90 @@ TEST(Viscosity, PowerSplitsIntoWallPowerBodyWorkAndDissipation) {
         else EXPECT_NE(p.bodies, 0.0);
     }
 }
+
+// simulation.pressure.correction_speed_share (PressureSolverSettings::compressionCorrectionSpeed U_c): the density
+// solve removes a compression the particles already have no faster than moving them apart at U_c, and what it
+// leaves is removed in the next steps. A free 2D block at rest (r = 5 mm, a fixed Δt, no gravity), one interior
+// particle moved to 0.4 spacings from its neighbour (25 % compressed): without the limit one step pushes the
+// pair apart at ~c 2r / Δt, so a shorter step pushes harder; that is the loop by which a particle squeezed under
+// a landing body blew a film out (docs/status.md, "Known limits").
+namespace {
+
+struct SqueezedPair {
+    double compression = 0;  // of the squeezed particle before the first step, ρ/ρ0 − 1
+    double firstSpeed = 0;   // m/s, the fastest particle after the first step
+    std::size_t limitedFirst = 0, limitedAfter = 0;  // StepReport::limitedCompressions in the first / last step
+    double compressionAfter = 0;  // the largest ρ/ρ0 − 1 after `steps` steps
+};
+
+// U_c = share × 1 m/s (the speed scale of a scene at rest without gravity).
+SqueezedPair squeezePair(double share, double dt, int steps) {
+    const double r = 0.005, side = 0.2;
+    Json s;
+    s["name"] = "squeezed_pair";
+    s["simulation"] = {{"dimension", 2}, {"particle_radius", r}, {"domain", {{"min", {-1.0, -1.0}}, {"max", {2.0, 2.0}}}},
+                       {"time_step", {{"min", dt}, {"max", dt}}}, {"pressure", {{"correction_speed_share", share}}}};
+    s["fluid"]["blocks"] = Json::array({{{"min", {0.0, 0.0}}, {"max", {side, side}}}});
+    BuiltScene b = test::buildFromJson(s);
+    Simulation& sim = *b.simulation;
+    auto& x = sim.fluid().get<Vec3>("x");
+    std::size_t centre = 0, right = 0;
+    const Vec3 mid(Real(0.5 * side), Real(0.5 * side), 0);
+    for (std::size_t i = 0; i < x.size(); ++i)
+        if ((x[i] - mid).norm() < (x[centre] - mid).norm()) centre = i;
+    const Vec3 next = x[centre] + Vec3(Real(2 * r), 0, 0);
+    for (std::size_t i = 0; i < x.size(); ++i)
+        if ((x[i] - next).norm() < (x[right] - next).norm()) right = i;
+    x[centre] = x[right] - Vec3(Real(0.4 * 2 * r), 0, 0);
+    SqueezedPair out;
+    const auto maxCompression = [&] {
+        const auto& rho = sim.fluid().get<Real>("density");
+        double worst = 0;
+        for (std::size_t i = 0; i < rho.size(); ++i) worst = std::max(worst, double(rho[i]) / sim.restDensity() - 1);
+        return worst;
+    };
+    for (int k = 0; k < steps; ++k) {
+        sim.step();
+        const auto& v = sim.fluid().get<Vec3>("v");
+        if (k == 0) {
+            out.compression = maxCompression();  // the densities the first step's solve worked on
+            for (std::size_t i = 0; i < v.size(); ++i) out.firstSpeed = std::max(out.firstSpeed, double(v[i].norm()));
+            out.limitedFirst = sim.lastStep().limitedCompressions;
+        }
+        out.limitedAfter = sim.lastStep().limitedCompressions;
+    }
+    out.compressionAfter = maxCompression();
+    return out;
+}
+
+}  // namespace
+
+// Measured: 20.7 m/s after a step of 0.1 ms and 82.6 m/s after one of 25 µs without the limit (∝ 1/Δt); 2.6 and
+// 2.2 m/s at U_c = 1 m/s. The squeezed pair parts at ~2–3 U_c, not U_c: d U_c Δt / 2r is the strain of
+// neighbours all parting alike, and one pair at 0.4 spacings holds most of this compression. The test asks the
+// unlimited push to grow at least 3× from the long step to the short one, the limited one by at most 20 %, and
+// stay below 4 U_c.
+TEST(DfsphCompressionLimit, AnExistingCompressionIsPushedApartAtASpeedThatDoesNotGrowAsTheStepShrinks) {
+    const SqueezedPair freeLong = squeezePair(0.0, 1e-4, 1), freeShort = squeezePair(0.0, 2.5e-5, 1);
+    const SqueezedPair limitedLong = squeezePair(1.0, 1e-4, 1), limitedShort = squeezePair(1.0, 2.5e-5, 1);
+    std::printf("measured: compression %.1f %%; fastest particle after one step of 0.1 ms / 25 us: unlimited %.2f / %.2f m/s, "
+                "U_c = 1 m/s %.2f / %.2f m/s (%zu / %zu particles limited)\n", 100 * freeLong.compression,
+                freeLong.firstSpeed, freeShort.firstSpeed, limitedLong.firstSpeed, limitedShort.firstSpeed,
+                limitedLong.limitedFirst, limitedShort.limitedFirst);
+    EXPECT_GT(freeLong.compression, 0.2);
+    EXPECT_EQ(freeLong.limitedFirst, 0u);
+    EXPECT_GE(limitedLong.limitedFirst, 1u);
+    EXPECT_GT(freeShort.firstSpeed, 3 * freeLong.firstSpeed);
+    EXPECT_LT(limitedShort.firstSpeed, 1.2 * limitedLong.firstSpeed);
+    EXPECT_LT(std::max(limitedLong.firstSpeed, limitedShort.firstSpeed), 4.0);
+}
+
+// Measured: 25.4 % before, 0.034 % after 60 steps of 0.1 ms at U_c = 1 m/s (the same block relaxes to its lattice's
+// own residual), no particle limited in the last step.
+TEST(DfsphCompressionLimit, WhatAStepLeavesIsRemovedInTheNextSteps) {
+    const SqueezedPair p = squeezePair(1.0, 1e-4, 60);
+    std::printf("measured: compression %.1f %% before, %.3f %% after 60 steps; %zu particles limited in the last\n",
+                100 * p.compression, 100 * p.compressionAfter, p.limitedAfter);
+    EXPECT_EQ(p.limitedAfter, 0u);
+    EXPECT_LT(p.compressionAfter, 0.01);
+}
