@@ -194,6 +194,7 @@ Json summary(const Prepared& p, const RunStatistics& stats, const Diagnostics& d
     s["ms_per_step"] = 1e3 * wall / steps;
     s["us_per_particle_step"] = 1e6 * wall / steps / std::max(1.0, sim.totalFluidCount());
     s["pressure_iterations"] = {{"avg", double(stats.pressureIterationsSum) / steps}, {"max", stats.pressureIterationsMax}};
+    s["limited_compression_steps"] = stats.limitedCompressionSteps;
     s["kinetic_energy"] = d.kineticEnergy;
     s["potential_energy"] = d.potentialEnergy;
     s["linear_momentum"] = {d.linearMomentum[0], d.linearMomentum[1], d.linearMomentum[2]};
