@@ -1,6 +1,5 @@
 #include "app/run/run_limits.h"
 
-#include "coupling/rigid_coupling.h"
 #include "app/output/file_util.h"
 #include "fluid/effects/emitter.h"
 
