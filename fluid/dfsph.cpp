@@ -12,8 +12,10 @@
 namespace swirl {
 
 using dfsph_detail::divergenceMinNeighbors;
+using dfsph_detail::divergencesTwoAtATime;
 using dfsph_detail::multiplyDivergence;
 using dfsph_detail::multiplyPressureGradient;
+using dfsph_detail::subtractPressureGradient;
 using dfsph_detail::undoVelocityChange;
 
 DfsphSolver::DfsphSolver() = default;
@@ -92,24 +94,60 @@ void DfsphSolver::attach(ParticleStore& fluid, PressureIteration iteration) {
     }
 }
 
+// α_i from the sums of particle i's fluid pairs (g: Σ V ∇W_ij, s: Σ |V ∇W_ij|²) and its boundary pairs.
+static Real factorOf(const DfsphPassData& d, std::size_t i, Vec3 g, Real s) {
+    const Vec3 xi = d.x[i];
+    const Index* nb = d.bn.begin(i);
+    const Real* fb = d.bn.gradFactors(i);
+    for (Index n = 0, c = d.bn.count(i); n < c; ++n) g += (d.psi[nb[n]] * fb[n]) * (xi - d.xb[nb[n]]);
+    return DfsphSolver::factorFromSums(g, s, d.V);
+}
+
+// Two particles' fluid sums side by side: each in its own list order, so bit-identical to one at a time, while
+// the two dependent chains overlap (see DfsphPassData::pressureGradient2).
 void DfsphSolver::computeFactors(Simulation& sim) {
     const DfsphPassData d(sim);
     Real* alpha = alpha_->data();
-    forEachParticle(sim.ownedCount(), [&](std::size_t i) {
+    // Particle i's fluid sums from its pair `from` on.
+    const auto fluidSums = [&](std::size_t i, Index from, Vec3& g, Real& s) {
         const Vec3 xi = d.x[i];
         const Index* nj = d.fn.begin(i);
         const Real* fj = d.fn.gradFactors(i);
-        Vec3 g = Vec3::Zero();
-        Real s = 0;
-        for (Index n = 0, c = d.fn.count(i); n < c; ++n) {
+        for (Index n = from, c = d.fn.count(i); n < c; ++n) {
             const Vec3 gj = (d.V * fj[n]) * (xi - d.x[nj[n]]);
             g += gj;
             s += gj.squaredNorm();
         }
-        const Index* nb = d.bn.begin(i);
-        const Real* fb = d.bn.gradFactors(i);
-        for (Index n = 0, c = d.bn.count(i); n < c; ++n) g += (d.psi[nb[n]] * fb[n]) * (xi - d.xb[nb[n]]);
-        alpha[i] = factorFromSums(g, s, d.V);
+    };
+    forEachChunk(sim.ownedCount(), [&](std::size_t b, std::size_t e) {
+        std::size_t i = b;
+        for (; i + 1 < e; i += 2) {
+            const std::size_t i0 = i, i1 = i + 1;
+            const Vec3 x0 = d.x[i0], x1 = d.x[i1];
+            const Index *nj0 = d.fn.begin(i0), *nj1 = d.fn.begin(i1);
+            const Real *fj0 = d.fn.gradFactors(i0), *fj1 = d.fn.gradFactors(i1);
+            Vec3 g0 = Vec3::Zero(), g1 = Vec3::Zero();
+            Real s0 = 0, s1 = 0;
+            Index n = 0;
+            for (const Index c = std::min(d.fn.count(i0), d.fn.count(i1)); n < c; ++n) {
+                const Vec3 gj0 = (d.V * fj0[n]) * (x0 - d.x[nj0[n]]);
+                const Vec3 gj1 = (d.V * fj1[n]) * (x1 - d.x[nj1[n]]);
+                g0 += gj0;
+                s0 += gj0.squaredNorm();
+                g1 += gj1;
+                s1 += gj1.squaredNorm();
+            }
+            fluidSums(i0, n, g0, s0);
+            fluidSums(i1, n, g1, s1);
+            alpha[i0] = factorOf(d, i0, g0, s0);
+            alpha[i1] = factorOf(d, i1, g1, s1);
+        }
+        if (i < e) {
+            Vec3 g = Vec3::Zero();
+            Real s = 0;
+            fluidSums(i, 0, g, s);
+            alpha[i] = factorOf(d, i, g, s);
+        }
     });
 }
 
@@ -129,8 +167,7 @@ void DfsphSolver::applySystem(Simulation& sim, const Real* p, Real* q, double dt
 void DfsphSolver::applyPressure(Simulation& sim, const Real* k, double dtD) {
     sim.refreshHalo(const_cast<Real*>(k));  // the gradient reads κ_j
     const DfsphPassData d(sim);
-    const Real dt = Real(dtD);
-    forEachParticle(sim.ownedCount(), [&](std::size_t i) { d.v[i] -= dt * d.pressureGradient(i, k); });
+    subtractPressureGradient(d, sim.ownedCount(), k, Real(dtD), d.v);
 }
 
 double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidual) {
@@ -141,16 +178,22 @@ double DfsphSolver::divergencePass(Simulation& sim, double dt, bool reuseResidua
     const Real dtR = Real(dt);
     const Index minNeighbors = divergenceMinNeighbors(sim);
     const std::size_t n = sim.ownedCount();
-    const double sum = sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) {
-        Real e = 0;
-        const bool enough = d.fn.count(i) + d.bn.count(i) >= minNeighbors;
-        if (reuseResidual && active[i])
-            e = b[i];  // the CG residual is this particle's predicted error (linear in v)
-        else if (enough)
-            e = dtR * d.divergence(i, d.v, d.vb);
-        active[i] = enough && e > -Real(kActiveMargin);
-        b[i] = e;
-        return double(std::max(Real(0), e));
+    const auto enough = [&](std::size_t i) { return d.fn.count(i) + d.bn.count(i) >= minNeighbors; };
+    const double sum = sim.sumOverProcesses(sim.reducer().sumChunks(n, [&](std::size_t begin, std::size_t end) {
+        const auto fresh = [&](std::size_t i) { return !(reuseResidual && active[i]) && enough(i); };
+        divergencesTwoAtATime(d, begin, end, fresh, d.v, d.vb, b);
+        double s = 0;
+        for (std::size_t i = begin; i < end; ++i) {
+            Real e = 0;
+            if (reuseResidual && active[i])
+                e = b[i];  // the CG residual is this particle's predicted error (linear in v)
+            else if (enough(i))
+                e = dtR * b[i];
+            active[i] = enough(i) && e > -Real(kActiveMargin);
+            b[i] = e;
+            s += double(std::max(Real(0), e));
+        }
+        return s;
     }));
     const double total = sim.totalFluidCount();
     return total > 0 ? sum / total : 0.0;
@@ -174,20 +217,27 @@ double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) 
     const Real dtR = Real(dt);
     const Real correctable = correctableCompression(sim, dt);
     const std::size_t n = sim.ownedCount();
-    const double sum = sim.sumOverProcesses(sim.reducer().sum(n, [&](std::size_t i) {
-        Real e;
-        if (reuseResidual && active[i]) {
-            e = b[i];
-        } else {
-            e = rho[i] * invRho0 + dtR * d.divergence(i, d.v, d.vb) - Real(1);
-            // What is beyond this step's share is left for the next steps (the same bits when nothing is).
-            const Real excess = rho[i] * invRho0 - Real(1) - correctable;
-            if (excess > 0) e -= excess;
+    const double sum = sim.sumOverProcesses(sim.reducer().sumChunks(n, [&](std::size_t begin, std::size_t end) {
+        const auto fresh = [&](std::size_t i) { return !(reuseResidual && active[i]); };
+        divergencesTwoAtATime(d, begin, end, fresh, d.v, d.vb, b);
+        double s = 0;
+        for (std::size_t i = begin; i < end; ++i) {
+            Real e;
+            if (reuseResidual && active[i]) {
+                e = b[i];
+            } else {
+                const Real change = dtR * b[i];  // Δt (D v)_i
+                e = rho[i] * invRho0 + change - Real(1);
+                // What is beyond this step's share is left for the next steps (the same bits when nothing is).
+                const Real excess = rho[i] * invRho0 - Real(1) - correctable;
+                if (excess > 0) e -= excess;
+            }
+            active[i] = e > -Real(kActiveMargin);
+            b[i] = e;
+            // Only compression counts: a free surface is allowed to be less dense (no tension).
+            s += double(std::max(Real(0), e));
         }
-        active[i] = e > -Real(kActiveMargin);
-        b[i] = e;
-        // Only compression counts: a free surface is allowed to be less dense (no tension).
-        return double(std::max(Real(0), e));
+        return s;
     }));
     const double total = sim.totalFluidCount();
     return total > 0 ? sum / total : 0.0;

@@ -144,6 +144,38 @@ inline void multiplyPressureGradient(const DfsphPassData& d, std::size_t n, cons
     });
 }
 
+// out[i] = (D u)_i for every i in [begin, end) for which need(i), taken two at a time in particle order
+// (bit-identical to one at a time, see pressureGradient2).
+template <class Need>
+inline void divergencesTwoAtATime(const DfsphPassData& d, std::size_t begin, std::size_t end, Need&& need,
+                                  const Vec3* u, const Vec3* boundaryU, Real* out) {
+    std::size_t waiting = end;  // a particle that needs its divergence and has no partner yet
+    for (std::size_t i = begin; i < end; ++i) {
+        if (!need(i)) continue;
+        if (waiting == end) {
+            waiting = i;
+            continue;
+        }
+        d.divergence2(waiting, i, u, boundaryU, out[waiting], out[i]);
+        waiting = end;
+    }
+    if (waiting != end) out[waiting] = d.divergence(waiting, u, boundaryU);
+}
+
+// u_i −= Δt (M κ)_i over all particles, two at a time (bit-identical to one at a time).
+inline void subtractPressureGradient(const DfsphPassData& d, std::size_t n, const Real* k, Real dt, Vec3* u) {
+    forEachChunk(n, [&](std::size_t b, std::size_t e) {
+        std::size_t i = b;
+        for (; i + 1 < e; i += 2) {
+            Vec3 g0, g1;
+            d.pressureGradient2(i, i + 1, k, g0, g1);
+            u[i] -= dt * g0;
+            u[i + 1] -= dt * g1;
+        }
+        if (i < e) u[i] -= dt * d.pressureGradient(i, k);
+    });
+}
+
 // q = Δt² D mp on the active set (0 elsewhere), pairs of active particles two at a time.
 inline void multiplyDivergence(const DfsphPassData& d, std::size_t n, const Vec3* mp, const std::uint8_t* active,
                                Real dt2, Real* q) {

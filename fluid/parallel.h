@@ -89,6 +89,17 @@ public:
         return total;
     }
 
+    // Sum of f(begin, end) over the fixed chunks of [0, n), combined in chunk order. For loops that treat a
+    // chunk's particles together (two at a time); f sums its chunk in particle order to give sum()'s bits.
+    template <class F>
+    T sumChunks(std::size_t n, F&& f) {
+        prepare(n);
+        forEachChunkIndexed(n, [&](std::size_t c, std::size_t b, std::size_t e) { partials_[c] = f(b, e); });
+        T total{};
+        for (std::size_t c = 0; c < chunkCount(n); ++c) total += partials_[c];
+        return total;
+    }
+
     // Maximum of f(i) over [0, n) (init if n = 0).
     template <class F>
     T max(std::size_t n, T init, F&& f) {
