@@ -226,7 +226,9 @@ double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) 
             if (reuseResidual && active[i]) {
                 e = b[i];
             } else {
-                const Real change = dtR * b[i];  // Δt (D v)_i
+                // Δt (D v)_i first: FMA contraction then fuses this product into the sum, as where D v was
+                // summed inline (fusing ρ_i/ρ0 instead rounds otherwise; docs/performance.md).
+                const Real change = dtR * b[i];
                 e = rho[i] * invRho0 + change - Real(1);
                 // What is beyond this step's share is left for the next steps (the same bits when nothing is).
                 const Real excess = rho[i] * invRho0 - Real(1) - correctable;
@@ -464,7 +466,7 @@ bool DfsphSolver::iterateConjugateGradient(Simulation& sim, const DfsphPassData&
 // the one iteration the solve usually needs. Its density solve starts from a larger share than CG's, since what
 // the surface no longer needs is projected away instead of pulling (docs/performance.md, "bounded_cg").
 double DfsphSolver::divergenceWarmStart(const PressureSolverSettings& ps) {
-    return ps.iteration == PressureIteration::BoundedConjugateGradient ? 0.0 : ps.warmStartFactor;
+    return ps.iteration == PressureIteration::BoundedConjugateGradient ? 0.0 : ps.divergenceWarmStartFactor;
 }
 double DfsphSolver::densityWarmStart(const PressureSolverSettings& ps) {
     return ps.iteration == PressureIteration::BoundedConjugateGradient ? ps.boundedWarmStartFactor : ps.warmStartFactor;

@@ -162,6 +162,7 @@ FluidSettings readSimulationSettings(const Context& ctx, const Json& scene) {
     fs.pressure.minDivergenceIterations = ps["min_divergence_iterations"].get<int>();
     fs.pressure.maxDivergenceIterations = ps["max_divergence_iterations"].get<int>();
     fs.pressure.warmStartFactor = ps["warm_start"].get<double>();
+    fs.pressure.divergenceWarmStartFactor = ps["divergence_warm_start"].get<double>();
     fs.pressure.boundedWarmStartFactor = ps["bounded_warm_start"].get<double>();
     fs.pressure.stopOnCompressionOnly = ps["cg_stop_on_compression"].get<bool>();
     fs.pressure.implicitBodies = ps["implicit_bodies"].get<bool>();

@@ -93,7 +93,11 @@ std::vector<ParamSpec> buildRegistry() {
                      "fastest inflow, lid or body): a particle squeezed under a landing body is pushed out over a few "
                      "steps instead of blown out in one. 0: no limit"));
     p.push_back(leaf("simulation.pressure.warm_start", T::Number, 0.5, "", 0, 1,
-                     "cg, jacobi: share of last step's pressure applied before iterating (0 disables the warm start)"));
+                     "cg, jacobi: share of last step's pressure the constant-density solve applies before iterating "
+                     "(0 disables its warm start)"));
+    p.push_back(leaf("simulation.pressure.divergence_warm_start", T::Number, 0.5, "", 0, 1,
+                     "cg, jacobi: the same share for the divergence solve (0: from zero, ~7 % faster, less accurate "
+                     "forces on bodies at rest)"));
     p.push_back(leaf("simulation.pressure.bounded_warm_start", T::Number, 0.7, "", 0, 1,
                      "bounded_cg: the same share for its density solve (its divergence solve starts from zero)"));
     p.push_back(object("simulation.domain", T::OptionalObject,

@@ -102,19 +102,23 @@ TEST(Viscosity, AccelerationOfAQuadraticShearFlowIsNuTimesItsLaplacian) {
 
 // The warm start (simulation.pressure.warm_start, a share of last step's pressure applied first) exists to save
 // iterations: in a 2D column at rest (60 × 60 particles, CG, the default 0.01 % tolerance) the density solve
-// after the start's transient needs fewer with it than from zero. Measured over steps 50–150, per step: 22.7
-// from zero, 19.2 with the default 0.5, 12.6 with 1 (the divergence solve stays at its one minimum
+// after the start's transient needs fewer with it than from zero. Measured over steps 50–150, per step: 22.8
+// from zero, 19.2 with the default 0.5, 12.3 with 1 (the divergence solve stays at its one minimum
 // iteration). The test asks for at least 5 % fewer at 0.5 and 25 % fewer at 1: a warm start that is not
-// applied gives the same count as none.
+// applied gives the same count as none. The divergence solve's own share (divergence_warm_start) leaves the
+// density solve's alone: with it at 0, 0.5 still gives 19.3.
 TEST(DfsphWarmStart, CutsTheDensitySolveIterationsOfAColumnAtRest) {
-    auto iterations = [](double warmStart) {
-        BuiltScene b = restingColumn({{"warm_start", warmStart}});
+    auto iterations = [](double warmStart, double divergenceWarmStart) {
+        BuiltScene b = restingColumn({{"warm_start", warmStart}, {"divergence_warm_start", divergenceWarmStart}});
         return meanDensityIterations(*b.simulation);
     };
-    const double none = iterations(0.0), half = iterations(0.5), full = iterations(1.0);
-    std::printf("measured: density iterations per step: no warm start %.2f, 0.5: %.2f, 1: %.2f\n", none, half, full);
+    const double none = iterations(0.0, 0.5), half = iterations(0.5, 0.5), full = iterations(1.0, 0.5);
+    const double halfAlone = iterations(0.5, 0.0);
+    std::printf("measured: density iterations per step: no warm start %.2f, 0.5: %.2f, 1: %.2f, 0.5 with the "
+                "divergence solve from zero: %.2f\n", none, half, full, halfAlone);
     EXPECT_LT(half, 0.95 * none);
     EXPECT_LT(full, 0.75 * none);
+    EXPECT_LT(halfAlone, 0.95 * none);
 }
 
 // The pressure solver's options, each by what it promises (docs/scene_format.md, simulation.pressure.*), on the
