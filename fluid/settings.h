@@ -29,7 +29,7 @@ struct PressureSolverSettings {
     int minDivergenceIterations = 1;
     int maxDivergenceIterations = 100;
     double warmStartFactor = 0.5;  // share of last step's stiffness the density solve applies first (0 disables), 1
-    // The same share for the divergence solve, 1. From zero (0) the 118k bench's run is 7 % shorter (fewer
+    // The same share for the divergence solve, 1. From zero (0) the 118k bench's run is 5 % shorter (fewer
     // density iterations too), but the forces at rest are less accurate: a submerged box's buoyancy +2.7 %
     // instead of +0.6 % (docs/performance.md, "Accuracy knobs that buy time").
     double divergenceWarmStartFactor = 0.5;

@@ -96,7 +96,7 @@ std::vector<ParamSpec> buildRegistry() {
                      "cg, jacobi: share of last step's pressure the constant-density solve applies before iterating "
                      "(0 disables its warm start)"));
     p.push_back(leaf("simulation.pressure.divergence_warm_start", T::Number, 0.5, "", 0, 1,
-                     "cg, jacobi: the same share for the divergence solve (0: from zero, ~7 % faster, less accurate "
+                     "cg, jacobi: the same share for the divergence solve (0: from zero, ~5 % faster, less accurate "
                      "forces on bodies at rest)"));
     p.push_back(leaf("simulation.pressure.bounded_warm_start", T::Number, 0.7, "", 0, 1,
                      "bounded_cg: the same share for its density solve (its divergence solve starts from zero)"));
