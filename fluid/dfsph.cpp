@@ -401,7 +401,7 @@ int DfsphSolver::solveConjugateGradient(Simulation& sim, Field<Real>& total, dou
         }));
         if (!(start.second > 0)) break;
         if (iterateConjugateGradient(sim, d, implicitBodies, tolerance, minIterations, maxIterations, dt, start, it)) {
-            undoVelocityChange(sim, d, xk, mp_->data(), Real(dt));
+            undoVelocityChange(sim, d, xk, Real(dt));
             fellBack = true;
             return it + solveJacobi(sim, total, tolerance, minIterations, std::max(0, maxIterations - it), dt, pass, error);
         }

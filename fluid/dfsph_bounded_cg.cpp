@@ -137,7 +137,7 @@ struct DfsphSolver::BoundedCg {
                 return measure(i);
             }));
             if (error(s) > kDivergenceGrowth * best) {
-                undoVelocityChange(sim, d, x, mp, dtR);
+                undoVelocityChange(sim, d, x, dtR);
                 return false;
             }
             best = std::min(best, error(s));

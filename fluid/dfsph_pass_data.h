@@ -197,12 +197,10 @@ inline void multiplyDivergence(const DfsphPassData& d, std::size_t n, const Vec3
 }
 
 // v += Δt M x: takes back the velocity change a solve's κ increment x gave (exact up to round-off: the change
-// is linear in x). mp is scratch.
-inline void undoVelocityChange(Simulation& sim, const DfsphPassData& d, Real* x, Vec3* mp, Real dt) {
-    const std::size_t n = sim.ownedCount();
+// is linear in x).
+inline void undoVelocityChange(Simulation& sim, const DfsphPassData& d, Real* x, Real dt) {
     sim.refreshHalo(x);
-    multiplyPressureGradient(d, n, x, mp);
-    forEachParticle(n, [&](std::size_t i) { d.v[i] += dt * mp[i]; });
+    subtractPressureGradient(d, sim.ownedCount(), x, -dt, d.v);
 }
 
 // The divergence solve leaves out particles with fewer neighbours (fluid + boundary): free-surface spray.
