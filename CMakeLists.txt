@@ -125,18 +125,9 @@ target_link_libraries(coupling PUBLIC fluid PRIVATE PkgConfig::BULLET assimp::as
 target_compile_options(coupling PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 
 # ---- app: scenes, outputs, runs, analysis, CLI -------------------------------------------------------
-# One library per sub-folder, linked one way: scene <- output <- run <- analysis. An
-# header that reaches the wrong way fails tests/check_layers.cmake (ctest layers.includes_point_down).
-# OpenVDB (surfaces, grids, points for renderers) and libpng (previews): the output layer only; the previews
-# also use Bullet's triangle BVH (btBvhTriangleMeshShape) to ray-cast the bodies' meshes. Debian's
-# libopenvdb-dev ships no CMake config, so find the library and headers directly.
-find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h)
-find_library(OPENVDB_LIBRARY openvdb)
-find_library(IMATH_LIBRARY NAMES Imath Imath-3_1)  # OpenVDB's half type is Imath's
-find_package(PNG REQUIRED)
-if(NOT OPENVDB_INCLUDE_DIR OR NOT OPENVDB_LIBRARY OR NOT IMATH_LIBRARY)
-  message(FATAL_ERROR "OpenVDB or Imath not found: install libopenvdb-dev and libimath-dev (scripts/setup.sh)")
-endif()
+# One library per sub-folder, linked one way: scene <- output <- run <- analysis, and render, the plugin
+# (below). An header that reaches the wrong way fails tests/layers/check_layers.cmake (ctest
+# layers.includes_point_down).
 
 # app/scene: how a scene is read (parameter registry, JSON reader, scene -> Simulation + rigid bodies).
 add_library(swirl_scene
@@ -147,26 +138,65 @@ add_library(swirl_scene
 )
 target_link_libraries(swirl_scene PUBLIC coupling nlohmann_json::nlohmann_json)
 
-# app/output: what gets written (atomic files, PLY, bodies.csv, energy.csv, OpenVDB, PNG previews).
+# app/output: what gets written (atomic files, PLY, bodies.csv, energy.csv, probes, PNG encoding) and the front
+# of the VDB and preview exporters, which loads the render plugin when a scene asks for them. libpng encodes the
+# PNGs (previews, `swirl sample` pictures); dlopen is libc's (CMAKE_DL_LIBS).
+find_package(PNG REQUIRED)
 add_library(swirl_output
   app/output/file_util.cpp
   app/output/frame_memory.cpp
   app/output/particle_data.cpp
+  app/output/particle_view.cpp
+  app/output/image.cpp
   app/output/ply_writer.cpp
   app/output/body_writer.cpp
   app/output/energy_writer.cpp
   app/output/probes.cpp
-  app/output/vdb_export.cpp
-  app/output/level_set_pieces.cpp
-  app/output/redistance.cpp
-  app/output/field_surface.cpp
-  app/output/zhu_bridson_surface.cpp
-  app/output/yu_turk_surface.cpp
-  app/output/preview.cpp
   app/output/frame_outputs.cpp
 )
-target_include_directories(swirl_output SYSTEM PUBLIC ${OPENVDB_INCLUDE_DIR})
-target_link_libraries(swirl_output PUBLIC swirl_scene ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} TBB::tbb PRIVATE PNG::PNG PkgConfig::BULLET)
+target_link_libraries(swirl_output PUBLIC swirl_scene TBB::tbb PRIVATE PNG::PNG ${CMAKE_DL_LIBS})
+target_compile_definitions(swirl_output PUBLIC SWIRL_PLUGIN_VERSION="${PROJECT_VERSION}")
+
+# app/render: the VDB files (surfaces, grids, points, meshes) and the preview pictures, built twice: swirl_render_code,
+# a static library the tests and benchmarks link directly, and swirl_render, the plugin libswirl_render.so that
+# app/output/frame_outputs.cpp loads (app/output/frame_exporter.h says why: OpenVDB's library alone costs a
+# process ~27 MB). OpenVDB (surfaces, grids, points for renderers): only here; the previews also use Bullet's
+# triangle BVH (btBvhTriangleMeshShape) to ray-cast the bodies' meshes. Debian's libopenvdb-dev ships no CMake
+# config, so find the library and headers directly. The code is position-independent so that the plugin can
+# hold it (and, through it, the parts of the layers below that it calls).
+find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h)
+find_library(OPENVDB_LIBRARY openvdb)
+find_library(IMATH_LIBRARY NAMES Imath Imath-3_1)  # OpenVDB's half type is Imath's
+if(NOT OPENVDB_INCLUDE_DIR OR NOT OPENVDB_LIBRARY OR NOT IMATH_LIBRARY)
+  message(FATAL_ERROR "OpenVDB or Imath not found: install libopenvdb-dev and libimath-dev (scripts/setup.sh)")
+endif()
+add_library(swirl_render_code STATIC
+  app/render/vdb_export.cpp
+  app/render/level_set_pieces.cpp
+  app/render/redistance.cpp
+  app/render/field_surface.cpp
+  app/render/zhu_bridson_surface.cpp
+  app/render/yu_turk_surface.cpp
+  app/render/preview.cpp
+)
+target_include_directories(swirl_render_code SYSTEM PUBLIC ${OPENVDB_INCLUDE_DIR})
+target_link_libraries(swirl_render_code PUBLIC swirl_output ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} TBB::tbb PRIVATE PkgConfig::BULLET)
+add_library(swirl_render MODULE app/render/render_exporter.cpp)
+target_link_libraries(swirl_render PRIVATE swirl_render_code)
+# Only the two extern "C" entry points leave the plugin: our code inside it (its own copy of what it uses of the
+# layers below) can neither interpose on the host's nor be interposed on.
+set_target_properties(swirl_render PROPERTIES PREFIX "lib" CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                      LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_link_options(swirl_render PRIVATE -Wl,--exclude-libs,ALL -Wl,--as-needed)
+if(NOT SWIRL_SANITIZE AND NOT SWIRL_FUZZ)
+  # A symbol the plugin lacks fails the build, not the first run that loads it (sanitizer runtimes are the host's).
+  target_link_options(swirl_render PRIVATE -Wl,--no-undefined)
+endif()
+target_compile_definitions(swirl_output PRIVATE SWIRL_RENDER_PLUGIN_BUILD_PATH="$<TARGET_FILE:swirl_render>")
+set(SWIRL_LAYER_LIBRARIES fluid coupling swirl_scene swirl_output)
+foreach(lib ${SWIRL_LAYER_LIBRARIES} swirl_render_code)
+  set_target_properties(${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endforeach()
 
 # app/run: how a run loops (runner, run-time limits, checkpoints).
 add_library(swirl_run
@@ -201,12 +231,14 @@ add_library(swirl_app INTERFACE)
 target_link_libraries(swirl_app INTERFACE swirl_run swirl_analysis)
 add_executable(swirl app/main.cpp)
 target_link_libraries(swirl PRIVATE swirl_app CLI11::CLI11)
+add_dependencies(swirl swirl_render)  # loaded at run time by scenes with outputs.vdb or outputs.preview
 
 # ---- python: `import swirl` (pybind11), built into build/python/ when pybind11 is found ----------------------
 if(pybind11_FOUND)
   pybind11_add_module(swirl_python python/swirl_module.cpp python/simulation_bindings.cpp python/session.cpp)
   set_target_properties(swirl_python PROPERTIES OUTPUT_NAME swirl LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
   target_link_libraries(swirl_python PRIVATE swirl_app)
+  add_dependencies(swirl_python swirl_render)
   target_compile_options(swirl_python PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
   message(STATUS "pybind11 ${pybind11_VERSION}: building the Python module swirl (build/python) and its tests (label python)")
 else()

@@ -7,7 +7,7 @@
 # crossing), shaded as water; the bodies are the OBJ meshes of `outputs.bodies` with "meshes": true, already
 # placed in world space. Everything stays in swirl's world frame (metres, y up as the scenes have it): the OBJ
 # files are imported without Blender's axis conversion and the camera is built from the scene's
-# `outputs.preview.camera` (position, look_at, up, vertical fov), as app/output/preview.cpp does, so the picture
+# `outputs.preview.camera` (position, look_at, up, vertical fov), as app/render/preview.cpp does, so the picture
 # frames what the preview frames. Denoising is off: Debian's Cycles is built without OpenImageDenoise.
 # --check loads every grid of the file, converts `surface` to a mesh and fails (exit 1) unless every edge of that
 # mesh has exactly two faces (a closed surface); the `blender`-labelled ctest runs it.

@@ -38,11 +38,12 @@ add_executable(swirl_tests
   unit/probes_test.cpp
   unit/run_estimate_test.cpp
 )
-target_link_libraries(swirl_tests PRIVATE swirl_app GTest::gtest_main)
+# The VDB and preview tests call app/render directly; the runs they start load the plugin, like the CLI's.
+target_link_libraries(swirl_tests PRIVATE swirl_app swirl_render_code GTest::gtest_main)
 target_include_directories(swirl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
 target_compile_options(swirl_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
 target_compile_definitions(swirl_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SWIRL_BINARY="$<TARGET_FILE:swirl>")
-add_dependencies(swirl_tests swirl)
+add_dependencies(swirl_tests swirl swirl_render)
 include(GoogleTest)
 gtest_discover_tests(swirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
@@ -53,6 +54,7 @@ gtest_discover_tests(swirl_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # label they match).
 add_executable(swirl_stress_tests stress/stress_test.cpp)
 target_link_libraries(swirl_stress_tests PRIVATE swirl_app GTest::gtest_main)
+add_dependencies(swirl_stress_tests swirl_render)
 target_include_directories(swirl_stress_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
 target_compile_options(swirl_stress_tests PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
 target_compile_definitions(swirl_stress_tests PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -112,12 +114,22 @@ add_test(NAME cli.run_dam_break_3d_outputs COMMAND ${CMAKE_COMMAND} -DSWIRL=$<TA
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_outputs.cmake)
 set_tests_properties(cli.run_dam_break_3d_outputs PROPERTIES LABELS cli)
 
+# VDB files and previews come from the render plugin, loaded only by runs that ask for them (tests/cli/render_plugin.cmake).
+if(NOT CMAKE_READELF)
+  set(CMAKE_READELF readelf)
+endif()
+add_test(NAME cli.render_plugin_loaded_only_when_asked COMMAND ${CMAKE_COMMAND} -DSWIRL=$<TARGET_FILE:swirl>
+         -DREADELF=${CMAKE_READELF} -DSCENES=${PROJECT_SOURCE_DIR}/assets/scenes -DWORK=${CMAKE_CURRENT_BINARY_DIR}/render_plugin_out
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/render_plugin.cmake)
+set_tests_properties(cli.render_plugin_loaded_only_when_asked PROPERTIES LABELS cli)
+
 add_executable(bench_scene bench/bench_scene.cpp)
 target_link_libraries(bench_scene PRIVATE swirl_app)
+add_dependencies(bench_scene swirl_render)
 target_compile_definitions(bench_scene PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(bench_vdb_export bench/bench_vdb_export.cpp)
-target_link_libraries(bench_vdb_export PRIVATE swirl_app)
+target_link_libraries(bench_vdb_export PRIVATE swirl_app swirl_render_code)
 
 # libFuzzer target for the scene front end (scripts/fuzz.sh builds it with clang and runs it for a bounded time).
 if(SWIRL_FUZZ)
@@ -131,7 +143,7 @@ endif()
 # Per-stage micro-benchmarks (Google Benchmark, when installed). Not tests: nothing here is in ctest.
 if(benchmark_FOUND)
   add_executable(bench_stages bench/bench_stages.cpp)
-  target_link_libraries(bench_stages PRIVATE swirl_app benchmark::benchmark)
+  target_link_libraries(bench_stages PRIVATE swirl_app swirl_render_code benchmark::benchmark)
   target_compile_options(bench_stages PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)
   target_compile_definitions(bench_stages PRIVATE SWIRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

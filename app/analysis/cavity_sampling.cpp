@@ -5,7 +5,7 @@
 #include "app/exit_codes.h"
 #include "app/output/file_util.h"
 #include "app/output/ply_writer.h"
-#include "app/output/preview.h"
+#include "app/output/image.h"
 #include "app/scene/scene.h"
 
 #include <cmath>

@@ -1,59 +1,18 @@
 #include "app/output/frame_outputs.h"
 
-#include "app/output/file_util.h"
-#include "app/output/preview.h"
-#include "app/output/vdb_export.h"
 #include "coupling/rigid_coupling.h"
 
+#include <dlfcn.h>
+
+#include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
+
+#ifndef SWIRL_RENDER_PLUGIN_BUILD_PATH
+#define SWIRL_RENDER_PLUGIN_BUILD_PATH ""
+#endif
 
 namespace swirl {
-
-struct FrameOutputs::Impl {
-    VdbSettings vdb;
-    PreviewSettings preview;
-    std::string scene;
-    StageTimer::Id vdbStage = 0, previewStage = 0;
-    StageTimer* timer = nullptr;
-    // Contact-sheet tiles: every frame at thumbnail size (a few tens of kB each); the sheet picks evenly spaced ones.
-    std::vector<Image> thumbnails;
-    std::vector<PreviewMesh> backdrop;  // far walls and floor of the boundary's bounding box
-    PreviewMeshTrees meshTrees;         // the bodies' and backdrop's trees, rebuilt only for meshes that moved
-};
-
-std::vector<Image>& FrameOutputs::thumbnails() { return impl_->thumbnails; }
-
-namespace {
-
-// The faces of `box` seen from inside, from the camera: the floor and far walls of a cut-away tank, so the fluid is
-// seen in context without the near walls hiding it. Faces whose plane the camera is behind are left out.
-std::vector<PreviewMesh> cutawayBox(const Aabb& box, const Vec3d& eye) {
-    PreviewMesh floor, walls;
-    floor.colour = Vec3d(0.30, 0.30, 0.31);
-    walls.colour = Vec3d(0.14, 0.145, 0.16);
-    for (int axis = 0; axis < 3; ++axis)
-        for (int side = 0; side < 2; ++side) {
-            const double plane = side ? box.max[axis] : box.min[axis];
-            const bool cameraInside = side ? eye[axis] < plane : eye[axis] > plane;
-            if (!cameraInside) continue;
-            if (axis == 1 && side == 1) continue;  // no lid
-            const int u = (axis + 1) % 3, v = (axis + 2) % 3;
-            if (box.max[u] <= box.min[u] || box.max[v] <= box.min[v]) continue;
-            auto corner = [&](int cu, int cv) {
-                Vec3d c;
-                c[axis] = plane;
-                c[u] = cu ? box.max[u] : box.min[u];
-                c[v] = cv ? box.max[v] : box.min[v];
-                return c;
-            };
-            PreviewMesh& m = axis == 1 ? floor : walls;
-            m.triangles.push_back({corner(0, 0), corner(1, 0), corner(1, 1)});
-            m.triangles.push_back({corner(0, 0), corner(1, 1), corner(0, 1)});
-        }
-    return {floor, walls};
-}
-
-}  // namespace
 
 std::vector<PreviewMesh> bodyPreviewMeshes(const RigidCoupling& rigid) {
     std::vector<PreviewMesh> meshes;
@@ -67,75 +26,106 @@ std::vector<PreviewMesh> bodyPreviewMeshes(const RigidCoupling& rigid) {
     return meshes;
 }
 
-FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file,
-                           const std::vector<Aabb>& tanks)
-    : impl_(std::make_unique<Impl>()) {
-    impl_->vdb = vdbSettingsFrom(outputs);
-    impl_->vdb.surface.tanks = tanks;
-    impl_->preview = previewSettingsFrom(outputs);
-    impl_->scene = sceneName;
-    impl_->timer = &sim.timer();
-    if (impl_->vdb.enabled) {
-        impl_->vdbStage = sim.timer().add("export vdb");
-        if (impl_->vdb.omega && !sim.fluid().has("micropolar.omega"))
-            throw SceneError(file + ": outputs.vdb.omega: the fluid has no angular velocity; add effects.micropolar "
-                                    "or set omega to false");
+std::vector<std::string> renderPluginCandidates() {
+    if (const char* env = std::getenv("SWIRL_RENDER_PLUGIN"); env && *env) return {env};
+    namespace fs = std::filesystem;
+    const std::string name = "libswirl_render.so";
+    std::vector<std::string> out;
+    Dl_info self{};
+    if (dladdr(reinterpret_cast<void*>(&renderPluginCandidates), &self) && self.dli_fname && *self.dli_fname) {
+        std::error_code ec;
+        const fs::path here = fs::weakly_canonical(fs::path(self.dli_fname), ec).parent_path();
+        out.push_back((here / name).string());
+        out.push_back((here.parent_path() / name).string());
     }
-    if (impl_->preview.enabled) {
-        impl_->previewStage = sim.timer().add("export preview");
-        if ((impl_->preview.camera.lookAt - impl_->preview.camera.position).norm() == 0)
+    if (*SWIRL_RENDER_PLUGIN_BUILD_PATH) out.push_back(SWIRL_RENDER_PLUGIN_BUILD_PATH);
+    return out;
+}
+
+namespace {
+
+// The plugin's factory, loaded once per process and never unloaded (its exporters and OpenVDB's registries live
+// as long as the process).
+CreateFrameExporter loadRenderPlugin() {
+    static CreateFrameExporter create = nullptr;
+    if (create) return create;
+    std::string tried;
+    for (const std::string& path : renderPluginCandidates()) {
+        if (!std::filesystem::exists(path)) {
+            tried += "\n  " + path + ": no such file";
+            continue;
+        }
+        void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!handle) {
+            tried += "\n  " + path + ": " + dlerror();
+            continue;
+        }
+        auto abi = reinterpret_cast<RenderPluginAbi>(dlsym(handle, kRenderPluginAbiSymbol));
+        auto factory = reinterpret_cast<CreateFrameExporter>(dlsym(handle, kCreateFrameExporterSymbol));
+        if (!abi || !factory) {
+            tried += "\n  " + path + ": not a swirl render plugin";
+            continue;
+        }
+        if (std::string(abi()) != renderPluginAbi()) {
+            tried += "\n  " + path + ": built for " + abi() + ", not for this swirl (" + renderPluginAbi() + ")";
+            continue;
+        }
+        return create = factory;
+    }
+    throw std::runtime_error("outputs.vdb and outputs.preview need the render plugin libswirl_render.so, and none "
+                             "could be loaded (set SWIRL_RENDER_PLUGIN to its path, or build the target "
+                             "swirl_render):" + tried);
+}
+
+}  // namespace
+
+FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file,
+                           const std::vector<Aabb>& tanks) {
+    const bool vdb = outputs.contains("vdb"), preview = outputs.contains("preview");
+    if (!vdb && !preview) return;
+    if (vdb && outputs["vdb"]["omega"].get<bool>() && !sim.fluid().has("micropolar.omega"))
+        throw SceneError(file + ": outputs.vdb.omega: the fluid has no angular velocity; add effects.micropolar "
+                                "or set omega to false");
+    FrameExporterRequest request;
+    if (preview) {
+        const Json& camera = outputs["preview"]["camera"];
+        auto point = [](const Json& v) {
+            return Vec3d(v[0].get<double>(), v[1].get<double>(), v.size() > 2 ? v[2].get<double>() : 0.0);
+        };
+        const Vec3d position = point(camera["position"]), lookAt = point(camera["look_at"]);
+        if ((lookAt - position).norm() == 0)
             throw SceneError(file + ": outputs.preview.camera.look_at: must differ from the camera position");
         const auto& xb = sim.boundary().get<Vec3>("x");
-        if (impl_->preview.backdrop && xb.size() > 0) {
-            Aabb box{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
-            for (std::size_t i = 0; i < xb.size(); ++i) box.extend(Aabb{xb[i].cast<double>(), xb[i].cast<double>()});
-            impl_->backdrop = cutawayBox(box, impl_->preview.camera.position);
-        }
+        request.hasBoundaryBox = xb.size() > 0;
+        request.boundaryBox = Aabb{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
+        for (std::size_t i = 0; i < xb.size(); ++i)
+            request.boundaryBox.extend(Aabb{xb[i].cast<double>(), xb[i].cast<double>()});
     }
+    request.outputs = &outputs;
+    request.scene = sceneName;
+    request.tanks = tanks;
+    request.timer = &sim.timer();
+    exporter_.reset(loadRenderPlugin()(request));
 }
 
 FrameOutputs::~FrameOutputs() = default;
 
-bool FrameOutputs::any() const { return impl_->vdb.enabled || impl_->preview.enabled; }
+bool FrameOutputs::any() const { return exporter_ != nullptr; }
+
+std::vector<Image>& FrameOutputs::thumbnails() { return exporter_ ? exporter_->thumbnails() : noThumbnails_; }
 
 void FrameOutputs::writeFrame(const Simulation& sim, const std::string& dir, int frame,
                               const std::vector<PreviewMesh>& bodies) {
-    if (any()) writeFrame(viewOf(sim), sim.time(), dir, frame, bodies);
+    if (exporter_) exporter_->writeFrame(viewOf(sim), sim.time(), dir, frame, bodies);
 }
 
 void FrameOutputs::writeFrame(const ParticleView& view, double time, const std::string& dir, int frame,
                               const std::vector<PreviewMesh>& bodies) {
-    Impl& m = *impl_;
-    if (!any()) return;
-    openvdb::FloatGrid::Ptr surface;
-    if (m.vdb.enabled)
-        m.timer->time(m.vdbStage, [&] {
-            surface = writeVdbFrame(view, m.vdb, FrameInfo{frame, time, m.scene, view.radius}, dir);
-        });
-    if (m.preview.enabled)
-        m.timer->time(m.previewStage, [&] {
-            if (!surface) surface = buildSurface(view, m.vdb.surface);  // the registry's defaults without outputs.vdb
-            std::vector<PreviewMesh> meshes = m.backdrop;
-            meshes.insert(meshes.end(), bodies.begin(), bodies.end());
-            const Image img = renderPreview(surface.get(), meshes, m.preview.camera, m.preview.width, m.preview.height, &m.meshTrees);
-            if (m.preview.frames)
-                writeFileAtomically((std::filesystem::path(dir) / frameFileName("preview", frame, "png")).string(),
-                                    encodePng(img));
-            if (m.preview.contactSheet) m.thumbnails.push_back(downscale(img, std::max(64, m.preview.width / 4)));
-        });
+    if (exporter_) exporter_->writeFrame(view, time, dir, frame, bodies);
 }
 
 void FrameOutputs::finish(const std::string& dir) {
-    Impl& m = *impl_;
-    if (!m.preview.enabled || !m.preview.contactSheet || m.thumbnails.empty()) return;
-    m.timer->time(m.previewStage, [&] {
-        // Evenly spaced frames, first and last included.
-        const std::size_t n = m.thumbnails.size(), k = std::min<std::size_t>(n, std::size_t(m.preview.sheetFrames));
-        std::vector<Image> picked;
-        for (std::size_t i = 0; i < k; ++i) picked.push_back(m.thumbnails[k > 1 ? i * (n - 1) / (k - 1) : 0]);
-        writeFileAtomically((std::filesystem::path(dir) / "preview_sheet.png").string(),
-                            encodePng(contactSheet(picked, m.preview.sheetColumns)));
-    });
+    if (exporter_) exporter_->finish(dir);
 }
 
 }  // namespace swirl

@@ -1,13 +1,13 @@
 // The per-frame exporters a scene's `outputs` block asks for, beyond the particle PLY files: OpenVDB files
 // (outputs.vdb) and preview pictures (outputs.preview). The runner calls writeFrame once per frame and finish
-// at the end; each exporter costs nothing unless its block is named. Export time goes to its own stages of the
-// simulation's timer ("export vdb", "export preview"), so the summary reports it apart from the physics.
+// at the end; each exporter costs nothing unless its block is named: they live in the render plugin
+// (libswirl_render.so, app/output/frame_exporter.h), loaded only when one of the two blocks is. Export time goes
+// to its own stages of the simulation's timer ("export vdb", "export preview"), so the summary reports it apart
+// from the physics.
 #pragma once
 
+#include "app/output/frame_exporter.h"
 #include "app/scene/scene_schema.h"
-#include "app/output/image.h"
-#include "app/output/preview_mesh.h"
-#include "app/output/vdb_export.h"
 #include "fluid/simulation.h"
 
 #include <memory>
@@ -23,7 +23,9 @@ std::vector<PreviewMesh> bodyPreviewMeshes(const RigidCoupling& rigid);
 class FrameOutputs {
 public:
     // Reads the resolved `outputs` block; an impossible request (omega without micropolar) throws SceneError
-    // naming the JSON path. `tanks` (m, BuiltScene::tanks) clip the surface (outputs.vdb.clip_to_tanks).
+    // naming the JSON path. `tanks` (m, BuiltScene::tanks) clip the surface (outputs.vdb.clip_to_tanks). With
+    // outputs.vdb or outputs.preview, loads the render plugin (renderPluginPath()); one that cannot be found or
+    // loaded, or comes from another build, throws std::runtime_error saying where it looked.
     FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file,
                  const std::vector<Aabb>& tanks = {});
     ~FrameOutputs();
@@ -42,8 +44,13 @@ public:
     std::vector<Image>& thumbnails();
 
 private:
-    struct Impl;
-    std::unique_ptr<Impl> impl_;
+    std::unique_ptr<FrameExporter> exporter_;  // null when the scene asks for neither block
+    std::vector<Image> noThumbnails_;
 };
+
+// Where the render plugin is looked for, in order: $SWIRL_RENDER_PLUGIN alone when it is set (a file); else
+// libswirl_render.so next to the binary or module that holds this code, then in its parent directory (tests/
+// and python/ sit one below the build directory), then where this build wrote it.
+std::vector<std::string> renderPluginCandidates();
 
 }  // namespace swirl

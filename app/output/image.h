@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace swirl {
@@ -13,5 +14,13 @@ struct Image {
     std::uint8_t* pixel(int x, int y) { return rgb.data() + 3 * (std::size_t(y) * width + x); }
     const std::uint8_t* pixel(int x, int y) const { return rgb.data() + 3 * (std::size_t(y) * width + x); }
 };
+
+// Box-filtered reduction to `width` pixels (height keeps the aspect).
+Image downscale(const Image& in, int width);
+// Images (all the same size) tiled left to right, top to bottom, `columns` per row, on a dark background.
+Image contactSheet(const std::vector<Image>& tiles, int columns);
+
+// PNG bytes (8-bit RGB) via libpng; throws std::runtime_error on failure.
+std::string encodePng(const Image& image);
 
 }  // namespace swirl

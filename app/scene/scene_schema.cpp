@@ -292,7 +292,7 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(vec("outputs.probes.forces.regions[].max", Json(), "m", "upper corner"));
     p.push_back(vec("outputs.probes.forces.regions[].moment_point", Json::array({0, 0, 0}), "m",
                     "the point moments are taken about"));
-    // OpenVDB exports and previews (app/output/vdb_export.h, app/output/preview.h); SurfaceSettings repeats these defaults.
+    // OpenVDB exports and previews (app/render/vdb_export.h, app/render/preview.h); SurfaceSettings repeats these defaults.
     p.push_back(object("outputs.vdb", T::OptionalObject,
                        "OpenVDB per frame, fluid.0001.vdb: level set `surface`, optional grids and points"));
     p.push_back(choice("outputs.vdb.surface_method", "zhu_bridson", {"zhu_bridson", "yu_turk", "spheres"},

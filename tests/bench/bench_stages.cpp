@@ -18,7 +18,7 @@
 //   Triad               STREAM triad a = b + s c over 3 × 64 MiB of doubles (the machine's memory bandwidth;
 //                       bytes_per_second counts 24 B per element, as STREAM does, not the write-allocate)
 #include "app/scene/scene.h"
-#include "app/output/vdb_export.h"
+#include "app/render/vdb_export.h"
 #include "coupling/rigid_coupling.h"
 #include "fluid/effects/micropolar.h"
 #include "fluid/effects/xsph.h"

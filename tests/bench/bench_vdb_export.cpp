@@ -10,7 +10,7 @@
 #include "app/output/ply_writer.h"
 #include "app/analysis/sampling.h"
 #include "app/output/frame_memory.h"
-#include "app/output/vdb_export.h"
+#include "app/render/vdb_export.h"
 
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>

@@ -1,7 +1,8 @@
 # The layers' include rule, run by ctest (layers.includes_point_down): every #include "layer/..." of a source
 # file must name its own layer or one below it.
 #   fluid -> (nothing of ours) ; coupling -> fluid ; distributed -> fluid ; app/scene -> coupling, fluid ;
-#   app/output -> app/scene ; app/run -> app/output, app/scene, distributed ; app/analysis -> app/run, app/output, app/scene ;
+#   app/output -> app/scene ; app/render -> app/output, app/scene (the plugin: nothing but tests includes it) ;
+#   app/run -> app/output, app/scene, distributed ; app/analysis -> app/run, app/output, app/scene ;
 #   app/exit_codes.h is a leaf any app file may name; app/main.cpp may name everything ;
 #   python (the `import swirl` module) -> every layer above; nothing includes python/.
 # Usage: cmake -DSOURCE_DIR=<repo> -P check_layers.cmake
@@ -10,12 +11,13 @@ set(below_coupling     "fluid;coupling")
 set(below_distributed  "fluid;distributed")
 set(below_app_scene    "fluid;coupling;app/scene")
 set(below_app_output   "fluid;coupling;app/scene;app/output")
+set(below_app_render   "fluid;coupling;app/scene;app/output;app/render")
 set(below_app_run      "fluid;coupling;distributed;app/scene;app/output;app/run")
 set(below_app_analysis "fluid;coupling;distributed;app/scene;app/output;app/run;app/analysis")
 set(below_python       "fluid;coupling;distributed;app/scene;app/output;app/run;app/analysis;python")
 
 set(violations "")
-foreach(layer fluid coupling distributed app/scene app/output app/run app/analysis python)
+foreach(layer fluid coupling distributed app/scene app/output app/render app/run app/analysis python)
   string(REPLACE "/" "_" key "${layer}")
   set(allowed ${below_${key}})
   file(GLOB_RECURSE sources "${SOURCE_DIR}/${layer}/*.h" "${SOURCE_DIR}/${layer}/*.cpp")

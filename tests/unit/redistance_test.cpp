@@ -1,7 +1,7 @@
-// redistanceNarrowBand (app/output/redistance.h): a level set that is not a distance becomes one within the band,
+// redistanceNarrowBand (app/render/redistance.h): a level set that is not a distance becomes one within the band,
 // its zero crossing stays where it was, an active region that ends inside gets no surface there, and the result
 // does not depend on the thread count.
-#include "app/output/redistance.h"
+#include "app/render/redistance.h"
 
 #include <openvdb/openvdb.h>
 

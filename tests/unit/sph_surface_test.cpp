@@ -1,11 +1,11 @@
-// The `surface` level set from the SPH field (Zhu & Bridson 2005, app/output/zhu_bridson_surface.h) against the
+// The `surface` level set from the SPH field (Zhu & Bridson 2005, app/render/zhu_bridson_surface.h) against the
 // union of spheres, on issue 18's measures: a calm pool is flat (RMS of the topmost zero crossing per voxel column,
 // area ratio, mean height vs depth), a resting block keeps its volume, a two-layer sheet stays one surface and a
 // small drop stays a closed blob.
 #include "test_util.h"
 
-#include "app/output/vdb_export.h"
-#include "app/output/zhu_bridson_surface.h"
+#include "app/render/vdb_export.h"
+#include "app/render/zhu_bridson_surface.h"
 
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/LevelSetUtil.h>

@@ -1,8 +1,8 @@
 // OpenVDB exports and previews: the surface encloses the particles and the right volume, the files read back
 // with the documented names, classes and transforms, `vel` reproduces a uniform flow, failed writes leave nothing.
-#include "app/output/preview.h"
+#include "app/render/preview.h"
 #include "app/output/file_util.h"
-#include "app/output/vdb_export.h"
+#include "app/render/vdb_export.h"
 #include "cli_process.h"
 #include "test_util.h"
 

@@ -1,7 +1,7 @@
-#include "app/output/field_surface.h"
+#include "app/render/field_surface.h"
 
-#include "app/output/level_set_pieces.h"
-#include "app/output/redistance.h"
+#include "app/render/level_set_pieces.h"
+#include "app/render/redistance.h"
 
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Morphology.h>

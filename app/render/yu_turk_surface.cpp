@@ -1,6 +1,6 @@
-#include "app/output/yu_turk_surface.h"
+#include "app/render/yu_turk_surface.h"
 
-#include "app/output/field_surface.h"
+#include "app/render/field_surface.h"
 
 #include <Eigen/Eigenvalues>
 

@@ -1,12 +1,12 @@
 // The stages shared by the surfaces built from the SPH field (Zhu & Bridson's distance to the weighted mean,
-// app/output/zhu_bridson_surface.h; Yu & Turk's anisotropic colour field, app/output/yu_turk_surface.h):
+// app/render/zhu_bridson_surface.h; Yu & Turk's anisotropic colour field, app/render/yu_turk_surface.h):
 //   band mask (particles missing neighbours on some side, dilated) → the method's raw φ on the mask's voxels →
 //   redistancing (|∇φ| = 1, crossing kept) → clip to the tanks → trim to the band → each piece offset to its own
 //   particles' volume → trim to the final band.
 // Only the φ stage differs between the methods.
 #pragma once
 
-#include "app/output/vdb_export.h"
+#include "app/render/vdb_export.h"
 
 #include <openvdb/openvdb.h>
 

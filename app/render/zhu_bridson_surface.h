@@ -10,7 +10,7 @@
 // (|∇φ| = 1) by first-order sweeps.
 #pragma once
 
-#include "app/output/vdb_export.h"
+#include "app/render/vdb_export.h"
 
 namespace swirl {
 

@@ -1,4 +1,4 @@
-#include "app/output/level_set_pieces.h"
+#include "app/render/level_set_pieces.h"
 
 #include <tbb/parallel_for.h>
 

@@ -1,7 +1,7 @@
 #pragma once
 
 // The leaves of a float grid in a flat table with their face neighbours, for the passes over a narrow band that
-// read a voxel's six neighbours (app/output/redistance.cpp, app/output/level_set_pieces.cpp). Internal to
+// read a voxel's six neighbours (app/render/redistance.cpp, app/render/level_set_pieces.cpp). Internal to
 // app/output. The table holds pointers into the tree: it is valid while the tree's topology does not change.
 
 #include <openvdb/openvdb.h>

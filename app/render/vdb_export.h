@@ -3,6 +3,7 @@
 // optional surface mesh. Everything is in world space, metres; only the app layer sees OpenVDB.
 #pragma once
 
+#include "app/output/particle_view.h"
 #include "app/scene/scene_schema.h"
 #include "fluid/simulation.h"
 
@@ -14,19 +15,6 @@
 
 namespace swirl {
 
-// The particles an export reads: views into the simulation's fields (or a test's arrays).
-struct ParticleView {
-    std::size_t size = 0;
-    const Vec3* position = nullptr;  // m
-    const Vec3* velocity = nullptr;  // m/s
-    const Vec3* omega = nullptr;     // 1/s, micropolar angular velocity; null when micropolar is off
-    const Real* density = nullptr;   // kg/m³
-    double radius = 0;               // particle radius r, m
-    double mass = 0;                 // kg per particle (ρ0 (2r)^d)
-    double restDensity = 1000;       // ρ0, kg/m³
-};
-ParticleView viewOf(const Simulation& sim);
-
 // Level-set surface of the particles: the union of spheres of radius radiusScale · r (large enough to close the
 // gaps of the lattice of spacing 2r: radiusScale ≥ √3), eroded so that a flat face of the resting lattice lies on
 // average r beyond the outermost centres, where a fluid block's face is (by 0.82 r for the default scale 2; the
@@ -34,11 +22,11 @@ ParticleView viewOf(const Simulation& sim);
 // smoothed by mean-curvature flow. A lone droplet keeps a sphere of radius ≈ 1.18 r.
 // Defaults equal the registry's (outputs.vdb.*; scene_schema.cpp), so a preview without outputs.vdb builds the
 // same surface.
-// method "zhu_bridson" instead builds φ from the SPH field (app/output/zhu_bridson_surface.h) with smoothing
-// radius R, "yu_turk" from an anisotropic colour field (app/output/yu_turk_surface.h); radiusScale and
+// method "zhu_bridson" instead builds φ from the SPH field (app/render/zhu_bridson_surface.h) with smoothing
+// radius R, "yu_turk" from an anisotropic colour field (app/render/yu_turk_surface.h); radiusScale and
 // smoothingIterations then do not apply.
 struct SurfaceSettings {
-    // "zhu_bridson" (app/output/zhu_bridson_surface.h), "yu_turk" (app/output/yu_turk_surface.h) or "spheres" (the
+    // "zhu_bridson" (app/render/zhu_bridson_surface.h), "yu_turk" (app/render/yu_turk_surface.h) or "spheres" (the
     // union above)
     std::string method = "zhu_bridson";
     double smoothingRadius = 0;      // R, m; 0: 4r (two lattice spacings)

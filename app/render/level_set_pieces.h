@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "app/output/vdb_leaf_table.h"
+#include "app/render/vdb_leaf_table.h"
 
 namespace swirl {
 

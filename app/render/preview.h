@@ -1,5 +1,5 @@
 // Preview pictures: a shaded render of the fluid surface (and any triangle meshes, e.g. rigid bodies) from a
-// pinhole camera, PNG encoding and contact sheets. People look at these before sending frames to a farm.
+// pinhole camera (PNG encoding and contact sheets: app/output/image.h). People look at these before sending frames to a farm.
 #pragma once
 
 #include "app/scene/scene_schema.h"
@@ -56,13 +56,5 @@ private:
 // light, a fill light and a rim highlight; rows run in parallel. The output depends only on the inputs.
 Image renderPreview(const openvdb::FloatGrid* surface, const std::vector<PreviewMesh>& meshes,
                     const PreviewCamera& camera, int width, int height, PreviewMeshTrees* trees = nullptr);
-
-// Box-filtered reduction to `width` pixels (height keeps the aspect).
-Image downscale(const Image& in, int width);
-// Images (all the same size) tiled left to right, top to bottom, `columns` per row, on a dark background.
-Image contactSheet(const std::vector<Image>& tiles, int columns);
-
-// PNG bytes (8-bit RGB) via libpng; throws std::runtime_error on failure.
-std::string encodePng(const Image& image);
 
 }  // namespace swirl

@@ -1,8 +1,8 @@
-#include "app/output/vdb_export.h"
+#include "app/render/vdb_export.h"
 
 #include "app/output/file_util.h"
-#include "app/output/yu_turk_surface.h"
-#include "app/output/zhu_bridson_surface.h"
+#include "app/render/yu_turk_surface.h"
+#include "app/render/zhu_bridson_surface.h"
 
 #include <openvdb/io/Stream.h>
 #include <openvdb/util/logging.h>
@@ -85,20 +85,6 @@ void keepBandAroundInterface(openvdb::FloatGrid& grid, int voxels) {
 }
 
 }  // namespace
-
-ParticleView viewOf(const Simulation& sim) {
-    const ParticleStore& f = sim.fluid();
-    ParticleView v;
-    v.size = f.size();
-    v.position = f.get<Vec3>("x").data();
-    v.velocity = f.get<Vec3>("v").data();
-    v.density = f.get<Real>("density").data();
-    if (f.has("micropolar.omega")) v.omega = f.get<Vec3>("micropolar.omega").data();
-    v.radius = sim.settings().particleRadius;
-    v.mass = sim.particleMass();
-    v.restDensity = sim.restDensity();
-    return v;
-}
 
 VdbSettings vdbSettingsFrom(const Json& outputs) {
     VdbSettings s;

@@ -1,6 +1,6 @@
-#include "app/output/zhu_bridson_surface.h"
+#include "app/render/zhu_bridson_surface.h"
 
-#include "app/output/field_surface.h"
+#include "app/render/field_surface.h"
 
 #include <tbb/parallel_for.h>
 

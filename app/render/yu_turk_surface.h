@@ -20,7 +20,7 @@
 // to its own particles' volume.
 #pragma once
 
-#include "app/output/vdb_export.h"
+#include "app/render/vdb_export.h"
 
 namespace swirl {
 

@@ -1,6 +1,6 @@
-#include "app/output/redistance.h"
+#include "app/render/redistance.h"
 
-#include "app/output/vdb_leaf_table.h"
+#include "app/render/vdb_leaf_table.h"
 
 #include <tbb/parallel_for.h>
 
