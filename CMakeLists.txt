@@ -238,7 +238,6 @@ if(pybind11_FOUND)
   pybind11_add_module(swirl_python python/swirl_module.cpp python/simulation_bindings.cpp python/session.cpp)
   set_target_properties(swirl_python PROPERTIES OUTPUT_NAME swirl LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
   target_link_libraries(swirl_python PRIVATE swirl_app)
-  add_dependencies(swirl_python swirl_render)
   target_compile_options(swirl_python PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
   message(STATUS "pybind11 ${pybind11_VERSION}: building the Python module swirl (build/python) and its tests (label python)")
 else()

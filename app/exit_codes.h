@@ -6,7 +6,7 @@ namespace swirl {
 
 constexpr int kExitSuccess = 0;
 constexpr int kExitUsage = 1;        // no command given
-constexpr int kExitBadInput = 2;     // bad scene, checkpoint, reference file or output directory: nothing simulated
+constexpr int kExitBadInput = 2;     // bad scene, checkpoint, reference file, output directory or render plugin: nothing simulated
 constexpr int kExitNonFinite = 3;    // the simulation produced NaN/Inf; the frames written so far are kept
 constexpr int kExitWriteFailed = 4;  // an output could not be written
 constexpr int kExitGuardStop = 5;    // a run-time guard (fluid/step_guard.h) stopped the run

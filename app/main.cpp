@@ -3,6 +3,7 @@
 #include "app/analysis/study.h"
 #include "app/exit_codes.h"
 #include "app/output/frame_memory.h"
+#include "app/output/frame_outputs.h"
 #include "app/run/runner.h"
 #ifdef SWIRL_WITH_MPI
 #include "app/run/distributed_run.h"
@@ -38,6 +39,9 @@ int checkScene(const std::string& path, const std::vector<std::string>& override
     try {
         const Json resolved = loadScene(path, overrides);
         const BuiltScene built = buildScene(resolved, path);
+        // What `swirl run` checks before its first step: the outputs' requests, and the render plugin where VDB
+        // files or previews are asked for, so that a render farm's check fails where its runs would.
+        const FrameOutputs exporters(built.outputs, *built.simulation, built.name, path, built.tanks);
         std::cout << resolved.dump(2) << "\n";
         std::cerr << path << ": ok: " << built.simulation->fluid().size() << " fluid particles, "
                   << built.simulation->boundary().size() << " boundary particles";

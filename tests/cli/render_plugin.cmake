@@ -5,7 +5,8 @@
 # 2. A scene without outputs.vdb / outputs.preview runs to the end with SWIRL_RENDER_PLUGIN naming a file that does
 #    not exist: had the run tried to load the plugin, it would have failed.
 # 3. A scene with outputs.vdb and the same setting exits 2 (bad input: nothing simulated), names the path and
-#    leaves no output directory; so does a file that is not a shared library.
+#    leaves no output directory; so does a file that is not a shared library, and `swirl check` of that scene
+#    fails the same way (exit 2).
 foreach(v SWIRL READELF SCENES WORK)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "render_plugin.cmake: -D${v}=... is required")
@@ -46,6 +47,12 @@ foreach(plugin "${missing}" "${WORK}/not_a_library.so")
   endif()
   if(EXISTS "${WORK}/vdb")
     list(APPEND failures "outputs.vdb with plugin ${plugin}: the failed run created its output directory")
+  endif()
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env "SWIRL_RENDER_PLUGIN=${plugin}"
+                  "${SWIRL}" check "${SCENES}/dam_break_3d.json" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  string(FIND "${err}" "${plugin}" said_where)
+  if(NOT rc EQUAL 2 OR said_where EQUAL -1)
+    list(APPEND failures "swirl check with plugin ${plugin}: exit ${rc}, expected 2 naming the path: ${err}")
   endif()
 endforeach()
 
