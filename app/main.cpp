@@ -53,6 +53,7 @@ int checkScene(const std::string& path, const std::vector<std::string>& override
         note(built.removedInsideWalls, "inside walls or obstacles");
         note(built.removedInsideBodies, "inside rigid bodies");
         if (!removed.empty()) std::cerr << " (" << removed << ")";
+        if (exporters.any()) std::cerr << "; VDB and preview outputs by " << loadedRenderPlugin();
         std::cerr << "\n";
         return kExitSuccess;
     } catch (const std::exception& e) {

@@ -119,6 +119,7 @@ if(NOT CMAKE_READELF)
   set(CMAKE_READELF readelf)
 endif()
 add_test(NAME cli.render_plugin_loaded_only_when_asked COMMAND ${CMAKE_COMMAND} -DSWIRL=$<TARGET_FILE:swirl>
+         -DPLUGIN=$<TARGET_FILE:swirl_render>
          -DREADELF=${CMAKE_READELF} -DSCENES=${PROJECT_SOURCE_DIR}/assets/scenes -DWORK=${CMAKE_CURRENT_BINARY_DIR}/render_plugin_out
          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/render_plugin.cmake)
 set_tests_properties(cli.render_plugin_loaded_only_when_asked PROPERTIES LABELS cli)

@@ -4,6 +4,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
@@ -31,13 +32,20 @@ std::vector<std::string> renderPluginCandidates() {
     namespace fs = std::filesystem;
     const std::string name = "libswirl_render.so";
     std::vector<std::string> out;
-    Dl_info self{};
-    if (dladdr(reinterpret_cast<void*>(&renderPluginCandidates), &self) && self.dli_fname && *self.dli_fname) {
+    const auto besideAndAbove = [&](const fs::path& file) {
         std::error_code ec;
-        const fs::path here = fs::weakly_canonical(fs::path(self.dli_fname), ec).parent_path();
-        out.push_back((here / name).string());
-        out.push_back((here.parent_path() / name).string());
-    }
+        const fs::path here = fs::weakly_canonical(file, ec).parent_path();
+        if (ec || here.empty()) return;
+        for (const fs::path& dir : {here, here.parent_path()})
+            if (std::find(out.begin(), out.end(), (dir / name).string()) == out.end()) out.push_back((dir / name).string());
+    };
+    // The running program (symbolic links resolved: a swirl linked into a bin/ folder finds its build's plugin) and
+    // the object that holds this code (the Python module, for one).
+    std::error_code ec;
+    if (const fs::path exe = fs::read_symlink("/proc/self/exe", ec); !ec) besideAndAbove(exe);
+    Dl_info self{};
+    if (dladdr(reinterpret_cast<void*>(&renderPluginCandidates), &self) && self.dli_fname && *self.dli_fname)
+        besideAndAbove(fs::path(self.dli_fname));
     if (*SWIRL_RENDER_PLUGIN_BUILD_PATH) out.push_back(SWIRL_RENDER_PLUGIN_BUILD_PATH);
     return out;
 }
@@ -46,9 +54,18 @@ namespace {
 
 // The plugin's factory, loaded once per process and never unloaded (its exporters and OpenVDB's registries live
 // as long as the process).
+struct LoadedPlugin {
+    CreateFrameExporter create = nullptr;
+    std::string path;
+};
+LoadedPlugin& loadedPlugin() {
+    static LoadedPlugin plugin;
+    return plugin;
+}
+
 CreateFrameExporter loadRenderPlugin() {
-    static CreateFrameExporter create = nullptr;
-    if (create) return create;
+    LoadedPlugin& loaded = loadedPlugin();
+    if (loaded.create) return loaded.create;
     std::string tried;
     for (const std::string& path : renderPluginCandidates()) {
         if (!std::filesystem::exists(path)) {
@@ -70,7 +87,8 @@ CreateFrameExporter loadRenderPlugin() {
             tried += "\n  " + path + ": built for " + abi() + ", not for this swirl (" + renderPluginAbi() + ")";
             continue;
         }
-        return create = factory;
+        loaded.path = path;
+        return loaded.create = factory;
     }
     throw std::runtime_error("outputs.vdb and outputs.preview need the render plugin libswirl_render.so, and none "
                              "could be loaded (set SWIRL_RENDER_PLUGIN to its path, or build the target "
@@ -109,6 +127,8 @@ FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::stri
 }
 
 FrameOutputs::~FrameOutputs() = default;
+
+std::string loadedRenderPlugin() { return loadedPlugin().path; }
 
 bool FrameOutputs::any() const { return exporter_ != nullptr; }
 

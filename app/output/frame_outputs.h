@@ -49,8 +49,11 @@ private:
 };
 
 // Where the render plugin is looked for, in order: $SWIRL_RENDER_PLUGIN alone when it is set (a file); else
-// libswirl_render.so next to the binary or module that holds this code, then in its parent directory (tests/
-// and python/ sit one below the build directory), then where this build wrote it.
+// libswirl_render.so next to the running program (its symbolic links resolved) and in that folder's parent
+// (tests/ sits one below the build directory), the same beside the binary or module that holds this code, then
+// where this build wrote it.
 std::vector<std::string> renderPluginCandidates();
+// The plugin this process loaded ("" while none is).
+std::string loadedRenderPlugin();
 
 }  // namespace swirl

@@ -1,13 +1,15 @@
 # The render plugin (libswirl_render.so, app/output/frame_exporter.h) is loaded only by runs that ask for VDB files
 # or previews, and a run that needs it and cannot load it stops before its first step with the paths it tried:
-#   cmake -DSWIRL=<binary> -DREADELF=<readelf> -DSCENES=<assets/scenes> -DWORK=<scratch dir> -P render_plugin.cmake
+#   cmake -DSWIRL=<binary> -DPLUGIN=<libswirl_render.so> -DREADELF=<readelf> -DSCENES=<assets/scenes> -DWORK=<scratch dir>
+#         -P render_plugin.cmake
 # 1. swirl does not link OpenVDB (readelf -d lists no libopenvdb).
 # 2. A scene without outputs.vdb / outputs.preview runs to the end with SWIRL_RENDER_PLUGIN naming a file that does
 #    not exist: had the run tried to load the plugin, it would have failed.
 # 3. A scene with outputs.vdb and the same setting exits 2 (bad input: nothing simulated), names the path and
 #    leaves no output directory; so does a file that is not a shared library, and `swirl check` of that scene
 #    fails the same way (exit 2).
-foreach(v SWIRL READELF SCENES WORK)
+# 4. SWIRL_RENDER_PLUGIN naming the plugin from somewhere else is the one `swirl check` reports loading.
+foreach(v SWIRL PLUGIN READELF SCENES WORK)
   if(NOT DEFINED ${v})
     message(FATAL_ERROR "render_plugin.cmake: -D${v}=... is required")
   endif()
@@ -55,6 +57,15 @@ foreach(plugin "${missing}" "${WORK}/not_a_library.so")
     list(APPEND failures "swirl check with plugin ${plugin}: exit ${rc}, expected 2 naming the path: ${err}")
   endif()
 endforeach()
+
+file(MAKE_DIRECTORY "${WORK}/elsewhere")
+file(COPY "${PLUGIN}" DESTINATION "${WORK}/elsewhere")
+execute_process(COMMAND ${CMAKE_COMMAND} -E env "SWIRL_RENDER_PLUGIN=${WORK}/elsewhere/libswirl_render.so"
+                "${SWIRL}" check "${SCENES}/dam_break_3d.json" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+string(FIND "${err}" "outputs by ${WORK}/elsewhere/libswirl_render.so" said_which)
+if(NOT rc EQUAL 0 OR said_which EQUAL -1)
+  list(APPEND failures "swirl check with the plugin copied elsewhere: exit ${rc}, expected 0 naming that copy: ${err}")
+endif()
 
 if(failures)
   list(JOIN failures "\n  " text)
