@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <mutex>
 #include <stdexcept>
 
 #ifndef SWIRL_RENDER_PLUGIN_BUILD_PATH
@@ -55,6 +56,7 @@ namespace {
 // The plugin's factory, loaded once per process and never unloaded (its exporters and OpenVDB's registries live
 // as long as the process).
 struct LoadedPlugin {
+    std::mutex mutex;
     CreateFrameExporter create = nullptr;
     std::string path;
 };
@@ -65,6 +67,7 @@ LoadedPlugin& loadedPlugin() {
 
 CreateFrameExporter loadRenderPlugin() {
     LoadedPlugin& loaded = loadedPlugin();
+    const std::lock_guard<std::mutex> lock(loaded.mutex);
     if (loaded.create) return loaded.create;
     std::string tried;
     for (const std::string& path : renderPluginCandidates()) {
@@ -81,10 +84,12 @@ CreateFrameExporter loadRenderPlugin() {
         auto factory = reinterpret_cast<CreateFrameExporter>(dlsym(handle, kCreateFrameExporterSymbol));
         if (!abi || !factory) {
             tried += "\n  " + path + ": not a swirl render plugin";
+            dlclose(handle);
             continue;
         }
         if (std::string(abi()) != renderPluginAbi()) {
             tried += "\n  " + path + ": built for " + abi() + ", not for this swirl (" + renderPluginAbi() + ")";
+            dlclose(handle);
             continue;
         }
         loaded.path = path;
@@ -128,7 +133,11 @@ FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::stri
 
 FrameOutputs::~FrameOutputs() = default;
 
-std::string loadedRenderPlugin() { return loadedPlugin().path; }
+std::string loadedRenderPlugin() {
+    LoadedPlugin& loaded = loadedPlugin();
+    const std::lock_guard<std::mutex> lock(loaded.mutex);
+    return loaded.path;
+}
 
 bool FrameOutputs::any() const { return exporter_ != nullptr; }
 
