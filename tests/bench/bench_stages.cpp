@@ -17,6 +17,10 @@
 //   VdbSurface          buildSurface (OpenVDB level set) of the moving dam break
 //   Triad               STREAM triad a = b + s c over 3 × 64 MiB of doubles (the machine's memory bandwidth;
 //                       bytes_per_second counts 24 B per element, as STREAM does, not the write-allocate)
+// Probes, not stages (docs/performance.md, "Half neighbour lists: a probe"): one thread, fluid pairs only, one
+// particle at a time, the CG iteration's two passes (M p, then D M p) written two ways on the same state:
+//   PairPassesFullList  every pair seen from both particles, as the solver's lists hold them (gathers only)
+//   PairPassesHalfList  each pair once, from its lower index, its term added to the other particle (a scatter)
 #include "app/scene/scene.h"
 #include "app/render/vdb_export.h"
 #include "coupling/rigid_coupling.h"
@@ -27,6 +31,8 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -211,6 +217,99 @@ void Triad(benchmark::State& state) {
     state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(3 * sizeof(double) * n));
 }
 
+// The probes' two forms of one CG iteration's passes over the fluid pairs: q = D M p with (M p)_i =
+// Σ_j (p_i + p_j) f_ij x_ij and q_i = Σ_j f_ij x_ij · ((M p)_i − (M p)_j); V, Δt² and the boundary terms left out.
+struct PairPassProbe {
+    const NeighborList& list;
+    const Vec3* x;
+    std::size_t n;
+    std::vector<Real> p;
+    std::vector<Vec3> mp;
+    std::vector<Real> q;
+    std::vector<Index> halfStart, halfIds;  // CSR of the pairs j > i
+    std::vector<Real> halfF;
+
+    explicit PairPassProbe(Simulation& sim)
+        : list(sim.fluidNeighbors()), x(sim.fluid().get<Vec3>("x").data()), n(sim.ownedCount()), mp(n), q(n),
+          halfStart(n + 1, 0) {
+        const Real* kappa = sim.pressureSolver().densityStiffness().data();
+        p.assign(kappa, kappa + n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const Index* nb = list.begin(i);
+            const Real* f = list.gradFactors(i);
+            for (Index k = 0; k < list.count(i); ++k)
+                if (nb[k] > i) halfIds.push_back(nb[k]), halfF.push_back(f[k]);
+            halfStart[i + 1] = Index(halfIds.size());
+        }
+    }
+    void full() {
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3 xi = x[i];
+            const Index* nb = list.begin(i);
+            const Real* f = list.gradFactors(i);
+            Vec3 s = Vec3::Zero();
+            for (Index k = 0, c = list.count(i); k < c; ++k) s += ((p[i] + p[nb[k]]) * f[k]) * (xi - x[nb[k]]);
+            mp[i] = s;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3 xi = x[i], mi = mp[i];
+            const Index* nb = list.begin(i);
+            const Real* f = list.gradFactors(i);
+            Real s = 0;
+            for (Index k = 0, c = list.count(i); k < c; ++k) s += f[k] * (xi - x[nb[k]]).dot(mi - mp[nb[k]]);
+            q[i] = s;
+        }
+    }
+    void half() {
+        std::fill(mp.begin(), mp.end(), Vec3::Zero());
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3 xi = x[i];
+            Vec3 s = Vec3::Zero();
+            for (Index k = halfStart[i]; k < halfStart[i + 1]; ++k) {
+                const Index j = halfIds[k];
+                const Vec3 t = ((p[i] + p[j]) * halfF[k]) * (xi - x[j]);
+                s += t;
+                mp[j] -= t;  // x_ji = −x_ij
+            }
+            mp[i] += s;
+        }
+        std::fill(q.begin(), q.end(), Real(0));
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec3 xi = x[i], mi = mp[i];
+            Real s = 0;
+            for (Index k = halfStart[i]; k < halfStart[i + 1]; ++k) {
+                const Index j = halfIds[k];
+                const Real t = halfF[k] * (xi - x[j]).dot(mi - mp[j]);
+                s += t;
+                q[j] += t;  // symmetric in i and j
+            }
+            q[i] += s;
+        }
+    }
+};
+
+template <bool Half>
+void PairPasses(benchmark::State& state) {
+    Simulation& sim = *scene("plain").simulation;
+    sim.updateNeighborhoods();
+    PairPassProbe probe(sim);
+    probe.full();
+    const std::vector<Real> reference = probe.q;
+    for (auto _ : state) {
+        if (Half) probe.half();
+        else probe.full();
+        benchmark::DoNotOptimize(probe.q.data());
+    }
+    double diff = 0, scale = 0;
+    for (std::size_t i = 0; i < probe.n; ++i)
+        diff = std::max(diff, double(std::abs(probe.q[i] - reference[i]))), scale = std::max(scale, double(std::abs(reference[i])));
+    perParticle(state, probe.n);
+    state.counters["pairs_per_particle"] = double(Half ? probe.halfIds.size() : 2 * probe.halfIds.size()) / double(probe.n);
+    state.counters["max_rel_diff"] = scale > 0 ? diff / scale : 0;
+}
+void PairPassesFullList(benchmark::State& state) { PairPasses<false>(state); }
+void PairPassesHalfList(benchmark::State& state) { PairPasses<true>(state); }
+
 }  // namespace
 
 BENCHMARK(NeighborSearch)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -223,6 +322,8 @@ BENCHMARK(XsphFilter)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTim
 BENCHMARK(BodyReplacement)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(VdbSurface)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(PairPassesFullList)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(PairPassesHalfList)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 int main(int argc, char** argv) {
     // Our own flags first; the rest goes to Google Benchmark.
