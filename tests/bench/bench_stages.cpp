@@ -21,6 +21,9 @@
 // particle at a time, the CG iteration's two passes (M p, then D M p) written two ways on the same state:
 //   PairPassesFullList  every pair seen from both particles, as the solver's lists hold them (gathers only)
 //   PairPassesHalfList  each pair once, from its lower index, its term added to the other particle (a scatter)
+//   PairPassesFullListThreads / PairPassesHalfListRanges  the same with 1 or 2 threads: the full form over
+//                       particle chunks, the half form in 16 fixed ranges whose terms for later ranges are deferred
+//                       and applied in source order (the same result for any thread count)
 #include "app/scene/scene.h"
 #include "app/render/vdb_export.h"
 #include "coupling/rigid_coupling.h"
@@ -260,6 +263,121 @@ struct PairPassProbe {
             q[i] = s;
         }
     }
+    // The full form over particles in parallel (gathers only: nothing to order).
+    void fullParallel() {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t i = r.begin(); i < r.end(); ++i) {
+                const Vec3 xi = x[i];
+                const Index* nb = list.begin(i);
+                const Real* f = list.gradFactors(i);
+                Vec3 s = Vec3::Zero();
+                for (Index k = 0, c = list.count(i); k < c; ++k) s += ((p[i] + p[nb[k]]) * f[k]) * (xi - x[nb[k]]);
+                mp[i] = s;
+            }
+        });
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t i = r.begin(); i < r.end(); ++i) {
+                const Vec3 xi = x[i], mi = mp[i];
+                const Index* nb = list.begin(i);
+                const Real* f = list.gradFactors(i);
+                Real s = 0;
+                for (Index k = 0, c = list.count(i); k < c; ++k) s += f[k] * (xi - x[nb[k]]).dot(mi - mp[nb[k]]);
+                q[i] = s;
+            }
+        });
+    }
+
+    // The half form in R fixed ranges: a range's task adds to j in its own range directly and writes the terms for
+    // later ranges into slots laid out, when the list is built, by (source range, target range); each range then
+    // adds the slots aimed at it in source order. The result does not depend on the thread count.
+    static constexpr std::size_t kRanges = 16;
+    std::vector<Index> crossSlot;     // per cross pair, in each source range's pair order: its slot
+    std::vector<Index> crossBase;     // per source range: its first cross pair
+    std::vector<Index> bucketStart;   // per (source, target): first slot; kRanges * kRanges + 1 entries
+    std::vector<Index> slotTarget;    // per slot: the particle j
+    std::vector<Vec3> slotV;
+    std::vector<Real> slotS;
+    std::size_t rangeBegin(std::size_t r) const { return r * n / kRanges; }
+    std::size_t rangeOf(std::size_t j) const {
+        std::size_t r = std::min(kRanges - 1, j * kRanges / n);
+        while (r + 1 < kRanges && rangeBegin(r + 1) <= j) ++r;
+        while (rangeBegin(r) > j) --r;
+        return r;
+    }
+    void layOutRanges() {
+        std::vector<Index> count(kRanges * kRanges, 0);
+        crossBase.assign(kRanges + 1, 0);
+        for (std::size_t r = 0; r < kRanges; ++r) {
+            crossBase[r + 1] = crossBase[r];
+            for (std::size_t i = rangeBegin(r); i < rangeBegin(r + 1); ++i)
+                for (Index k = halfStart[i]; k < halfStart[i + 1]; ++k)
+                    if (halfIds[k] >= rangeBegin(r + 1)) ++count[r * kRanges + rangeOf(halfIds[k])], ++crossBase[r + 1];
+        }
+        bucketStart.assign(kRanges * kRanges + 1, 0);
+        for (std::size_t b = 0; b < kRanges * kRanges; ++b) bucketStart[b + 1] = bucketStart[b] + count[b];
+        crossSlot.resize(crossBase[kRanges]);
+        slotTarget.resize(crossBase[kRanges]);
+        slotV.resize(crossBase[kRanges]);
+        slotS.resize(crossBase[kRanges]);
+        std::vector<Index> cursor(bucketStart.begin(), bucketStart.end() - 1);
+        for (std::size_t r = 0; r < kRanges; ++r) {
+            Index c = crossBase[r];
+            for (std::size_t i = rangeBegin(r); i < rangeBegin(r + 1); ++i)
+                for (Index k = halfStart[i]; k < halfStart[i + 1]; ++k)
+                    if (halfIds[k] >= rangeBegin(r + 1)) {
+                        const Index slot = cursor[r * kRanges + rangeOf(halfIds[k])]++;
+                        crossSlot[c++] = slot;
+                        slotTarget[slot] = halfIds[k];
+                    }
+        }
+    }
+    // One pass of the ranged half form; `term(i)` gives particle i's pair term as a function of (j, f_ij), with i's
+    // own values held in locals (a store to `out` could otherwise alias them and force reloads).
+    template <class T, class Term>
+    void halfPass(T* out, T* slots, Term term, Real sign, T zero) {
+        const Index* hs = halfStart.data();
+        const Index* hj = halfIds.data();
+        const Real* hf = halfF.data();
+        const Index* cs = crossSlot.data();
+        tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
+            const std::size_t b = rangeBegin(r), e = rangeBegin(r + 1);
+            Index c = crossBase[r];
+            for (std::size_t i = b; i < e; ++i) out[i] = zero;
+            for (std::size_t i = b; i < e; ++i) {
+                const auto pairTerm = term(i);
+                T s = zero;
+                for (Index k = hs[i], end = hs[i + 1]; k < end; ++k) {
+                    const Index j = hj[k];
+                    const T t = pairTerm(j, hf[k]);
+                    s += t;
+                    if (j < e) out[j] += sign * t;
+                    else slots[cs[c++]] = sign * t;
+                }
+                out[i] += s;
+            }
+        });
+        tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
+            for (std::size_t src = 0; src < r; ++src)
+                for (Index k = bucketStart[src * kRanges + r]; k < bucketStart[src * kRanges + r + 1]; ++k)
+                    out[slotTarget[k]] += slots[k];
+        });
+    }
+    void halfParallel() {
+        if (crossBase.empty()) layOutRanges();
+        const Real* P = p.data();
+        const Vec3* X = x;
+        Vec3* M = mp.data();
+        halfPass(M, slotV.data(), [=](std::size_t i) {
+            const Vec3 xi = X[i];
+            const Real pi = P[i];
+            return [=](Index j, Real f) -> Vec3 { return ((pi + P[j]) * f) * (xi - X[j]); };
+        }, Real(-1), Vec3(Vec3::Zero()));
+        halfPass(q.data(), slotS.data(), [=](std::size_t i) {
+            const Vec3 xi = X[i], mi = M[i];
+            return [=](Index j, Real f) -> Real { return f * (xi - X[j]).dot(mi - M[j]); };
+        }, Real(1), Real(0));
+    }
+
     void half() {
         std::fill(mp.begin(), mp.end(), Vec3::Zero());
         for (std::size_t i = 0; i < n; ++i) {
@@ -288,16 +406,20 @@ struct PairPassProbe {
     }
 };
 
-template <bool Half>
+template <int Form>  // 0 full, 1 half, 2 full in parallel, 3 half in R ranges in parallel
 void PairPasses(benchmark::State& state) {
+    constexpr bool Half = Form == 1 || Form == 3;
     Simulation& sim = *scene("plain").simulation;
+    auto limit = threads(state);
     sim.updateNeighborhoods();
     PairPassProbe probe(sim);
     probe.full();
     const std::vector<Real> reference = probe.q;
     for (auto _ : state) {
-        if (Half) probe.half();
-        else probe.full();
+        if (Form == 0) probe.full();
+        else if (Form == 1) probe.half();
+        else if (Form == 2) probe.fullParallel();
+        else probe.halfParallel();
         benchmark::DoNotOptimize(probe.q.data());
     }
     double diff = 0, scale = 0;
@@ -307,8 +429,10 @@ void PairPasses(benchmark::State& state) {
     state.counters["pairs_per_particle"] = double(Half ? probe.halfIds.size() : 2 * probe.halfIds.size()) / double(probe.n);
     state.counters["max_rel_diff"] = scale > 0 ? diff / scale : 0;
 }
-void PairPassesFullList(benchmark::State& state) { PairPasses<false>(state); }
-void PairPassesHalfList(benchmark::State& state) { PairPasses<true>(state); }
+void PairPassesFullList(benchmark::State& state) { PairPasses<0>(state); }
+void PairPassesHalfList(benchmark::State& state) { PairPasses<1>(state); }
+void PairPassesFullListThreads(benchmark::State& state) { PairPasses<2>(state); }
+void PairPassesHalfListRanges(benchmark::State& state) { PairPasses<3>(state); }
 
 }  // namespace
 
@@ -322,8 +446,10 @@ BENCHMARK(XsphFilter)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTim
 BENCHMARK(BodyReplacement)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(VdbSurface)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 BENCHMARK(Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(PairPassesFullList)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(PairPassesHalfList)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(PairPassesFullList)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(PairPassesHalfList)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(PairPassesFullListThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(PairPassesHalfListRanges)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 int main(int argc, char** argv) {
     // Our own flags first; the rest goes to Google Benchmark.
