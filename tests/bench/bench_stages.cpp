@@ -287,14 +287,16 @@ struct PairPassProbe {
         });
     }
 
-    // The half form in R fixed ranges: a range's task adds to j in its own range directly and writes the terms for
-    // later ranges into slots laid out, when the list is built, by (source range, target range); each range then
-    // adds the slots aimed at it in source order. The result does not depend on the thread count.
+    // The half form in R fixed ranges. When the list is laid out, each particle's pairs are split into those
+    // inside its range (added to j directly) and those reaching a later range (their terms written to consecutive
+    // slots); each range then adds the slots aimed at it, grouped by (source range, target range) in source order.
+    // The result does not depend on the thread count.
     static constexpr std::size_t kRanges = 16;
-    std::vector<Index> crossSlot;     // per cross pair, in each source range's pair order: its slot
-    std::vector<Index> crossBase;     // per source range: its first cross pair
-    std::vector<Index> bucketStart;   // per (source, target): first slot; kRanges * kRanges + 1 entries
-    std::vector<Index> slotTarget;    // per slot: the particle j
+    std::vector<Index> rIds, rSplit;  // the half pairs reordered: per i, [halfStart, rSplit) inside, [rSplit, end) cross
+    std::vector<Real> rF;
+    std::vector<Index> crossBase;     // per source range: its first slot
+    std::vector<Index> bucketStart;   // per (source, target): first entry of bucketSlot; kRanges * kRanges + 1 entries
+    std::vector<Index> bucketSlot, bucketTarget;
     std::vector<Vec3> slotV;
     std::vector<Real> slotS;
     std::size_t rangeBegin(std::size_t r) const { return r * n / kRanges; }
@@ -305,61 +307,42 @@ struct PairPassProbe {
         return r;
     }
     void layOutRanges() {
-        std::vector<Index> count(kRanges * kRanges, 0);
+        rIds.resize(halfIds.size());
+        rF.resize(halfF.size());
+        rSplit.resize(n);
         crossBase.assign(kRanges + 1, 0);
+        std::vector<std::vector<std::pair<Index, Index>>> buckets(kRanges * kRanges);  // (slot, j)
+        Index slot = 0;
         for (std::size_t r = 0; r < kRanges; ++r) {
-            crossBase[r + 1] = crossBase[r];
-            for (std::size_t i = rangeBegin(r); i < rangeBegin(r + 1); ++i)
+            const std::size_t e = rangeBegin(r + 1);
+            crossBase[r] = slot;
+            for (std::size_t i = rangeBegin(r); i < e; ++i) {
+                Index w = halfStart[i];
                 for (Index k = halfStart[i]; k < halfStart[i + 1]; ++k)
-                    if (halfIds[k] >= rangeBegin(r + 1)) ++count[r * kRanges + rangeOf(halfIds[k])], ++crossBase[r + 1];
-        }
-        bucketStart.assign(kRanges * kRanges + 1, 0);
-        for (std::size_t b = 0; b < kRanges * kRanges; ++b) bucketStart[b + 1] = bucketStart[b] + count[b];
-        crossSlot.resize(crossBase[kRanges]);
-        slotTarget.resize(crossBase[kRanges]);
-        slotV.resize(crossBase[kRanges]);
-        slotS.resize(crossBase[kRanges]);
-        std::vector<Index> cursor(bucketStart.begin(), bucketStart.end() - 1);
-        for (std::size_t r = 0; r < kRanges; ++r) {
-            Index c = crossBase[r];
-            for (std::size_t i = rangeBegin(r); i < rangeBegin(r + 1); ++i)
+                    if (halfIds[k] < e) rIds[w] = halfIds[k], rF[w++] = halfF[k];
+                rSplit[i] = w;
                 for (Index k = halfStart[i]; k < halfStart[i + 1]; ++k)
-                    if (halfIds[k] >= rangeBegin(r + 1)) {
-                        const Index slot = cursor[r * kRanges + rangeOf(halfIds[k])]++;
-                        crossSlot[c++] = slot;
-                        slotTarget[slot] = halfIds[k];
+                    if (halfIds[k] >= e) {
+                        rIds[w] = halfIds[k], rF[w++] = halfF[k];
+                        buckets[r * kRanges + rangeOf(halfIds[k])].push_back({slot++, halfIds[k]});
                     }
-        }
-    }
-    // One pass of the ranged half form; `term(i)` gives particle i's pair term as a function of (j, f_ij), with i's
-    // own values held in locals (a store to `out` could otherwise alias them and force reloads).
-    template <class T, class Term>
-    void halfPass(T* out, T* slots, Term term, Real sign, T zero) {
-        const Index* hs = halfStart.data();
-        const Index* hj = halfIds.data();
-        const Real* hf = halfF.data();
-        const Index* cs = crossSlot.data();
-        tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
-            const std::size_t b = rangeBegin(r), e = rangeBegin(r + 1);
-            Index c = crossBase[r];
-            for (std::size_t i = b; i < e; ++i) out[i] = zero;
-            for (std::size_t i = b; i < e; ++i) {
-                const auto pairTerm = term(i);
-                T s = zero;
-                for (Index k = hs[i], end = hs[i + 1]; k < end; ++k) {
-                    const Index j = hj[k];
-                    const T t = pairTerm(j, hf[k]);
-                    s += t;
-                    if (j < e) out[j] += sign * t;
-                    else slots[cs[c++]] = sign * t;
-                }
-                out[i] += s;
             }
-        });
+        }
+        crossBase[kRanges] = slot;
+        bucketStart.assign(kRanges * kRanges + 1, 0);
+        for (std::size_t b = 0; b < kRanges * kRanges; ++b) {
+            bucketStart[b + 1] = bucketStart[b] + Index(buckets[b].size());
+            for (const auto& [sl, j] : buckets[b]) bucketSlot.push_back(sl), bucketTarget.push_back(j);
+        }
+        slotV.resize(slot);
+        slotS.resize(slot);
+    }
+    template <class T>
+    void applySlots(T* out, const T* slots) {
         tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
             for (std::size_t src = 0; src < r; ++src)
                 for (Index k = bucketStart[src * kRanges + r]; k < bucketStart[src * kRanges + r + 1]; ++k)
-                    out[slotTarget[k]] += slots[k];
+                    out[bucketTarget[k]] += slots[bucketSlot[k]];
         });
     }
     void halfParallel() {
@@ -367,15 +350,62 @@ struct PairPassProbe {
         const Real* P = p.data();
         const Vec3* X = x;
         Vec3* M = mp.data();
-        halfPass(M, slotV.data(), [=](std::size_t i) {
-            const Vec3 xi = X[i];
-            const Real pi = P[i];
-            return [=](Index j, Real f) -> Vec3 { return ((pi + P[j]) * f) * (xi - X[j]); };
-        }, Real(-1), Vec3(Vec3::Zero()));
-        halfPass(q.data(), slotS.data(), [=](std::size_t i) {
-            const Vec3 xi = X[i], mi = M[i];
-            return [=](Index j, Real f) -> Real { return f * (xi - X[j]).dot(mi - M[j]); };
-        }, Real(1), Real(0));
+        Real* Q = q.data();
+        const Index* hs = halfStart.data();
+        const Index* split = rSplit.data();
+        const Index* hj = rIds.data();
+        const Real* hf = rF.data();
+        Vec3* sv = slotV.data();
+        Real* ss = slotS.data();
+        tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
+            const std::size_t b = rangeBegin(r), e = rangeBegin(r + 1);
+            Vec3* slots = sv + crossBase[r];
+            for (std::size_t i = b; i < e; ++i) M[i] = Vec3::Zero();
+            for (std::size_t i = b; i < e; ++i) {
+                const Vec3 xi = X[i];
+                const Real pi = P[i];
+                Vec3 s = Vec3::Zero();
+                Index k = hs[i];
+                for (const Index m = split[i]; k < m; ++k) {
+                    const Index j = hj[k];
+                    const Vec3 t = ((pi + P[j]) * hf[k]) * (xi - X[j]);
+                    s += t;
+                    M[j] -= t;
+                }
+                for (const Index end = hs[i + 1]; k < end; ++k) {
+                    const Index j = hj[k];
+                    const Vec3 t = ((pi + P[j]) * hf[k]) * (xi - X[j]);
+                    s += t;
+                    *slots++ = -t;
+                }
+                M[i] += s;
+            }
+        });
+        applySlots(M, sv);
+        tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
+            const std::size_t b = rangeBegin(r), e = rangeBegin(r + 1);
+            Real* slots = ss + crossBase[r];
+            for (std::size_t i = b; i < e; ++i) Q[i] = 0;
+            for (std::size_t i = b; i < e; ++i) {
+                const Vec3 xi = X[i], mi = M[i];
+                Real s = 0;
+                Index k = hs[i];
+                for (const Index m = split[i]; k < m; ++k) {
+                    const Index j = hj[k];
+                    const Real t = hf[k] * (xi - X[j]).dot(mi - M[j]);
+                    s += t;
+                    Q[j] += t;
+                }
+                for (const Index end = hs[i + 1]; k < end; ++k) {
+                    const Index j = hj[k];
+                    const Real t = hf[k] * (xi - X[j]).dot(mi - M[j]);
+                    s += t;
+                    *slots++ = t;
+                }
+                Q[i] += s;
+            }
+        });
+        applySlots(Q, ss);
     }
 
     void half() {
