@@ -1,8 +1,8 @@
 // The exporters of outputs.vdb (OpenVDB surfaces, grids, points, meshes) and outputs.preview (shaded PNGs),
 // behind an interface. Their implementation (app/render) needs OpenVDB, and merely loading libopenvdb costs a
-// process ~27 MB of memory (its symbol and relocation tables: 26.8 MB of `swirl --help`'s 39 MB peak). So it is
-// built as a plugin, libswirl_render.so, that FrameOutputs (frame_outputs.h) loads only for a scene that names
-// one of the two blocks: a scene that asks for neither never maps OpenVDB.
+// process ~27 MB of memory, its symbol and relocation tables (docs/performance.md). So it is built as a plugin,
+// libswirl_render.so, that FrameOutputs (frame_outputs.h) loads only for a scene that names one of the two
+// blocks: a scene that asks for neither never maps OpenVDB.
 //
 // The contract between the two sides: the host has validated the `outputs` block (resolved against the
 // registry, app/scene/scene_schema.h) before it calls the plugin; the plugin keeps the timer pointer for the
