@@ -268,10 +268,11 @@ struct PairPassProbe {
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& r) {
             for (std::size_t i = r.begin(); i < r.end(); ++i) {
                 const Vec3 xi = x[i];
+                const Real pi = p[i];
                 const Index* nb = list.begin(i);
                 const Real* f = list.gradFactors(i);
                 Vec3 s = Vec3::Zero();
-                for (Index k = 0, c = list.count(i); k < c; ++k) s += ((p[i] + p[nb[k]]) * f[k]) * (xi - x[nb[k]]);
+                for (Index k = 0, c = list.count(i); k < c; ++k) s += ((pi + p[nb[k]]) * f[k]) * (xi - x[nb[k]]);
                 mp[i] = s;
             }
         });
