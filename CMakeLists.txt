@@ -148,6 +148,7 @@ add_library(swirl_output
   app/output/particle_data.cpp
   app/output/particle_view.cpp
   app/output/image.cpp
+  app/output/render_settings.cpp
   app/output/ply_writer.cpp
   app/output/body_writer.cpp
   app/output/energy_writer.cpp

@@ -4,8 +4,8 @@
 // libswirl_render.so, that FrameOutputs (frame_outputs.h) loads only for a scene that names one of the two
 // blocks: a scene that asks for neither never maps OpenVDB.
 //
-// The contract between the two sides: the host has validated the `outputs` block (resolved against the
-// registry, app/scene/scene_schema.h) before it calls the plugin; the plugin keeps the timer pointer for the
+// The contract between the two sides: the host has read and validated the settings (render_settings.h) before
+// it calls the plugin; the plugin keeps the timer pointer for the
 // exporter's life; exceptions (std::runtime_error naming a file) cross back to the host's catch. Host and
 // plugin must come from the same build: swirl_render_plugin_abi() names it, and the host refuses any other.
 #pragma once
@@ -13,7 +13,7 @@
 #include "app/output/image.h"
 #include "app/output/particle_view.h"
 #include "app/output/preview_mesh.h"
-#include "app/scene/scene_schema.h"
+#include "app/output/render_settings.h"
 #include "fluid/stage_timer.h"
 
 #include <string>
@@ -35,9 +35,9 @@ public:
 
 // What the plugin is told about the scene.
 struct FrameExporterRequest {
-    const Json* outputs = nullptr;   // the resolved `outputs` block
+    VdbSettings vdb;                 // outputs.vdb, its surface's tanks set (they clip it: clip_to_tanks)
+    PreviewSettings preview;         // outputs.preview
     std::string scene;               // the scene's name, written into each VDB file's metadata
-    std::vector<Aabb> tanks;         // m: the tanks that clip the surface (outputs.vdb.clip_to_tanks)
     bool hasBoundaryBox = false;     // the boundary particles' bounding box, for the preview's backdrop
     Aabb boundaryBox;                // m
     StageTimer* timer = nullptr;     // "export vdb" and "export preview" are timed here

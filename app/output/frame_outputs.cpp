@@ -104,29 +104,25 @@ CreateFrameExporter loadRenderPlugin() {
 
 FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::string& sceneName, const std::string& file,
                            const std::vector<Aabb>& tanks) {
-    const bool vdb = outputs.contains("vdb"), preview = outputs.contains("preview");
-    if (!vdb && !preview) return;
-    if (vdb && outputs["vdb"]["omega"].get<bool>() && !sim.fluid().has("micropolar.omega"))
+    FrameExporterRequest request;
+    request.vdb = vdbSettingsFrom(outputs);
+    request.preview = previewSettingsFrom(outputs);
+    if (!request.vdb.enabled && !request.preview.enabled) return;
+    if (request.vdb.omega && !sim.fluid().has("micropolar.omega"))
         throw SceneError(file + ": outputs.vdb.omega: the fluid has no angular velocity; add effects.micropolar "
                                 "or set omega to false");
-    FrameExporterRequest request;
-    if (preview) {
-        const Json& camera = outputs["preview"]["camera"];
-        auto point = [](const Json& v) {
-            return Vec3d(v[0].get<double>(), v[1].get<double>(), v.size() > 2 ? v[2].get<double>() : 0.0);
-        };
-        const Vec3d position = point(camera["position"]), lookAt = point(camera["look_at"]);
-        if ((lookAt - position).norm() == 0)
-            throw SceneError(file + ": outputs.preview.camera.look_at: must differ from the camera position");
+    const PreviewCamera& camera = request.preview.camera;
+    if (request.preview.enabled && (camera.lookAt - camera.position).norm() == 0)
+        throw SceneError(file + ": outputs.preview.camera.look_at: must differ from the camera position");
+    if (request.preview.enabled && request.preview.backdrop) {
         const auto& xb = sim.boundary().get<Vec3>("x");
         request.hasBoundaryBox = xb.size() > 0;
         request.boundaryBox = Aabb{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
         for (std::size_t i = 0; i < xb.size(); ++i)
             request.boundaryBox.extend(Aabb{xb[i].cast<double>(), xb[i].cast<double>()});
     }
-    request.outputs = &outputs;
+    request.vdb.surface.tanks = tanks;
     request.scene = sceneName;
-    request.tanks = tanks;
     request.timer = &sim.timer();
     exporter_.reset(loadRenderPlugin()(request));
 }

@@ -17,8 +17,6 @@ namespace swirl {
 
 namespace {
 
-Vec3d vec3(const Json& v) { return Vec3d(v[0].get<double>(), v[1].get<double>(), v.size() > 2 ? v[2].get<double>() : 0.0); }
-
 // Linear [0, 1] to an sRGB byte (gamma 2.2 is close enough for a preview).
 std::uint8_t toByte(double linear) {
     const double c = std::pow(std::clamp(linear, 0.0, 1.0), 1.0 / 2.2);
@@ -117,26 +115,6 @@ std::vector<const TriangleTree*> PreviewMeshTrees::treesFor(const std::vector<Pr
     }
     trees_ = std::move(kept);
     return out;
-}
-
-PreviewSettings previewSettingsFrom(const Json& outputs) {
-    PreviewSettings s;
-    if (!outputs.contains("preview")) return s;
-    const Json& o = outputs["preview"];
-    s.enabled = true;
-    s.width = o["width"].get<int>();
-    s.height = o["height"].get<int>();
-    s.frames = o["frames"].get<bool>();
-    s.contactSheet = o["contact_sheet"].get<bool>();
-    s.sheetColumns = o["sheet_columns"].get<int>();
-    s.sheetFrames = o["sheet_frames"].get<int>();
-    s.backdrop = o["backdrop"].get<bool>();
-    const Json& c = o["camera"];
-    s.camera.position = vec3(c["position"]);
-    s.camera.lookAt = vec3(c["look_at"]);
-    s.camera.up = vec3(c["up"]);
-    s.camera.fovDegrees = c["fov"].get<double>();
-    return s;
 }
 
 namespace {

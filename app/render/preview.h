@@ -4,6 +4,7 @@
 
 #include "app/scene/scene_schema.h"
 #include "app/output/image.h"
+#include "app/output/render_settings.h"
 #include "app/output/preview_mesh.h"
 
 #include <openvdb/openvdb.h>
@@ -14,26 +15,6 @@
 #include <vector>
 
 namespace swirl {
-
-struct PreviewCamera {
-    Vec3d position{0, 0, 3};  // m
-    Vec3d lookAt{0, 0, 0};    // m
-    Vec3d up{0, 1, 0};
-    double fovDegrees = 45;   // vertical field of view
-};
-
-struct PreviewSettings {
-    bool enabled = false;
-    int width = 640, height = 360;  // px
-    PreviewCamera camera;
-    bool frames = true;        // preview.NNNN.png per frame
-    bool contactSheet = true;  // preview_sheet.png at the end
-    int sheetColumns = 4;
-    int sheetFrames = 12;
-    bool backdrop = true;      // floor and far walls of the boundary's bounding box
-};
-// Reads the resolved `outputs.preview` block (absent: enabled = false).
-PreviewSettings previewSettingsFrom(const Json& outputs);
 
 class TriangleTree;  // one mesh's triangles in Bullet's BVH (preview.cpp)
 

@@ -40,13 +40,11 @@ std::vector<PreviewMesh> cutawayBox(const Aabb& box, const Vec3d& eye) {
 
 class RenderExporter final : public FrameExporter {
 public:
-    explicit RenderExporter(const FrameExporterRequest& r)
-        : vdb_(vdbSettingsFrom(*r.outputs)), preview_(previewSettingsFrom(*r.outputs)), scene_(r.scene), timer_(r.timer) {
-        vdb_.surface.tanks = r.tanks;
+    explicit RenderExporter(const FrameExporterRequest& r) : vdb_(r.vdb), preview_(r.preview), scene_(r.scene), timer_(r.timer) {
         if (vdb_.enabled) vdbStage_ = timer_->add("export vdb");
         if (preview_.enabled) {
             previewStage_ = timer_->add("export preview");
-            if (preview_.backdrop && r.hasBoundaryBox) backdrop_ = cutawayBox(r.boundaryBox, preview_.camera.position);
+            if (r.hasBoundaryBox) backdrop_ = cutawayBox(r.boundaryBox, preview_.camera.position);
         }
     }
 

@@ -86,30 +86,6 @@ void keepBandAroundInterface(openvdb::FloatGrid& grid, int voxels) {
 
 }  // namespace
 
-VdbSettings vdbSettingsFrom(const Json& outputs) {
-    VdbSettings s;
-    if (!outputs.contains("vdb")) return s;
-    const Json& o = outputs["vdb"];
-    s.enabled = true;
-    s.surface.method = o["surface_method"].get<std::string>();
-    s.surface.smoothingRadius = o["smoothing_radius"].get<double>();
-    s.surface.anisotropyRatio = o["anisotropy_ratio"].get<double>();
-    s.surface.centreSmoothing = o["centre_smoothing"].get<double>();
-    s.surface.voxelSize = o["voxel_size"].get<double>();
-    s.surface.radiusScale = o["radius_scale"].get<double>();
-    s.surface.smoothingIterations = o["smoothing_iterations"].get<int>();
-    s.surface.halfWidth = o["half_width"].get<double>();
-    s.surface.clipToTanks = o["clip_to_tanks"].get<bool>();
-    s.velocity = o["velocity"].get<bool>();
-    s.omega = o["omega"].get<bool>();
-    s.density = o["density"].get<bool>();
-    s.fieldVoxelSize = o["field_voxel_size"].get<double>();
-    s.points = o["points"].get<bool>();
-    s.mesh = o["mesh"].get<std::string>();
-    s.meshAdaptivity = o["mesh_adaptivity"].get<double>();
-    return s;
-}
-
 openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s) {
     initOpenVdb();
     const double dx = s.voxelSizeFor(p.radius);
