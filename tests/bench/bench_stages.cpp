@@ -245,16 +245,20 @@ struct PairPassProbe {
             halfStart[i + 1] = Index(halfIds.size());
         }
     }
-    void full() {
-        for (std::size_t i = 0; i < n; ++i) {
+    // The full form's two passes over particles [b, e): gathers only, so any split of the range gives the same q.
+    void fullGradient(std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
             const Vec3 xi = x[i];
+            const Real pi = p[i];
             const Index* nb = list.begin(i);
             const Real* f = list.gradFactors(i);
             Vec3 s = Vec3::Zero();
-            for (Index k = 0, c = list.count(i); k < c; ++k) s += ((p[i] + p[nb[k]]) * f[k]) * (xi - x[nb[k]]);
+            for (Index k = 0, c = list.count(i); k < c; ++k) s += ((pi + p[nb[k]]) * f[k]) * (xi - x[nb[k]]);
             mp[i] = s;
         }
-        for (std::size_t i = 0; i < n; ++i) {
+    }
+    void fullDivergence(std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
             const Vec3 xi = x[i], mi = mp[i];
             const Index* nb = list.begin(i);
             const Real* f = list.gradFactors(i);
@@ -263,29 +267,14 @@ struct PairPassProbe {
             q[i] = s;
         }
     }
-    // The full form over particles in parallel (gathers only: nothing to order).
+    void full() {
+        fullGradient(0, n);
+        fullDivergence(0, n);
+    }
     void fullParallel() {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t i = r.begin(); i < r.end(); ++i) {
-                const Vec3 xi = x[i];
-                const Real pi = p[i];
-                const Index* nb = list.begin(i);
-                const Real* f = list.gradFactors(i);
-                Vec3 s = Vec3::Zero();
-                for (Index k = 0, c = list.count(i); k < c; ++k) s += ((pi + p[nb[k]]) * f[k]) * (xi - x[nb[k]]);
-                mp[i] = s;
-            }
-        });
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t i = r.begin(); i < r.end(); ++i) {
-                const Vec3 xi = x[i], mi = mp[i];
-                const Index* nb = list.begin(i);
-                const Real* f = list.gradFactors(i);
-                Real s = 0;
-                for (Index k = 0, c = list.count(i); k < c; ++k) s += f[k] * (xi - x[nb[k]]).dot(mi - mp[nb[k]]);
-                q[i] = s;
-            }
-        });
+        const tbb::blocked_range<std::size_t> all(0, n, 512);
+        tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& r) { fullGradient(r.begin(), r.end()); });
+        tbb::parallel_for(all, [&](const tbb::blocked_range<std::size_t>& r) { fullDivergence(r.begin(), r.end()); });
     }
 
     // The half form in R fixed ranges. When the list is laid out, each particle's pairs are split into those

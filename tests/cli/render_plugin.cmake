@@ -16,6 +16,14 @@ foreach(v SWIRL PLUGIN READELF SCENES WORK)
 endforeach()
 set(failures "")
 
+# Runs swirl with SWIRL_RENDER_PLUGIN=<plugin> and the given arguments; its exit code and stderr land in rc and err.
+function(swirl_with_plugin plugin)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env "SWIRL_RENDER_PLUGIN=${plugin}" "${SWIRL}" ${ARGN}
+                  RESULT_VARIABLE code OUTPUT_QUIET ERROR_VARIABLE stderr)
+  set(rc "${code}" PARENT_SCOPE)
+  set(err "${stderr}" PARENT_SCOPE)
+endfunction()
+
 execute_process(COMMAND "${READELF}" -d "${SWIRL}" OUTPUT_VARIABLE dynamic RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   list(APPEND failures "readelf -d ${SWIRL}: exit ${rc}")
@@ -26,32 +34,27 @@ endif()
 file(REMOVE_RECURSE "${WORK}")
 file(MAKE_DIRECTORY "${WORK}")
 set(missing "${WORK}/no_such_dir/libswirl_render.so")
-execute_process(COMMAND ${CMAKE_COMMAND} -E env "SWIRL_RENDER_PLUGIN=${missing}"
-                "${SWIRL}" run "${SCENES}/hydrostatic_2d.json" --end-time 0.01 --out "${WORK}/plain" --quiet
-                RESULT_VARIABLE rc ERROR_VARIABLE err)
+swirl_with_plugin("${missing}" run "${SCENES}/hydrostatic_2d.json" --end-time 0.01 --out "${WORK}/plain" --quiet)
 if(NOT rc EQUAL 0)
   list(APPEND failures "a run without VDB or preview outputs needed the plugin: exit ${rc}: ${err}")
 endif()
 
 file(WRITE "${WORK}/not_a_library.so" "not an ELF file\n")
 foreach(plugin "${missing}" "${WORK}/not_a_library.so")
-  execute_process(COMMAND ${CMAKE_COMMAND} -E env "SWIRL_RENDER_PLUGIN=${plugin}"
-                  "${SWIRL}" run "${SCENES}/dam_break_3d.json" --end-time 0 --set simulation.particle_radius=0.02
-                  --out "${WORK}/vdb" --quiet
-                  RESULT_VARIABLE rc ERROR_VARIABLE err)
+  swirl_with_plugin("${plugin}" run "${SCENES}/dam_break_3d.json" --end-time 0 --set simulation.particle_radius=0.02
+                    --out "${WORK}/vdb" --quiet)
   if(NOT rc EQUAL 2)
     list(APPEND failures "outputs.vdb with plugin ${plugin}: exit ${rc}, expected 2 (bad input)")
   endif()
   string(FIND "${err}" "render plugin" said_what)
   string(FIND "${err}" "${plugin}" said_where)
   if(said_what EQUAL -1 OR said_where EQUAL -1)
-    list(APPEND failures "outputs.vdb with plugin ${plugin}: the message names neither the plugin nor the path: ${err}")
+    list(APPEND failures "outputs.vdb with plugin ${plugin}: the message does not name both the plugin and the path: ${err}")
   endif()
   if(EXISTS "${WORK}/vdb")
     list(APPEND failures "outputs.vdb with plugin ${plugin}: the failed run created its output directory")
   endif()
-  execute_process(COMMAND ${CMAKE_COMMAND} -E env "SWIRL_RENDER_PLUGIN=${plugin}"
-                  "${SWIRL}" check "${SCENES}/dam_break_3d.json" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  swirl_with_plugin("${plugin}" check "${SCENES}/dam_break_3d.json")
   string(FIND "${err}" "${plugin}" said_where)
   if(NOT rc EQUAL 2 OR said_where EQUAL -1)
     list(APPEND failures "swirl check with plugin ${plugin}: exit ${rc}, expected 2 naming the path: ${err}")
@@ -60,8 +63,7 @@ endforeach()
 
 file(MAKE_DIRECTORY "${WORK}/elsewhere")
 file(COPY "${PLUGIN}" DESTINATION "${WORK}/elsewhere")
-execute_process(COMMAND ${CMAKE_COMMAND} -E env "SWIRL_RENDER_PLUGIN=${WORK}/elsewhere/libswirl_render.so"
-                "${SWIRL}" check "${SCENES}/dam_break_3d.json" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+swirl_with_plugin("${WORK}/elsewhere/libswirl_render.so" check "${SCENES}/dam_break_3d.json")
 string(FIND "${err}" "outputs by ${WORK}/elsewhere/libswirl_render.so" said_which)
 if(NOT rc EQUAL 0 OR said_which EQUAL -1)
   list(APPEND failures "swirl check with the plugin copied elsewhere: exit ${rc}, expected 0 naming that copy: ${err}")
