@@ -226,8 +226,8 @@ double DfsphSolver::densityPass(Simulation& sim, double dt, bool reuseResidual) 
             if (reuseResidual && active[i]) {
                 e = b[i];
             } else {
-                // Δt (D v)_i first: FMA contraction then fuses this product into the sum, as where D v was
-                // summed inline (fusing ρ_i/ρ0 instead rounds otherwise; docs/performance.md).
+                // Δt (D v)_i as a product of its own, so that FMA contraction fuses it into the sum below; fusing
+                // ρ_i/ρ0 there instead would round otherwise (docs/performance.md).
                 const Real change = dtR * b[i];
                 e = rho[i] * invRho0 + change - Real(1);
                 // What is beyond this step's share is left for the next steps (the same bits when nothing is).

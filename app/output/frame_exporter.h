@@ -16,6 +16,7 @@
 #include "app/output/render_settings.h"
 #include "fluid/stage_timer.h"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,8 +39,7 @@ struct FrameExporterRequest {
     VdbSettings vdb;                 // outputs.vdb, its surface's tanks set (they clip it: clip_to_tanks)
     PreviewSettings preview;         // outputs.preview
     std::string scene;               // the scene's name, written into each VDB file's metadata
-    bool hasBoundaryBox = false;     // the boundary particles' bounding box, for the preview's backdrop
-    Aabb boundaryBox;                // m
+    std::optional<Aabb> backdropBox;  // m: the boundary particles' bounding box, where the preview draws a backdrop
     StageTimer* timer = nullptr;     // "export vdb" and "export preview" are timed here
 };
 

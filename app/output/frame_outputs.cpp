@@ -114,12 +114,11 @@ FrameOutputs::FrameOutputs(const Json& outputs, Simulation& sim, const std::stri
     const PreviewCamera& camera = request.preview.camera;
     if (request.preview.enabled && (camera.lookAt - camera.position).norm() == 0)
         throw SceneError(file + ": outputs.preview.camera.look_at: must differ from the camera position");
-    if (request.preview.enabled && request.preview.backdrop) {
-        const auto& xb = sim.boundary().get<Vec3>("x");
-        request.hasBoundaryBox = xb.size() > 0;
-        request.boundaryBox = Aabb{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
-        for (std::size_t i = 0; i < xb.size(); ++i)
-            request.boundaryBox.extend(Aabb{xb[i].cast<double>(), xb[i].cast<double>()});
+    const auto& xb = sim.boundary().get<Vec3>("x");
+    if (request.preview.enabled && request.preview.backdrop && xb.size() > 0) {
+        Aabb box{Vec3d::Constant(1e300), Vec3d::Constant(-1e300)};
+        for (std::size_t i = 0; i < xb.size(); ++i) box.extend(Aabb{xb[i].cast<double>(), xb[i].cast<double>()});
+        request.backdropBox = box;
     }
     request.vdb.surface.tanks = tanks;
     request.scene = sceneName;

@@ -44,7 +44,7 @@ public:
         if (vdb_.enabled) vdbStage_ = timer_->add("export vdb");
         if (preview_.enabled) {
             previewStage_ = timer_->add("export preview");
-            if (r.hasBoundaryBox) backdrop_ = cutawayBox(r.boundaryBox, preview_.camera.position);
+            if (r.backdropBox) backdrop_ = cutawayBox(*r.backdropBox, preview_.camera.position);
         }
     }
 
