@@ -24,6 +24,9 @@
 //   PairPassesFullListThreads / PairPassesHalfListRanges  the same with 1 or 2 threads: the full form over
 //                       particle chunks, the half form in 16 fixed ranges whose terms for later ranges are deferred
 //                       and applied in source order (the same result for any thread count)
+//   PairPassesHalfInsideRanges  the same 16 ranges with no deferred terms: a pair inside a range stored once and
+//                       scattered, a pair between ranges stored in both lists and gathered (the same result for any
+//                       thread count)
 #include "app/scene/scene.h"
 #include "app/render/vdb_export.h"
 #include "coupling/rigid_coupling.h"
@@ -398,6 +401,83 @@ struct PairPassProbe {
         applySlots(Q, ss);
     }
 
+    // The same ranges without deferred terms: a pair inside a range is stored once and scattered, a pair between
+    // two ranges is stored in both particles' lists and gathered by each (as in the full lists). No slots and no
+    // second sweep; each particle's sums still take its pairs in a fixed order, so any thread count gives the same q.
+    std::vector<Index> mStart, mSplit, mIds;  // per i: [mStart, mSplit) inside (j > i), [mSplit, mStart[i + 1]) other ranges
+    std::vector<Real> mF;
+    void layOutMixed() {
+        mStart.assign(n + 1, 0);
+        mSplit.assign(n, 0);
+        mIds.clear();
+        mF.clear();
+        for (std::size_t r = 0; r < kRanges; ++r) {
+            const std::size_t b = rangeBegin(r), e = rangeBegin(r + 1);
+            for (std::size_t i = b; i < e; ++i) {
+                const Index* nb = list.begin(i);
+                const Real* f = list.gradFactors(i);
+                for (Index k = 0; k < list.count(i); ++k)
+                    if (nb[k] > i && nb[k] < e) mIds.push_back(nb[k]), mF.push_back(f[k]);
+                mSplit[i] = Index(mIds.size());
+                for (Index k = 0; k < list.count(i); ++k)
+                    if (nb[k] < b || nb[k] >= e) mIds.push_back(nb[k]), mF.push_back(f[k]);
+                mStart[i + 1] = Index(mIds.size());
+            }
+        }
+    }
+    void halfMixed() {
+        if (mStart.empty()) layOutMixed();
+        const Real* P = p.data();
+        const Vec3* X = x;
+        Vec3* M = mp.data();
+        Real* Q = q.data();
+        const Index* ms = mStart.data();
+        const Index* split = mSplit.data();
+        const Index* mj = mIds.data();
+        const Real* mf = mF.data();
+        tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
+            const std::size_t b = rangeBegin(r), e = rangeBegin(r + 1);
+            for (std::size_t i = b; i < e; ++i) M[i] = Vec3::Zero();
+            for (std::size_t i = b; i < e; ++i) {
+                const Vec3 xi = X[i];
+                const Real pi = P[i];
+                Vec3 s = Vec3::Zero();
+                Index k = ms[i];
+                for (const Index m = split[i]; k < m; ++k) {
+                    const Index j = mj[k];
+                    const Vec3 t = ((pi + P[j]) * mf[k]) * (xi - X[j]);
+                    s += t;
+                    M[j] -= t;
+                }
+                for (const Index end = ms[i + 1]; k < end; ++k) {
+                    const Index j = mj[k];
+                    s += ((pi + P[j]) * mf[k]) * (xi - X[j]);
+                }
+                M[i] += s;
+            }
+        });
+        tbb::parallel_for(std::size_t(0), kRanges, [&](std::size_t r) {
+            const std::size_t b = rangeBegin(r), e = rangeBegin(r + 1);
+            for (std::size_t i = b; i < e; ++i) Q[i] = 0;
+            for (std::size_t i = b; i < e; ++i) {
+                const Vec3 xi = X[i], mi = M[i];
+                Real s = 0;
+                Index k = ms[i];
+                for (const Index m = split[i]; k < m; ++k) {
+                    const Index j = mj[k];
+                    const Real t = mf[k] * (xi - X[j]).dot(mi - M[j]);
+                    s += t;
+                    Q[j] += t;
+                }
+                for (const Index end = ms[i + 1]; k < end; ++k) {
+                    const Index j = mj[k];
+                    s += mf[k] * (xi - X[j]).dot(mi - M[j]);
+                }
+                Q[i] += s;
+            }
+        });
+    }
+
     void half() {
         std::fill(mp.begin(), mp.end(), Vec3::Zero());
         for (std::size_t i = 0; i < n; ++i) {
@@ -426,7 +506,7 @@ struct PairPassProbe {
     }
 };
 
-template <int Form>  // 0 full, 1 half, 2 full in parallel, 3 half in R ranges in parallel
+template <int Form>  // 0 full, 1 half, 2 full in parallel, 3 half in R ranges in parallel, 4 half inside ranges only
 void PairPasses(benchmark::State& state) {
     constexpr bool Half = Form == 1 || Form == 3;
     Simulation& sim = *scene("plain").simulation;
@@ -439,20 +519,23 @@ void PairPasses(benchmark::State& state) {
         if (Form == 0) probe.full();
         else if (Form == 1) probe.half();
         else if (Form == 2) probe.fullParallel();
-        else probe.halfParallel();
+        else if (Form == 3) probe.halfParallel();
+        else probe.halfMixed();
         benchmark::DoNotOptimize(probe.q.data());
     }
     double diff = 0, scale = 0;
     for (std::size_t i = 0; i < probe.n; ++i)
         diff = std::max(diff, double(std::abs(probe.q[i] - reference[i]))), scale = std::max(scale, double(std::abs(reference[i])));
     perParticle(state, probe.n);
-    state.counters["pairs_per_particle"] = double(Half ? probe.halfIds.size() : 2 * probe.halfIds.size()) / double(probe.n);
+    state.counters["pairs_per_particle"] =
+        double(Form == 4 ? probe.mIds.size() : Half ? probe.halfIds.size() : 2 * probe.halfIds.size()) / double(probe.n);
     state.counters["max_rel_diff"] = scale > 0 ? diff / scale : 0;
 }
 void PairPassesFullList(benchmark::State& state) { PairPasses<0>(state); }
 void PairPassesHalfList(benchmark::State& state) { PairPasses<1>(state); }
 void PairPassesFullListThreads(benchmark::State& state) { PairPasses<2>(state); }
 void PairPassesHalfListRanges(benchmark::State& state) { PairPasses<3>(state); }
+void PairPassesHalfInsideRanges(benchmark::State& state) { PairPasses<4>(state); }
 
 }  // namespace
 
@@ -470,6 +553,7 @@ BENCHMARK(PairPassesFullList)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTim
 BENCHMARK(PairPassesHalfList)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(PairPassesFullListThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(PairPassesHalfListRanges)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(PairPassesHalfInsideRanges)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 int main(int argc, char** argv) {
     // Our own flags first; the rest goes to Google Benchmark.
