@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
+#include <iosfwd>
 #include <string>
 
 namespace swirl {
@@ -10,6 +12,11 @@ namespace swirl {
 // permissions, a file-size limit) the temporary is removed and std::runtime_error names the path and
 // the system's reason.
 void writeFileAtomically(const std::string& path, const std::string& bytes);
+
+// The same for a file written as a stream: `write` writes it to the stream, and the bytes go to the temporary
+// through a buffer of its own, so a large file (a spray frame's 22 MB of VDB) is never held in memory whole. If
+// `write` throws, the temporary is removed and the exception passes on.
+void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 // Per-frame file names: stem.NNNN.extension (1-based frame, 4 digits: Houdini $F4, Blender sequences).
 std::string frameFileName(const std::string& stem, int frame, const std::string& extension);

@@ -1,5 +1,7 @@
 #include "app/output/frame_memory.h"
 
+#include <cstdlib>  // defines __GLIBC__ where it applies: the test below needs a C library header before it
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif

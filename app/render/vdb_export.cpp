@@ -381,7 +381,7 @@ std::string encodeMeshObj(const SurfaceMesh& m) {
     return s;
 }
 
-std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {
+void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInfo& info) {
     initOpenVdb();
     openvdb::MetaMap meta;
     meta.insertMeta("frame", openvdb::Int32Metadata(info.frame));
@@ -390,8 +390,12 @@ std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {
     meta.insertMeta("particle_radius", openvdb::DoubleMetadata(info.particleRadius));
     for (const auto& g : grids)
         for (auto it = meta.beginMeta(); it != meta.endMeta(); ++it) g->insertMeta(it->first, *it->second);
-    std::ostringstream os(std::ios_base::binary);
     openvdb::io::Stream(os).write(grids, meta);
+}
+
+std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {
+    std::ostringstream os(std::ios_base::binary);
+    writeVdb(os, grids, info);
     return os.str();
 }
 
@@ -407,7 +411,10 @@ openvdb::FloatGrid::Ptr writeVdbFrame(const ParticleView& p, const VdbSettings& 
     }
     if (s.points) grids.push_back(buildPointsGrid(p));
     const std::filesystem::path d(dir);
-    writeFileAtomically((d / frameFileName("fluid", info.frame, "vdb")).string(), encodeVdb(grids, info));
+    // Streamed to the file: building the 22 MB of a 1M-particle spray frame in a string first cost 60-165 ms of
+    // its 245 ms encoding (the string's growth and copies; docs/performance.md).
+    writeFileAtomically((d / frameFileName("fluid", info.frame, "vdb")).string(),
+                        [&](std::ostream& os) { writeVdb(os, grids, info); });
     if (s.mesh != "none") {
         const SurfaceMesh m = meshSurface(*surface, s.meshAdaptivity);
         writeFileAtomically((d / frameFileName("fluid_mesh", info.frame, s.mesh)).string(),

@@ -11,6 +11,7 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointDataGrid.h>
 
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -52,7 +53,9 @@ struct FrameInfo {
     double particleRadius = 0;
 };
 
-// The .vdb file's bytes for these grids, with the frame's metadata on the file.
+// Writes the .vdb file of these grids to `os`, with the frame's metadata on the file.
+void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInfo& info);
+// The same file's bytes.
 std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info);
 
 

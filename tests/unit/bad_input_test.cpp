@@ -115,6 +115,9 @@ std::vector<BadInput> cases() {
          "valid_small_2d.json", {}, 2, Setup::OutParentIsFile},
         {"disk_full_first_frame", {"error: cannot write ", "/out/particles.0001.ply: File too large"},
          "valid_small_2d.json", {}, 4, Setup::FileSizeLimit},
+        // The VDB frame is streamed to its temporary file: a write failing part way must still name the file.
+        {"disk_full_vdb_frame", {"error: cannot write ", "/out/fluid.0001.vdb: File too large"},
+         "valid_small_2d.json", {"--set", "outputs={\"vdb\":{}}"}, 4, Setup::FileSizeLimit},
         {"frame_name_occupied", {"error: cannot rename ", "/out/particles.0002.ply: Is a directory",
                                  "the 1 frames written so far are kept in "},
          "valid_small_2d.json", {}, 4, Setup::FrameNameOccupied, {"particles.0001.ply", "particles.0002.ply"}},
