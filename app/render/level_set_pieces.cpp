@@ -222,18 +222,28 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
     std::vector<std::vector<std::pair<std::uint32_t, Measure>>> perLeaf(L);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, L, 16), [&](const tbb::blocked_range<std::size_t>& r) {
         auto acc = grid_.getConstAccessor();
-        for (std::size_t l = r.begin(); l != r.end(); ++l)
-            for (auto v = table_.leaves[l]->cbeginValueOn(); v; ++v) {
-                const std::uint32_t label = labels_[l * kLeafVoxels + v.pos()];
-                const double x = *v / dx;
+        for (std::size_t l = r.begin(); l != r.end(); ++l) {
+            const Leaf& leaf = *table_.leaves[l];
+            const float* phi = leaf.buffer().data();
+            // φ of the face neighbour of voxel i in direction k: from the leaf buffers, the tree only where there is
+            // no leaf (a tile or the background), so the values are those the accessor gives.
+            const auto phiBeside = [&](int i, const openvdb::Coord& c, int k) {
+                const int n = neighbour(table_, int(l), i, k);
+                if (n >= 0) return table_.leaves[std::size_t(n / kLeafVoxels)]->buffer().data()[n % kLeafVoxels];
+                openvdb::Coord b = c;
+                b[k >> 1] += (k & 1) ? 1 : -1;
+                return acc.getValue(b);
+            };
+            for (auto on = leaf.getValueMask().beginOn(); on; ++on) {
+                const int i = int(on.pos());
+                const std::uint32_t label = labels_[l * kLeafVoxels + std::size_t(i)];
+                const double x = phi[i] / dx;
                 if (label == kNone || std::abs(x) > eps) continue;
                 const double dd = 0.5 / eps * (1 + std::cos(openvdb::math::pi<double>() / eps * x));
-                const openvdb::Coord c = v.getCoord();
+                const openvdb::Coord c = leaf.offsetToGlobalCoord(openvdb::Index(i));
                 double g[3], xg = 0, g2 = 0;
                 for (int a = 0; a < 3; ++a) {
-                    openvdb::Coord lo = c, hi = c;
-                    lo[a] -= 1, hi[a] += 1;
-                    g[a] = (double(acc.getValue(hi)) - double(acc.getValue(lo))) / (2 * dx);
+                    g[a] = (double(phiBeside(i, c, 2 * a + 1)) - double(phiBeside(i, c, 2 * a))) / (2 * dx);
                     xg += g[a] * c[a], g2 += g[a] * g[a];
                 }
                 auto& sums = perLeaf[l];
@@ -245,6 +255,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 sums.back().second.area += dd * std::sqrt(g2);
                 sums.back().second.volume += dd * xg;
             }
+        }
     });
     std::vector<Measure> out(count_);
     for (const auto& sums : perLeaf)
