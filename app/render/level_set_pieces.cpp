@@ -184,7 +184,7 @@ void LevelSetPieces::labelBand() {
                 for (int k = 0; k < 6; ++k) {
                     const int n = neighbour(table_, int(l), i, k);
                     if (n < 0 || labels_[std::size_t(n)] == kNone) continue;
-                    const float a = std::abs(table_.leaves[std::size_t(n / kLeafVoxels)]->getValue(openvdb::Index(n % kLeafVoxels)));
+                    const float a = std::abs(table_.leaves[std::size_t(n / kLeafVoxels)]->buffer().data()[n % kLeafVoxels]);
                     if (a < closest) closest = a, label = labels_[std::size_t(n)];
                 }
                 if (label != kNone) found[l].push_back({i, label});
