@@ -21,6 +21,7 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
     s.density = o["density"].get<bool>();
     s.fieldVoxelSize = o["field_voxel_size"].get<double>();
     s.points = o["points"].get<bool>();
+    s.halfFloat = o["half_float"].get<bool>();
     s.mesh = o["mesh"].get<std::string>();
     s.meshAdaptivity = o["mesh_adaptivity"].get<double>();
     return s;

@@ -409,6 +409,10 @@ openvdb::FloatGrid::Ptr writeVdbFrame(const ParticleView& p, const VdbSettings& 
         if (f.omega) grids.push_back(f.omega);
         if (f.density) grids.push_back(f.density);
     }
+    // Half floats round each value to 11 significant bits: at most 0.05 % of |φ|, so the zero crossing moves by
+    // far less than a voxel (docs/outputs.md).
+    if (s.halfFloat)
+        for (const auto& g : grids) g->setSaveFloatAsHalf(true);
     if (s.points) grids.push_back(buildPointsGrid(p));
     const std::filesystem::path d(dir);
     // Streamed to the file: building the 22 MB of a 1M-particle spray frame in a string first cost 60-165 ms of

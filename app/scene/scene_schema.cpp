@@ -327,6 +327,9 @@ std::vector<ParamSpec> buildRegistry() {
                      "voxel size of vel, omega and density (0: the particle spacing 2r)"));
     p.push_back(leaf("outputs.vdb.points", T::Boolean, false, "", -inf, inf,
                      "add PointDataGrid `points`: P, v, omega, density, pscale (Houdini reads it natively)"));
+    p.push_back(leaf("outputs.vdb.half_float", T::Boolean, false, "", -inf, inf,
+                     "store the surface and vel, omega, density as 16-bit floats (OpenVDB's half-float files, as "
+                     "Houdini's 16-bit option): 0.5-0.65 of the bytes of a large frame, each value rounded to 11 significant bits"));
     p.push_back(choice("outputs.vdb.mesh", "none", {"none", "ply", "obj"},
                        "surface mesh per frame (volumeToMesh): fluid_mesh.0001.ply (binary) or .obj"));
     p.push_back(leaf("outputs.vdb.mesh_adaptivity", T::Number, 0.0, "", 0, 1,

@@ -1,9 +1,10 @@
 // VDB export benchmark: time per frame and file size, per million particles, for the surface alone and for the
 // surface with every grid and the points (the mesh separately). Prints a Markdown table for docs/performance.md.
 //   bench_vdb_export [--particles N] [--frame particles.NNNN.ply --radius R] [--repeats K] [--threads T]
-//                    [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape]
+//                    [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float]
 // --shape prints the surface's area and volume (OpenVDB's LevelSetMeasure) instead of timings: on a frame of
-// flowing water, a grainier surface has more area.
+// flowing water, a grainier surface has more area. --half-float writes the float grids as 16-bit floats
+// (outputs.vdb.half_float).
 // Default input: a resting cube of N = 1,000,000 particles (100³, r = 5 mm) with a shear flow, and the same
 // particles with every layer above half height thrown up as spray (random jitter of 20 r), the hard case for
 // the narrow band.
@@ -132,7 +133,7 @@ int main(int argc, char** argv) {
     std::size_t n = 1000000;
     int repeats = 3, threads = 0;
     std::string framePath, method = "spheres";
-    bool surfaceOnlyRows = false, shapeOnly = false;
+    bool surfaceOnlyRows = false, shapeOnly = false, halfFloat = false;
     double frameRadius = 0;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--particles") && i + 1 < argc) n = std::size_t(std::atof(argv[++i]));
@@ -143,8 +144,9 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--method") && i + 1 < argc) method = argv[++i];
         else if (!std::strcmp(argv[i], "--surface-only")) surfaceOnlyRows = true;
         else if (!std::strcmp(argv[i], "--shape")) shapeOnly = true;
+        else if (!std::strcmp(argv[i], "--half-float")) halfFloat = true;
         else {
-            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float]\n", argv[0]);
             return 2;
         }
     }
@@ -170,6 +172,7 @@ int main(int argc, char** argv) {
     VdbSettings surfaceOnly;
     surfaceOnly.enabled = true;
     surfaceOnly.surface.method = method;
+    surfaceOnly.halfFloat = halfFloat;
     VdbSettings full = surfaceOnly;
     full.velocity = full.omega = full.density = full.points = true;
     VdbSettings mesh = surfaceOnly;

@@ -243,6 +243,53 @@ TEST(VdbFile, RoundTripHasTheDocumentedGridsClassesVectorTypesTransformAndEveryP
     fs::remove_all(dir);
 }
 
+// outputs.vdb.half_float: the same grids read back with every value within half precision of the 32-bit file's
+// (11 significant bits: relative error at most 2⁻¹¹, plus the smallest normal half where φ is near zero), in fewer
+// bytes.
+TEST(VdbFile, HalfFloatFilesHoldTheSameGridsToHalfPrecisionInFewerBytes) {
+    Particles p = block(12, 10, 8);
+    for (std::size_t i = 0; i < p.x.size(); ++i) p.v[i] = Vec3(Real(0.1) * Real(i % 7), Real(0.5), Real(-1));
+    VdbSettings s;
+    s.enabled = s.velocity = s.density = true;
+    std::map<std::string, openvdb::GridBase::Ptr> grids[2];
+    std::uintmax_t bytes[2];
+    for (int half = 0; half < 2; ++half) {
+        s.halfFloat = half == 1;
+        const fs::path dir = freshDir(half ? "half_float" : "full_float");
+        writeVdbFrame(p.view(true), s, FrameInfo{1, 0.0, "half", kRadius}, dir.string());
+        bytes[half] = fs::file_size(dir / "fluid.0001.vdb");
+        openvdb::io::File file((dir / "fluid.0001.vdb").string());
+        file.open();
+        for (auto& g : *file.getGrids()) grids[half][g->getName()] = g;
+        file.close();
+        fs::remove_all(dir);
+    }
+    // The values take half the bytes, the topology and headers the same: 0.88 of the file for this small block,
+    // 0.59-0.64 for a 1M-particle frame (docs/outputs.md).
+    EXPECT_LT(double(bytes[1]), 0.95 * double(bytes[0])) << bytes[1] << " against " << bytes[0] << " bytes";
+    const double relative = std::ldexp(1.0, -11), smallest = 6.2e-5;  // 2⁻¹¹; the smallest normal half is 6.1e-5
+    for (const char* name : {"surface", "density"}) {
+        auto full = openvdb::gridPtrCast<openvdb::FloatGrid>(grids[0][name]);
+        auto half = openvdb::gridPtrCast<openvdb::FloatGrid>(grids[1][name]);
+        ASSERT_TRUE(full && half) << name;
+        EXPECT_EQ(half->activeVoxelCount(), full->activeVoxelCount()) << name;
+        auto acc = half->getConstAccessor();
+        double worst = 0;
+        for (auto v = full->cbeginValueOn(); v; ++v) {
+            const double a = *v, b = acc.getValue(v.getCoord());
+            worst = std::max(worst, std::abs(a - b) / (relative * std::abs(a) + smallest * half->voxelSize()[0]));
+        }
+        EXPECT_LE(worst, 1.0) << name;
+    }
+    auto fullVel = openvdb::gridPtrCast<openvdb::Vec3SGrid>(grids[0]["vel"]);
+    auto halfVel = openvdb::gridPtrCast<openvdb::Vec3SGrid>(grids[1]["vel"]);
+    ASSERT_TRUE(fullVel && halfVel);
+    auto acc = halfVel->getConstAccessor();
+    for (auto v = fullVel->cbeginValueOn(); v; ++v)
+        for (int a = 0; a < 3; ++a)
+            ASSERT_NEAR(acc.getValue(v.getCoord())[a], (*v)[a], relative * std::abs((*v)[a]) + 6.2e-5);
+}
+
 TEST(VdbFile, FramesAreNamedOneBasedWithFourDigits) {
     EXPECT_EQ(frameFileName("fluid", 1, "vdb"), "fluid.0001.vdb");
     EXPECT_EQ(frameFileName("fluid_mesh", 42, "ply"), "fluid_mesh.0042.ply");
