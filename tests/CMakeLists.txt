@@ -24,6 +24,7 @@ add_executable(swirl_tests
   unit/vdb_export_test.cpp
   unit/sph_surface_test.cpp
   unit/redistance_test.cpp
+  unit/level_set_pieces_test.cpp
   unit/bad_input_test.cpp
   unit/run_guard_test.cpp
   unit/fuzz_regression_test.cpp

@@ -204,8 +204,9 @@ std::vector<double> particleVolumePerPiece(const ParticleView& p, const LevelSet
                                            const openvdb::math::Transform& xf) {
     std::vector<std::uint32_t> owner(p.size);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size), [&](const tbb::blocked_range<std::size_t>& r) {
+        LevelSetPieces::Lookup pieceAt(pieces);
         for (std::size_t i = r.begin(); i != r.end(); ++i)
-            owner[i] = pieces.pieceAt(xf.worldToIndexCellCentered(V3(p.position[i][0], p.position[i][1], p.position[i][2])));
+            owner[i] = pieceAt(xf.worldToIndexCellCentered(V3(p.position[i][0], p.position[i][1], p.position[i][2])));
     });
     std::vector<double> volume(pieces.count(), 0.0);
     for (std::size_t i = 0; i < p.size; ++i)

@@ -204,7 +204,11 @@ void LevelSetPieces::labelBand() {
 std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk) const {
     const openvdb::FloatTree& tree = grid_.tree();
     const int d = tree.getValueDepth(ijk);
-    if (d < 0 || d > 2 || !(tree.getValue(ijk) < 0)) return kNone;
+    return d < 0 || d > 2 ? kNone : tileAt(ijk, d, tree.getValue(ijk));
+}
+
+std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk, int d, float value) const {
+    if (d < 0 || d > 2 || !(value < 0)) return kNone;
     const auto key = std::make_pair(d, ijk & ~(kTileDim[d] - 1));
     auto it = std::lower_bound(tiles_.begin(), tiles_.end(), std::make_pair(key, std::uint32_t(0)));
     return it != tiles_.end() && it->first == key ? it->second : kNone;
@@ -213,6 +217,17 @@ std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk) const {
 std::uint32_t LevelSetPieces::pieceAt(const openvdb::Coord& ijk) const {
     const int l = table_.find(ijk);
     return l >= 0 ? labels_[std::size_t(l) * kLeafVoxels + Leaf::coordToOffset(ijk)] : tileAt(ijk);
+}
+
+std::uint32_t LevelSetPieces::Lookup::operator()(const openvdb::Coord& ijk) {
+    const openvdb::Coord origin = ijk & ~(Leaf::DIM - 1);
+    if (origin != leafOrigin_) {
+        leafOrigin_ = origin;
+        leaf_ = acc_.probeConstLeaf(ijk) ? pieces_.table_.find(ijk) : -1;
+    }
+    if (leaf_ >= 0) return pieces_.labels_[std::size_t(leaf_) * kLeafVoxels + Leaf::coordToOffset(ijk)];
+    const int d = acc_.getValueDepth(ijk);
+    return d < 0 || d > 2 ? kNone : pieces_.tileAt(ijk, d, acc_.getValue(ijk));
 }
 
 std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {

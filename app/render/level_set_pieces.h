@@ -36,6 +36,20 @@ public:
     // labelled with (the one it borders), or kNone.
     std::uint32_t pieceAt(const openvdb::Coord& ijk) const;
 
+    // pieceAt for many voxels on one thread: the tree's nodes (OpenVDB's accessor) and the last leaf found are
+    // kept between calls, which neighbouring voxels mostly share (the same pieces as pieceAt).
+    class Lookup {
+    public:
+        explicit Lookup(const LevelSetPieces& pieces) : pieces_(pieces), acc_(pieces.grid_.getConstAccessor()) {}
+        std::uint32_t operator()(const openvdb::Coord& ijk);
+
+    private:
+        const LevelSetPieces& pieces_;
+        openvdb::FloatGrid::ConstAccessor acc_;
+        openvdb::Coord leafOrigin_{openvdb::Coord::max()};
+        int leaf_ = -1;
+    };
+
     // Per piece, OpenVDB's LevelSetMeasure over its labelled active voxels (a smeared Dirac δ of half width 1.5
     // voxels; area Σ δ |∇φ| dx², volume ⅓ Σ δ (x · ∇φ) dx³ with central differences), in m² and m³.
     struct Measure {
@@ -52,6 +66,8 @@ private:
     void labelBand();
     // The entry of the negative tile holding ijk (its node while labelling, then its piece), or kNone.
     std::uint32_t tileAt(const openvdb::Coord& ijk) const;
+    // The same, given the tile's depth and value as the tree or an accessor reads them.
+    std::uint32_t tileAt(const openvdb::Coord& ijk, int depth, float value) const;
 
     openvdb::FloatGrid& grid_;
     vdb_leaves::LeafTable table_;
