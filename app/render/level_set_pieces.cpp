@@ -203,8 +203,7 @@ void LevelSetPieces::labelBand() {
 
 std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk) const {
     const openvdb::FloatTree& tree = grid_.tree();
-    const int d = tree.getValueDepth(ijk);
-    return d < 0 || d > 2 ? kNone : tileAt(ijk, d, tree.getValue(ijk));
+    return tileAt(ijk, tree.getValueDepth(ijk), tree.getValue(ijk));
 }
 
 std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk, int d, float value) const {
@@ -226,8 +225,7 @@ std::uint32_t LevelSetPieces::Lookup::operator()(const openvdb::Coord& ijk) {
         leaf_ = acc_.probeConstLeaf(ijk) ? pieces_.table_.find(ijk) : -1;
     }
     if (leaf_ >= 0) return pieces_.labels_[std::size_t(leaf_) * kLeafVoxels + Leaf::coordToOffset(ijk)];
-    const int d = acc_.getValueDepth(ijk);
-    return d < 0 || d > 2 ? kNone : pieces_.tileAt(ijk, d, acc_.getValue(ijk));
+    return pieces_.tileAt(ijk, acc_.getValueDepth(ijk), acc_.getValue(ijk));
 }
 
 std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {

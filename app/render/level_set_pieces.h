@@ -66,7 +66,7 @@ private:
     void labelBand();
     // The entry of the negative tile holding ijk (its node while labelling, then its piece), or kNone.
     std::uint32_t tileAt(const openvdb::Coord& ijk) const;
-    // The same, given the tile's depth and value as the tree or an accessor reads them.
+    // The same, given the depth and value the tree or an accessor reads at ijk (kNone unless a negative tile).
     std::uint32_t tileAt(const openvdb::Coord& ijk, int depth, float value) const;
 
     openvdb::FloatGrid& grid_;
