@@ -8,6 +8,8 @@
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 
+#include <tbb/parallel_sort.h>
+
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #endif
@@ -16,6 +18,31 @@
 #include <limits>
 
 namespace swirl::field_surface {
+
+CellIndex::CellIndex(const ParticleView& p, double R) : p_(p), R_(R) {
+    std::vector<std::pair<Coord, std::uint32_t>> e(p.size);
+    for (std::size_t i = 0; i < p.size; ++i) e[i] = {cellOf(position(i)), std::uint32_t(i)};
+    tbb::parallel_sort(e.begin(), e.end());  // by cell, then index: reproducible summation order
+    order_.resize(e.size());
+    for (std::size_t k = 0; k < e.size(); ++k) {
+        const Coord& c = e[k].first;
+        if (k == 0 || c != e[k - 1].first) {
+            if (cells_.empty() || c.x() != cells_.back().x() || c.y() != cells_.back().y())
+                columns_.emplace_back(c.x(), c.y()), columnBegin_.push_back(cells_.size());
+            cells_.push_back(c), begin_.push_back(k);
+        }
+        order_[k] = e[k].second;
+    }
+    begin_.push_back(e.size());
+    columnBegin_.push_back(cells_.size());
+    x_.resize(e.size()), y_.resize(e.size()), z_.resize(e.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, e.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+            const Vec3& x = p.position[order_[k]];
+            x_[k] = x[0], y_[k] = x[1], z_[k] = x[2];
+        }
+    });
+}
 
 // Σ_j k(|x_j − x|² / R²) and Σ_j k (x_j − x) over the resting lattice of spacing 2r, outer layer at z = 0 when
 // halfSpace (else the full lattice), for x = (u, v, h) in units of r.
@@ -126,7 +153,7 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
             const std::uint32_t i = cells.order()[k];
             double sum;
             V3 moment;
-            kernelSums(candidates, cells.position(i), 1 / R2, sum, moment);
+            kernelSums(candidates, cells.slotPosition(k), 1 / R2, sum, moment);
             seed[i] = sum < threshold || (moment / sum).lengthSqr() > shift2;
         }
     });

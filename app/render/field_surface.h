@@ -11,7 +11,6 @@
 #include <openvdb/openvdb.h>
 
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
@@ -29,39 +28,47 @@ using LeafRange = openvdb::tree::LeafManager<openvdb::FloatTree>::LeafRange;
 // Zhu & Bridson's kernel k(s) = max(0, 1 − s²)³ of s² = |d|² / R²: smooth, compact, no square root.
 inline double kernel(double s2) { return s2 < 1 ? (1 - s2) * (1 - s2) * (1 - s2) : 0; }
 
-// Particles binned in cubic cells of side R: a ball of radius R meets the 3³ cells around its centre's.
+// Particles binned in cubic cells of side R: a ball of radius R meets the 3³ cells around its centre's. The cells
+// are sorted by (x, y, z) and the particles by cell ("slots"), with a copy of their positions in slot order, so
+// that the cells of one (x, y) column within a z range hold one contiguous run of slots: a box's particles are
+// read as a few runs of consecutive positions, not gathered one by one through the particles' own order.
 class CellIndex {
 public:
-    CellIndex(const ParticleView& p, double R) : p_(p), R_(R) {
-        std::vector<std::pair<Coord, std::uint32_t>> e(p.size);
-        for (std::size_t i = 0; i < p.size; ++i) e[i] = {cellOf(position(i)), std::uint32_t(i)};
-        tbb::parallel_sort(e.begin(), e.end());  // by cell, then index: reproducible summation order
-        for (std::size_t k = 0; k < e.size(); ++k) {
-            if (k == 0 || e[k].first != e[k - 1].first) cells_.push_back(e[k].first), begin_.push_back(k);
-            order_.push_back(e[k].second);
-        }
-        begin_.push_back(e.size());
-    }
+    CellIndex(const ParticleView& p, double R);
+    // Particle i's position (input order).
     V3 position(std::size_t i) const { return V3(p_.position[i][0], p_.position[i][1], p_.position[i][2]); }
-    // Calls f(i) for every particle in the cells that meet the box [lo − R, hi + R] (a superset of those within R
-    // of the box). The cells are sorted by (x, y, z), so each (x, y) column's run is found by one binary search.
+    // The position of the particle in slot k, that is of particle order()[k].
+    V3 slotPosition(std::size_t k) const { return V3(x_[k], y_[k], z_[k]); }
+    // Calls f(first, last) for the runs of slots [first, last) in the cells that meet the box [lo − R, hi + R] (a
+    // superset of the particles within R of the box): one run per (x, y) column, columns by x then y, each run by
+    // z then index.
     template <class F>
-    void forEachInBox(const V3& lo, const V3& hi, F&& f) const {
+    void forEachRunInBox(const V3& lo, const V3& hi, F&& f) const {
         const Coord a = cellOf(lo) - Coord(1), b = cellOf(hi) + Coord(1);
         for (int cx = a.x(); cx <= b.x(); ++cx)
             for (int cy = a.y(); cy <= b.y(); ++cy) {
-                auto it = std::lower_bound(cells_.begin(), cells_.end(), Coord(cx, cy, a.z()));
-                for (; it != cells_.end() && it->x() == cx && it->y() == cy && it->z() <= b.z(); ++it) {
-                    const std::size_t ci = std::size_t(it - cells_.begin());
-                    for (std::size_t k = begin_[ci]; k < begin_[ci + 1]; ++k) f(order_[k]);
-                }
+                const auto col = std::lower_bound(columns_.begin(), columns_.end(), std::make_pair(cx, cy));
+                if (col == columns_.end() || *col != std::make_pair(cx, cy)) continue;
+                const std::size_t c = std::size_t(col - columns_.begin());
+                const auto first = cells_.begin() + std::ptrdiff_t(columnBegin_[c]);
+                const auto last = cells_.begin() + std::ptrdiff_t(columnBegin_[c + 1]);
+                const auto from = std::lower_bound(first, last, Coord(cx, cy, a.z()));
+                const auto to = std::upper_bound(from, last, Coord(cx, cy, b.z()));
+                if (from != to) f(begin_[std::size_t(from - cells_.begin())], begin_[std::size_t(to - cells_.begin())]);
             }
+    }
+    // Calls f(i) for every particle i in the runs of forEachRunInBox, in their order.
+    template <class F>
+    void forEachInBox(const V3& lo, const V3& hi, F&& f) const {
+        forEachRunInBox(lo, hi, [&](std::size_t first, std::size_t last) {
+            for (std::size_t k = first; k < last; ++k) f(order_[k]);
+        });
     }
 
     // Calls f(first, last, candidates) for every occupied cell, cells in parallel: its particles are order()[first,
     // last), and `candidates` holds the positions of the particles in the 3³ cells around it (a superset of those
     // within R of any point of the cell) in forEachInBox's order, as three coordinate arrays for the SIMD kernel
-    // sums. The cells' runs are found once per cell instead of once per particle.
+    // sums.
     struct Candidates {
         std::vector<double> x, y, z;
         void clear() { x.clear(), y.clear(), z.clear(); }
@@ -82,8 +89,12 @@ public:
             for (std::size_t c = r.begin(); c != r.end(); ++c) {
                 if (!wanted(begin_[c], begin_[c + 1])) continue;
                 candidates.clear();
-                const V3 x = position(order_[begin_[c]]);
-                forEachInBox(x - extra, x + extra, [&](std::uint32_t j) { candidates.push_back(position(j)); });
+                const V3 x = slotPosition(begin_[c]);
+                forEachRunInBox(x - extra, x + extra, [&](std::size_t first, std::size_t last) {
+                    candidates.x.insert(candidates.x.end(), x_.begin() + std::ptrdiff_t(first), x_.begin() + std::ptrdiff_t(last));
+                    candidates.y.insert(candidates.y.end(), y_.begin() + std::ptrdiff_t(first), y_.begin() + std::ptrdiff_t(last));
+                    candidates.z.insert(candidates.z.end(), z_.begin() + std::ptrdiff_t(first), z_.begin() + std::ptrdiff_t(last));
+                });
                 f(begin_[c], begin_[c + 1], candidates);
             }
         });
@@ -97,9 +108,12 @@ private:
     }
     const ParticleView& p_;
     double R_;
-    std::vector<Coord> cells_;
-    std::vector<std::size_t> begin_;
-    std::vector<std::uint32_t> order_;
+    std::vector<Coord> cells_;                    // occupied cells, sorted
+    std::vector<std::size_t> begin_;              // cell c's slots are [begin_[c], begin_[c + 1])
+    std::vector<std::uint32_t> order_;            // the particle in each slot
+    std::vector<Real> x_, y_, z_;                 // positions by slot (m)
+    std::vector<std::pair<int, int>> columns_;    // the occupied (x, y) columns, sorted
+    std::vector<std::size_t> columnBegin_;        // column c's cells are [columnBegin_[c], columnBegin_[c + 1])
 };
 
 // Σ_j k(|x_j − x|² / R²) and Σ_j k (x_j − x) over the resting lattice of spacing 2r, outer layer at z = 0 when

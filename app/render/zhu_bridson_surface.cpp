@@ -34,8 +34,8 @@ void scatterIntoLeaf(const CellIndex& cells, const Coord& origin, double dx, dou
     constexpr int N = LeafSums::N;
     const V3 o = V3(origin.x(), origin.y(), origin.z()) * dx;
     const double Rv = R / dx, Rv2 = Rv * Rv;  // in voxels
-    cells.forEachInBox(o, o + V3((N - 1) * dx), [&](std::uint32_t j) {
-        const V3 xj = cells.position(j), d = xj - o, pv = d / dx;  // pv: leaf-local index coordinates
+    auto scatter = [&](const V3& d) {  // d = x_j − o
+        const V3 pv = d / dx;            // leaf-local index coordinates
         int lo[3], hi[3];
         for (int a = 0; a < 3; ++a) {
             lo[a] = std::max(0, int(std::ceil(pv[a] - Rv)));
@@ -73,6 +73,9 @@ void scatterIntoLeaf(const CellIndex& cells, const Coord& origin, double dx, dou
 #endif
             }
         }
+    };
+    cells.forEachRunInBox(o, o + V3((N - 1) * dx), [&](std::size_t first, std::size_t last) {
+        for (std::size_t k = first; k < last; ++k) scatter(cells.slotPosition(k) - o);
     });
 }
 
