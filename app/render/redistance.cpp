@@ -4,7 +4,7 @@
 
 #include <tbb/parallel_for.h>
 
-#if defined(__AVX2__)
+#if defined(__AVX2__) || defined(__AVX512F__)
 #include <immintrin.h>
 #endif
 
@@ -17,6 +17,7 @@
 #include <vector>
 
 namespace swirl {
+
 
 namespace {
 
@@ -47,20 +48,29 @@ struct PaddedLeaf {
     std::array<float, 1000> m;
 
     // The 12 edges and 8 corners of the padding are never read (a face-neighbour stencil never leaves a face), so
-    // they are not written. value(leaf, values, i) gives voxel i of a leaf from its buffer `values`.
-    template <class F>
-    void load(const LeafTable& t, std::size_t l, float missing, F value) {
+    // they are not written. row(leaf, values, q, dst) writes row q (voxels q·8 … q·8 + 7, along z) of a leaf with
+    // buffer `values` to dst[0 … 7]; voxel(leaf, values, i) gives its voxel i. Rows along z stay contiguous in the
+    // padded copy, so the leaf itself and its ±x and ±y faces are copied a row at a time; the ±z faces voxel by voxel.
+    template <class Row, class Voxel>
+    void load(const LeafTable& t, std::size_t l, float missing, Row row, Voxel voxel) {
         const Leaf& leaf = *t.leaves[l];
-        const float* own = leaf.buffer().data();
-        for (int i = 0; i < kLeafVoxels; ++i) m[std::size_t(at(i))] = value(leaf, own, i);
-        constexpr int padded[3] = {kX, kY, kZ};
+        for (int q = 0; q < 64; ++q) row(leaf, leaf.buffer().data(), q, &m[std::size_t(at(q >> 3, q & 7, 0))]);
         for (int k = 0; k < 6; ++k) {
             const int n = t.next[l][std::size_t(k)];
             const Leaf* next = n < 0 ? nullptr : t.leaves[std::size_t(n)];
             const float* values = next ? next->buffer().data() : nullptr;
-            const int axis = k >> 1, up = (k & 1) ? 1 : -1;
-            for (int i : faceOffsets(k))
-                m[std::size_t(at(i) + up * padded[axis])] = next ? value(*next, values, i - up * 7 * kOffsetStride[axis]) : missing;
+            const int axis = k >> 1, up = (k & 1) ? 1 : -1, side = up > 0 ? 0 : 7;  // the neighbour's touching layer
+            for (int a = 0; a < 8; ++a) {
+                if (axis == 2) {
+                    for (int b = 0; b < 8; ++b)
+                        m[std::size_t(at(a, b, up > 0 ? 8 : -1))] = next ? voxel(*next, values, a * 64 + b * 8 + side) : missing;
+                    continue;
+                }
+                const int q = axis == 0 ? side * 8 + a : a * 8 + side;  // the neighbour's row on the face
+                float* dst = &m[std::size_t(axis == 0 ? at(up > 0 ? 8 : -1, a, 0) : at(a, up > 0 ? 8 : -1, 0))];
+                if (next) row(*next, values, q, dst);
+                else std::fill(dst, dst + 8, missing);
+            }
         }
     }
 };
@@ -68,15 +78,66 @@ struct PaddedLeaf {
 // The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
 // inactive neighbours are unknown (NaN in the padded copy). Each leaf's list is sorted by voxel offset.
 using InterfaceValues = std::vector<std::vector<std::pair<openvdb::Index, float>>>;
+
+// Σ_a 1/d_a² at the 8 voxels of a row along z (`m` its first voxel in the padded copy), d_a = φ / (φ − φ_n) the
+// fraction of the way to the nearer crossing along axis a (axes without one add nothing), in double as the scalar
+// form computes it, so that both give the same values.
+#if defined(__AVX512F__)
+inline __m512d inverseCrossingSquares(const float* m) {
+    const __m512d phi = _mm512_cvtps_pd(_mm256_loadu_ps(m)), zero = _mm512_setzero_pd();
+    const __mmask8 negative = _mm512_cmp_pd_mask(phi, zero, _CMP_LT_OQ);
+    const __m512d far = _mm512_set1_pd(std::numeric_limits<double>::max());  // no crossing yet
+    __m512d sum = zero;
+    for (int stride : {PaddedLeaf::kX, PaddedLeaf::kY, PaddedLeaf::kZ}) {
+        __m512d d = far;
+        __mmask8 any = 0;
+        for (int n : {-stride, stride}) {
+            const __m512d phin = _mm512_cvtps_pd(_mm256_loadu_ps(m + n));
+            const __mmask8 crossing = _mm512_cmp_pd_mask(phin, phin, _CMP_ORD_Q) &
+                                      (negative ^ _mm512_cmp_pd_mask(phin, zero, _CMP_LT_OQ));
+            if (crossing == 0) continue;  // the divisions are most of the cost, and most rows cross nowhere
+            const __m512d f = _mm512_abs_pd(_mm512_div_pd(phi, _mm512_sub_pd(phi, phin)));
+            d = _mm512_mask_blend_pd(crossing & _mm512_cmp_pd_mask(f, d, _CMP_LT_OQ), d, f);
+            any |= crossing;
+        }
+        if (any) sum = _mm512_mask_add_pd(sum, any, sum, _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_mul_pd(d, d)));
+    }
+    return sum;
+}
+#endif
+
 InterfaceValues interfaceValues(const LeafTable& t, float h) {
     InterfaceValues out(t.leaves.size());
     const float unknown = std::numeric_limits<float>::quiet_NaN();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.leaves.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
         PaddedLeaf block;
+        std::array<std::pair<openvdb::Index, float>, kLeafVoxels> found;
         for (std::size_t l = r.begin(); l != r.end(); ++l) {
-            block.load(t, l, unknown, [&](const Leaf& leaf, const float* values, int i) {
-                return leaf.isValueOn(openvdb::Index(i)) ? values[i] : unknown;
-            });
+            block.load(
+                t, l, unknown,
+                [&](const Leaf& leaf, const float* values, int q, float* dst) {
+                    const int on = leaf.getValueMask().getWord<std::uint8_t>(openvdb::Index(q));
+                    for (int z = 0; z < 8; ++z) dst[z] = on >> z & 1 ? values[q * 8 + z] : unknown;
+                },
+                [&](const Leaf& leaf, const float* values, int i) {
+                    return leaf.isValueOn(openvdb::Index(i)) ? values[i] : unknown;
+                });
+            std::size_t count = 0;  // into `found`, then one allocation per leaf
+            auto add = [&](openvdb::Index i, float phi, double sum) {
+                if (phi == 0 || sum > 0) found[count++] = {i, phi == 0 ? 0.f : std::copysign(float(h / std::sqrt(sum)), phi)};
+            };
+#if defined(__AVX512F__)
+            const auto& active = t.leaves[l]->getValueMask();
+            for (int row = 0; row < 64; ++row) {
+                const int on = active.getWord<std::uint8_t>(openvdb::Index(row));
+                if (on == 0) continue;
+                const float* m = &block.m[std::size_t(PaddedLeaf::at(row >> 3, row & 7, 0))];
+                alignas(64) double sum[8];
+                _mm512_store_pd(sum, inverseCrossingSquares(m));
+                for (int z = 0; z < 8; ++z)
+                    if (on >> z & 1) add(openvdb::Index(row * 8 + z), m[z], sum[z]);
+            }
+#else
             for (auto v = t.leaves[l]->cbeginValueOn(); v; ++v) {
                 const int b = PaddedLeaf::at(int(v.pos()));
                 const float phi = block.m[std::size_t(b)];
@@ -90,9 +151,10 @@ InterfaceValues interfaceValues(const LeafTable& t, float h) {
                     }
                     if (d < std::numeric_limits<double>::max()) sum += 1 / (d * d);
                 }
-                if (phi == 0 || sum > 0)
-                    out[l].push_back({v.pos(), phi == 0 ? 0.f : std::copysign(float(h / std::sqrt(sum)), phi)});
+                add(v.pos(), phi, sum);
             }
+#endif
+            out[l].assign(found.begin(), found.begin() + std::ptrdiff_t(count));
         }
     });
     return out;
@@ -191,7 +253,12 @@ bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vec
                 const std::size_t l = std::size_t(colour[c]);
                 changed[l] = 0;
                 if (!nearChange(l) || free[l].isOff()) continue;
-                block.load(t, l, kUnknown, [](const Leaf&, const float* values, int i) { return std::abs(values[i]); });
+                block.load(
+                    t, l, kUnknown,
+                    [](const Leaf&, const float* values, int q, float* dst) {
+                        for (int z = 0; z < 8; ++z) dst[z] = std::abs(values[q * 8 + z]);
+                    },
+                    [](const Leaf&, const float* values, int i) { return std::abs(values[i]); });
                 if (sweepLeaf(block, values[l], free[l], h, band, reverse)) changed[l] = 1;
             }
         });
