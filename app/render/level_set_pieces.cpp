@@ -2,8 +2,14 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace swirl {
@@ -155,6 +161,75 @@ openvdb::util::NodeMask<3> faceDilation(const LeafTable& t, const std::vector<op
     return d;
 }
 
+// The label of each candidate voxel of leaf l (bits of `candidates`) that has a labelled face neighbour: that of
+// the neighbour with the least |φ|, the first of −x, +x, −y, +y, −z, +z on a tie. Appends (offset, label) to `out`
+// in offset order. With AVX-512 a row of 8 voxels along z at once: along x and y a row's neighbours are one row
+// of 8 (in this leaf or the next); along z the row shifted by one, its end voxel from the next leaf.
+void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::size_t l,
+                         const openvdb::util::NodeMask<3>& candidates, std::vector<std::pair<int, std::uint32_t>>& out) {
+    constexpr std::uint32_t none = LevelSetPieces::kNone;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    auto labelsOf = [&](int leaf) { return labels + std::size_t(leaf) * kLeafVoxels; };
+    auto phiOf = [&](int leaf) { return t.leaves[std::size_t(leaf)]->buffer().data(); };
+    const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const int self = int(l);
+    for (int q = 0; q < 64; ++q) {
+        const int want = candidates.getWord<std::uint8_t>(openvdb::Index(q));
+        if (want == 0) continue;
+        const int x = q >> 3, y = q & 7;
+        __m256 closest = _mm256_set1_ps(std::numeric_limits<float>::max());
+        __m256i best = _mm256_set1_epi32(int(none));
+        auto consider = [&](__m256i label, __m256 phi) {
+            const __mmask8 labelled = _mm256_cmpneq_epi32_mask(label, _mm256_set1_epi32(int(none)));
+            const __m256 a = _mm256_and_ps(phi, absMask);
+            const __mmask8 better = labelled & _mm256_cmp_ps_mask(a, closest, _CMP_LT_OQ);
+            closest = _mm256_mask_blend_ps(better, closest, a);
+            best = _mm256_mask_blend_epi32(better, best, label);
+        };
+        // Along x and y: the neighbouring row (leaf, row) or none.
+        auto considerRow = [&](int leaf, int row) {
+            if (leaf < 0) return;
+            consider(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(labelsOf(leaf) + row * 8)),
+                     _mm256_loadu_ps(phiOf(leaf) + row * 8));
+        };
+        considerRow(x > 0 ? self : t.next[l][0], x > 0 ? q - 8 : 56 + y);
+        considerRow(x < 7 ? self : t.next[l][1], x < 7 ? q + 8 : y);
+        considerRow(y > 0 ? self : t.next[l][2], y > 0 ? q - 1 : x * 8 + 7);
+        considerRow(y < 7 ? self : t.next[l][3], y < 7 ? q + 1 : x * 8);
+        // Along z: this row shifted by one voxel, the voxel beyond the leaf's face from the next leaf (or none).
+        const __m256i ownLabel = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(labelsOf(self) + q * 8));
+        const __m256 ownPhi = _mm256_loadu_ps(phiOf(self) + q * 8);
+        for (int up = 0; up < 2; ++up) {
+            const int next = t.next[l][std::size_t(4 + up)];
+            const int edge = up ? 7 : 0, from = up ? 0 : 7;  // the lane fed by the next leaf, and its voxel there
+            const std::uint32_t edgeLabel = next < 0 ? none : labelsOf(next)[q * 8 + from];
+            const float edgePhi = next < 0 ? 0.f : phiOf(next)[q * 8 + from];
+            const __m256i shift = up ? _mm256_setr_epi32(1, 2, 3, 4, 5, 6, 7, 7) : _mm256_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6);
+            const __mmask8 lane = __mmask8(1u << edge);
+            consider(_mm256_mask_blend_epi32(lane, _mm256_permutevar8x32_epi32(ownLabel, shift), _mm256_set1_epi32(int(edgeLabel))),
+                     _mm256_mask_blend_ps(lane, _mm256_permutevar8x32_ps(ownPhi, shift), _mm256_set1_ps(edgePhi)));
+        }
+        alignas(32) std::uint32_t found[8];
+        _mm256_store_si256(reinterpret_cast<__m256i*>(found), best);
+        for (int z = 0; z < 8; ++z)
+            if ((want >> z & 1) && found[z] != none) out.push_back({q * 8 + z, found[z]});
+    }
+#else
+    for (auto on = candidates.beginOn(); on; ++on) {
+        const int i = int(on.pos());
+        float closest = std::numeric_limits<float>::max();
+        std::uint32_t label = none;
+        for (int k = 0; k < 6; ++k) {
+            const int n = neighbour(t, int(l), i, k);
+            if (n < 0 || labels[std::size_t(n)] == none) continue;
+            const float a = std::abs(t.leaves[std::size_t(n / kLeafVoxels)]->buffer().data()[n % kLeafVoxels]);
+            if (a < closest) closest = a, label = labels[std::size_t(n)];
+        }
+        if (label != none) out.push_back({i, label});
+    }
+#endif
+}
+
 }  // namespace
 
 // Outwards from the inside, one face step per pass (Jacobi: a pass reads only the labels of earlier passes). A
@@ -176,28 +251,16 @@ void LevelSetPieces::labelBand() {
         tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
             found[l].clear();
             if (pending[l].isOff()) return;
-            const Mask candidates = pending[l] & faceDilation(table_, fresh, l);
-            for (auto on = candidates.beginOn(); on; ++on) {
-                const int i = int(on.pos());
-                float closest = std::numeric_limits<float>::max();
-                std::uint32_t label = kNone;
-                for (int k = 0; k < 6; ++k) {
-                    const int n = neighbour(table_, int(l), i, k);
-                    if (n < 0 || labels_[std::size_t(n)] == kNone) continue;
-                    const float a = std::abs(table_.leaves[std::size_t(n / kLeafVoxels)]->buffer().data()[n % kLeafVoxels]);
-                    if (a < closest) closest = a, label = labels_[std::size_t(n)];
-                }
-                if (label != kNone) found[l].push_back({i, label});
-            }
+            labelFromNeighbours(table_, labels_.get(), l, pending[l] & faceDilation(table_, fresh, l), found[l]);
         });
-        any = false;
-        for (std::size_t l = 0; l < L; ++l) {
+        tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {  // each leaf writes only its own labels and bits
             fresh[l].setOff();
             for (const auto& [i, label] : found[l]) {
-                labels_[l * kLeafVoxels + std::size_t(i)] = label, any = true;
+                labels_[l * kLeafVoxels + std::size_t(i)] = label;
                 pending[l].setOff(openvdb::Index(i)), fresh[l].setOn(openvdb::Index(i));
             }
-        }
+        });
+        any = std::any_of(found.begin(), found.end(), [](const auto& f) { return !f.empty(); });
     }
 }
 
