@@ -25,6 +25,7 @@ add_executable(swirl_tests
   unit/sph_surface_test.cpp
   unit/redistance_test.cpp
   unit/level_set_pieces_test.cpp
+  unit/cell_index_test.cpp
   unit/bad_input_test.cpp
   unit/run_guard_test.cpp
   unit/fuzz_regression_test.cpp

@@ -16,27 +16,61 @@
 
 #include <atomic>
 #include <limits>
+#include <numeric>
 
 namespace swirl::field_surface {
 
+namespace {
+
+// The particles sorted by cell, then index (a reproducible summation order for every sum over the candidates):
+// a counting sort over the cells of the particles' bounding box where those are few (a body of water or a spray
+// cloud fills its box), else a comparison sort of (cell, index) pairs (a few particles flung far apart).
+std::vector<std::uint32_t> sortedByCell(const std::vector<Coord>& cell) {
+    const std::size_t n = cell.size();
+    std::vector<std::uint32_t> order(n);
+    openvdb::CoordBBox box;
+    for (const Coord& c : cell) box.expand(c);
+    const Coord lo = box.min();
+    std::size_t dim[3] = {0, 0, 0};  // the box's cells per axis (in 64 bits: a far particle's box may span 2³² cells)
+    for (int a = 0; n > 0 && a < 3; ++a) dim[a] = std::size_t(std::int64_t(box.max()[a]) - std::int64_t(lo[a]) + 1);
+    const double dense = double(dim[0]) * double(dim[1]) * double(dim[2]);
+    if (n > 0 && dense <= 4.0 * double(n) + 4096) {
+        auto id = [&](const Coord& c) {  // in (x, y, z) order
+            return (std::size_t(c.x() - lo.x()) * dim[1] + std::size_t(c.y() - lo.y())) * dim[2] + std::size_t(c.z() - lo.z());
+        };
+        std::vector<std::uint32_t> start(std::size_t(dense) + 1, 0);
+        for (const Coord& c : cell) ++start[id(c) + 1];
+        std::partial_sum(start.begin(), start.end(), start.begin());
+        for (std::size_t i = 0; i < n; ++i) order[start[id(cell[i])]++] = std::uint32_t(i);  // stable: by index
+        return order;
+    }
+    std::vector<std::pair<Coord, std::uint32_t>> e(n);
+    for (std::size_t i = 0; i < n; ++i) e[i] = {cell[i], std::uint32_t(i)};
+    tbb::parallel_sort(e.begin(), e.end());
+    for (std::size_t k = 0; k < n; ++k) order[k] = e[k].second;
+    return order;
+}
+
+}  // namespace
+
 CellIndex::CellIndex(const ParticleView& p, double R) : p_(p), R_(R) {
-    std::vector<std::pair<Coord, std::uint32_t>> e(p.size);
-    for (std::size_t i = 0; i < p.size; ++i) e[i] = {cellOf(position(i)), std::uint32_t(i)};
-    tbb::parallel_sort(e.begin(), e.end());  // by cell, then index: reproducible summation order
-    order_.resize(e.size());
-    for (std::size_t k = 0; k < e.size(); ++k) {
-        const Coord& c = e[k].first;
-        if (k == 0 || c != e[k - 1].first) {
+    std::vector<Coord> cell(p.size);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) cell[i] = cellOf(position(i));
+    });
+    order_ = sortedByCell(cell);
+    for (std::size_t k = 0; k < order_.size(); ++k) {
+        const Coord& c = cell[order_[k]];
+        if (k == 0 || c != cells_.back()) {
             if (cells_.empty() || c.x() != cells_.back().x() || c.y() != cells_.back().y())
                 columns_.emplace_back(c.x(), c.y()), columnBegin_.push_back(cells_.size());
             cells_.push_back(c), begin_.push_back(k);
         }
-        order_[k] = e[k].second;
     }
-    begin_.push_back(e.size());
+    begin_.push_back(order_.size());
     columnBegin_.push_back(cells_.size());
-    x_.resize(e.size()), y_.resize(e.size()), z_.resize(e.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, e.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+    x_.resize(order_.size()), y_.resize(order_.size()), z_.resize(order_.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order_.size()), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t k = r.begin(); k != r.end(); ++k) {
             const Vec3& x = p.position[order_[k]];
             x_[k] = x[0], y_[k] = x[1], z_[k] = x[2];
