@@ -19,6 +19,7 @@
 namespace swirl {
 
 
+
 namespace {
 
 using namespace vdb_leaves;
@@ -48,32 +49,40 @@ struct PaddedLeaf {
     std::array<float, 1000> m;
 
     // The 12 edges and 8 corners of the padding are never read (a face-neighbour stencil never leaves a face), so
-    // they are not written. row(leaf, values, q, dst) writes row q (voxels q·8 … q·8 + 7, along z) of a leaf with
-    // buffer `values` to dst[0 … 7]; voxel(leaf, values, i) gives its voxel i. Rows along z stay contiguous in the
-    // padded copy, so the leaf itself and its ±x and ±y faces are copied a row at a time; the ±z faces voxel by voxel.
+    // they are not written. data[n] is leaf n's buffer; row(n, values, q, dst) writes row q (voxels q·8 … q·8 + 7,
+    // along z) of leaf n with buffer `values` to dst[0 … 7]; voxel(n, values, i) gives its voxel i. Rows along z
+    // stay contiguous in the padded copy, so the leaf itself and its ±x and ±y faces are copied a row at a time;
+    // the ±z faces voxel by voxel. The buffers come from a flat table, not through each leaf node: most of a
+    // sweep's time went in those scattered reads.
     template <class Row, class Voxel>
-    void load(const LeafTable& t, std::size_t l, float missing, Row row, Voxel voxel) {
-        const Leaf& leaf = *t.leaves[l];
-        for (int q = 0; q < 64; ++q) row(leaf, leaf.buffer().data(), q, &m[std::size_t(at(q >> 3, q & 7, 0))]);
+    void load(const LeafTable& t, const std::vector<const float*>& data, std::size_t l, float missing, Row row, Voxel voxel) {
+        const int self = int(l);
+        for (int q = 0; q < 64; ++q) row(self, data[l], q, &m[std::size_t(at(q >> 3, q & 7, 0))]);
         for (int k = 0; k < 6; ++k) {
             const int n = t.next[l][std::size_t(k)];
-            const Leaf* next = n < 0 ? nullptr : t.leaves[std::size_t(n)];
-            const float* values = next ? next->buffer().data() : nullptr;
+            const float* values = n < 0 ? nullptr : data[std::size_t(n)];
             const int axis = k >> 1, up = (k & 1) ? 1 : -1, side = up > 0 ? 0 : 7;  // the neighbour's touching layer
             for (int a = 0; a < 8; ++a) {
                 if (axis == 2) {
                     for (int b = 0; b < 8; ++b)
-                        m[std::size_t(at(a, b, up > 0 ? 8 : -1))] = next ? voxel(*next, values, a * 64 + b * 8 + side) : missing;
+                        m[std::size_t(at(a, b, up > 0 ? 8 : -1))] = values ? voxel(n, values, a * 64 + b * 8 + side) : missing;
                     continue;
                 }
                 const int q = axis == 0 ? side * 8 + a : a * 8 + side;  // the neighbour's row on the face
                 float* dst = &m[std::size_t(axis == 0 ? at(up > 0 ? 8 : -1, a, 0) : at(a, up > 0 ? 8 : -1, 0))];
-                if (next) row(*next, values, q, dst);
+                if (values) row(n, values, q, dst);
                 else std::fill(dst, dst + 8, missing);
             }
         }
     }
 };
+
+// Each leaf's buffer, as a flat table (PaddedLeaf::load).
+std::vector<const float*> leafData(const LeafTable& t) {
+    std::vector<const float*> data(t.leaves.size());
+    for (std::size_t l = 0; l < data.size(); ++l) data[l] = t.leaves[l]->buffer().data();
+    return data;
+}
 
 // The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
 // inactive neighbours are unknown (NaN in the padded copy). Each leaf's list is sorted by voxel offset.
@@ -109,27 +118,29 @@ inline __m512d inverseCrossingSquares(const float* m) {
 InterfaceValues interfaceValues(const LeafTable& t, float h) {
     InterfaceValues out(t.leaves.size());
     const float unknown = std::numeric_limits<float>::quiet_NaN();
+    const std::vector<const float*> data = leafData(t);
+    std::vector<openvdb::util::NodeMask<3>> active(t.leaves.size());
+    for (std::size_t l = 0; l < active.size(); ++l) active[l] = t.leaves[l]->getValueMask();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.leaves.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
         PaddedLeaf block;
         std::array<std::pair<openvdb::Index, float>, kLeafVoxels> found;
         for (std::size_t l = r.begin(); l != r.end(); ++l) {
             block.load(
-                t, l, unknown,
-                [&](const Leaf& leaf, const float* values, int q, float* dst) {
-                    const int on = leaf.getValueMask().getWord<std::uint8_t>(openvdb::Index(q));
+                t, data, l, unknown,
+                [&](int n, const float* values, int q, float* dst) {
+                    const int on = active[std::size_t(n)].getWord<std::uint8_t>(openvdb::Index(q));
                     for (int z = 0; z < 8; ++z) dst[z] = on >> z & 1 ? values[q * 8 + z] : unknown;
                 },
-                [&](const Leaf& leaf, const float* values, int i) {
-                    return leaf.isValueOn(openvdb::Index(i)) ? values[i] : unknown;
+                [&](int n, const float* values, int i) {
+                    return active[std::size_t(n)].isOn(openvdb::Index(i)) ? values[i] : unknown;
                 });
             std::size_t count = 0;  // into `found`, then one allocation per leaf
             auto add = [&](openvdb::Index i, float phi, double sum) {
                 if (phi == 0 || sum > 0) found[count++] = {i, phi == 0 ? 0.f : std::copysign(float(h / std::sqrt(sum)), phi)};
             };
 #if defined(__AVX512F__)
-            const auto& active = t.leaves[l]->getValueMask();
             for (int row = 0; row < 64; ++row) {
-                const int on = active.getWord<std::uint8_t>(openvdb::Index(row));
+                const int on = active[l].getWord<std::uint8_t>(openvdb::Index(row));
                 if (on == 0) continue;
                 const float* m = &block.m[std::size_t(PaddedLeaf::at(row >> 3, row & 7, 0))];
                 alignas(64) double sum[8];
@@ -180,21 +191,30 @@ inline __m256 godunov8(__m256 a, __m256 b, __m256 c, __m256 h) {
 }
 #endif
 
-// One sweep over one leaf loaded into `block` (|φ|, unknown where not known yet): each free voxel takes Godunov's
-// update of its neighbours where that is below both the band and its own value, keeping φ's sign; returns
-// whether any voxel changed. With AVX2 a row of 8 voxels along z is updated at once from the values before the
-// row's update (Jacobi along z, Gauss–Seidel across rows, rows in reverse every other sweep): the bound on the
-// sweeps needed (redistanceNarrowBand) holds for Jacobi too, so the fixed point is the same, to rounding.
-bool sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::NodeMask<3>& free, float h, float band, bool reverse) {
+// The rows of a leaf beside the rows `rows` along x and y, and those rows (bit x·8 + y: the row along z at (x, y)).
+constexpr std::uint64_t kRowsAtY0 = 0x0101010101010101ull, kRowsAtY7 = 0x8080808080808080ull;
+inline std::uint64_t besideRows(std::uint64_t rows) {
+    return rows | rows << 8 | rows >> 8 | ((rows << 1) & ~kRowsAtY0) | ((rows >> 1) & ~kRowsAtY7);
+}
+
+// One sweep over the rows `dirty` (bit x·8 + y: the row of 8 voxels along z at (x, y)) of one leaf loaded into
+// `block` (|φ|, unknown where not known yet): each free voxel takes Godunov's update of its neighbours where that
+// is below both the band and its own value, keeping φ's sign; returns the rows in which a voxel changed. With AVX2
+// a row is updated at once from the values before the row's update (Jacobi along z, Gauss–Seidel across rows,
+// rows in reverse every other sweep): the bound on the sweeps needed (redistanceNarrowBand) holds for Jacobi too,
+// so the fixed point is the same, to rounding. A row left out must be one whose inputs have not changed since it
+// was last updated (its update would change nothing); the rows beside a changed row join `dirty`.
+std::uint64_t sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::NodeMask<3>& free, std::uint64_t dirty,
+                        float h, float band, bool reverse) {
     using P = PaddedLeaf;
-    bool changed = false;
+    std::uint64_t changed = 0;
 #if defined(__AVX2__)
     const __m256 vh = _mm256_set1_ps(h), vband = _mm256_set1_ps(band), sign = _mm256_set1_ps(-0.f);
     const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
     for (int k = 0; k < 64; ++k) {
         const int row = reverse ? 63 - k : k;  // (x, y) = (row / 8, row % 8); its voxels' offsets are row·8 + z
         const int word = free.getWord<std::uint8_t>(openvdb::Index(row));
-        if (word == 0) continue;
+        if (word == 0 || !(dirty >> row & 1)) continue;
         float* m = &block.m[std::size_t(P::at(row >> 3, row & 7, 0))];
         const __m256 own = _mm256_loadu_ps(m);
         const __m256 ax = _mm256_min_ps(_mm256_loadu_ps(m - P::kX), _mm256_loadu_ps(m + P::kX));
@@ -212,12 +232,13 @@ bool sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::NodeMask<3>& 
         float* p = phi + row * 8;
         const __m256 old = _mm256_loadu_ps(p);
         _mm256_storeu_ps(p, _mm256_blendv_ps(old, _mm256_or_ps(x, _mm256_and_ps(old, sign)), take));
-        changed = true;
+        changed |= std::uint64_t(1) << row;
+        dirty |= besideRows(std::uint64_t(1) << row);  // the rows after it in this sweep read its new values
     }
 #else
     for (int k = 0; k < kLeafVoxels; ++k) {
         const int i = reverse ? kLeafVoxels - 1 - k : k;
-        if (!free.isOn(openvdb::Index(i))) continue;
+        if (!free.isOn(openvdb::Index(i)) || !(dirty >> (i >> 3) & 1)) continue;
         const int b = P::at(i >> 6, (i >> 3) & 7, i & 7);
         const std::array<float, 3> a = {std::min(block.m[std::size_t(b - P::kX)], block.m[std::size_t(b + P::kX)]),
                                         std::min(block.m[std::size_t(b - P::kY)], block.m[std::size_t(b + P::kY)]),
@@ -225,21 +246,44 @@ bool sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::NodeMask<3>& 
         if (std::min({a[0], a[1], a[2]}) + h >= band) continue;  // nothing known close enough
         const float x = godunov(a, h);
         if (x < band && x < block.m[std::size_t(b)])
-            block.m[std::size_t(b)] = x, phi[i] = std::copysign(x, phi[i]), changed = true;
+            block.m[std::size_t(b)] = x, phi[i] = std::copysign(x, phi[i]), changed |= std::uint64_t(1) << (i >> 3),
+            dirty |= besideRows(std::uint64_t(1) << (i >> 3));
     }
 #endif
     return changed;
 }
 
+// The rows of leaf l whose inputs may have changed since they were last updated: those that changed, or that
+// border a changed row (in this leaf or a face neighbour), in the last sweep or so far in this one (`before` and
+// `now`, rows per leaf as in sweepLeaf). A row's inputs are its own voxels, the rows beside it along x and y, and
+// the end voxels of the rows at the same (x, y) in the ±z neighbours.
+std::uint64_t rowsToSweep(const LeafTable& t, const std::vector<std::uint64_t>& before, const std::vector<std::uint64_t>& now,
+                          std::size_t l) {
+    std::uint64_t d = besideRows(before[l]);
+    auto next = [&](int k) {
+        const int n = t.next[l][std::size_t(k)];
+        return n < 0 ? std::uint64_t(0) : before[std::size_t(n)] | now[std::size_t(n)];
+    };
+    d |= next(0) >> 56;               // its rows at x = 7 beside ours at x = 0
+    d |= next(1) << 56;               // its x = 0 beside our x = 7
+    d |= (next(2) & kRowsAtY7) >> 7;  // its y = 7 beside our y = 0
+    d |= (next(3) & kRowsAtY0) << 7;  // its y = 0 beside our y = 7
+    d |= next(4) | next(5);           // the same rows along z
+    return d;
+}
+
 // Gauss–Seidel sweeps of Godunov updates in place, leaf colour by leaf colour: the 8 colours of (x, y, z) leaf
 // parity, so that no two leaves swept at once share a face and the result does not depend on the threads. Each
-// leaf's voxels are visited in offset order (sweepLeaf), reversed every other sweep; a leaf none of whose face neighbours
-// (nor itself) changed in the last sweep is skipped. A value keeps its sign; its magnitude only decreases;
-// values ≥ band stay unknown (no value below the band depends on them). Returns whether any voxel changed.
-bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vector<openvdb::util::NodeMask<3>>& free,
+// leaf's voxels are visited in offset order (sweepLeaf), reversed every other sweep; a leaf none of whose face
+// neighbours (nor itself) changed in the last sweep is skipped, and so is each row whose inputs did not change
+// (rowsToSweep). A value keeps its sign; its magnitude only decreases; values ≥ band stay unknown (no value below
+// the band depends on them). `changed` holds each leaf's rows changed in the last sweep (all, before the first);
+// returns whether any voxel changed.
+bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vector<const float*>& data,
+           const std::vector<openvdb::util::NodeMask<3>>& free,
            const std::vector<std::vector<int>>& byColour, float h, float band, bool reverse,
-           std::vector<std::uint8_t>& changed) {
-    const std::vector<std::uint8_t> before = changed;
+           std::vector<std::uint64_t>& changed) {
+    const std::vector<std::uint64_t> before = changed;
     auto nearChange = [&](std::size_t l) {
         if (before[l]) return true;
         for (int n : t.next[l])
@@ -253,16 +297,18 @@ bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vec
                 const std::size_t l = std::size_t(colour[c]);
                 changed[l] = 0;
                 if (!nearChange(l) || free[l].isOff()) continue;
+                const std::uint64_t dirty = rowsToSweep(t, before, changed, l);
+                if (dirty == 0) continue;
                 block.load(
-                    t, l, kUnknown,
-                    [](const Leaf&, const float* values, int q, float* dst) {
+                    t, data, l, kUnknown,
+                    [](int, const float* values, int q, float* dst) {
                         for (int z = 0; z < 8; ++z) dst[z] = std::abs(values[q * 8 + z]);
                     },
-                    [](const Leaf&, const float* values, int i) { return std::abs(values[i]); });
-                if (sweepLeaf(block, values[l], free[l], h, band, reverse)) changed[l] = 1;
+                    [](int, const float* values, int i) { return std::abs(values[i]); });
+                changed[l] = sweepLeaf(block, values[l], free[l], dirty, h, band, reverse);
             }
         });
-    return std::find(changed.begin(), changed.end(), 1) != changed.end();
+    return std::any_of(changed.begin(), changed.end(), [](std::uint64_t rows) { return rows != 0; });
 }
 
 }  // namespace
@@ -291,8 +337,9 @@ void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
     const int maxSweeps = int(std::ceil(std::sqrt(3.0) * band / h)) + 1;
     std::vector<openvdb::util::NodeMask<3>> free(t.leaves.size());
     for (std::size_t l = 0; l < t.leaves.size(); ++l) free[l] = t.leaves[l]->getValueMask() & !frozen[l];
-    std::vector<std::uint8_t> changed(t.leaves.size(), 1);
-    for (int s = 0; s < maxSweeps && sweep(t, values, free, byColour, h, band, s % 2 == 1, changed); ++s) {
+    std::vector<std::uint64_t> changed(t.leaves.size(), ~std::uint64_t(0));
+    const std::vector<const float*> data(values.begin(), values.end());
+    for (int s = 0; s < maxSweeps && sweep(t, values, data, free, byColour, h, band, s % 2 == 1, changed); ++s) {
     }
     tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) {
         const Leaf& leaf = *t.leaves[l];
