@@ -170,7 +170,7 @@ void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::s
     constexpr std::uint32_t none = LevelSetPieces::kNone;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
     auto labelsOf = [&](int leaf) { return labels + std::size_t(leaf) * kLeafVoxels; };
-    auto phiOf = [&](int leaf) { return t.leaves[std::size_t(leaf)]->buffer().data(); };
+    auto phiOf = [&](int leaf) { return t.data[std::size_t(leaf)]; };
     const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     const int self = int(l);
     for (int q = 0; q < 64; ++q) {
@@ -222,7 +222,7 @@ void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::s
         for (int k = 0; k < 6; ++k) {
             const int n = neighbour(t, int(l), i, k);
             if (n < 0 || labels[std::size_t(n)] == none) continue;
-            const float a = std::abs(t.leaves[std::size_t(n / kLeafVoxels)]->buffer().data()[n % kLeafVoxels]);
+            const float a = std::abs(t.data[std::size_t(n / kLeafVoxels)][n % kLeafVoxels]);
             if (a < closest) closest = a, label = labels[std::size_t(n)];
         }
         if (label != none) out.push_back({i, label});
@@ -300,12 +300,12 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
         auto acc = grid_.getConstAccessor();
         for (std::size_t l = r.begin(); l != r.end(); ++l) {
             const Leaf& leaf = *table_.leaves[l];
-            const float* phi = leaf.buffer().data();
+            const float* phi = table_.data[l];
             // φ of the face neighbour of voxel i in direction k: from the leaf buffers, the tree only where there is
             // no leaf (a tile or the background), so the values are those the accessor gives.
             const auto phiBeside = [&](int i, const openvdb::Coord& c, int k) {
                 const int n = neighbour(table_, int(l), i, k);
-                if (n >= 0) return table_.leaves[std::size_t(n / kLeafVoxels)]->buffer().data()[n % kLeafVoxels];
+                if (n >= 0) return table_.data[std::size_t(n / kLeafVoxels)][n % kLeafVoxels];
                 openvdb::Coord b = c;
                 b[k >> 1] += (k & 1) ? 1 : -1;
                 return acc.getValue(b);

@@ -49,18 +49,17 @@ struct PaddedLeaf {
     std::array<float, 1000> m;
 
     // The 12 edges and 8 corners of the padding are never read (a face-neighbour stencil never leaves a face), so
-    // they are not written. data[n] is leaf n's buffer; row(n, values, q, dst) writes row q (voxels q·8 … q·8 + 7,
-    // along z) of leaf n with buffer `values` to dst[0 … 7]; voxel(n, values, i) gives its voxel i. Rows along z
-    // stay contiguous in the padded copy, so the leaf itself and its ±x and ±y faces are copied a row at a time;
-    // the ±z faces voxel by voxel. The buffers come from a flat table, not through each leaf node: most of a
-    // sweep's time went in those scattered reads.
+    // they are not written. row(n, values, q, dst) writes row q (voxels q·8 … q·8 + 7, along z) of leaf n with
+    // buffer `values` (t.data[n]) to dst[0 … 7]; voxel(n, values, i) gives its voxel i. Rows along z stay
+    // contiguous in the padded copy, so the leaf itself and its ±x and ±y faces are copied a row at a time; the ±z
+    // faces voxel by voxel.
     template <class Row, class Voxel>
-    void load(const LeafTable& t, const std::vector<const float*>& data, std::size_t l, float missing, Row row, Voxel voxel) {
+    void load(const LeafTable& t, std::size_t l, float missing, Row row, Voxel voxel) {
         const int self = int(l);
-        for (int q = 0; q < 64; ++q) row(self, data[l], q, &m[std::size_t(at(q >> 3, q & 7, 0))]);
+        for (int q = 0; q < 64; ++q) row(self, t.data[l], q, &m[std::size_t(at(q >> 3, q & 7, 0))]);
         for (int k = 0; k < 6; ++k) {
             const int n = t.next[l][std::size_t(k)];
-            const float* values = n < 0 ? nullptr : data[std::size_t(n)];
+            const float* values = n < 0 ? nullptr : t.data[std::size_t(n)];
             const int axis = k >> 1, up = (k & 1) ? 1 : -1, side = up > 0 ? 0 : 7;  // the neighbour's touching layer
             for (int a = 0; a < 8; ++a) {
                 if (axis == 2) {
@@ -76,13 +75,6 @@ struct PaddedLeaf {
         }
     }
 };
-
-// Each leaf's buffer, as a flat table (PaddedLeaf::load).
-std::vector<const float*> leafData(const LeafTable& t) {
-    std::vector<const float*> data(t.leaves.size());
-    for (std::size_t l = 0; l < data.size(); ++l) data[l] = t.leaves[l]->buffer().data();
-    return data;
-}
 
 // The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
 // inactive neighbours are unknown (NaN in the padded copy). Each leaf's list is sorted by voxel offset.
@@ -118,7 +110,6 @@ inline __m512d inverseCrossingSquares(const float* m) {
 InterfaceValues interfaceValues(const LeafTable& t, float h) {
     InterfaceValues out(t.leaves.size());
     const float unknown = std::numeric_limits<float>::quiet_NaN();
-    const std::vector<const float*> data = leafData(t);
     std::vector<openvdb::util::NodeMask<3>> active(t.leaves.size());
     for (std::size_t l = 0; l < active.size(); ++l) active[l] = t.leaves[l]->getValueMask();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.leaves.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -126,7 +117,7 @@ InterfaceValues interfaceValues(const LeafTable& t, float h) {
         std::array<std::pair<openvdb::Index, float>, kLeafVoxels> found;
         for (std::size_t l = r.begin(); l != r.end(); ++l) {
             block.load(
-                t, data, l, unknown,
+                t, l, unknown,
                 [&](int n, const float* values, int q, float* dst) {
                     const int on = active[std::size_t(n)].getWord<std::uint8_t>(openvdb::Index(q));
                     for (int z = 0; z < 8; ++z) dst[z] = on >> z & 1 ? values[q * 8 + z] : unknown;
@@ -279,8 +270,7 @@ std::uint64_t rowsToSweep(const LeafTable& t, const std::vector<std::uint64_t>& 
 // (rowsToSweep). A value keeps its sign; its magnitude only decreases; values ≥ band stay unknown (no value below
 // the band depends on them). `changed` holds each leaf's rows changed in the last sweep (all, before the first);
 // returns whether any voxel changed.
-bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vector<const float*>& data,
-           const std::vector<openvdb::util::NodeMask<3>>& free,
+bool sweep(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& free,
            const std::vector<std::vector<int>>& byColour, float h, float band, bool reverse,
            std::vector<std::uint64_t>& changed) {
     const std::vector<std::uint64_t> before = changed;
@@ -300,12 +290,12 @@ bool sweep(const LeafTable& t, const std::vector<float*>& values, const std::vec
                 const std::uint64_t dirty = rowsToSweep(t, before, changed, l);
                 if (dirty == 0) continue;
                 block.load(
-                    t, data, l, kUnknown,
+                    t, l, kUnknown,
                     [](int, const float* values, int q, float* dst) {
                         for (int z = 0; z < 8; ++z) dst[z] = std::abs(values[q * 8 + z]);
                     },
                     [](int, const float* values, int i) { return std::abs(values[i]); });
-                changed[l] = sweepLeaf(block, values[l], free[l], dirty, h, band, reverse);
+                changed[l] = sweepLeaf(block, t.data[l], free[l], dirty, h, band, reverse);
             }
         });
     return std::any_of(changed.begin(), changed.end(), [](std::uint64_t rows) { return rows != 0; });
@@ -320,7 +310,7 @@ void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
     const InterfaceValues onInterface = interfaceValues(t, h);
     // In place: the interface voxels take their distances (and are frozen), every other voxel of a leaf, active
     // or not, becomes ±unknown (inactive voxels are read as unknown and restored at the end).
-    std::vector<float*> values(t.leaves.size());
+    const std::vector<float*>& values = t.data;
     std::vector<openvdb::util::NodeMask<3>> frozen(t.leaves.size());
     std::vector<std::vector<int>> byColour(8);
     for (std::size_t l = 0; l < t.leaves.size(); ++l) {
@@ -328,7 +318,6 @@ void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
         byColour[std::size_t((o.x() & 1) | (o.y() & 1) << 1 | (o.z() & 1) << 2)].push_back(int(l));
     }
     tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) {
-        values[l] = t.leaves[l]->buffer().data();
         for (int i = 0; i < kLeafVoxels; ++i) values[l][i] = std::copysign(kUnknown, values[l][i]);
         for (const auto& [i, d] : onInterface[l]) values[l][i] = d, frozen[l].setOn(i);
     });
@@ -338,8 +327,7 @@ void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
     std::vector<openvdb::util::NodeMask<3>> free(t.leaves.size());
     for (std::size_t l = 0; l < t.leaves.size(); ++l) free[l] = t.leaves[l]->getValueMask() & !frozen[l];
     std::vector<std::uint64_t> changed(t.leaves.size(), ~std::uint64_t(0));
-    const std::vector<const float*> data(values.begin(), values.end());
-    for (int s = 0; s < maxSweeps && sweep(t, values, data, free, byColour, h, band, s % 2 == 1, changed); ++s) {
+    for (int s = 0; s < maxSweeps && sweep(t, free, byColour, h, band, s % 2 == 1, changed); ++s) {
     }
     tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) {
         const Leaf& leaf = *t.leaves[l];

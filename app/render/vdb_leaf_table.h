@@ -20,6 +20,9 @@ constexpr int kLeafVoxels = int(Leaf::SIZE);  // 8³, offset = x·64 + y·8 + z 
 // −1 where there is no leaf).
 struct LeafTable {
     std::vector<Leaf*> leaves;
+    // Each leaf's value buffer (leaves[l]->buffer().data()): the passes read their neighbours' values from this
+    // flat table, as going through each scattered leaf node costs a cache miss more per leaf.
+    std::vector<float*> data;
     std::vector<std::array<int, 6>> next;
     std::vector<std::pair<openvdb::Coord, int>> byOrigin;  // sorted
 
@@ -34,6 +37,8 @@ struct LeafTable {
 inline LeafTable leafTable(openvdb::FloatTree& tree) {
     LeafTable t;
     for (auto leaf = tree.beginLeaf(); leaf; ++leaf) t.leaves.push_back(leaf.getLeaf());
+    t.data.resize(t.leaves.size());
+    for (std::size_t l = 0; l < t.leaves.size(); ++l) t.data[l] = t.leaves[l]->buffer().data();
     t.byOrigin.resize(t.leaves.size());
     for (std::size_t l = 0; l < t.leaves.size(); ++l) t.byOrigin[l] = {t.leaves[l]->origin(), int(l)};
     std::sort(t.byOrigin.begin(), t.byOrigin.end());
