@@ -3,7 +3,6 @@
 #include "app/render/level_set_pieces.h"
 #include "app/render/redistance.h"
 
-#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -203,6 +202,16 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
     return mask;
 }
 
+// The level set's background becomes band: the root's, and its inactive tiles by sign (what OpenVDB's
+// changeLevelSetBackground does at the root). Below the root it need not: the signed flood fill that follows
+// rewrites every inactive value of the nodes and leaves from the signs of the active ones, so that tool's pass over
+// every leaf (a fifth of a trim) would only be overwritten.
+void setRootBackground(openvdb::FloatTree& tree, float band) {
+    auto& root = tree.root();
+    for (auto it = root.beginValueOff(); it; ++it) it.setValue(*it < 0 ? -band : band);
+    root.setBackground(band, false);
+}
+
 // Keeps the voxels within `band` of the zero crossing active; the rest become ±band, signs filled inwards. A leaf
 // left with no active voxel is filled with the sign of those it had (the flood fill would take the sign of its
 // first voxel, which may never have been active: the band mask's leaves where it ends inside the water).
@@ -216,7 +225,7 @@ void trimToBand(openvdb::FloatGrid& grid, float band) {
             if (sign != 0 && leaf->isEmpty()) leaf->fill(sign * band, false);
         }
     });
-    openvdb::tools::changeLevelSetBackground(grid.tree(), band);
+    setRootBackground(grid.tree(), band);
     openvdb::tools::signedFloodFill(grid.tree());
     openvdb::tools::pruneLevelSet(grid.tree());
 }
