@@ -347,17 +347,19 @@ openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, doub
     if (p.size == 0) {
         grid = openvdb::createLevelSet<openvdb::FloatGrid>(dx, halfWidth);
     } else {
-        const CellIndex cells(p, R);
         const auto xf = openvdb::math::Transform::createLinearTransform(dx);
         // The largest volume offset (m): zhu_bridson's lone particle needs −0.26 r (r̄ = 1.5 r down to the radius of
         // (2r)³).
         const double maxOffset = 0.5 * p.radius;
         const float wideBand = float(band + maxOffset);  // so that the offset band still spans ±band
-        // Outwards the mask must reach `reach` plus the wide band beyond a seed's voxel.
-        const int voxels = int(std::ceil((reach + wideBand) / dx)) + 1;
-        std::vector<char> seeds;
-        const auto mask = bandMask(p, cells, *xf, R / p.radius, voxels, seeds);
-        grid = phi(cells, *mask, seeds, wideBand);
+        {  // the cell index and the mask are freed before the later stages' peak
+            const CellIndex cells(p, R);
+            // Outwards the mask must reach `reach` plus the wide band beyond a seed's voxel.
+            const int voxels = int(std::ceil((reach + wideBand) / dx)) + 1;
+            std::vector<char> seeds;
+            const auto mask = bandMask(p, cells, *xf, R / p.radius, voxels, seeds);
+            grid = phi(cells, *mask, seeds, wideBand);
+        }
         // The raw φ is not a distance: solve |∇φ| = 1 from the zero crossing over the active voxels, without
         // moving the crossing and without a surface where the mask ends inside.
         redistanceNarrowBand(*grid, wideBand);
