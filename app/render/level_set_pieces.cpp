@@ -18,8 +18,8 @@ using namespace vdb_leaves;
 
 namespace {
 
-// Union–find whose root is the least member, so the labels do not depend on the order of the unions; over any
-// random-access container of indices (a leaf's 512 voxels in 16 bits, or all the leaves' components and tiles).
+// Union–find whose root is the least member, so the labels do not depend on the order of the unions; over a
+// random-access container of indices (all the leaves' components and the tiles).
 template <class Parents>
 struct DisjointSets {
     using Index = typename Parents::value_type;
@@ -42,22 +42,42 @@ using Internal2 = Internal1::ChildNodeType;
 constexpr int kTileDim[3] = {int(Internal1::DIM), int(Internal2::DIM), int(Leaf::DIM)};
 
 // Components of φ < 0 inside one leaf (face neighbours), numbered from 0 in voxel order; kNone where φ ≥ 0.
-// Returns the count.
+// Returns the count. As bits (word x holds (y, z) at bit 8y + z): each component grows from the least voxel not yet
+// taken, one face step at a time within the negative voxels, so the components come in the order of their least
+// voxels.
 std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label) {
-    DisjointSets<std::array<std::uint16_t, kLeafVoxels>> sets;
-    std::iota(sets.parent.begin(), sets.parent.end(), std::uint16_t(0));
+    using Word = std::uint64_t;
+    constexpr Word notZ0 = 0xFEFEFEFEFEFEFEFEull, notZ7 = 0x7F7F7F7F7F7F7F7Full;
     const float* phi = leaf.buffer().data();
-    for (int i = 0; i < kLeafVoxels; ++i)
-        for (int s : kOffsetStride)
-            if (phi[i] < 0 && (i / s) % 8 != 0 && phi[i - s] < 0) sets.unite(std::uint16_t(i), std::uint16_t(i - s));
+    std::array<Word, 8> negative{}, left;
+    for (int i = 0; i < kLeafVoxels; ++i) negative[std::size_t(i >> 6)] |= Word(phi[i] < 0) << (i & 63);
+    left = negative;
+    std::fill(label, label + kLeafVoxels, LevelSetPieces::kNone);
     std::uint32_t n = 0;
-    for (int i = 0; i < kLeafVoxels; ++i) {
-        if (!(phi[i] < 0)) {
-            label[i] = LevelSetPieces::kNone;
+    for (std::size_t x0 = 0; x0 < 8;) {
+        if (left[x0] == 0) {
+            ++x0;
             continue;
         }
-        const int root = sets.find(std::uint16_t(i));
-        label[i] = root == i ? n++ : label[root];  // a root precedes its members
+        std::array<Word, 8> part{};
+        part[x0] = left[x0] & (~left[x0] + 1);  // the least voxel left
+        for (bool grew = true; grew;) {
+            grew = false;
+            for (std::size_t x = 0; x < 8; ++x) {
+                const Word w = part[x];
+                Word g = w | ((w << 1) & notZ0) | ((w >> 1) & notZ7) | (w << 8) | (w >> 8);
+                if (x > 0) g |= part[x - 1];
+                if (x < 7) g |= part[x + 1];
+                g &= negative[x];
+                grew = grew || g != w;
+                part[x] = g;
+            }
+        }
+        for (std::size_t x = 0; x < 8; ++x) {
+            left[x] &= ~part[x];
+            for (Word w = part[x]; w; w &= w - 1) label[x * 64 + std::size_t(__builtin_ctzll(w))] = n;
+        }
+        ++n;
     }
     return n;
 }
