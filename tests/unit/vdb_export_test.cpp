@@ -14,9 +14,12 @@
 
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
+
 #include <sys/wait.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -440,6 +443,32 @@ TEST(Preview, AMeshInItsTriangleTreeDrawsWhatItsTrianglesTestedOneByOneDraw) {
         for (Vec3d& v : t) v += Vec3d(-0.3, 0.1, 0);
     EXPECT_EQ(renderPreview(water.get(), {moved}, cam, 96, 54, &kept).rgb, renderPreview(water.get(), {moved}, cam, 96, 54).rgb);
     EXPECT_NE(renderPreview(water.get(), {moved}, cam, 96, 54, &kept).rgb, tree.rgb);
+}
+
+TEST(VdbSurface, TheFieldSurfaceIsTheSameBitForBitOnOneAndTwoThreads) {
+    // The default surface's stages run over leaves and cells in parallel (cell index, band mask, φ, redistancing,
+    // pieces and their volume offsets); each sums in a fixed order, so the thread count must not show in a bit.
+    // A block with a splash above it: one piece with a free surface, drops and their narrow bands.
+    Particles p = block(12, 8, 12);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-0.06, 0.06);
+    for (int i = 0; i < 600; ++i) p.add(Vec3d(0.13 + u(rng), 0.12 + u(rng), 0.13 + u(rng)));
+    VdbSettings s;
+    ASSERT_EQ(s.surface.method, "zhu_bridson");
+    auto surfaceOn = [&](int threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+        return buildSurface(p.view(), s.surface);
+    };
+    const openvdb::FloatGrid::Ptr one = surfaceOn(1), two = surfaceOn(2);
+    ASSERT_GT(one->activeVoxelCount(), 10000u);
+    EXPECT_EQ(one->activeVoxelCount(), two->activeVoxelCount());
+    std::size_t differ = 0;
+    auto acc = two->getConstAccessor();
+    for (auto v = one->cbeginValueOn(); v; ++v) {
+        const float a = *v, b = acc.getValue(v.getCoord());
+        differ += std::memcmp(&a, &b, sizeof a) != 0 || !acc.isValueOn(v.getCoord());
+    }
+    EXPECT_EQ(differ, 0u) << "active voxels whose value or state differs between one and two threads";
 }
 
 TEST(VdbFile, TheSameStateGivesTheSameBytesApartFromTheFileUuid) {
