@@ -321,8 +321,70 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
         for (std::size_t l = r.begin(); l != r.end(); ++l) {
             const Leaf& leaf = *table_.leaves[l];
             const float* phi = table_.data[l];
-            // φ of the face neighbour of voxel i in direction k: from the leaf buffers, the tree only where there is
-            // no leaf (a tile or the background), so the values are those the accessor gives.
+            // Voxel i's share: δ(φ/dx) |∇φ| and δ(φ/dx) (x · ∇φ), x in voxels, with the gradient g from central
+            // differences, g_a = (φ(i + e_a) − φ(i − e_a)) / 2dx.
+            auto& sums = perLeaf[l];
+            auto add = [&](std::uint32_t label, double x, double xg, double g2) {
+                const double dd = 0.5 / eps * (1 + std::cos(openvdb::math::pi<double>() / eps * x));
+                if (sums.empty() || sums.back().first != label) {
+                    auto it = std::find_if(sums.begin(), sums.end(), [&](const auto& s) { return s.first == label; });
+                    if (it == sums.end()) sums.push_back({label, Measure{}});
+                    else std::iter_swap(it, sums.end() - 1);
+                }
+                sums.back().second.area += dd * std::sqrt(g2);
+                sums.back().second.volume += dd * xg;
+            };
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+            // A row of 8 voxels along z at a time; the six neighbouring rows from the leaf buffers, the tree only
+            // where there is no leaf (a tile or the background), so the values are those the accessor gives.
+            const openvdb::Coord o = leaf.origin();
+            auto rowBeside = [&](int q, int k, float* out) {
+                const int x = q >> 3, y = q & 7, axis = k >> 1;
+                const bool up = k & 1;
+                const openvdb::Coord step(axis == 0 ? (up ? 1 : -1) : 0, axis == 1 ? (up ? 1 : -1) : 0, axis == 2 ? (up ? 1 : -1) : 0);
+                if (axis < 2) {
+                    const int c = axis == 0 ? x : y;
+                    int n = int(l), row = q + (up ? 1 : -1) * (axis == 0 ? 8 : 1);
+                    if (up ? c == 7 : c == 0)
+                        n = table_.next[l][std::size_t(k)], row = axis == 0 ? (up ? 0 : 56) + y : x * 8 + (up ? 0 : 7);
+                    if (n >= 0) std::copy_n(table_.data[std::size_t(n)] + row * 8, 8, out);
+                    else
+                        for (int z = 0; z < 8; ++z) out[z] = acc.getValue(o + openvdb::Coord(x, y, z) + step);
+                    return;
+                }
+                const int edge = up ? 7 : 0, from = up ? 0 : 7;  // the lane beyond the leaf's face, its voxel there
+                for (int z = 0; z < 8; ++z)
+                    if (z != edge) out[z] = phi[q * 8 + z + (up ? 1 : -1)];
+                const int n = table_.next[l][std::size_t(k)];
+                out[edge] = n >= 0 ? table_.data[std::size_t(n)][q * 8 + from] : acc.getValue(o + openvdb::Coord(x, y, edge) + step);
+            };
+            const __m512d vdx = _mm512_set1_pd(dx), twoDx = _mm512_set1_pd(dx + dx);
+            const __m512d lanes = _mm512_set_pd(7, 6, 5, 4, 3, 2, 1, 0);
+            for (int q = 0; q < 64; ++q) {
+                const int on = leaf.getValueMask().getWord<std::uint8_t>(openvdb::Index(q));
+                if (on == 0) continue;
+                const std::uint32_t* label = &labels_[l * kLeafVoxels + std::size_t(q) * 8];
+                const __mmask8 labelled = _mm256_cmpneq_epi32_mask(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(label)),
+                                                                   _mm256_set1_epi32(int(kNone)));
+                const __m512d x = _mm512_div_pd(_mm512_cvtps_pd(_mm256_loadu_ps(phi + q * 8)), vdx);
+                const __mmask8 take = __mmask8(on) & labelled & _mm512_cmp_pd_mask(_mm512_abs_pd(x), _mm512_set1_pd(eps), _CMP_LE_OQ);
+                if (take == 0) continue;
+                const __m512d c[3] = {_mm512_set1_pd(o.x() + (q >> 3)), _mm512_set1_pd(o.y() + (q & 7)),
+                                      _mm512_add_pd(_mm512_set1_pd(o.z()), lanes)};
+                __m512d xg = _mm512_setzero_pd(), g2 = _mm512_setzero_pd();
+                for (int a = 0; a < 3; ++a) {
+                    float below[8], above[8];
+                    rowBeside(q, 2 * a, below), rowBeside(q, 2 * a + 1, above);
+                    const __m512d g = _mm512_div_pd(_mm512_sub_pd(_mm512_cvtps_pd(_mm256_loadu_ps(above)),
+                                                                  _mm512_cvtps_pd(_mm256_loadu_ps(below))), twoDx);
+                    xg = _mm512_fmadd_pd(g, c[a], xg), g2 = _mm512_fmadd_pd(g, g, g2);
+                }
+                alignas(64) double xs[8], xgs[8], g2s[8];
+                _mm512_store_pd(xs, x), _mm512_store_pd(xgs, xg), _mm512_store_pd(g2s, g2);
+                for (int z = 0; z < 8; ++z)
+                    if (take >> z & 1) add(label[z], xs[z], xgs[z], g2s[z]);
+            }
+#else
             const auto phiBeside = [&](int i, const openvdb::Coord& c, int k) {
                 const int n = neighbour(table_, int(l), i, k);
                 if (n >= 0) return table_.data[std::size_t(n / kLeafVoxels)][n % kLeafVoxels];
@@ -335,22 +397,15 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 const std::uint32_t label = labels_[l * kLeafVoxels + std::size_t(i)];
                 const double x = phi[i] / dx;
                 if (label == kNone || std::abs(x) > eps) continue;
-                const double dd = 0.5 / eps * (1 + std::cos(openvdb::math::pi<double>() / eps * x));
                 const openvdb::Coord c = leaf.offsetToGlobalCoord(openvdb::Index(i));
-                double g[3], xg = 0, g2 = 0;
+                double xg = 0, g2 = 0;
                 for (int a = 0; a < 3; ++a) {
-                    g[a] = (double(phiBeside(i, c, 2 * a + 1)) - double(phiBeside(i, c, 2 * a))) / (2 * dx);
-                    xg += g[a] * c[a], g2 += g[a] * g[a];
+                    const double g = (double(phiBeside(i, c, 2 * a + 1)) - double(phiBeside(i, c, 2 * a))) / (2 * dx);
+                    xg += g * c[a], g2 += g * g;
                 }
-                auto& sums = perLeaf[l];
-                if (sums.empty() || sums.back().first != label) {
-                    auto it = std::find_if(sums.begin(), sums.end(), [&](const auto& s) { return s.first == label; });
-                    if (it == sums.end()) sums.push_back({label, Measure{}});
-                    else std::iter_swap(it, sums.end() - 1);
-                }
-                sums.back().second.area += dd * std::sqrt(g2);
-                sums.back().second.volume += dd * xg;
+                add(label, x, xg, g2);
             }
+#endif
         }
     });
     std::vector<Measure> out(count_);
