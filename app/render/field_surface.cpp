@@ -2,6 +2,7 @@
 
 #include "app/render/level_set_pieces.h"
 #include "app/render/redistance.h"
+#include "app/render/vdb_leaf_table.h"
 
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
@@ -135,6 +136,43 @@ void kernelSums(const CellIndex::Candidates& c, const V3& x, double invR2, doubl
     }
 }
 
+// The leaves the steps can reach are created first (the seeds' leaves and their 26 neighbours, while cube +
+// diamond < 8), then each step is one pass over all of them, a cube step as one pass per axis: OpenVDB's own
+// steps each change the tree's topology and took most of the band mask's time.
+void dilateMask(openvdb::MaskGrid& mask, int cube, int diamond) {
+    using namespace vdb_leaves;
+    using MaskLeaf = openvdb::MaskTree::LeafNodeType;
+    auto& tree = mask.tree();
+    if (cube + diamond >= int(MaskLeaf::DIM)) {
+        openvdb::tools::dilateActiveValues(tree, cube, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+        openvdb::tools::dilateActiveValues(tree, diamond, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
+        return;
+    }
+    std::vector<Coord> seeded;
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) seeded.push_back(leaf->origin());
+    const int d = int(MaskLeaf::DIM);
+    for (const Coord& o : seeded)
+        for (int i = -1; i <= 1; ++i)
+            for (int j = -1; j <= 1; ++j)
+                for (int k = -1; k <= 1; ++k) tree.touchLeaf(o + Coord(i * d, j * d, k * d));
+    std::vector<MaskLeaf*> leaves;
+    for (auto leaf = tree.beginLeaf(); leaf; ++leaf) leaves.push_back(leaf.getLeaf());
+    LeafOrigins byOrigin;
+    FaceNeighbours next;
+    faceNeighbours(leaves, byOrigin, next);
+    std::vector<LeafMask> bits(leaves.size()), step(leaves.size());
+    for (std::size_t l = 0; l < leaves.size(); ++l) bits[l] = leaves[l]->getValueMask();
+    auto pass = [&](auto dilate) {
+        tbb::parallel_for(std::size_t(0), leaves.size(), [&](std::size_t l) { step[l] = dilate(l); });
+        bits.swap(step);
+    };
+    for (int s = 0; s < cube; ++s)
+        for (int axis = 0; axis < 3; ++axis) pass([&](std::size_t l) { return axisDilation(next, bits, l, axis); });
+    for (int s = 0; s < diamond; ++s) pass([&](std::size_t l) { return faceDilation(next, bits, l); });
+    for (std::size_t l = 0; l < leaves.size(); ++l) leaves[l]->setValueMask(bits[l]);
+    openvdb::tools::pruneInactive(tree);  // the leaves the steps did not reach
+}
+
 namespace {
 
 // A dilation that covers the ball of n voxels with the fewest voxels: `cube` steps over the 26 neighbours (a cube
@@ -196,9 +234,7 @@ openvdb::MaskGrid::Ptr bandMask(const ParticleView& p, const CellIndex& cells, c
     for (std::size_t i = 0; i < p.size; ++i)
         if (seed[i]) acc.setValueOn(xf.worldToIndexCellCentered(cells.position(i)));
     const auto [cube, diamond] = ballDilation(voxels);
-    openvdb::tools::dilateActiveValues(mask->tree(), cube, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                       openvdb::tools::IGNORE_TILES);
-    openvdb::tools::dilateActiveValues(mask->tree(), diamond, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
+    dilateMask(*mask, cube, diamond);
     return mask;
 }
 

@@ -126,6 +126,11 @@ double fullLatticeSum(double Rr);
 // Σ_j k(|x_j − x| / R) and Σ_j k(…) (x_j − x) over the candidates (R⁻² = invR2, m⁻²).
 void kernelSums(const CellIndex::Candidates& c, const V3& x, double invR2, double& sum, V3& moment);
 
+// The same voxels as OpenVDB's dilateActiveValues by `cube` steps over the 26 neighbours (NN_FACE_EDGE_VERTEX)
+// and then `diamond` over the 6 face neighbours (NN_FACE), IGNORE_TILES, for a mask without active tiles; as bit
+// operations on its leaves, in parallel.
+void dilateMask(openvdb::MaskGrid& mask, int cube, int diamond);
+
 // A grid with the mask's voxels active, background +band (m): what a φ stage fills, leaf by leaf.
 openvdb::FloatGrid::Ptr gridOnMask(const openvdb::MaskGrid& mask, float band);
 

@@ -155,32 +155,6 @@ void LevelSetPieces::labelInside() {
 
 namespace {
 
-// The voxels of leaf l with a face neighbour in `from` (per leaf, as bits: word x holds (y, z) at bit 8y + z),
-// the neighbours in the six face-adjacent leaves included.
-openvdb::util::NodeMask<3> faceDilation(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& from,
-                                         std::size_t l) {
-    using Word = openvdb::util::NodeMask<3>::Word;
-    constexpr Word notZ0 = 0xFEFEFEFEFEFEFEFEull, notZ7 = 0x7F7F7F7F7F7F7F7Full, z0 = 0x0101010101010101ull;
-    const openvdb::util::NodeMask<3>& f = from[l];
-    const openvdb::util::NodeMask<3>* next[6];
-    for (int k = 0; k < 6; ++k) next[k] = t.next[l][std::size_t(k)] < 0 ? nullptr : &from[std::size_t(t.next[l][std::size_t(k)])];
-    openvdb::util::NodeMask<3> d;
-    for (openvdb::Index x = 0; x < 8; ++x) {
-        const Word w = f.getWord<Word>(x);
-        Word out = ((w << 1) & notZ0) | ((w >> 1) & notZ7) | (w << 8) | (w >> 8);
-        if (x > 0) out |= f.getWord<Word>(x - 1);
-        else if (next[0]) out |= next[0]->getWord<Word>(7);
-        if (x < 7) out |= f.getWord<Word>(x + 1);
-        else if (next[1]) out |= next[1]->getWord<Word>(0);
-        if (next[2]) out |= next[2]->getWord<Word>(x) >> 56;             // its row y = 7 beside our y = 0
-        if (next[3]) out |= next[3]->getWord<Word>(x) << 56;             // its row y = 0 beside our y = 7
-        if (next[4]) out |= (next[4]->getWord<Word>(x) >> 7) & z0;       // its z = 7 beside our z = 0
-        if (next[5]) out |= (next[5]->getWord<Word>(x) & z0) << 7;       // its z = 0 beside our z = 7
-        d.getWord<Word>(x) = out;
-    }
-    return d;
-}
-
 // The label of each candidate voxel of leaf l (bits of `candidates`) that has a labelled face neighbour: that of
 // the neighbour with the least |φ|, the first of −x, +x, −y, +y, −z, +z on a tie. Appends (offset, label) to `out`
 // in offset order. With AVX-512 a row of 8 voxels along z at once: along x and y a row's neighbours are one row
@@ -271,7 +245,7 @@ void LevelSetPieces::labelBand() {
         tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
             found[l].clear();
             if (pending[l].isOff()) return;
-            labelFromNeighbours(table_, labels_.get(), l, pending[l] & faceDilation(table_, fresh, l), found[l]);
+            labelFromNeighbours(table_, labels_.get(), l, pending[l] & faceDilation(table_.next, fresh, l), found[l]);
         });
         tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {  // each leaf writes only its own labels and bits
             fresh[l].setOff();

@@ -16,22 +16,41 @@ namespace swirl::vdb_leaves {
 using Leaf = openvdb::FloatTree::LeafNodeType;
 constexpr int kLeafVoxels = int(Leaf::SIZE);  // 8³, offset = x·64 + y·8 + z (OpenVDB's coordToOffset)
 
-// The leaves in the tree's order and, per leaf, the indices of its six face neighbours (−x, +x, −y, +y, −z, +z;
-// −1 where there is no leaf).
+using LeafMask = openvdb::util::NodeMask<3>;  // a leaf's voxels as bits: word x holds (y, z) at bit 8y + z
+using FaceNeighbours = std::vector<std::array<int, 6>>;  // per leaf: −x, +x, −y, +y, −z, +z (−1 where none)
+using LeafOrigins = std::vector<std::pair<openvdb::Coord, int>>;  // (origin, leaf index), sorted
+
+// The index of the leaf of `byOrigin` holding voxel ijk, or −1.
+inline int findLeaf(const LeafOrigins& byOrigin, const openvdb::Coord& ijk) {
+    const openvdb::Coord o = ijk & ~(Leaf::DIM - 1);
+    auto it = std::lower_bound(byOrigin.begin(), byOrigin.end(), std::make_pair(o, -1));
+    return it != byOrigin.end() && it->first == o ? it->second : -1;
+}
+
+// Each leaf's six face neighbours, from the leaves' origins (any leaf type of 8³ voxels).
+template <class LeafT>
+void faceNeighbours(const std::vector<LeafT*>& leaves, LeafOrigins& byOrigin, FaceNeighbours& next) {
+    byOrigin.resize(leaves.size());
+    for (std::size_t l = 0; l < leaves.size(); ++l) byOrigin[l] = {leaves[l]->origin(), int(l)};
+    std::sort(byOrigin.begin(), byOrigin.end());
+    const int d = int(Leaf::DIM);
+    const openvdb::Coord step[6] = {{-d, 0, 0}, {d, 0, 0}, {0, -d, 0}, {0, d, 0}, {0, 0, -d}, {0, 0, d}};
+    next.resize(leaves.size());
+    for (std::size_t l = 0; l < leaves.size(); ++l)
+        for (int k = 0; k < 6; ++k) next[l][std::size_t(k)] = findLeaf(byOrigin, leaves[l]->origin() + step[k]);
+}
+
+// The leaves in the tree's order and, per leaf, the indices of its six face neighbours.
 struct LeafTable {
     std::vector<Leaf*> leaves;
     // Each leaf's value buffer (leaves[l]->buffer().data()): the passes read their neighbours' values from this
     // flat table, as going through each scattered leaf node costs a cache miss more per leaf.
     std::vector<float*> data;
-    std::vector<std::array<int, 6>> next;
-    std::vector<std::pair<openvdb::Coord, int>> byOrigin;  // sorted
+    FaceNeighbours next;
+    LeafOrigins byOrigin;
 
     // The index of the leaf holding voxel ijk, or −1.
-    int find(const openvdb::Coord& ijk) const {
-        const openvdb::Coord o = ijk & ~(Leaf::DIM - 1);
-        auto it = std::lower_bound(byOrigin.begin(), byOrigin.end(), std::make_pair(o, -1));
-        return it != byOrigin.end() && it->first == o ? it->second : -1;
-    }
+    int find(const openvdb::Coord& ijk) const { return findLeaf(byOrigin, ijk); }
 };
 
 inline LeafTable leafTable(openvdb::FloatTree& tree) {
@@ -39,15 +58,48 @@ inline LeafTable leafTable(openvdb::FloatTree& tree) {
     for (auto leaf = tree.beginLeaf(); leaf; ++leaf) t.leaves.push_back(leaf.getLeaf());
     t.data.resize(t.leaves.size());
     for (std::size_t l = 0; l < t.leaves.size(); ++l) t.data[l] = t.leaves[l]->buffer().data();
-    t.byOrigin.resize(t.leaves.size());
-    for (std::size_t l = 0; l < t.leaves.size(); ++l) t.byOrigin[l] = {t.leaves[l]->origin(), int(l)};
-    std::sort(t.byOrigin.begin(), t.byOrigin.end());
-    const int d = int(Leaf::DIM);
-    const openvdb::Coord step[6] = {{-d, 0, 0}, {d, 0, 0}, {0, -d, 0}, {0, d, 0}, {0, 0, -d}, {0, 0, d}};
-    t.next.resize(t.leaves.size());
-    for (std::size_t l = 0; l < t.leaves.size(); ++l)
-        for (int k = 0; k < 6; ++k) t.next[l][std::size_t(k)] = t.find(t.leaves[l]->origin() + step[k]);
+    faceNeighbours(t.leaves, t.byOrigin, t.next);
     return t;
+}
+
+// The voxels of leaf l beside those of `from` along `axis` (0, 1, 2: x, y, z), and those voxels; the six
+// face-adjacent leaves' voxels included.
+inline LeafMask axisDilation(const FaceNeighbours& next, const std::vector<LeafMask>& from, std::size_t l, int axis) {
+    using Word = LeafMask::Word;
+    constexpr Word notZ0 = 0xFEFEFEFEFEFEFEFEull, notZ7 = 0x7F7F7F7F7F7F7F7Full, z0 = 0x0101010101010101ull;
+    const LeafMask& f = from[l];
+    const int below = next[l][std::size_t(2 * axis)], above = next[l][std::size_t(2 * axis + 1)];
+    const LeafMask* lo = below < 0 ? nullptr : &from[std::size_t(below)];
+    const LeafMask* hi = above < 0 ? nullptr : &from[std::size_t(above)];
+    LeafMask d;
+    for (openvdb::Index x = 0; x < 8; ++x) {
+        const Word w = f.getWord<Word>(x);
+        Word out = w;
+        if (axis == 0) {
+            if (x > 0) out |= f.getWord<Word>(x - 1);
+            else if (lo) out |= lo->getWord<Word>(7);
+            if (x < 7) out |= f.getWord<Word>(x + 1);
+            else if (hi) out |= hi->getWord<Word>(0);
+        } else if (axis == 1) {
+            out |= (w << 8) | (w >> 8);
+            if (lo) out |= lo->getWord<Word>(x) >> 56;  // its row y = 7 beside our y = 0
+            if (hi) out |= hi->getWord<Word>(x) << 56;  // its row y = 0 beside our y = 7
+        } else {
+            out |= ((w << 1) & notZ0) | ((w >> 1) & notZ7);
+            if (lo) out |= (lo->getWord<Word>(x) >> 7) & z0;  // its z = 7 beside our z = 0
+            if (hi) out |= (hi->getWord<Word>(x) & z0) << 7;  // its z = 0 beside our z = 7
+        }
+        d.getWord<Word>(x) = out;
+    }
+    return d;
+}
+
+// The voxels of leaf l in `from` or with a face neighbour there (OpenVDB's NN_FACE dilation by one voxel).
+inline LeafMask faceDilation(const FaceNeighbours& next, const std::vector<LeafMask>& from, std::size_t l) {
+    LeafMask d = axisDilation(next, from, l, 0);
+    d |= axisDilation(next, from, l, 1);
+    d |= axisDilation(next, from, l, 2);
+    return d;
 }
 
 constexpr int kOffsetStride[3] = {64, 8, 1};  // a voxel's offset step along x, y, z inside a leaf
