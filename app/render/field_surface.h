@@ -72,7 +72,6 @@ public:
     struct Candidates {
         std::vector<double> x, y, z;
         void clear() { x.clear(), y.clear(), z.clear(); }
-        void push_back(const V3& p) { x.push_back(p[0]), y.push_back(p[1]), z.push_back(p[2]); }
         std::size_t size() const { return x.size(); }
     };
     template <class F>

@@ -46,38 +46,24 @@ constexpr int kTileDim[3] = {int(Internal1::DIM), int(Internal2::DIM), int(Leaf:
 // taken, one face step at a time within the negative voxels, so the components come in the order of their least
 // voxels.
 std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label) {
-    using Word = std::uint64_t;
-    constexpr Word notZ0 = 0xFEFEFEFEFEFEFEFEull, notZ7 = 0x7F7F7F7F7F7F7F7Full;
+    using Word = LeafMask::Word;
     const float* phi = leaf.buffer().data();
-    std::array<Word, 8> negative{}, left;
-    for (int i = 0; i < kLeafVoxels; ++i) negative[std::size_t(i >> 6)] |= Word(phi[i] < 0) << (i & 63);
-    left = negative;
+    LeafMask negative;
+    for (int i = 0; i < kLeafVoxels; ++i)
+        if (phi[i] < 0) negative.setOn(openvdb::Index(i));
+    LeafMask left = negative;
     std::fill(label, label + kLeafVoxels, LevelSetPieces::kNone);
     std::uint32_t n = 0;
-    for (std::size_t x0 = 0; x0 < 8;) {
-        if (left[x0] == 0) {
-            ++x0;
-            continue;
+    for (openvdb::Index first = left.findFirstOn(); first < LeafMask::SIZE; first = left.findFirstOn(), ++n) {
+        LeafMask part;
+        part.setOn(first);  // the least voxel left
+        for (LeafMask grown = part;; part = grown) {  // one face step at a time until it stops growing
+            grown = faceDilationInLeaf(part) & negative;
+            if (grown == part) break;
         }
-        std::array<Word, 8> part{};
-        part[x0] = left[x0] & (~left[x0] + 1);  // the least voxel left
-        for (bool grew = true; grew;) {
-            grew = false;
-            for (std::size_t x = 0; x < 8; ++x) {
-                const Word w = part[x];
-                Word g = w | ((w << 1) & notZ0) | ((w >> 1) & notZ7) | (w << 8) | (w >> 8);
-                if (x > 0) g |= part[x - 1];
-                if (x < 7) g |= part[x + 1];
-                g &= negative[x];
-                grew = grew || g != w;
-                part[x] = g;
-            }
-        }
-        for (std::size_t x = 0; x < 8; ++x) {
-            left[x] &= ~part[x];
-            for (Word w = part[x]; w; w &= w - 1) label[x * 64 + std::size_t(__builtin_ctzll(w))] = n;
-        }
-        ++n;
+        left &= !part;
+        for (openvdb::Index x = 0; x < 8; ++x)
+            for (Word w = part.getWord<Word>(x); w; w &= w - 1) label[x * 64 + std::size_t(__builtin_ctzll(w))] = n;
     }
     return n;
 }

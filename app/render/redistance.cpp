@@ -18,8 +18,6 @@
 
 namespace swirl {
 
-
-
 namespace {
 
 using namespace vdb_leaves;

@@ -62,11 +62,27 @@ inline LeafTable leafTable(openvdb::FloatTree& tree) {
     return t;
 }
 
+// Bits of a LeafMask word (one x: bit 8y + z): all but z = 0, all but z = 7, only z = 0.
+constexpr LeafMask::Word kNotZ0 = 0xFEFEFEFEFEFEFEFEull, kNotZ7 = 0x7F7F7F7F7F7F7F7Full, kZ0 = 0x0101010101010101ull;
+
+// The voxels of `f` and their face neighbours inside the same leaf.
+inline LeafMask faceDilationInLeaf(const LeafMask& f) {
+    using Word = LeafMask::Word;
+    LeafMask d;
+    for (openvdb::Index x = 0; x < 8; ++x) {
+        const Word w = f.getWord<Word>(x);
+        Word out = w | ((w << 1) & kNotZ0) | ((w >> 1) & kNotZ7) | (w << 8) | (w >> 8);
+        if (x > 0) out |= f.getWord<Word>(x - 1);
+        if (x < 7) out |= f.getWord<Word>(x + 1);
+        d.getWord<Word>(x) = out;
+    }
+    return d;
+}
+
 // The voxels of leaf l beside those of `from` along `axis` (0, 1, 2: x, y, z), and those voxels; the six
 // face-adjacent leaves' voxels included.
 inline LeafMask axisDilation(const FaceNeighbours& next, const std::vector<LeafMask>& from, std::size_t l, int axis) {
     using Word = LeafMask::Word;
-    constexpr Word notZ0 = 0xFEFEFEFEFEFEFEFEull, notZ7 = 0x7F7F7F7F7F7F7F7Full, z0 = 0x0101010101010101ull;
     const LeafMask& f = from[l];
     const int below = next[l][std::size_t(2 * axis)], above = next[l][std::size_t(2 * axis + 1)];
     const LeafMask* lo = below < 0 ? nullptr : &from[std::size_t(below)];
@@ -85,9 +101,9 @@ inline LeafMask axisDilation(const FaceNeighbours& next, const std::vector<LeafM
             if (lo) out |= lo->getWord<Word>(x) >> 56;  // its row y = 7 beside our y = 0
             if (hi) out |= hi->getWord<Word>(x) << 56;  // its row y = 0 beside our y = 7
         } else {
-            out |= ((w << 1) & notZ0) | ((w >> 1) & notZ7);
-            if (lo) out |= (lo->getWord<Word>(x) >> 7) & z0;  // its z = 7 beside our z = 0
-            if (hi) out |= (hi->getWord<Word>(x) & z0) << 7;  // its z = 0 beside our z = 7
+            out |= ((w << 1) & kNotZ0) | ((w >> 1) & kNotZ7);
+            if (lo) out |= (lo->getWord<Word>(x) >> 7) & kZ0;  // its z = 7 beside our z = 0
+            if (hi) out |= (hi->getWord<Word>(x) & kZ0) << 7;  // its z = 0 beside our z = 7
         }
         d.getWord<Word>(x) = out;
     }
