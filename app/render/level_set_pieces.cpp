@@ -156,7 +156,6 @@ void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::s
     for (int q = 0; q < 64; ++q) {
         const int want = candidates.getWord<std::uint8_t>(openvdb::Index(q));
         if (want == 0) continue;
-        const int x = q >> 3, y = q & 7;
         __m256 closest = _mm256_set1_ps(std::numeric_limits<float>::max());
         __m256i best = _mm256_set1_epi32(int(none));
         auto consider = [&](__m256i label, __m256 phi) {
@@ -166,16 +165,12 @@ void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::s
             closest = _mm256_mask_blend_ps(better, closest, a);
             best = _mm256_mask_blend_epi32(better, best, label);
         };
-        // Along x and y: the neighbouring row (leaf, row) or none.
-        auto considerRow = [&](int leaf, int row) {
-            if (leaf < 0) return;
-            consider(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(labelsOf(leaf) + row * 8)),
-                     _mm256_loadu_ps(phiOf(leaf) + row * 8));
-        };
-        considerRow(x > 0 ? self : t.next[l][0], x > 0 ? q - 8 : 56 + y);
-        considerRow(x < 7 ? self : t.next[l][1], x < 7 ? q + 8 : y);
-        considerRow(y > 0 ? self : t.next[l][2], y > 0 ? q - 1 : x * 8 + 7);
-        considerRow(y < 7 ? self : t.next[l][3], y < 7 ? q + 1 : x * 8);
+        for (int k = 0; k < 4; ++k) {  // along x and y: the neighbouring row, if there is one
+            const auto [leaf, row] = rowBeside(t.next, l, q, k);
+            if (leaf >= 0)
+                consider(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(labelsOf(leaf) + row * 8)),
+                         _mm256_loadu_ps(phiOf(leaf) + row * 8));
+        }
         // Along z: this row shifted by one voxel, the voxel beyond the leaf's face from the next leaf (or none).
         const __m256i ownLabel = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(labelsOf(self) + q * 8));
         const __m256 ownPhi = _mm256_loadu_ps(phiOf(self) + q * 8);
@@ -298,15 +293,12 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
             // A row of 8 voxels along z at a time; the six neighbouring rows from the leaf buffers, the tree only
             // where there is no leaf (a tile or the background), so the values are those the accessor gives.
             const openvdb::Coord o = leaf.origin();
-            auto rowBeside = [&](int q, int k, float* out) {
+            auto neighbourRow = [&](int q, int k, float* out) {
                 const int x = q >> 3, y = q & 7, axis = k >> 1;
                 const bool up = k & 1;
                 const openvdb::Coord step(axis == 0 ? (up ? 1 : -1) : 0, axis == 1 ? (up ? 1 : -1) : 0, axis == 2 ? (up ? 1 : -1) : 0);
                 if (axis < 2) {
-                    const int c = axis == 0 ? x : y;
-                    int n = int(l), row = q + (up ? 1 : -1) * (axis == 0 ? 8 : 1);
-                    if (up ? c == 7 : c == 0)
-                        n = table_.next[l][std::size_t(k)], row = axis == 0 ? (up ? 0 : 56) + y : x * 8 + (up ? 0 : 7);
+                    const auto [n, row] = rowBeside(table_.next, l, q, k);
                     if (n >= 0) std::copy_n(table_.data[std::size_t(n)] + row * 8, 8, out);
                     else
                         for (int z = 0; z < 8; ++z) out[z] = acc.getValue(o + openvdb::Coord(x, y, z) + step);
@@ -334,7 +326,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 __m512d xg = _mm512_setzero_pd(), g2 = _mm512_setzero_pd();
                 for (int a = 0; a < 3; ++a) {
                     float below[8], above[8];
-                    rowBeside(q, 2 * a, below), rowBeside(q, 2 * a + 1, above);
+                    neighbourRow(q, 2 * a, below), neighbourRow(q, 2 * a + 1, above);
                     const __m512d g = _mm512_div_pd(_mm512_sub_pd(_mm512_cvtps_pd(_mm256_loadu_ps(above)),
                                                                   _mm512_cvtps_pd(_mm256_loadu_ps(below))), twoDx);
                     xg = _mm512_fmadd_pd(g, c[a], xg), g2 = _mm512_fmadd_pd(g, g, g2);

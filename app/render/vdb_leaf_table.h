@@ -132,6 +132,16 @@ inline std::array<int, 64> faceOffsets(int k) {
     return out;
 }
 
+// The row of 8 voxels along z beside row q (= x·8 + y) of leaf l in direction k (0–3: −x, +x, −y, +y), as (leaf,
+// row): in the same leaf, or in the face neighbour (leaf −1 where there is none).
+inline std::pair<int, int> rowBeside(const FaceNeighbours& next, std::size_t l, int q, int k) {
+    const int x = q >> 3, y = q & 7, axis = k >> 1;
+    const bool up = k & 1;
+    const int c = axis == 0 ? x : y;
+    if (up ? c < 7 : c > 0) return {int(l), q + (up ? 1 : -1) * (axis == 0 ? 8 : 1)};
+    return {next[l][std::size_t(k)], axis == 0 ? (up ? 0 : 56) + y : x * 8 + (up ? 0 : 7)};
+}
+
 // The global index (leaf · 512 + offset) of the face neighbour of voxel `i` of leaf `l` in direction k, or −1.
 inline int neighbour(const LeafTable& t, int l, int i, int k) {
     const int s = kOffsetStride[k >> 1], c = (i / s) & 7;
