@@ -10,6 +10,7 @@
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/LevelSetUtil.h>
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -59,42 +60,79 @@ SurfaceSettings method(const std::string& name, double voxelSize = 0) {
     return s;
 }
 
-// Issue 18's flatness measures over the voxel columns whose centres lie in [x0, x1] × [y0, y1]: the topmost zero
-// crossing of φ (linear between voxel centres) gives h(x, y); RMS of h − mean, the area ratio mean √(1 + |∇h|²)
-// (central differences), and the mean height.
-struct Flatness {
-    double rms = 0, areaRatio = 0, meanHeight = 0;
+// The topmost zero crossing of φ (linear between voxel centres) on every voxel column whose centre lies in
+// [x0, x1] × [y0, y1], searched down from zTop: the height map h(x, y) issue 18 measures.
+struct Heights {
+    double dx = 0;
+    int i0 = 0, j0 = 0, ni = 0, nj = 0;
+    std::vector<double> h;  // h[i nj + j] at (x, y) = ((i0 + i) dx, (j0 + j) dx)
+    double at(int i, int j) const { return h[std::size_t(i * nj + j)]; }
 };
-Flatness measureFlatness(const openvdb::FloatGrid& g, double x0, double x1, double y0, double y1, double zTop) {
-    const double dx = g.voxelSize()[0];
-    const int i0 = int(std::ceil(x0 / dx)), i1 = int(std::floor(x1 / dx)), j0 = int(std::ceil(y0 / dx)),
-              j1 = int(std::floor(y1 / dx)), kTop = int(std::ceil(zTop / dx));
-    const int ni = i1 - i0 + 1, nj = j1 - j0 + 1;
-    std::vector<double> h(std::size_t(ni * nj), std::nan(""));
+Heights surfaceHeights(const openvdb::FloatGrid& g, double x0, double x1, double y0, double y1, double zTop) {
+    Heights m;
+    m.dx = g.voxelSize()[0];
+    m.i0 = int(std::ceil(x0 / m.dx));
+    m.j0 = int(std::ceil(y0 / m.dx));
+    m.ni = int(std::floor(x1 / m.dx)) - m.i0 + 1;
+    m.nj = int(std::floor(y1 / m.dx)) - m.j0 + 1;
+    const int kTop = int(std::ceil(zTop / m.dx));
+    m.h.assign(std::size_t(m.ni * m.nj), std::nan(""));
     auto acc = g.getConstAccessor();
-    for (int i = 0; i < ni; ++i)
-        for (int j = 0; j < nj; ++j)
+    for (int i = 0; i < m.ni; ++i)
+        for (int j = 0; j < m.nj; ++j)
             for (int k = kTop; k > -kTop; --k) {
-                const float above = acc.getValue(openvdb::Coord(i0 + i, j0 + j, k));
-                const float below = acc.getValue(openvdb::Coord(i0 + i, j0 + j, k - 1));
+                const float above = acc.getValue(openvdb::Coord(m.i0 + i, m.j0 + j, k));
+                const float below = acc.getValue(openvdb::Coord(m.i0 + i, m.j0 + j, k - 1));
                 if (above > 0 && below <= 0) {
-                    h[std::size_t(i * nj + j)] = dx * (k - 1 + below / (below - above));
+                    m.h[std::size_t(i * m.nj + j)] = m.dx * (k - 1 + below / (below - above));
                     break;
                 }
             }
+    return m;
+}
+
+// Issue 18's flatness measures of a height map: RMS of h − mean, the area ratio mean √(1 + |∇h|²) (central
+// differences), and the mean height.
+struct Flatness {
+    double rms = 0, areaRatio = 0, meanHeight = 0;
+};
+Flatness measureFlatness(const Heights& m) {
     Flatness f;
-    for (double z : h) f.meanHeight += z / h.size();
-    for (double z : h) f.rms += (z - f.meanHeight) * (z - f.meanHeight) / h.size();
+    for (double z : m.h) f.meanHeight += z / m.h.size();
+    for (double z : m.h) f.rms += (z - f.meanHeight) * (z - f.meanHeight) / m.h.size();
     f.rms = std::sqrt(f.rms);
     int n = 0;
-    for (int i = 1; i + 1 < ni; ++i)
-        for (int j = 1; j + 1 < nj; ++j, ++n) {
-            const double hx = (h[std::size_t((i + 1) * nj + j)] - h[std::size_t((i - 1) * nj + j)]) / (2 * dx);
-            const double hy = (h[std::size_t(i * nj + j + 1)] - h[std::size_t(i * nj + j - 1)]) / (2 * dx);
+    for (int i = 1; i + 1 < m.ni; ++i)
+        for (int j = 1; j + 1 < m.nj; ++j, ++n) {
+            const double hx = (m.at(i + 1, j) - m.at(i - 1, j)) / (2 * m.dx);
+            const double hy = (m.at(i, j + 1) - m.at(i, j - 1)) / (2 * m.dx);
             f.areaRatio += std::sqrt(1 + hx * hx + hy * hy);
         }
     f.areaRatio /= n;
     return f;
+}
+Flatness measureFlatness(const openvdb::FloatGrid& g, double x0, double x1, double y0, double y1, double zTop) {
+    return measureFlatness(surfaceHeights(g, x0, x1, y0, y1, zTop));
+}
+
+// The RMS of h about its least-squares fit by the standing waves of a square tank [0, L]², the modes
+// cos(mπx/L) cos(nπy/L) for m, n = 0 … K (wavelengths 2L/m ≥ 2L/K): what is left is the surface's roughness at
+// scales shorter than the water's sloshing.
+double rmsAboutTankModes(const Heights& m, double L, int K) {
+    const int modes = (K + 1) * (K + 1);
+    Eigen::MatrixXd basis(m.h.size(), modes);
+    Eigen::VectorXd h(m.h.size());
+    for (int i = 0; i < m.ni; ++i)
+        for (int j = 0; j < m.nj; ++j) {
+            const Eigen::Index row = i * m.nj + j;
+            const double x = (m.i0 + i) * m.dx, y = (m.j0 + j) * m.dx;
+            for (int a = 0; a <= K; ++a)
+                for (int b = 0; b <= K; ++b)
+                    basis(row, a * (K + 1) + b) = std::cos(a * M_PI * x / L) * std::cos(b * M_PI * y / L);
+            h[row] = m.at(i, j);
+        }
+    const Eigen::VectorXd residual = h - basis * basis.colPivHouseholderQr().solve(h);
+    return std::sqrt(residual.squaredNorm() / double(residual.size()));
 }
 
 // A calm pool 0.6 × 0.6 m, 0.30 m deep (30 × 30 × 15 particles, r = 1 cm, as hydrostatic_3d.json's column), voxel
@@ -283,7 +321,7 @@ namespace {
 // z up in measureFlatness: the axes are swapped).
 // `inner`: the half width (m) of the measured square about the tank's centre: 0.05 for the inner 0.1 × 0.1 m,
 // 0.1 for the issue's own 0.2 × 0.2 m.
-Flatness simulatedPool(const std::string& name, bool inItsTank = false, double inner = 0.05) {
+Heights simulatedPoolHeights(const std::string& name, bool inItsTank = false, double inner = 0.05) {
     static const Particles settled = [] {
         BuiltScene s = test::buildShipped("assets/scenes/hydrostatic_3d.json");
         Simulation& sim = *s.simulation;
@@ -300,7 +338,10 @@ Flatness simulatedPool(const std::string& name, bool inItsTank = false, double i
     SurfaceSettings settings = method(name, kRadius / 2);
     if (inItsTank) settings.tanks = {Aabb{Vec3d(0, 0, 0), Vec3d(0.3, 0.3, 0.5)}};  // the scene's tank, y and z swapped
     const auto g = buildSurface(settled.view(), settings);
-    return measureFlatness(*g, 0.15 - inner, 0.15 + inner, 0.15 - inner, 0.15 + inner, 0.4);
+    return surfaceHeights(*g, 0.15 - inner, 0.15 + inner, 0.15 - inner, 0.15 + inner, 0.4);
+}
+Flatness simulatedPool(const std::string& name, bool inItsTank = false, double inner = 0.05) {
+    return measureFlatness(simulatedPoolHeights(name, inItsTank, inner));
 }
 
 }  // namespace
@@ -338,6 +379,22 @@ TEST_P(FieldSurface, SimulatedRestingPoolInItsTankKeepsItsDepth) {
     EXPECT_LE(clipped.areaRatio, 1.002);
     EXPECT_LE(issueRegion.areaRatio, 1.002);
     EXPECT_LE(clipped.rms / kRadius, 0.05);
+}
+
+// What the 0.03 r misses at 1 s is the water, not the surface. The settling has not ended (largest speed 83 mm/s),
+// and the pool's surface is mostly the tank's standing waves cos(mπx/L) cos(nπy/L) up to m, n = 4 (wavelengths
+// 2L/m ≥ 0.15 m = 15 r), whose amplitudes swing by up to 0.15 r between 0.9 and 1.3 s (docs/outputs.md). About
+// those waves the field surface is flat to issue 18's 0.03 r over its own 0.2 × 0.2 m (measured 0.0178 r
+// zhu_bridson, 0.0161 r yu_turk); the union of spheres is not (0.105 r): its roughness is at the particles' scale,
+// which no sloshing explains.
+TEST_P(FieldSurface, SimulatedPoolIsFlatAboutItsTanksStandingWaves) {
+    const double L = 0.3;  // m, the tank's width in x and y
+    const double field = rmsAboutTankModes(simulatedPoolHeights(GetParam(), true, 0.1), L, 4);
+    const double spheres = rmsAboutTankModes(simulatedPoolHeights("spheres", true, 0.1), L, 4);
+    std::printf("simulated pool in its tank, inner 0.2 m, RMS about the tank's modes: %s %.4f r, spheres %.4f r\n",
+                GetParam().c_str(), field / kRadius, spheres / kRadius);
+    EXPECT_LE(field / kRadius, 0.03);
+    EXPECT_GT(spheres / kRadius, 0.03);
 }
 
 namespace {
