@@ -72,6 +72,32 @@ struct PaddedLeaf {
             }
         }
     }
+
+    // The sweeps' loads, of |φ|: the leaf's own rows at once (ownMagnitudes), and what row q (x, y) = (q / 8, q % 8)
+    // reads beyond the leaf (outsideMagnitudes: its end voxels' ±z neighbours, and the neighbouring leaf's row
+    // beside it where q lies on an x or y face) when a sweep first reaches the row. Each padding voxel is read by one
+    // row only, and most rows of a leaf are not swept: loading all six faces for every leaf swept took a quarter of
+    // the sweeps (the ±z faces alone touch every cache line of both neighbours).
+    void ownMagnitudes(const float* values) {
+        for (int q = 0; q < 64; ++q)
+            for (int z = 0; z < 8; ++z) m[std::size_t(at(q >> 3, q & 7, z))] = std::abs(values[q * 8 + z]);
+    }
+    void outsideMagnitudes(const LeafTable& t, std::size_t l, int q, float missing) {
+        const int x = q >> 3, y = q & 7;
+        auto voxel = [&](int k, int i) {
+            const int n = t.next[l][std::size_t(k)];
+            return n < 0 ? missing : std::abs(t.data[std::size_t(n)][i]);
+        };
+        auto row = [&](int k, int from, int to) {
+            for (int z = 0; z < 8; ++z) m[std::size_t(to + z)] = voxel(k, from * 8 + z);
+        };
+        m[std::size_t(at(x, y, -1))] = voxel(4, q * 8 + 7);
+        m[std::size_t(at(x, y, 8))] = voxel(5, q * 8);
+        if (x == 0) row(0, 7 * 8 + y, at(-1, y, 0));
+        if (x == 7) row(1, y, at(8, y, 0));
+        if (y == 0) row(2, x * 8 + 7, at(x, -1, 0));
+        if (y == 7) row(3, x * 8, at(x, 8, 0));
+    }
 };
 
 // The interface voxels' first-order distances h / √(Σ_a 1/d_a²) (signed), per leaf, from the input φ; the
@@ -186,17 +212,29 @@ inline std::uint64_t besideRows(std::uint64_t rows) {
     return rows | rows << 8 | rows >> 8 | ((rows << 1) & ~kRowsAtY0) | ((rows >> 1) & ~kRowsAtY7);
 }
 
-// One sweep over the rows `dirty` (bit x·8 + y: the row of 8 voxels along z at (x, y)) of one leaf loaded into
-// `block` (|φ|, unknown where not known yet): each free voxel takes Godunov's update of its neighbours where that
+// One sweep over the rows `dirty` (bit x·8 + y: the row of 8 voxels along z at (x, y)) of leaf l, its own rows in
+// `block` (|φ|, unknown where not known yet; the outside voxels a row reads are loaded when it is reached): each free voxel takes Godunov's update of its neighbours where that
 // is below both the band and its own value, keeping φ's sign; returns the rows in which a voxel changed. With AVX2
 // a row is updated at once from the values before the row's update (Jacobi along z, Gauss–Seidel across rows,
 // rows in reverse every other sweep): the bound on the sweeps needed (redistanceNarrowBand) holds for Jacobi too,
 // so the fixed point is the same, to rounding. A row left out must be one whose inputs have not changed since it
 // was last updated (its update would change nothing); the rows beside a changed row join `dirty`.
-std::uint64_t sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::NodeMask<3>& free, std::uint64_t dirty,
-                        float h, float band, bool reverse) {
+std::uint64_t sweepLeaf(const LeafTable& t, std::size_t l, PaddedLeaf& block, const openvdb::util::NodeMask<3>& free,
+                        std::uint64_t dirty, float h, float band, bool reverse) {
     using P = PaddedLeaf;
-    std::uint64_t changed = 0;
+    float* phi = t.data[l];
+    std::uint64_t changed = 0, padded = 0;  // rows whose outside voxels are loaded
+    auto reach = [&](int row) {
+        if (padded >> row & 1) return;
+        block.outsideMagnitudes(t, l, row, kUnknown);
+        padded |= std::uint64_t(1) << row;
+    };
+    // The rows to sweep so far first, in one loop (their neighbours' cache misses overlap); rows that join later as
+    // they go.
+    for (std::uint64_t rows = dirty; rows; rows &= rows - 1) {
+        const int row = __builtin_ctzll(rows);
+        if (free.getWord<std::uint8_t>(openvdb::Index(row))) reach(row);
+    }
 #if defined(__AVX2__)
     const __m256 vh = _mm256_set1_ps(h), vband = _mm256_set1_ps(band), sign = _mm256_set1_ps(-0.f);
     const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
@@ -204,6 +242,7 @@ std::uint64_t sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::Node
         const int row = reverse ? 63 - k : k;  // (x, y) = (row / 8, row % 8); its voxels' offsets are row·8 + z
         const int word = free.getWord<std::uint8_t>(openvdb::Index(row));
         if (word == 0 || !(dirty >> row & 1)) continue;
+        reach(row);
         float* m = &block.m[std::size_t(P::at(row >> 3, row & 7, 0))];
         const __m256 own = _mm256_loadu_ps(m);
         const __m256 ax = _mm256_min_ps(_mm256_loadu_ps(m - P::kX), _mm256_loadu_ps(m + P::kX));
@@ -228,6 +267,7 @@ std::uint64_t sweepLeaf(PaddedLeaf& block, float* phi, const openvdb::util::Node
     for (int k = 0; k < kLeafVoxels; ++k) {
         const int i = reverse ? kLeafVoxels - 1 - k : k;
         if (!free.isOn(openvdb::Index(i)) || !(dirty >> (i >> 3) & 1)) continue;
+        reach(i >> 3);
         const int b = P::at(i >> 6, (i >> 3) & 7, i & 7);
         const std::array<float, 3> a = {std::min(block.m[std::size_t(b - P::kX)], block.m[std::size_t(b + P::kX)]),
                                         std::min(block.m[std::size_t(b - P::kY)], block.m[std::size_t(b + P::kY)]),
@@ -287,13 +327,8 @@ bool sweep(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& fr
                 if (!nearChange(l) || free[l].isOff()) continue;
                 const std::uint64_t dirty = rowsToSweep(t, before, changed, l);
                 if (dirty == 0) continue;
-                block.load(
-                    t, l, kUnknown,
-                    [](int, const float* values, int q, float* dst) {
-                        for (int z = 0; z < 8; ++z) dst[z] = std::abs(values[q * 8 + z]);
-                    },
-                    [](int, const float* values, int i) { return std::abs(values[i]); });
-                changed[l] = sweepLeaf(block, t.data[l], free[l], dirty, h, band, reverse);
+                block.ownMagnitudes(t.data[l]);
+                changed[l] = sweepLeaf(t, l, block, free[l], dirty, h, band, reverse);
             }
         });
     return std::any_of(changed.begin(), changed.end(), [](std::uint64_t rows) { return rows != 0; });
