@@ -26,6 +26,10 @@ public:
         stages_[id].seconds += std::chrono::duration<double>(t1 - t0).count();
         ++stages_[id].calls;
     }
+    void record(Id id, double seconds) {
+        stages_[id].seconds += seconds;
+        ++stages_[id].calls;
+    }
 
     struct Stage {
         std::string name;
@@ -52,6 +56,25 @@ public:
 
 private:
     std::vector<Stage> stages_;
+};
+
+// Times consecutive stages of a computation: lap(name) adds the time since the last lap (or since construction)
+// to stage `name` of `timer`. Without a timer it does nothing (not even read the clock).
+class StageLaps {
+public:
+    explicit StageLaps(StageTimer* timer) : timer_(timer) {
+        if (timer_) last_ = std::chrono::steady_clock::now();
+    }
+    void lap(const char* name) {
+        if (!timer_) return;
+        const auto t = std::chrono::steady_clock::now();
+        timer_->record(timer_->add(name), std::chrono::duration<double>(t - last_).count());
+        last_ = t;
+    }
+
+private:
+    StageTimer* timer_;
+    std::chrono::steady_clock::time_point last_;
 };
 
 }  // namespace swirl

@@ -345,18 +345,23 @@ std::vector<std::uint8_t> shiftPieces(const LevelSetPieces& pieces, const std::v
 // offset exceeds maxOffset.
 // Needs a sign-filled grid whose band is at least maxOffset wider than the final one.
 void conserveVolumePerPiece(openvdb::FloatGrid& grid, const ParticleView& p, double maxOffset,
-                            const std::vector<Aabb>& tanks, float band) {
+                            const std::vector<Aabb>& tanks, float band, StageLaps& laps) {
     const LevelSetPieces pieces(grid);
+    laps.lap("pieces: labels");
     if (pieces.count() == 0) return;
     const std::vector<double> target = particleVolumePerPiece(p, pieces, grid.transform());
+    laps.lap("pieces: particles' volumes");
     const std::vector<LevelSetPieces::Measure> before = pieces.measure();
+    laps.lap("pieces: measures");
     std::vector<float> delta(pieces.count(), 0.f);
     for (std::size_t s = 0; s < delta.size(); ++s)  // a piece with no particle inside is left as it is
         if (target[s] > 0 && before[s].area > 0)
             delta[s] = float(std::clamp((target[s] - before[s].volume) / before[s].area, -maxOffset, maxOffset));
     const std::vector<std::uint8_t> clipped = shiftPieces(pieces, delta, grid.transform(), tanks, band);
+    laps.lap("pieces: shifts");
     if (std::find(clipped.begin(), clipped.end(), 1) == clipped.end()) return;
     const std::vector<LevelSetPieces::Measure> after = pieces.measure();
+    laps.lap("pieces: measures");
     std::vector<float> rest(pieces.count(), 0.f);
     for (std::size_t s = 0; s < rest.size(); ++s) {
         if (!clipped[s] || delta[s] == 0) continue;
@@ -365,6 +370,7 @@ void conserveVolumePerPiece(openvdb::FloatGrid& grid, const ParticleView& p, dou
             rest[s] = float(std::clamp(delta[s] + (target[s] - after[s].volume) / freeArea, -2 * maxOffset, 2 * maxOffset) - delta[s]);
     }
     shiftPieces(pieces, rest, grid.transform(), tanks, band);
+    laps.lap("pieces: shifts");
 }
 
 }  // namespace
@@ -377,8 +383,9 @@ openvdb::FloatGrid::Ptr gridOnMask(const openvdb::MaskGrid& mask, float band) {
 }
 
 openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, double halfWidth, double R, double reach,
-                                          const std::vector<Aabb>& tanks, const PhiStage& phi) {
+                                          const std::vector<Aabb>& tanks, const PhiStage& phi, StageTimer* stages) {
     const float band = float(halfWidth * dx);
+    StageLaps laps(stages);
     openvdb::FloatGrid::Ptr grid;
     if (p.size == 0) {
         grid = openvdb::createLevelSet<openvdb::FloatGrid>(dx, halfWidth);
@@ -390,19 +397,26 @@ openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, doub
         const float wideBand = float(band + maxOffset);  // so that the offset band still spans ±band
         {  // the cell index and the mask are freed before the later stages' peak
             const CellIndex cells(p, R);
+            laps.lap("cell index");
             // Outwards the mask must reach `reach` plus the wide band beyond a seed's voxel.
             const int voxels = int(std::ceil((reach + wideBand) / dx)) + 1;
             std::vector<char> seeds;
             const auto mask = bandMask(p, cells, *xf, R / p.radius, voxels, seeds);
+            laps.lap("band mask");
             grid = phi(cells, *mask, seeds, wideBand);
+            laps.lap("phi");
         }
+        laps.lap("freeing the cell index and mask");
         // The raw φ is not a distance: solve |∇φ| = 1 from the zero crossing over the active voxels, without
         // moving the crossing and without a surface where the mask ends inside.
         redistanceNarrowBand(*grid, wideBand);
+        laps.lap("redistancing");
         clipToTanks(*grid, tanks, wideBand);
         trimToBand(*grid, wideBand);
-        conserveVolumePerPiece(*grid, p, maxOffset, tanks, wideBand);
+        laps.lap("clip and trim");
+        conserveVolumePerPiece(*grid, p, maxOffset, tanks, wideBand, laps);
         trimToBand(*grid, band);
+        laps.lap("final trim");
     }
     grid->setName("surface");
     grid->setGridClass(openvdb::GRID_LEVEL_SET);

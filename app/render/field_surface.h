@@ -141,8 +141,10 @@ using PhiStage = std::function<openvdb::FloatGrid::Ptr(const CellIndex& cells, c
 // The pipeline above on voxels of size dx (m), final half width halfWidth (voxels), kernel radius R (m) of the
 // cell index and the band mask. `reach` (m): how far beyond a seed's centre the surface may lie (the mask is
 // dilated by reach + the wide band). Empty input: an empty level set. With tanks the surface is clipped to their
-// union (φ = max(φ, φ_tanks)). The grid is named "surface", class level set.
+// union (φ = max(φ, φ_tanks)). The grid is named "surface", class level set. With `stages`, each stage's wall time
+// is added to it (cell index, band mask, phi, redistancing, clip and trim, pieces: …, final trim).
 openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, double halfWidth, double R, double reach,
-                                          const std::vector<Aabb>& tanks, const PhiStage& phi);
+                                          const std::vector<Aabb>& tanks, const PhiStage& phi,
+                                          StageTimer* stages = nullptr);
 
 }  // namespace swirl::field_surface

@@ -86,14 +86,16 @@ void keepBandAroundInterface(openvdb::FloatGrid& grid, int voxels) {
 
 }  // namespace
 
-openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s) {
+openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s, StageTimer* stages) {
     initOpenVdb();
     const double dx = s.voxelSizeFor(p.radius);
     const std::vector<Aabb> tanks = s.clipToTanks ? s.tanks : std::vector<Aabb>{};
-    if (s.method == "zhu_bridson") return buildZhuBridsonSurface(p, dx, s.halfWidth, s.smoothingRadiusFor(p.radius), tanks);
+    if (s.method == "zhu_bridson")
+        return buildZhuBridsonSurface(p, dx, s.halfWidth, s.smoothingRadiusFor(p.radius), tanks, stages);
     if (s.method == "yu_turk")
         return buildYuTurkSurface(p, dx, s.halfWidth, {s.smoothingRadiusFor(p.radius), s.anisotropyRatio, s.centreSmoothing},
-                                  tanks);
+                                  tanks, stages);
+    StageLaps laps(stages);
     const double sphereRadius = s.radiusScale * p.radius;
     const double erosion = std::max(0.0, (meanLatticeFaceHeight(s.radiusScale) - 1) * p.radius);
     const float band = float(s.halfWidth * dx);
@@ -142,6 +144,7 @@ openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSetting
     }
     grid->setName("surface");
     grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    laps.lap("surface");
     return grid;
 }
 
@@ -400,29 +403,36 @@ std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {
 }
 
 openvdb::FloatGrid::Ptr writeVdbFrame(const ParticleView& p, const VdbSettings& s, const FrameInfo& info,
-                                      const std::string& dir) {
-    auto surface = buildSurface(p, s.surface);
+                                      const std::string& dir, StageTimer* stages) {
+    auto surface = buildSurface(p, s.surface, stages);
+    StageLaps laps(stages);
     openvdb::GridPtrVec grids{surface};
     if (s.velocity || s.omega || s.density) {
         FieldGrids f = buildFieldGrids(p, s.fieldVoxelSizeFor(p.radius), s.velocity, s.omega, s.density);
         if (f.velocity) grids.push_back(f.velocity);
         if (f.omega) grids.push_back(f.omega);
         if (f.density) grids.push_back(f.density);
+        laps.lap("field grids");
     }
     // Half floats round each value to 11 significant bits: at most 0.05 % of |φ|, so the zero crossing moves by
     // far less than a voxel (docs/outputs.md).
     if (s.halfFloat)
         for (const auto& g : grids) g->setSaveFloatAsHalf(true);
-    if (s.points) grids.push_back(buildPointsGrid(p));
+    if (s.points) {
+        grids.push_back(buildPointsGrid(p));
+        laps.lap("points");
+    }
     const std::filesystem::path d(dir);
     // Streamed to the file: building the 22 MB of a 1M-particle spray frame in a string first cost 60-165 ms of
     // its 245 ms encoding (the string's growth and copies; docs/performance.md).
     writeFileAtomically((d / frameFileName("fluid", info.frame, "vdb")).string(),
                         [&](std::ostream& os) { writeVdb(os, grids, info); });
+    laps.lap("encoding and writing");
     if (s.mesh != "none") {
         const SurfaceMesh m = meshSurface(*surface, s.meshAdaptivity);
         writeFileAtomically((d / frameFileName("fluid_mesh", info.frame, s.mesh)).string(),
                             s.mesh == "obj" ? encodeMeshObj(m) : encodeMeshPly(m));
+        laps.lap("mesh");
     }
     return surface;
 }

@@ -7,6 +7,7 @@
 #include "app/output/render_settings.h"
 #include "app/scene/scene_schema.h"
 #include "fluid/simulation.h"
+#include "fluid/stage_timer.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointDataGrid.h>
@@ -17,8 +18,9 @@
 
 namespace swirl {
 
-// Narrow-band SDF, grid class level set, named "surface"; φ < 0 inside, background = halfWidth voxels.
-openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s);
+// Narrow-band SDF, grid class level set, named "surface"; φ < 0 inside, background = halfWidth voxels. With
+// `stages`, the wall time of each of the field methods' stages is added to it (the spheres' as one, "surface").
+openvdb::FloatGrid::Ptr buildSurface(const ParticleView& p, const SurfaceSettings& s, StageTimer* stages = nullptr);
 
 // Particle quantities rasterised onto a grid of voxel size `voxelSize` with trilinear (tent) weights w_i(x):
 //   vel(x)     = Σ w_i v_i / Σ w_i             ("vel", Vec3, contravariant-relative)
@@ -60,8 +62,9 @@ std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info);
 
 
 // Builds and atomically writes this frame's files into `dir`; returns the surface (the preview reuses it).
-// A failed write throws std::runtime_error naming the file; no partial file is left.
+// A failed write throws std::runtime_error naming the file; no partial file is left. With `stages`, the wall time
+// of each stage is added to it (buildSurface's, then "field grids", "points", "encoding and writing", "mesh").
 openvdb::FloatGrid::Ptr writeVdbFrame(const ParticleView& p, const VdbSettings& s, const FrameInfo& info,
-                                      const std::string& dir);
+                                      const std::string& dir, StageTimer* stages = nullptr);
 
 }  // namespace swirl

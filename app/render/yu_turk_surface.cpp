@@ -238,7 +238,7 @@ openvdb::FloatGrid::Ptr rasterisePhi(const CellIndex& centres, const Kernels& k,
 }  // namespace
 
 openvdb::FloatGrid::Ptr buildYuTurkSurface(const ParticleView& p, double dx, double halfWidth, const YuTurkSettings& s,
-                                           const std::vector<Aabb>& tanks) {
+                                           const std::vector<Aabb>& tanks, StageTimer* stages) {
     const double R = s.smoothingRadius, latticeSum = fullLatticeSum(R / p.radius);
     // A face's surface lies about r beyond its outer centres, a lone particle's 1.3 r, within its support k_n R.
     const double reach = std::max(p.radius, kLoneScale * R);
@@ -250,7 +250,8 @@ openvdb::FloatGrid::Ptr buildYuTurkSurface(const ParticleView& p, double dx, dou
             smoothed.position = k.centre.data();
             const CellIndex centres(smoothed, R);
             return rasterisePhi(centres, k, mask, R, latticeSum, wideBand);
-        });
+        },
+        stages);
 }
 
 }  // namespace swirl

@@ -31,8 +31,8 @@ struct YuTurkSettings {
 };
 
 // Narrow-band SDF of voxel size dx (m) and half width halfWidth (voxels), named "surface", grid class level set;
-// φ < 0 inside. Tanks (boxes, m) clip it as in buildZhuBridsonSurface.
+// φ < 0 inside. Tanks (boxes, m) clip it as in buildZhuBridsonSurface; `stages` as there.
 openvdb::FloatGrid::Ptr buildYuTurkSurface(const ParticleView& p, double dx, double halfWidth, const YuTurkSettings& s,
-                                           const std::vector<Aabb>& tanks = {});
+                                           const std::vector<Aabb>& tanks = {}, StageTimer* stages = nullptr);
 
 }  // namespace swirl

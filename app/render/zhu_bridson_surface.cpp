@@ -120,7 +120,7 @@ double zhuBridsonRadiusOverR(double Rr) {
 }
 
 openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx, double halfWidth, double R,
-                                               const std::vector<Aabb>& tanks) {
+                                               const std::vector<Aabb>& tanks, StageTimer* stages) {
     const double rbar = zhuBridsonRadiusOverR(R / p.radius) * p.radius;
     // A lone drop's surface lies r̄ from its centre, a face's r beyond the outer centres. φ is not a distance
     // (|∇φ| ≈ 0.5–1 near a face, flat −r̄ inside); the pipeline redistances it.
@@ -128,7 +128,8 @@ openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx,
         p, dx, halfWidth, R, std::max(rbar, p.radius), tanks,
         [&](const CellIndex& cells, const openvdb::MaskGrid& mask, const std::vector<char>&, float wideBand) {
             return rasterisePhi(cells, mask, R, rbar, wideBand);
-        });
+        },
+        stages);
 }
 
 }  // namespace swirl

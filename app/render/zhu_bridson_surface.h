@@ -17,9 +17,10 @@ namespace swirl {
 // Narrow-band SDF of voxel size dx (m) and half width halfWidth (voxels); smoothingRadius R (m) > 0.
 // φ < 0 inside; named "surface", grid class level set. Empty input: an empty level set. With tanks (boxes, m,
 // the fluid's containers) the surface is clipped to their union: φ = max(φ, φ_tanks), so water meets each wall
-// at its face, and the per-piece volume offset moves only the free surface.
+// at its face, and the per-piece volume offset moves only the free surface. With `stages`, each stage's wall time
+// is added to it (field_surface::buildFieldSurface).
 openvdb::FloatGrid::Ptr buildZhuBridsonSurface(const ParticleView& p, double dx, double halfWidth, double smoothingRadius,
-                                               const std::vector<Aabb>& tanks = {});
+                                               const std::vector<Aabb>& tanks = {}, StageTimer* stages = nullptr);
 
 // r̄ / r for R / r: the mean of |x − x̄(x)| / r over a lattice cell at height r above a flat face of the lattice
 // (midpoint quadrature), so that the zero crossing sits r beyond the outer centres on average.

@@ -1,8 +1,9 @@
 // VDB export benchmark: time per frame and file size, per million particles, for the surface alone and for the
 // surface with every grid and the points (the mesh separately). Prints a Markdown table for docs/performance.md.
 //   bench_vdb_export [--particles N] [--frame particles.NNNN.ply --radius R] [--repeats K] [--threads T]
-//                    [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float]
-// --shape prints the surface's area and volume (OpenVDB's LevelSetMeasure) instead of timings: on a frame of
+//                    [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float] [--stages]
+// --stages also prints, per input, the surface-only export's stages (cell index, band mask, φ, redistancing, …,
+// encoding and writing: writeVdbFrame's StageTimer), each the median over the repeats. --shape prints the surface's area and volume (OpenVDB's LevelSetMeasure) instead of timings: on a frame of
 // flowing water, a grainier surface has more area. --half-float writes the float grids as 16-bit floats
 // (outputs.vdb.half_float).
 // Default input: a resting cube of N = 1,000,000 particles (100³, r = 5 mm) with a shear flow, and the same
@@ -82,20 +83,37 @@ struct Result {
 };
 
 // Median of `repeats` full frame exports (build, encode, atomic write) into `dir`; bytes of the frame's files.
-Result measure(const Input& in, const VdbSettings& s, int repeats, const fs::path& dir) {
+// With `stages`, each export's stage times are appended to it.
+Result measure(const Input& in, const VdbSettings& s, int repeats, const fs::path& dir,
+               std::vector<StageTimer>* stages = nullptr) {
     std::vector<double> t;
     double bytes = 0;
     for (int r = 0; r < repeats; ++r) {
         fs::remove_all(dir);
         fs::create_directories(dir);
+        StageTimer timer;
         const double t0 = now();
-        writeVdbFrame(in.view(), s, FrameInfo{1, 0.0, "bench", in.radius}, dir.string());
+        writeVdbFrame(in.view(), s, FrameInfo{1, 0.0, "bench", in.radius}, dir.string(), stages ? &timer : nullptr);
         t.push_back(1000 * (now() - t0));
+        if (stages) stages->push_back(timer);
         bytes = 0;
         for (auto& e : fs::directory_iterator(dir)) bytes += double(fs::file_size(e.path()));
     }
     std::sort(t.begin(), t.end());
     return {t[t.size() / 2], bytes};
+}
+
+// The median over the exports of each stage's ms, in the stages' order.
+void printStages(const std::string& input, const std::vector<StageTimer>& exports) {
+    std::printf("\n| %s: stage | ms per frame (median of %zu) |\n|---|---|\n", input.c_str(), exports.size());
+    for (const StageTimer::Stage& stage : exports.front().stages()) {
+        std::vector<double> ms;
+        for (const StageTimer& e : exports)
+            for (const StageTimer::Stage& s : e.stages())
+                if (s.name == stage.name) ms.push_back(1000 * s.seconds);
+        std::sort(ms.begin(), ms.end());
+        std::printf("| %s | %.1f |\n", stage.name.c_str(), ms[ms.size() / 2]);
+    }
 }
 
 // Where the surface's time goes (the default settings): OpenVDB's sphere rasterisation alone, then the whole
@@ -133,7 +151,7 @@ int main(int argc, char** argv) {
     std::size_t n = 1000000;
     int repeats = 3, threads = 0;
     std::string framePath, method = "spheres";
-    bool surfaceOnlyRows = false, shapeOnly = false, halfFloat = false;
+    bool surfaceOnlyRows = false, shapeOnly = false, halfFloat = false, stageRows = false;
     double frameRadius = 0;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--particles") && i + 1 < argc) n = std::size_t(std::atof(argv[++i]));
@@ -145,8 +163,9 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--surface-only")) surfaceOnlyRows = true;
         else if (!std::strcmp(argv[i], "--shape")) shapeOnly = true;
         else if (!std::strcmp(argv[i], "--half-float")) halfFloat = true;
+        else if (!std::strcmp(argv[i], "--stages")) stageRows = true;
         else {
-            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float] [--stages]\n", argv[0]);
             return 2;
         }
     }
@@ -198,18 +217,22 @@ int main(int argc, char** argv) {
     if (method == "spheres")
         for (const Input& in : inputs) surfaceBreakdown(in);
     std::printf("\n");
+    std::vector<std::pair<std::string, std::vector<StageTimer>>> stageTables;
     for (const Input& in : inputs) {
         const double millions = in.data.x.size() / 1e6;
         const std::pair<const char*, const VdbSettings*> rows[] = {
             {"surface", &surfaceOnly}, {"surface + vel, omega, density + points", &full}, {"surface + PLY mesh", &mesh}};
         for (auto& [label, s] : rows) {
             if (surfaceOnlyRows && s != &surfaceOnly) continue;
-            const Result r = measure(in, *s, repeats, dir);
+            std::vector<StageTimer>* stages = nullptr;
+            if (stageRows && s == &surfaceOnly) stages = &stageTables.emplace_back(in.name, std::vector<StageTimer>{}).second;
+            const Result r = measure(in, *s, repeats, dir, stages);
             std::printf("| %s | %zu | %s (%s) | %.0f | %.2f | %.0f | %.2f |\n", in.name.c_str(), in.data.x.size(), label, method.c_str(), r.ms,
                         r.bytes / 1e6, r.ms / millions, r.bytes / 1e6 / millions);
             std::fflush(stdout);
         }
     }
+    for (const auto& [input, exports] : stageTables) printStages(input, exports);
     fs::remove_all(dir);
     return 0;
 }

@@ -496,3 +496,33 @@ TEST(VdbFile, TheSameStateGivesTheSameBytesApartFromTheFileUuid) {
     for (std::size_t k = 0; k < std::min<std::size_t>(diff.size(), 50); ++k) where += std::to_string(diff[k]) + " ";
     EXPECT_TRUE(diff.empty()) << diff.size() << " bytes differ of " << a.size() << ": " << where;
 }
+
+TEST(VdbFile, AnExportReportsItsStagesInPipelineOrderAndTheSameSurface) {
+    // bench_vdb_export --stages reads these (docs/performance.md's splits): every stage of the default surface and
+    // the file's encoding, once each in a frame without tanks, in the order they run; timing them changes nothing.
+    Particles p = block(10, 6, 10);
+    for (int i = 0; i < 40; ++i) p.add(Vec3d(0.05 + 0.004 * i, 0.2, 0.1));  // a jet of drops above the block
+    VdbSettings s;
+    s.enabled = true;
+    const fs::path dir = freshDir("stages");
+    StageTimer timer;
+    const openvdb::FloatGrid::Ptr timed = writeVdbFrame(p.view(), s, FrameInfo{1, 0, "stages", kRadius}, dir.string(), &timer);
+    std::vector<std::string> names;
+    for (const StageTimer::Stage& stage : timer.stages()) {
+        names.push_back(stage.name);
+        EXPECT_EQ(stage.calls, 1) << stage.name;
+        EXPECT_GE(stage.seconds, 0.0) << stage.name;
+    }
+    const std::vector<std::string> expected = {"cell index", "band mask", "phi", "freeing the cell index and mask",
+                                               "redistancing", "clip and trim", "pieces: labels",
+                                               "pieces: particles' volumes", "pieces: measures", "pieces: shifts",
+                                               "final trim", "encoding and writing"};
+    EXPECT_EQ(names, expected);
+    const openvdb::FloatGrid::Ptr plain = buildSurface(p.view(), s.surface);
+    ASSERT_EQ(timed->activeVoxelCount(), plain->activeVoxelCount());
+    auto acc = plain->getConstAccessor();
+    std::size_t differ = 0;
+    for (auto v = timed->cbeginValueOn(); v; ++v) differ += acc.getValue(v.getCoord()) != *v;
+    EXPECT_EQ(differ, 0u);
+    fs::remove_all(dir);
+}
