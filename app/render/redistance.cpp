@@ -75,8 +75,8 @@ struct PaddedLeaf {
 
     // The sweeps' loads, of |φ|: the leaf's own rows at once (ownMagnitudes), and what row q (x, y) = (q / 8, q % 8)
     // reads beyond the leaf (outsideMagnitudes: its end voxels' ±z neighbours, and the neighbouring leaf's row
-    // beside it where q lies on an x or y face) when a sweep first reaches the row. Each padding voxel is read by one
-    // row only, and most rows of a leaf are not swept: loading all six faces for every leaf swept took a quarter of
+    // beside it where q lies on an x or y face) only for the rows a sweep updates. Each padding voxel is read by one
+    // row only, and a sweep updates ~40 % of the rows: loading all six faces for every leaf swept took a quarter of
     // the sweeps (the ±z faces alone touch every cache line of both neighbours).
     void ownMagnitudes(const float* values) {
         for (int q = 0; q < 64; ++q)
@@ -213,12 +213,13 @@ inline std::uint64_t besideRows(std::uint64_t rows) {
 }
 
 // One sweep over the rows `dirty` (bit x·8 + y: the row of 8 voxels along z at (x, y)) of leaf l, its own rows in
-// `block` (|φ|, unknown where not known yet; the outside voxels a row reads are loaded when it is reached): each free voxel takes Godunov's update of its neighbours where that
-// is below both the band and its own value, keeping φ's sign; returns the rows in which a voxel changed. With AVX2
-// a row is updated at once from the values before the row's update (Jacobi along z, Gauss–Seidel across rows,
-// rows in reverse every other sweep): the bound on the sweeps needed (redistanceNarrowBand) holds for Jacobi too,
-// so the fixed point is the same, to rounding. A row left out must be one whose inputs have not changed since it
-// was last updated (its update would change nothing); the rows beside a changed row join `dirty`.
+// `block` (|φ|, unknown where not known yet; what a row reads beyond the leaf is loaded for the rows it updates):
+// each free voxel takes Godunov's update of its neighbours where that is below both the band and its own value,
+// keeping φ's sign; returns the rows in which a voxel changed. With AVX2 a row is updated at once from the values
+// before the row's update (Jacobi along z, Gauss–Seidel across rows, rows in reverse every other sweep): the bound
+// on the sweeps needed (redistanceNarrowBand) holds for Jacobi too, so the fixed point is the same, to rounding. A
+// row left out must be one whose inputs have not changed since it was last updated (its update would change
+// nothing); the rows beside a changed row join `dirty`.
 std::uint64_t sweepLeaf(const LeafTable& t, std::size_t l, PaddedLeaf& block, const openvdb::util::NodeMask<3>& free,
                         std::uint64_t dirty, float h, float band, bool reverse) {
     using P = PaddedLeaf;
