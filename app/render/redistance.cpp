@@ -108,8 +108,12 @@ using InterfaceValues = std::vector<std::vector<std::pair<openvdb::Index, float>
 // fraction of the way to the nearer crossing along axis a (axes without one add nothing), in double as the scalar
 // form computes it, so that both give the same values.
 #if defined(__AVX512F__)
+// float to double, 8 lanes: the zero-masked form of _mm512_cvtps_pd (the same values), whose unmasked form GCC 12
+// warns about (its header passes an undefined vector through the conversion's mask).
+inline __m512d widen(__m256 x) { return _mm512_maskz_cvtps_pd(__mmask8(0xff), x); }
+
 inline __m512d inverseCrossingSquares(const float* m) {
-    const __m512d phi = _mm512_cvtps_pd(_mm256_loadu_ps(m)), zero = _mm512_setzero_pd();
+    const __m512d phi = widen(_mm256_loadu_ps(m)), zero = _mm512_setzero_pd();
     const __mmask8 negative = _mm512_cmp_pd_mask(phi, zero, _CMP_LT_OQ);
     const __m512d far = _mm512_set1_pd(std::numeric_limits<double>::max());  // no crossing yet
     __m512d sum = zero;
@@ -117,7 +121,7 @@ inline __m512d inverseCrossingSquares(const float* m) {
         __m512d d = far;
         __mmask8 any = 0;
         for (int n : {-stride, stride}) {
-            const __m512d phin = _mm512_cvtps_pd(_mm256_loadu_ps(m + n));
+            const __m512d phin = widen(_mm256_loadu_ps(m + n));
             const __mmask8 crossing = _mm512_cmp_pd_mask(phin, phin, _CMP_ORD_Q) &
                                       (negative ^ _mm512_cmp_pd_mask(phin, zero, _CMP_LT_OQ));
             if (crossing == 0) continue;  // the divisions are most of the cost, and most rows cross nowhere
