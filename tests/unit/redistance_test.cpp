@@ -91,7 +91,9 @@ TEST(RedistanceNarrowBand, ActiveRegionEndingInsideGetsNoSurfaceThere) {
     auto g = scaledSphere(0.06, 0.08);
     swirl::redistanceNarrowBand(*g, kBand);
     for (auto v = g->cbeginValueOn(); v; ++v)
-        if (exactDistance(v.getCoord()) < -0.06) EXPECT_LE(*v, -kBand + 1e-6f) << v.getCoord();
+        if (exactDistance(v.getCoord()) < -0.06) {
+            EXPECT_LE(*v, -kBand + 1e-6f) << v.getCoord();
+        }
 }
 
 TEST(RedistanceNarrowBand, SameResultOnOneAndTwoThreads) {
