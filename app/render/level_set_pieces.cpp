@@ -318,7 +318,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 const std::uint32_t* label = &labels_[l * kLeafVoxels + std::size_t(q) * 8];
                 const __mmask8 labelled = _mm256_cmpneq_epi32_mask(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(label)),
                                                                    _mm256_set1_epi32(int(kNone)));
-                const __m512d x = _mm512_div_pd(_mm512_cvtps_pd(_mm256_loadu_ps(phi + q * 8)), vdx);
+                const __m512d x = _mm512_div_pd(widen(_mm256_loadu_ps(phi + q * 8)), vdx);
                 const __mmask8 take = __mmask8(on) & labelled & _mm512_cmp_pd_mask(_mm512_abs_pd(x), _mm512_set1_pd(eps), _CMP_LE_OQ);
                 if (take == 0) continue;
                 const __m512d c[3] = {_mm512_set1_pd(o.x() + (q >> 3)), _mm512_set1_pd(o.y() + (q & 7)),
@@ -327,8 +327,8 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 for (int a = 0; a < 3; ++a) {
                     float below[8], above[8];
                     neighbourRow(q, 2 * a, below), neighbourRow(q, 2 * a + 1, above);
-                    const __m512d g = _mm512_div_pd(_mm512_sub_pd(_mm512_cvtps_pd(_mm256_loadu_ps(above)),
-                                                                  _mm512_cvtps_pd(_mm256_loadu_ps(below))), twoDx);
+                    const __m512d g = _mm512_div_pd(_mm512_sub_pd(widen(_mm256_loadu_ps(above)),
+                                                                  widen(_mm256_loadu_ps(below))), twoDx);
                     xg = _mm512_fmadd_pd(g, c[a], xg), g2 = _mm512_fmadd_pd(g, g, g2);
                 }
                 alignas(64) double xs[8], xgs[8], g2s[8];

@@ -49,54 +49,53 @@ struct PaddedLeaf {
     // The 12 edges and 8 corners of the padding are never read (a face-neighbour stencil never leaves a face), so
     // they are not written. row(n, values, q, dst) writes row q (voxels q·8 … q·8 + 7, along z) of leaf n with
     // buffer `values` (t.data[n]) to dst[0 … 7]; voxel(n, values, i) gives its voxel i. Rows along z stay
-    // contiguous in the padded copy, so the leaf itself and its ±x and ±y faces are copied a row at a time; the ±z
-    // faces voxel by voxel.
+    // contiguous in the padded copy, so the leaf itself and the rows beside it across its ±x and ±y faces are
+    // copied a row at a time, the voxels beyond its ±z faces one by one.
     template <class Row, class Voxel>
     void load(const LeafTable& t, std::size_t l, float missing, Row row, Voxel voxel) {
-        const int self = int(l);
-        for (int q = 0; q < 64; ++q) row(self, t.data[l], q, &m[std::size_t(at(q >> 3, q & 7, 0))]);
-        for (int k = 0; k < 6; ++k) {
+        loadOwn(t, l, row);
+        for (int q = 0; q < 64; ++q) loadOutside(t, l, q, missing, row, voxel);
+    }
+    template <class Row>
+    void loadOwn(const LeafTable& t, std::size_t l, Row row) {
+        const float* values = t.data[l];
+        for (int q = 0; q < 64; ++q) row(int(l), values, q, &m[std::size_t(at(q >> 3, q & 7, 0))]);
+    }
+    // What row q, (x, y) = (q / 8, q % 8), reads beyond the leaf: its end voxels' ±z neighbours, and the neighbouring
+    // leaf's row beside it where q lies on an x or y face. Each padding voxel is read by one row only. Always
+    // inlined: as a call per row from the sweeps it cost 4 % of the redistancing.
+    template <class Row, class Voxel>
+    __attribute__((always_inline)) void loadOutside(const LeafTable& t, std::size_t l, int q, float missing, Row row,
+                                                    Voxel voxel) {
+        const int x = q >> 3, y = q & 7;
+        auto beyondZ = [&](int k, int i) {
             const int n = t.next[l][std::size_t(k)];
-            const float* values = n < 0 ? nullptr : t.data[std::size_t(n)];
-            const int axis = k >> 1, up = (k & 1) ? 1 : -1, side = up > 0 ? 0 : 7;  // the neighbour's touching layer
-            for (int a = 0; a < 8; ++a) {
-                if (axis == 2) {
-                    for (int b = 0; b < 8; ++b)
-                        m[std::size_t(at(a, b, up > 0 ? 8 : -1))] = values ? voxel(n, values, a * 64 + b * 8 + side) : missing;
-                    continue;
-                }
-                const int q = axis == 0 ? side * 8 + a : a * 8 + side;  // the neighbour's row on the face
-                float* dst = &m[std::size_t(axis == 0 ? at(up > 0 ? 8 : -1, a, 0) : at(a, up > 0 ? 8 : -1, 0))];
-                if (values) row(n, values, q, dst);
-                else std::fill(dst, dst + 8, missing);
-            }
-        }
+            return n < 0 ? missing : voxel(n, t.data[std::size_t(n)], i);
+        };
+        auto beside = [&](int k, int from, int to) {
+            const int n = t.next[l][std::size_t(k)];
+            float* dst = &m[std::size_t(to)];
+            if (n < 0) std::fill(dst, dst + 8, missing);
+            else row(n, t.data[std::size_t(n)], from, dst);
+        };
+        m[std::size_t(at(x, y, -1))] = beyondZ(4, q * 8 + 7);
+        m[std::size_t(at(x, y, 8))] = beyondZ(5, q * 8);
+        if (x == 0) beside(0, 7 * 8 + y, at(-1, y, 0));
+        if (x == 7) beside(1, y, at(8, y, 0));
+        if (y == 0) beside(2, x * 8 + 7, at(x, -1, 0));
+        if (y == 7) beside(3, x * 8, at(x, 8, 0));
     }
 
-    // The sweeps' loads, of |φ|: the leaf's own rows at once (ownMagnitudes), and what row q (x, y) = (q / 8, q % 8)
-    // reads beyond the leaf (outsideMagnitudes: its end voxels' ±z neighbours, and the neighbouring leaf's row
-    // beside it where q lies on an x or y face) only for the rows a sweep updates. Each padding voxel is read by one
-    // row only, and a sweep updates ~40 % of the rows: loading all six faces for every leaf swept took a quarter of
-    // the sweeps (the ±z faces alone touch every cache line of both neighbours).
-    void ownMagnitudes(const float* values) {
-        for (int q = 0; q < 64; ++q)
-            for (int z = 0; z < 8; ++z) m[std::size_t(at(q >> 3, q & 7, z))] = std::abs(values[q * 8 + z]);
-    }
+    // The sweeps' loads, of |φ|: the leaf's own rows at once, and what a row reads beyond the leaf only for the
+    // rows a sweep updates (sweepLeaf). A sweep updates ~40 % of the rows: loading all six faces for every leaf
+    // swept took a quarter of the sweeps (the ±z faces alone touch every cache line of both neighbours).
+    static constexpr auto magnitudeRow = [](int, const float* values, int q, float* dst) {
+        for (int z = 0; z < 8; ++z) dst[z] = std::abs(values[q * 8 + z]);
+    };
+    static constexpr auto magnitude = [](int, const float* values, int i) { return std::abs(values[i]); };
+    void ownMagnitudes(const LeafTable& t, std::size_t l) { loadOwn(t, l, magnitudeRow); }
     void outsideMagnitudes(const LeafTable& t, std::size_t l, int q, float missing) {
-        const int x = q >> 3, y = q & 7;
-        auto voxel = [&](int k, int i) {
-            const int n = t.next[l][std::size_t(k)];
-            return n < 0 ? missing : std::abs(t.data[std::size_t(n)][i]);
-        };
-        auto row = [&](int k, int from, int to) {
-            for (int z = 0; z < 8; ++z) m[std::size_t(to + z)] = voxel(k, from * 8 + z);
-        };
-        m[std::size_t(at(x, y, -1))] = voxel(4, q * 8 + 7);
-        m[std::size_t(at(x, y, 8))] = voxel(5, q * 8);
-        if (x == 0) row(0, 7 * 8 + y, at(-1, y, 0));
-        if (x == 7) row(1, y, at(8, y, 0));
-        if (y == 0) row(2, x * 8 + 7, at(x, -1, 0));
-        if (y == 7) row(3, x * 8, at(x, 8, 0));
+        loadOutside(t, l, q, missing, magnitudeRow, magnitude);
     }
 };
 
@@ -108,10 +107,6 @@ using InterfaceValues = std::vector<std::vector<std::pair<openvdb::Index, float>
 // fraction of the way to the nearer crossing along axis a (axes without one add nothing), in double as the scalar
 // form computes it, so that both give the same values.
 #if defined(__AVX512F__)
-// float to double, 8 lanes: the zero-masked form of _mm512_cvtps_pd (the same values), whose unmasked form GCC 12
-// warns about (its header passes an undefined vector through the conversion's mask).
-inline __m512d widen(__m256 x) { return _mm512_maskz_cvtps_pd(__mmask8(0xff), x); }
-
 inline __m512d inverseCrossingSquares(const float* m) {
     const __m512d phi = widen(_mm256_loadu_ps(m)), zero = _mm512_setzero_pd();
     const __mmask8 negative = _mm512_cmp_pd_mask(phi, zero, _CMP_LT_OQ);
@@ -332,7 +327,7 @@ bool sweep(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& fr
                 if (!nearChange(l) || free[l].isOff()) continue;
                 const std::uint64_t dirty = rowsToSweep(t, before, changed, l);
                 if (dirty == 0) continue;
-                block.ownMagnitudes(t.data[l]);
+                block.ownMagnitudes(t, l);
                 changed[l] = sweepLeaf(t, l, block, free[l], dirty, h, band, reverse);
             }
         });

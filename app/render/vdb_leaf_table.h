@@ -6,6 +6,10 @@
 
 #include <openvdb/openvdb.h>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <utility>
@@ -117,6 +121,12 @@ inline LeafMask faceDilation(const FaceNeighbours& next, const std::vector<LeafM
     d |= axisDilation(next, from, l, 2);
     return d;
 }
+
+#if defined(__AVX512F__)
+// A row's 8 floats as doubles: the zero-masked form of _mm512_cvtps_pd (the same values), whose unmasked form
+// GCC 12 warns about (its header passes an undefined vector through the conversion's mask).
+inline __m512d widen(__m256 x) { return _mm512_maskz_cvtps_pd(__mmask8(0xff), x); }
+#endif
 
 constexpr int kOffsetStride[3] = {64, 8, 1};  // a voxel's offset step along x, y, z inside a leaf
 
