@@ -22,9 +22,7 @@ public:
     void time(Id id, F&& f) {
         const auto t0 = std::chrono::steady_clock::now();
         f();
-        const auto t1 = std::chrono::steady_clock::now();
-        stages_[id].seconds += std::chrono::duration<double>(t1 - t0).count();
-        ++stages_[id].calls;
+        record(id, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     void record(Id id, double seconds) {
         stages_[id].seconds += seconds;

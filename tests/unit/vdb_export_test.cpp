@@ -69,6 +69,17 @@ float phiAt(const openvdb::FloatGrid& g, const Vec3d& x) {
     return openvdb::tools::BoxSampler::sample(g.tree(), g.transform().worldToIndex(openvdb::Vec3d(x[0], x[1], x[2])));
 }
 
+// The active voxels of `a` whose value (bit for bit) or state differs in `b`.
+std::size_t differingVoxels(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
+    std::size_t differ = 0;
+    auto acc = b.getConstAccessor();
+    for (auto v = a.cbeginValueOn(); v; ++v) {
+        const float x = *v, y = acc.getValue(v.getCoord());
+        differ += std::memcmp(&x, &y, sizeof x) != 0 || !acc.isValueOn(v.getCoord());
+    }
+    return differ;
+}
+
 fs::path freshDir(const std::string& name) {
     const fs::path d = fs::temp_directory_path() / ("swirl_vdb_test_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(d);
@@ -462,13 +473,7 @@ TEST(VdbSurface, TheFieldSurfaceIsTheSameBitForBitOnOneAndTwoThreads) {
     const openvdb::FloatGrid::Ptr one = surfaceOn(1), two = surfaceOn(2);
     ASSERT_GT(one->activeVoxelCount(), 10000u);
     EXPECT_EQ(one->activeVoxelCount(), two->activeVoxelCount());
-    std::size_t differ = 0;
-    auto acc = two->getConstAccessor();
-    for (auto v = one->cbeginValueOn(); v; ++v) {
-        const float a = *v, b = acc.getValue(v.getCoord());
-        differ += std::memcmp(&a, &b, sizeof a) != 0 || !acc.isValueOn(v.getCoord());
-    }
-    EXPECT_EQ(differ, 0u) << "active voxels whose value or state differs between one and two threads";
+    EXPECT_EQ(differingVoxels(*one, *two), 0u) << "active voxels whose value or state differs between one and two threads";
 }
 
 TEST(VdbFile, TheSameStateGivesTheSameBytesApartFromTheFileUuid) {
@@ -520,9 +525,6 @@ TEST(VdbFile, AnExportReportsItsStagesInPipelineOrderAndTheSameSurface) {
     EXPECT_EQ(names, expected);
     const openvdb::FloatGrid::Ptr plain = buildSurface(p.view(), s.surface);
     ASSERT_EQ(timed->activeVoxelCount(), plain->activeVoxelCount());
-    auto acc = plain->getConstAccessor();
-    std::size_t differ = 0;
-    for (auto v = timed->cbeginValueOn(); v; ++v) differ += acc.getValue(v.getCoord()) != *v;
-    EXPECT_EQ(differ, 0u);
+    EXPECT_EQ(differingVoxels(*timed, *plain), 0u);
     fs::remove_all(dir);
 }
