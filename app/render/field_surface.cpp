@@ -123,8 +123,8 @@ void kernelSums(const CellIndex::Candidates& c, const V3& x, double invR2, doubl
         s = _mm512_add_pd(s, w);
         mx = _mm512_fmadd_pd(w, dx, mx), my = _mm512_fmadd_pd(w, dy, my), mz = _mm512_fmadd_pd(w, dz, mz);
     }
-    sum = _mm512_reduce_add_pd(s);
-    moment = V3(_mm512_reduce_add_pd(mx), _mm512_reduce_add_pd(my), _mm512_reduce_add_pd(mz));
+    sum = vdb_leaves::sumLanes(s);
+    moment = V3(vdb_leaves::sumLanes(mx), vdb_leaves::sumLanes(my), vdb_leaves::sumLanes(mz));
 #endif
     for (; j < c.size(); ++j) {
         const V3 d(c.x[j] - x[0], c.y[j] - x[1], c.z[j] - x[2]);

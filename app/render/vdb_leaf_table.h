@@ -126,6 +126,16 @@ inline LeafMask faceDilation(const FaceNeighbours& next, const std::vector<LeafM
 // A row's 8 floats as doubles: the zero-masked form of _mm512_cvtps_pd (the same values), whose unmasked form
 // GCC 12 warns about (its header passes an undefined vector through the conversion's mask).
 inline __m512d widen(__m256 x) { return _mm512_maskz_cvtps_pd(__mmask8(0xff), x); }
+
+// The sum of a's 8 lanes in _mm512_reduce_add_pd's order (the halves, then their halves, then the last pair), so
+// the same bits, with both halves taken by the zero-masked extract: the unmasked one, in GCC 12's reduction and
+// its cast to 256 bits, draws the same warning as widen's.
+inline double sumLanes(__m512d a) {
+    const __mmask8 all = 0xf;
+    const __m256d h = _mm256_add_pd(_mm512_maskz_extractf64x4_pd(all, a, 1), _mm512_maskz_extractf64x4_pd(all, a, 0));
+    const __m128d q = _mm_add_pd(_mm256_extractf128_pd(h, 1), _mm256_castpd256_pd128(h));
+    return _mm_cvtsd_f64(q) + _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
+}
 #endif
 
 constexpr int kOffsetStride[3] = {64, 8, 1};  // a voxel's offset step along x, y, z inside a leaf

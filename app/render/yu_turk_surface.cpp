@@ -1,6 +1,7 @@
 #include "app/render/yu_turk_surface.h"
 
 #include "app/render/field_surface.h"
+#include "app/render/vdb_leaf_table.h"
 
 #include <Eigen/Eigenvalues>
 
@@ -106,11 +107,11 @@ NeighbourMoments neighbourMoments(const CellIndex::Candidates& c, const V3& x, d
         yy = _mm512_fmadd_pd(wy, dy, yy), yz = _mm512_fmadd_pd(wy, dz, yz), zz = _mm512_fmadd_pd(wz, dz, zz);
     }
     r.neighbours = count;
-    r.sum = _mm512_reduce_add_pd(s), r.sumC = _mm512_reduce_add_pd(sC);
-    r.m = Eigen::Vector3d(_mm512_reduce_add_pd(sx), _mm512_reduce_add_pd(sy), _mm512_reduce_add_pd(sz));
-    r.mC = Eigen::Vector3d(_mm512_reduce_add_pd(cx), _mm512_reduce_add_pd(cy), _mm512_reduce_add_pd(cz));
-    const double e[6] = {_mm512_reduce_add_pd(xx), _mm512_reduce_add_pd(xy), _mm512_reduce_add_pd(xz),
-                         _mm512_reduce_add_pd(yy), _mm512_reduce_add_pd(yz), _mm512_reduce_add_pd(zz)};
+    r.sum = vdb_leaves::sumLanes(s), r.sumC = vdb_leaves::sumLanes(sC);
+    r.m = Eigen::Vector3d(vdb_leaves::sumLanes(sx), vdb_leaves::sumLanes(sy), vdb_leaves::sumLanes(sz));
+    r.mC = Eigen::Vector3d(vdb_leaves::sumLanes(cx), vdb_leaves::sumLanes(cy), vdb_leaves::sumLanes(cz));
+    const double e[6] = {vdb_leaves::sumLanes(xx), vdb_leaves::sumLanes(xy), vdb_leaves::sumLanes(xz),
+                         vdb_leaves::sumLanes(yy), vdb_leaves::sumLanes(yz), vdb_leaves::sumLanes(zz)};
     r.second << e[0], e[1], e[2], e[1], e[3], e[4], e[2], e[4], e[5];
 #endif
     for (; j < c.size(); ++j) {
