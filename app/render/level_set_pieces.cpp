@@ -98,20 +98,30 @@ void LevelSetPieces::labelInside() {
     std::iota(sets.parent.begin(), sets.parent.end(), 0u);
     const int d = int(Leaf::DIM);
     const openvdb::Coord step[6] = {{-1, 0, 0}, {d, 0, 0}, {0, -1, 0}, {0, d, 0}, {0, 0, -1}, {0, 0, d}};
-    for (std::size_t l = 0; l < L; ++l)
+    // The components that touch across each leaf's faces, found in parallel (each pair of leaves once, from the
+    // lower one; a face without a leaf beside it against the tile there); the unions then run over them in leaf
+    // order, although their result does not depend on it.
+    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> touching(L);
+    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
         for (int k = 0; k < 6; ++k) {
             const int next = table_.next[l][std::size_t(k)];
-            if (next >= 0 && !(k & 1)) continue;  // each pair of leaves once, from the lower one
+            if (next >= 0 && !(k & 1)) continue;
             const std::uint32_t t = next < 0 ? tileAt(table_.leaves[l]->origin() + step[k]) : kNone;
             if (next < 0 && t == kNone) continue;
             const int shift = 7 * kOffsetStride[k >> 1];
+            std::uint32_t lastA = kNone, lastB = kNone;  // most of a face's 64 voxel pairs join the same two components
             for (int i : faceOffsets(k)) {
                 const std::uint32_t a = labels_[l * kLeafVoxels + std::size_t(i)];
                 if (a == kNone) continue;
                 const std::uint32_t b = next < 0 ? t : labels_[std::size_t(next) * kLeafVoxels + std::size_t(i - shift)];
-                if (b != kNone) sets.unite(std::uint32_t(base[l]) + a, next < 0 ? b : std::uint32_t(base[std::size_t(next)]) + b);
+                if (b == kNone || (a == lastA && b == lastB)) continue;
+                lastA = a, lastB = b;
+                touching[l].push_back({std::uint32_t(base[l]) + a, next < 0 ? b : std::uint32_t(base[std::size_t(next)]) + b});
             }
         }
+    });
+    for (const auto& pairs : touching)
+        for (const auto& [a, b] : pairs) sets.unite(a, b);
     for (std::size_t t = 0; t < tileBoxes.size(); ++t) {  // tiles against the tiles beside them, sampled per 8³ block
         const openvdb::CoordBBox& box = tileBoxes[t];
         for (int axis = 0; axis < 3; ++axis)
@@ -205,6 +215,18 @@ void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::s
 #endif
 }
 
+// The labelled voxels of a leaf's 512 labels, as a mask.
+openvdb::util::NodeMask<3> labelledVoxels(const std::uint32_t* labels) {
+    using Word = LeafMask::Word;
+    openvdb::util::NodeMask<3> m;
+    for (openvdb::Index x = 0; x < 8; ++x) {
+        Word w = 0;
+        for (int b = 0; b < 64; ++b) w |= Word(labels[x * 64 + openvdb::Index(b)] != LevelSetPieces::kNone) << b;
+        m.getWord<Word>(x) = w;
+    }
+    return m;
+}
+
 }  // namespace
 
 // Outwards from the inside, one face step per pass (Jacobi: a pass reads only the labels of earlier passes). A
@@ -215,11 +237,8 @@ void LevelSetPieces::labelBand() {
     const std::size_t L = table_.leaves.size();
     std::vector<Mask> pending(L), fresh(L);  // active and unlabelled; labelled in the last pass (first: all)
     tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
-        const Mask& active = table_.leaves[l]->getValueMask();
-        for (int i = 0; i < kLeafVoxels; ++i) {
-            if (labels_[l * kLeafVoxels + std::size_t(i)] != kNone) fresh[l].setOn(openvdb::Index(i));
-            else if (active.isOn(openvdb::Index(i))) pending[l].setOn(openvdb::Index(i));
-        }
+        fresh[l] = labelledVoxels(&labels_[l * kLeafVoxels]);
+        pending[l] = table_.leaves[l]->getValueMask() & !fresh[l];
     });
     std::vector<std::vector<std::pair<int, std::uint32_t>>> found(L);
     for (bool any = true; any;) {
