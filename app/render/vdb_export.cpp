@@ -1,6 +1,7 @@
 #include "app/render/vdb_export.h"
 
 #include "app/output/file_util.h"
+#include "app/render/parallel_encoded_grid.h"
 #include "app/render/yu_turk_surface.h"
 #include "app/render/zhu_bridson_surface.h"
 
@@ -393,7 +394,9 @@ void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInf
     meta.insertMeta("particle_radius", openvdb::DoubleMetadata(info.particleRadius));
     for (const auto& g : grids)
         for (auto it = meta.beginMeta(); it != meta.endMeta(); ++it) g->insertMeta(it->first, *it->second);
-    openvdb::io::Stream(os).write(grids, meta);
+    openvdb::GridPtrVec written;
+    for (const auto& g : grids) written.push_back(withParallelEncoding(g));  // the same bytes, sooner
+    openvdb::io::Stream(os).write(written, meta);
 }
 
 std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {

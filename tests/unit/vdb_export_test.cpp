@@ -2,11 +2,13 @@
 // with the documented names, classes and transforms, `vel` reproduces a uniform flow, failed writes leave nothing.
 #include "app/render/preview.h"
 #include "app/output/file_util.h"
+#include "app/render/parallel_encoded_grid.h"
 #include "app/render/vdb_export.h"
 #include "cli_process.h"
 #include "test_util.h"
 
 #include <openvdb/io/File.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/points/PointCount.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
@@ -527,4 +529,51 @@ TEST(VdbFile, AnExportReportsItsStagesInPipelineOrderAndTheSameSurface) {
     ASSERT_EQ(timed->activeVoxelCount(), plain->activeVoxelCount());
     EXPECT_EQ(differingVoxels(*timed, *plain), 0u);
     fs::remove_all(dir);
+}
+
+namespace {
+
+// The bytes OpenVDB's writer gives for `grids` (UUID bytes blanked: a random one per archive).
+std::string archiveBytes(const openvdb::GridPtrVec& grids, std::uint32_t compression) {
+    std::ostringstream os(std::ios_base::binary);
+    openvdb::io::Stream stream(os);
+    stream.setCompression(compression);
+    stream.write(grids);
+    std::string bytes = std::move(os).str();
+    for (std::size_t i = 21; i < std::min<std::size_t>(57, bytes.size()); ++i) bytes[i] = 0;
+    return bytes;
+}
+
+}  // namespace
+
+TEST(VdbFile, ParallelEncodingWritesOpenVdbsOwnBytes) {
+    // A sphere of radius 80 voxels (~2,600 leaves, both inactive values ±background in its leaves) and a vector
+    // grid with a mix of active and inactive voxels; encoded as the exporter does (runs of 256 leaves, 32 runs a
+    // batch) and in runs of 16, 4 a batch (40 batches and a partial one: the batching's seams).
+    auto sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(80.f, openvdb::Vec3f(0.5f, 0.25f, 0.f), 1.f);
+    sphere->setName("surface");
+    ASSERT_GT(sphere->tree().leafCount(), 40u * 16 * 4);
+    auto vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
+    vel->setName("vel");
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<int> c(-40, 40);
+    std::uniform_real_distribution<float> u(-1.f, 1.f);
+    auto acc = vel->getAccessor();
+    for (int i = 0; i < 20000; ++i) acc.setValue(openvdb::Coord(c(rng), c(rng), c(rng)), openvdb::Vec3s(u(rng), u(rng), u(rng)));
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 2);
+    namespace io = openvdb::io;
+    for (const std::uint32_t compression : {std::uint32_t(io::COMPRESS_NONE), std::uint32_t(io::COMPRESS_ACTIVE_MASK),
+                                            std::uint32_t(io::COMPRESS_ACTIVE_MASK | io::COMPRESS_BLOSC)})
+        for (const bool half : {false, true}) {
+            sphere->setSaveFloatAsHalf(half), vel->setSaveFloatAsHalf(half);
+            const std::string own = archiveBytes({sphere, vel}, compression);
+            const std::string exporter = archiveBytes({withParallelEncoding(sphere), withParallelEncoding(vel)}, compression);
+            const std::string small = archiveBytes({std::make_shared<ParallelEncodedGrid<openvdb::FloatGrid, 16, 4>>(*sphere),
+                                                    std::make_shared<ParallelEncodedGrid<openvdb::Vec3SGrid, 16, 4>>(*vel)},
+                                                   compression);
+            EXPECT_GT(own.size(), 100000u);
+            const std::string what = "compression " + std::to_string(compression) + (half ? ", half floats" : "");
+            EXPECT_TRUE(own == exporter) << what << ": " << own.size() << " against " << exporter.size() << " bytes";
+            EXPECT_TRUE(own == small) << what << ": " << own.size() << " against " << small.size() << " bytes";
+        }
 }

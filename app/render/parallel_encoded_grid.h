@@ -1,0 +1,69 @@
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace swirl {
+
+// A grid that OpenVDB's writer (io::Stream, io::File) writes byte for byte as it writes the grid it wraps, with the
+// leaves' buffers encoded in parallel.
+//
+// Contract:
+// - Shares the wrapped grid's tree (a shallow copy: metadata and transform copied, voxels not); the wrapped grid
+//   must outlive the write and not change during it.
+// - writeBuffers writes the bytes GridT::writeBuffers writes: each leaf's value mask, then its values as
+//   io::writeCompressedValues encodes them under the stream's compression flags and background (the only stream
+//   settings a leaf reads), leaves in the tree's order (the order OpenVDB's root and internal nodes visit them).
+// - Runs of `Run` leaves are encoded into strings by TBB's workers, `Batch` runs at a time, and written in order,
+//   so at most one batch's bytes (a few MB at the defaults) are held beside the grid.
+// - A grid with multi-pass I/O (point data) is written by OpenVDB's own loop.
+//
+// Why: OpenVDB encodes the leaves one after the other, and a 1M-particle splash frame's surface spent most of its
+// 218 ms of encoding and writing there, on one of the two cores (docs/performance.md).
+template <class GridT, std::size_t Run = 256, std::size_t Batch = 32>  // leaves per string, strings per batch
+class ParallelEncodedGrid : public GridT {
+public:
+    explicit ParallelEncodedGrid(GridT& grid) : GridT(grid, openvdb::ShallowCopy()) {}
+
+    void writeBuffers(std::ostream& os) const override {
+        if (this->hasMultiPassIO()) return GridT::writeBuffers(os);
+        using Leaf = typename GridT::TreeType::LeafNodeType;
+        std::vector<const Leaf*> leaves;
+        leaves.reserve(this->constTree().leafCount());
+        for (auto it = this->constTree().cbeginLeaf(); it; ++it) leaves.push_back(it.getLeaf());
+        const std::uint32_t compression = openvdb::io::getDataCompression(os);
+        const void* background = openvdb::io::getGridBackgroundValuePtr(os);
+        const bool toHalf = this->saveFloatAsHalf();
+        std::vector<std::string> encoded(Batch);
+        for (std::size_t first = 0; first < leaves.size(); first += Run * Batch) {
+            const std::size_t runs = std::min(Batch, (leaves.size() - first + Run - 1) / Run);
+            tbb::parallel_for(std::size_t(0), runs, [&](std::size_t r) {
+                std::ostringstream out(std::ios_base::binary);
+                openvdb::io::setDataCompression(out, compression);
+                openvdb::io::setGridBackgroundValuePtr(out, background);
+                const std::size_t b = first + r * Run, e = std::min(leaves.size(), b + Run);
+                for (std::size_t l = b; l < e; ++l) leaves[l]->writeBuffers(out, toHalf);
+                encoded[r] = std::move(out).str();
+            });
+            for (std::size_t r = 0; r < runs; ++r) os.write(encoded[r].data(), std::streamsize(encoded[r].size()));
+        }
+    }
+};
+
+// g wrapped in a ParallelEncodedGrid where it is a FloatGrid or a Vec3SGrid (the surface, density, vel, omega),
+// else g itself.
+inline openvdb::GridBase::Ptr withParallelEncoding(const openvdb::GridBase::Ptr& g) {
+    if (auto f = openvdb::GridBase::grid<openvdb::FloatGrid>(g)) return std::make_shared<ParallelEncodedGrid<openvdb::FloatGrid>>(*f);
+    if (auto v = openvdb::GridBase::grid<openvdb::Vec3SGrid>(g)) return std::make_shared<ParallelEncodedGrid<openvdb::Vec3SGrid>>(*v);
+    return g;
+}
+
+}  // namespace swirl
