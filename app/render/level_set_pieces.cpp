@@ -285,10 +285,48 @@ std::uint32_t LevelSetPieces::Lookup::operator()(const openvdb::Coord& ijk) {
     return pieces_.tileAt(ijk, acc_.getValueDepth(ijk), acc_.getValue(ijk));
 }
 
+namespace {
+
+// LevelSetMeasure's smeared Dirac δ of half width ε = 1.5 voxels at x (voxels, |x| ≤ ε): (1 + cos(πx/ε)) / 2ε, as
+// cos²(u) / ε, u = πx / 2ε, with cos u from its Taylor series to u²² (|u| ≤ π/2: the next term is below 2e-17; δ
+// within 3e-16 of libm's cos form), by Horner's rule; the AVX-512 form takes 8 voxels at once. libm's cos per voxel
+// was a third of the measures' time (docs/performance.md).
+constexpr double kDeltaHalfWidth = 1.5;
+constexpr int kCosTerms = 12;
+constexpr std::array<double, kCosTerms> cosineSeries() {
+    std::array<double, kCosTerms> c{};
+    double f = 1;  // (2k)!
+    for (int k = 0; k < kCosTerms; ++k) {
+        if (k > 0) f *= double(2 * k - 1) * double(2 * k);
+        c[std::size_t(k)] = (k % 2 ? -1 : 1) / f;
+    }
+    return c;
+}
+constexpr std::array<double, kCosTerms> kCos = cosineSeries();
+constexpr double kDeltaPhase = openvdb::math::pi<double>() / (2 * kDeltaHalfWidth);
+
+inline double smearedDelta(double x) {
+    const double u = kDeltaPhase * x, u2 = u * u;
+    double c = kCos[kCosTerms - 1];
+    for (int k = kCosTerms - 2; k >= 0; --k) c = c * u2 + kCos[std::size_t(k)];
+    return c * c / kDeltaHalfWidth;
+}
+
+#if defined(__AVX512F__)
+inline __m512d smearedDelta(__m512d x) {
+    const __m512d u = _mm512_mul_pd(_mm512_set1_pd(kDeltaPhase), x), u2 = _mm512_mul_pd(u, u);
+    __m512d c = _mm512_set1_pd(kCos[kCosTerms - 1]);
+    for (int k = kCosTerms - 2; k >= 0; --k) c = _mm512_fmadd_pd(c, u2, _mm512_set1_pd(kCos[std::size_t(k)]));
+    return _mm512_div_pd(_mm512_mul_pd(c, c), _mm512_set1_pd(kDeltaHalfWidth));
+}
+#endif
+
+}  // namespace
+
 std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
     const std::size_t L = table_.leaves.size();
     const double dx = grid_.voxelSize()[0];
-    constexpr double eps = 1.5;  // the Dirac δ's half width, voxels (LevelSetMeasure's)
+    constexpr double eps = kDeltaHalfWidth;
     std::vector<std::vector<std::pair<std::uint32_t, Measure>>> perLeaf(L);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, L, 16), [&](const tbb::blocked_range<std::size_t>& r) {
         auto acc = grid_.getConstAccessor();
@@ -298,8 +336,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
             // Voxel i's share: δ(φ/dx) |∇φ| and δ(φ/dx) (x · ∇φ), x in voxels, with the gradient g from central
             // differences, g_a = (φ(i + e_a) − φ(i − e_a)) / 2dx.
             auto& sums = perLeaf[l];
-            auto add = [&](std::uint32_t label, double x, double xg, double g2) {
-                const double dd = 0.5 / eps * (1 + std::cos(openvdb::math::pi<double>() / eps * x));
+            auto add = [&](std::uint32_t label, double dd, double xg, double g2) {
                 if (sums.empty() || sums.back().first != label) {
                     auto it = std::find_if(sums.begin(), sums.end(), [&](const auto& s) { return s.first == label; });
                     if (it == sums.end()) sums.push_back({label, Measure{}});
@@ -350,10 +387,10 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                                                                   widen(_mm256_loadu_ps(below))), twoDx);
                     xg = _mm512_fmadd_pd(g, c[a], xg), g2 = _mm512_fmadd_pd(g, g, g2);
                 }
-                alignas(64) double xs[8], xgs[8], g2s[8];
-                _mm512_store_pd(xs, x), _mm512_store_pd(xgs, xg), _mm512_store_pd(g2s, g2);
+                alignas(64) double dds[8], xgs[8], g2s[8];
+                _mm512_store_pd(dds, smearedDelta(x)), _mm512_store_pd(xgs, xg), _mm512_store_pd(g2s, g2);
                 for (int z = 0; z < 8; ++z)
-                    if (take >> z & 1) add(label[z], xs[z], xgs[z], g2s[z]);
+                    if (take >> z & 1) add(label[z], dds[z], xgs[z], g2s[z]);
             }
 #else
             const auto phiBeside = [&](int i, const openvdb::Coord& c, int k) {
@@ -374,7 +411,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                     const double g = (double(phiBeside(i, c, 2 * a + 1)) - double(phiBeside(i, c, 2 * a))) / (2 * dx);
                     xg += g * c[a], g2 += g * g;
                 }
-                add(label, x, xg, g2);
+                add(label, smearedDelta(x), xg, g2);
             }
 #endif
         }

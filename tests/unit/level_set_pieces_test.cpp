@@ -1,11 +1,13 @@
 // LevelSetPieces (app/render/level_set_pieces.h): two separate balls of water are two pieces, whatever lies inside
 // one (leaf voxels or a deep interior of tiles) belongs to it, band voxels take the piece they border, and the
-// cached lookup many voxels go through (Lookup) answers exactly as pieceAt does.
+// cached lookup many voxels go through (Lookup) answers exactly as pieceAt does, and the pieces' measures are
+// OpenVDB's LevelSetMeasure split by piece.
 #include "app/render/level_set_pieces.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/LevelSetMeasure.h>
 
 #include <gtest/gtest.h>
 
@@ -65,3 +67,25 @@ TEST(LevelSetPieces, CachedLookupAnswersAsPieceAtOverEveryVoxel) {
 }
 
 }  // namespace
+
+TEST(LevelSetPieces, EachPiecesMeasureIsOpenVdbsLevelSetMeasureOfThatPieceAlone) {
+    // The per-piece measure is LevelSetMeasure's sums split by piece (the same smeared δ of half width 1.5 voxels,
+    // central differences): each ball's area and volume in the two-ball grid are those OpenVDB's LevelSetMeasure
+    // gives for that ball alone, to 1e-6 (LevelSetMeasure forms the gradient in float, the pieces in double:
+    // 3e-8 apart here).
+    const float radius[2] = {0.6f, 0.05f};
+    const openvdb::Vec3f centre[2] = {{0, 0, 0}, {0.8f, 0, 0}};
+    auto grid = twoBalls();
+    const LevelSetPieces pieces(*grid);
+    ASSERT_EQ(pieces.count(), 2u);
+    const auto m = pieces.measure();
+    for (int b = 0; b < 2; ++b) {
+        auto alone = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(radius[b], centre[b], kVoxel, kHalfWidth);
+        openvdb::tools::LevelSetMeasure<openvdb::FloatGrid> reference(*alone);
+        const double area = reference.area(true), volume = reference.volume(true);
+        const std::uint32_t piece = pieces.pieceAt(openvdb::Coord::round(centre[b] / kVoxel));
+        ASSERT_LT(piece, 2u);
+        EXPECT_NEAR(m[piece].area, area, 1e-6 * area) << "ball " << b;
+        EXPECT_NEAR(m[piece].volume, volume, 1e-6 * volume) << "ball " << b;
+    }
+}
