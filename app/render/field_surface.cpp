@@ -248,6 +248,38 @@ void setRootBackground(openvdb::FloatTree& tree, float band) {
     root.setBackground(band, false);
 }
 
+// The active voxels of `leaf` with |φ| ≥ band become inactive ±band; returns the sign of the last of them in voxel
+// order (0 if none). With AVX-512, 16 voxels at a time.
+int trimLeafToBand(openvdb::FloatTree::LeafNodeType& leaf, float band) {
+    int sign = 0;
+#if defined(__AVX512F__)
+    using Word = openvdb::util::NodeMask<3>::Word;
+    float* phi = leaf.buffer().data();
+    auto& active = leaf.getValueMask();
+    const __m512 limit = _mm512_set1_ps(band), magnitude = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
+    for (openvdb::Index w = 0; w < 8; ++w) {
+        Word& bits = active.getWord<Word>(w);
+        if (bits == 0) continue;
+        for (int part = 0; part < 4; ++part) {
+            const __mmask16 on = __mmask16(bits >> (16 * part));
+            if (on == 0) continue;
+            float* p = phi + w * 64 + 16 * part;
+            const __m512 v = _mm512_loadu_ps(p);
+            const __mmask16 off = on & _mm512_cmp_ps_mask(_mm512_and_ps(v, magnitude), limit, _CMP_GE_OQ);
+            if (off == 0) continue;
+            // ±band with v's sign (v is never −0 here: |v| ≥ band > 0), the last trimmed voxel's sign kept.
+            _mm512_mask_storeu_ps(p, off, _mm512_or_ps(limit, _mm512_andnot_ps(magnitude, v)));
+            bits &= ~(Word(off) << (16 * part));
+            sign = p[31 - __builtin_clz(unsigned(off))] < 0 ? -1 : 1;
+        }
+    }
+#else
+    for (auto v = leaf.beginValueOn(); v; ++v)
+        if (std::abs(*v) >= band) sign = *v < 0 ? -1 : 1, v.setValueOff(), v.setValue(sign * band);
+#endif
+    return sign;
+}
+
 // Keeps the voxels within `band` of the zero crossing active; the rest become ±band, signs filled inwards. A leaf
 // left with no active voxel is filled with the sign of those it had (the flood fill would take the sign of its
 // first voxel, which may never have been active: the band mask's leaves where it ends inside the water).
@@ -255,9 +287,7 @@ void trimToBand(openvdb::FloatGrid& grid, float band) {
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
     tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
         for (auto leaf = range.begin(); leaf; ++leaf) {
-            int sign = 0;
-            for (auto v = leaf->beginValueOn(); v; ++v)
-                if (std::abs(*v) >= band) sign = *v < 0 ? -1 : 1, v.setValueOff(), v.setValue(sign * band);
+            const int sign = trimLeafToBand(*leaf, band);
             if (sign != 0 && leaf->isEmpty()) leaf->fill(sign * band, false);
         }
     });
