@@ -336,6 +336,31 @@ bool sweep(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& fr
 
 }  // namespace
 
+namespace {
+
+// The leaf's active values clamped to ±band, its inactive ones restored to the background. With AVX-512 16 voxels
+// at a time, the same values: min(band, |φ|) is std::min(|φ|, band), NaN included.
+void finish(const Leaf& leaf, float* values, float band, float background) {
+    int i = 0;
+#if defined(__AVX512F__)
+    using Word = openvdb::util::NodeMask<3>::Word;
+    const __m512 limit = _mm512_set1_ps(band), outside = _mm512_set1_ps(background);
+    const __m512 sign = _mm512_castsi512_ps(_mm512_set1_epi32(std::int32_t(0x80000000u)));
+    for (; i < kLeafVoxels; i += 16) {
+        const __mmask16 on = __mmask16(leaf.getValueMask().getWord<Word>(openvdb::Index(i >> 6)) >> (i & 63));
+        const __m512 v = _mm512_loadu_ps(values + i);
+        // The zero-masked min: the unmasked one draws GCC 12's warning from its own header (see widen).
+        const __m512 least = _mm512_maskz_min_ps(__mmask16(0xffff), limit, _mm512_andnot_ps(sign, v));
+        const __m512 clamped = _mm512_or_ps(least, _mm512_and_ps(sign, v));
+        _mm512_storeu_ps(values + i, _mm512_mask_blend_ps(on, outside, clamped));
+    }
+#endif
+    for (; i < kLeafVoxels; ++i)
+        values[i] = leaf.isValueOn(openvdb::Index(i)) ? std::copysign(std::min(std::abs(values[i]), band), values[i]) : background;
+}
+
+}  // namespace
+
 void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
     const float h = float(grid.voxelSize()[0]);
     const float background = grid.background();
@@ -362,12 +387,7 @@ void redistanceNarrowBand(openvdb::FloatGrid& grid, float band) {
     std::vector<std::uint64_t> changed(t.leaves.size(), ~std::uint64_t(0));
     for (int s = 0; s < maxSweeps && sweep(t, free, byColour, h, band, s % 2 == 1, changed); ++s) {
     }
-    tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) {
-        const Leaf& leaf = *t.leaves[l];
-        for (int i = 0; i < kLeafVoxels; ++i)
-            values[l][i] = leaf.isValueOn(openvdb::Index(i)) ? std::copysign(std::min(std::abs(values[l][i]), band), values[l][i])
-                                                             : background;
-    });
+    tbb::parallel_for(std::size_t(0), t.leaves.size(), [&](std::size_t l) { finish(*t.leaves[l], values[l], band, background); });
 }
 
 }  // namespace swirl
