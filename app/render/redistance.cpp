@@ -334,10 +334,6 @@ bool sweep(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& fr
     return std::any_of(changed.begin(), changed.end(), [](std::uint64_t rows) { return rows != 0; });
 }
 
-}  // namespace
-
-namespace {
-
 // The leaf's active values clamped to ±band, its inactive ones restored to the background. With AVX-512 16 voxels
 // at a time, the same values: min(band, |φ|) is std::min(|φ|, band), NaN included.
 void finish(const Leaf& leaf, float* values, float band, float background) {
