@@ -240,6 +240,11 @@ if(pybind11_FOUND)
   set_target_properties(swirl_python PROPERTIES OUTPUT_NAME swirl LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
   target_link_libraries(swirl_python PRIVATE swirl_app)
   target_compile_options(swirl_python PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized)  # GCC 12 + Eigen, see coupling
+  # pybind11 links the module with -flto, whose serial link-time stage GCC warns about; the later -flto=auto runs
+  # it on the build's cores instead.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_link_options(swirl_python PRIVATE -flto=auto)
+  endif()
   message(STATUS "pybind11 ${pybind11_VERSION}: building the Python module swirl (build/python) and its tests (label python)")
 else()
   message(STATUS "pybind11 not found: no Python module and no python tests (install pybind11-dev python3-numpy, "
