@@ -253,25 +253,20 @@ void setRootBackground(openvdb::FloatTree& tree, float band) {
 int trimLeafToBand(openvdb::FloatTree::LeafNodeType& leaf, float band) {
     int sign = 0;
 #if defined(__AVX512F__)
-    using Word = openvdb::util::NodeMask<3>::Word;
+    using Word = vdb_leaves::LeafMask::Word;
     float* phi = leaf.buffer().data();
     auto& active = leaf.getValueMask();
-    const __m512 limit = _mm512_set1_ps(band), magnitude = _mm512_castsi512_ps(_mm512_set1_epi32(0x7fffffff));
-    for (openvdb::Index w = 0; w < 8; ++w) {
-        Word& bits = active.getWord<Word>(w);
-        if (bits == 0) continue;
-        for (int part = 0; part < 4; ++part) {
-            const __mmask16 on = __mmask16(bits >> (16 * part));
-            if (on == 0) continue;
-            float* p = phi + w * 64 + 16 * part;
-            const __m512 v = _mm512_loadu_ps(p);
-            const __mmask16 off = on & _mm512_cmp_ps_mask(_mm512_and_ps(v, magnitude), limit, _CMP_GE_OQ);
-            if (off == 0) continue;
-            // ±band with v's sign (v is never −0 here: |v| ≥ band > 0), the last trimmed voxel's sign kept.
-            _mm512_mask_storeu_ps(p, off, _mm512_or_ps(limit, _mm512_andnot_ps(magnitude, v)));
-            bits &= ~(Word(off) << (16 * part));
-            sign = p[31 - __builtin_clz(unsigned(off))] < 0 ? -1 : 1;
-        }
+    const __m512 limit = _mm512_set1_ps(band);
+    for (int i = 0; i < vdb_leaves::kLeafVoxels; i += 16) {
+        const __mmask16 on = vdb_leaves::sixteenOf(active, i);
+        if (on == 0) continue;
+        const __m512 v = _mm512_loadu_ps(phi + i);
+        const __mmask16 off = on & _mm512_cmp_ps_mask(_mm512_abs_ps(v), limit, _CMP_GE_OQ);
+        if (off == 0) continue;
+        // ±band with v's sign (v is never −0 here: |v| ≥ band > 0), the last trimmed voxel's sign kept.
+        _mm512_mask_storeu_ps(phi + i, off, vdb_leaves::withSignOf(limit, v));
+        active.getWord<Word>(openvdb::Index(i >> 6)) &= ~(Word(off) << (i & 63));
+        sign = phi[i + 31 - __builtin_clz(unsigned(off))] < 0 ? -1 : 1;
     }
 #else
     for (auto v = leaf.beginValueOn(); v; ++v)

@@ -48,9 +48,7 @@ constexpr int kTileDim[3] = {int(Internal1::DIM), int(Internal2::DIM), int(Leaf:
 std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label) {
     using Word = LeafMask::Word;
     const float* phi = leaf.buffer().data();
-    LeafMask negative;
-    for (int i = 0; i < kLeafVoxels; ++i)
-        if (phi[i] < 0) negative.setOn(openvdb::Index(i));
+    const LeafMask negative = voxelsWhere([&](int i) { return phi[i] < 0; });
     LeafMask left = negative;
     std::fill(label, label + kLeafVoxels, LevelSetPieces::kNone);
     std::uint32_t n = 0;
@@ -215,18 +213,6 @@ void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::s
 #endif
 }
 
-// The labelled voxels of a leaf's 512 labels, as a mask.
-openvdb::util::NodeMask<3> labelledVoxels(const std::uint32_t* labels) {
-    using Word = LeafMask::Word;
-    openvdb::util::NodeMask<3> m;
-    for (openvdb::Index x = 0; x < 8; ++x) {
-        Word w = 0;
-        for (int b = 0; b < 64; ++b) w |= Word(labels[x * 64 + openvdb::Index(b)] != LevelSetPieces::kNone) << b;
-        m.getWord<Word>(x) = w;
-    }
-    return m;
-}
-
 }  // namespace
 
 // Outwards from the inside, one face step per pass (Jacobi: a pass reads only the labels of earlier passes). A
@@ -237,7 +223,8 @@ void LevelSetPieces::labelBand() {
     const std::size_t L = table_.leaves.size();
     std::vector<Mask> pending(L), fresh(L);  // active and unlabelled; labelled in the last pass (first: all)
     tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
-        fresh[l] = labelledVoxels(&labels_[l * kLeafVoxels]);
+        const std::uint32_t* labels = &labels_[l * kLeafVoxels];
+        fresh[l] = voxelsWhere([&](int i) { return labels[i] != kNone; });
         pending[l] = table_.leaves[l]->getValueMask() & !fresh[l];
     });
     std::vector<std::vector<std::pair<int, std::uint32_t>>> found(L);
@@ -326,7 +313,6 @@ inline __m512d smearedDelta(__m512d x) {
 std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
     const std::size_t L = table_.leaves.size();
     const double dx = grid_.voxelSize()[0];
-    constexpr double eps = kDeltaHalfWidth;
     std::vector<std::vector<std::pair<std::uint32_t, Measure>>> perLeaf(L);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, L, 16), [&](const tbb::blocked_range<std::size_t>& r) {
         auto acc = grid_.getConstAccessor();
@@ -375,7 +361,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 const __mmask8 labelled = _mm256_cmpneq_epi32_mask(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(label)),
                                                                    _mm256_set1_epi32(int(kNone)));
                 const __m512d x = _mm512_div_pd(widen(_mm256_loadu_ps(phi + q * 8)), vdx);
-                const __mmask8 take = __mmask8(on) & labelled & _mm512_cmp_pd_mask(_mm512_abs_pd(x), _mm512_set1_pd(eps), _CMP_LE_OQ);
+                const __mmask8 take = __mmask8(on) & labelled & _mm512_cmp_pd_mask(_mm512_abs_pd(x), _mm512_set1_pd(kDeltaHalfWidth), _CMP_LE_OQ);
                 if (take == 0) continue;
                 const __m512d c[3] = {_mm512_set1_pd(o.x() + (q >> 3)), _mm512_set1_pd(o.y() + (q & 7)),
                                       _mm512_add_pd(_mm512_set1_pd(o.z()), lanes)};
@@ -404,7 +390,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 const int i = int(on.pos());
                 const std::uint32_t label = labels_[l * kLeafVoxels + std::size_t(i)];
                 const double x = phi[i] / dx;
-                if (label == kNone || std::abs(x) > eps) continue;
+                if (label == kNone || std::abs(x) > kDeltaHalfWidth) continue;
                 const openvdb::Coord c = leaf.offsetToGlobalCoord(openvdb::Index(i));
                 double xg = 0, g2 = 0;
                 for (int a = 0; a < 3; ++a) {

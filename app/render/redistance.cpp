@@ -339,16 +339,12 @@ bool sweep(const LeafTable& t, const std::vector<openvdb::util::NodeMask<3>>& fr
 void finish(const Leaf& leaf, float* values, float band, float background) {
     int i = 0;
 #if defined(__AVX512F__)
-    using Word = openvdb::util::NodeMask<3>::Word;
     const __m512 limit = _mm512_set1_ps(band), outside = _mm512_set1_ps(background);
-    const __m512 sign = _mm512_castsi512_ps(_mm512_set1_epi32(std::int32_t(0x80000000u)));
     for (; i < kLeafVoxels; i += 16) {
-        const __mmask16 on = __mmask16(leaf.getValueMask().getWord<Word>(openvdb::Index(i >> 6)) >> (i & 63));
         const __m512 v = _mm512_loadu_ps(values + i);
         // The zero-masked min: the unmasked one draws GCC 12's warning from its own header (see widen).
-        const __m512 least = _mm512_maskz_min_ps(__mmask16(0xffff), limit, _mm512_andnot_ps(sign, v));
-        const __m512 clamped = _mm512_or_ps(least, _mm512_and_ps(sign, v));
-        _mm512_storeu_ps(values + i, _mm512_mask_blend_ps(on, outside, clamped));
+        const __m512 least = _mm512_maskz_min_ps(__mmask16(0xffff), limit, _mm512_abs_ps(v));
+        _mm512_storeu_ps(values + i, _mm512_mask_blend_ps(sixteenOf(leaf.getValueMask(), i), outside, withSignOf(least, v)));
     }
 #endif
     for (; i < kLeafVoxels; ++i)

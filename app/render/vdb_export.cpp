@@ -392,10 +392,11 @@ void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInf
     meta.insertMeta("time", openvdb::DoubleMetadata(info.time));
     meta.insertMeta("scene", openvdb::StringMetadata(info.scene));
     meta.insertMeta("particle_radius", openvdb::DoubleMetadata(info.particleRadius));
-    for (const auto& g : grids)
-        for (auto it = meta.beginMeta(); it != meta.endMeta(); ++it) g->insertMeta(it->first, *it->second);
     openvdb::GridPtrVec written;
-    for (const auto& g : grids) written.push_back(withParallelEncoding(g));  // the same bytes, sooner
+    for (const auto& g : grids) {
+        for (auto it = meta.beginMeta(); it != meta.endMeta(); ++it) g->insertMeta(it->first, *it->second);
+        written.push_back(withParallelEncoding(g));  // the same bytes, sooner
+    }
     openvdb::io::Stream(os).write(written, meta);
 }
 

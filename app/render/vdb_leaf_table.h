@@ -11,6 +11,7 @@
 #endif
 
 #include <algorithm>
+#include <cstdint>
 #include <array>
 #include <utility>
 #include <vector>
@@ -127,6 +128,16 @@ inline LeafMask faceDilation(const FaceNeighbours& next, const std::vector<LeafM
 // GCC 12 warns about (its header passes an undefined vector through the conversion's mask).
 inline __m512d widen(__m256 x) { return _mm512_maskz_cvtps_pd(__mmask8(0xff), x); }
 
+// Voxels i … i + 15 of a leaf's mask (i a multiple of 16) as a lane mask.
+inline __mmask16 sixteenOf(const LeafMask& m, int i) {
+    return __mmask16(m.getWord<LeafMask::Word>(openvdb::Index(i >> 6)) >> (i & 63));
+}
+
+// `magnitude` (≥ 0) with the sign of v, 16 floats at once: std::copysign's lanes.
+inline __m512 withSignOf(__m512 magnitude, __m512 v) {
+    return _mm512_or_ps(magnitude, _mm512_and_ps(_mm512_castsi512_ps(_mm512_set1_epi32(std::int32_t(0x80000000u))), v));
+}
+
 // The sum of a's 8 lanes in _mm512_reduce_add_pd's order (the halves, then their halves, then the last pair), so
 // the same bits, with both halves taken by the zero-masked extract: the unmasked one, in GCC 12's reduction and
 // its cast to 256 bits, draws the same warning as widen's.
@@ -137,6 +148,19 @@ inline double sumLanes(__m512d a) {
     return _mm_cvtsd_f64(q) + _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
 }
 #endif
+
+// The voxels i of a leaf (offsets 0 … 511) for which in(i) holds, built a word at a time.
+template <class Predicate>
+LeafMask voxelsWhere(Predicate in) {
+    using Word = LeafMask::Word;
+    LeafMask m;
+    for (openvdb::Index x = 0; x < 8; ++x) {
+        Word w = 0;
+        for (int b = 0; b < 64; ++b) w |= Word(in(int(x) * 64 + b)) << b;
+        m.getWord<Word>(x) = w;
+    }
+    return m;
+}
 
 constexpr int kOffsetStride[3] = {64, 8, 1};  // a voxel's offset step along x, y, z inside a leaf
 
