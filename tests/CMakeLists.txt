@@ -27,6 +27,7 @@ add_executable(swirl_tests
   unit/level_set_pieces_test.cpp
   unit/cell_index_test.cpp
   unit/mask_dilation_test.cpp
+  unit/leaf_flood_fill_test.cpp
   unit/bad_input_test.cpp
   unit/run_guard_test.cpp
   unit/fuzz_regression_test.cpp

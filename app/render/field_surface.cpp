@@ -277,17 +277,19 @@ int trimLeafToBand(openvdb::FloatTree::LeafNodeType& leaf, float band) {
 
 // Keeps the voxels within `band` of the zero crossing active; the rest become ±band, signs filled inwards. A leaf
 // left with no active voxel is filled with the sign of those it had (the flood fill would take the sign of its
-// first voxel, which may never have been active: the band mask's leaves where it ends inside the water).
+// first voxel, which may never have been active: the band mask's leaves where it ends inside the water). The
+// leaves are flood-filled here, as trimmed; OpenVDB's signed flood fill then does the nodes above them.
 void trimToBand(openvdb::FloatGrid& grid, float band) {
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid.tree());
     tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
         for (auto leaf = range.begin(); leaf; ++leaf) {
             const int sign = trimLeafToBand(*leaf, band);
             if (sign != 0 && leaf->isEmpty()) leaf->fill(sign * band, false);
+            floodFillLeaf(*leaf, band);
         }
     });
     setRootBackground(grid.tree(), band);
-    openvdb::tools::signedFloodFill(grid.tree());
+    openvdb::tools::signedFloodFill(grid.tree(), /*threaded=*/true, /*grainSize=*/1, /*minLevel=*/1);
     openvdb::tools::pruneLevelSet(grid.tree());
 }
 
@@ -405,6 +407,48 @@ openvdb::FloatGrid::Ptr gridOnMask(const openvdb::MaskGrid& mask, float band) {
     grid->setTransform(mask.transform().copy());
     grid->tree().topologyUnion(mask.tree());
     return grid;
+}
+
+void floodFillLeaf(openvdb::FloatTree::LeafNodeType& leaf, float band) {
+    using namespace vdb_leaves;
+    using Word = LeafMask::Word;
+    float* phi = leaf.buffer().data();
+    const LeafMask& active = leaf.getValueMask();
+    const openvdb::Index first = active.findFirstOn();
+    if (first >= LeafMask::SIZE) return leaf.fill(phi[0] < 0 ? -band : band);
+    const LeafMask negative = voxelsWhere([&](int i) { return phi[i] < 0; });
+    LeafMask inside;  // where an inactive voxel takes −band
+    bool xInside = phi[first] < 0;
+    for (openvdb::Index x = 0; x < 8; ++x) {
+        const Word a = active.getWord<Word>(x), n = negative.getWord<Word>(x) & a;
+        Word starts = 0;  // each row's starting sign at its z = 0 bit
+        if (a & 1) xInside = n & 1;
+        bool yInside = xInside;
+        for (int y = 0; y < 8; ++y) {
+            if (a >> (8 * y) & 1) yInside = n >> (8 * y) & 1;
+            starts |= Word(yInside) << (8 * y);
+        }
+        // Each position takes the sign of the nearest active position below it in its row (or the row's start):
+        // a segmented scan in three doubling steps, no shift crossing a row.
+        Word value = ((n << 1) & kNotZ0) | starts, known = ((a << 1) & kNotZ0) | kZ0;
+        for (int k = 1; k < 8; k *= 2) {
+            const Word inRow = Word(0x0101010101010101ull) * Word((0xff << k) & 0xff);
+            value = (value & known) | ((value << k) & inRow & ~known);
+            known |= (known << k) & inRow;
+        }
+        inside.getWord<Word>(x) = value & ~a;
+    }
+    const LeafMask outside = !(active | inside);
+    int i = 0;
+#if defined(__AVX512F__)
+    const __m512 in = _mm512_set1_ps(-band), out = _mm512_set1_ps(band);
+    for (; i < kLeafVoxels; i += 16) {
+        _mm512_mask_storeu_ps(phi + i, sixteenOf(inside, i), in);
+        _mm512_mask_storeu_ps(phi + i, sixteenOf(outside, i), out);
+    }
+#endif
+    for (; i < kLeafVoxels; ++i)
+        if (!active.isOn(openvdb::Index(i))) phi[i] = inside.isOn(openvdb::Index(i)) ? -band : band;
 }
 
 openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, double halfWidth, double R, double reach,

@@ -130,6 +130,14 @@ void kernelSums(const CellIndex::Candidates& c, const V3& x, double invR2, doubl
 // operations on its leaves, in parallel.
 void dilateMask(openvdb::MaskGrid& mask, int cube, int diamond);
 
+// OpenVDB's signed flood fill of one leaf (tools::SignedFloodFillOp's leaf pass, the same values): each inactive
+// voxel becomes −band where the last active voxel before it in the leaf's scan is inside, else band. The scan
+// carries a sign along each row (x, y, ·) from the row's start, which is (x, y, 0) where that is active, else the
+// start of row (x, y − 1), or for y = 0 that of row (x − 1, 0), the first active voxel's sign before the first.
+// A leaf with no active voxel takes its first voxel's sign. As bits, a word (8 rows) at a time: OpenVDB's loop
+// tests and branches per voxel, and was most of a trim.
+void floodFillLeaf(openvdb::FloatTree::LeafNodeType& leaf, float band);
+
 // A grid with the mask's voxels active, background +band (m): what a φ stage fills, leaf by leaf.
 openvdb::FloatGrid::Ptr gridOnMask(const openvdb::MaskGrid& mask, float band);
 
