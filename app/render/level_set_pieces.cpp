@@ -8,9 +8,11 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 
 namespace swirl {
 
@@ -149,100 +151,132 @@ void LevelSetPieces::labelInside() {
 
 namespace {
 
-// The label of each candidate voxel of leaf l (bits of `candidates`) that has a labelled face neighbour: that of
-// the neighbour with the least |φ|, the first of −x, +x, −y, +y, −z, +z on a tie. Appends (offset, label) to `out`
-// in offset order. With AVX-512 a row of 8 voxels along z at once: along x and y a row's neighbours are one row
-// of 8 (in this leaf or the next); along z the row shifted by one, its end voxel from the next leaf.
-void labelFromNeighbours(const LeafTable& t, const std::uint32_t* labels, std::size_t l,
-                         const openvdb::util::NodeMask<3>& candidates, std::vector<std::pair<int, std::uint32_t>>& out) {
-    constexpr std::uint32_t none = LevelSetPieces::kNone;
+// The band's steps outwards (labelBand): 0 for the voxels labelled inside, k for an active voxel first reached k
+// face steps out through active voxels, kUnreached where no step reaches.
+using Step = std::uint8_t;
+constexpr Step kUnreached = 0xff, kLastStep = 0xfe;
+// While the band is labelled, a band voxel's label holds its choice (the direction, 0–5, to the neighbour whose
+// label it takes) as kChoice + direction.
+constexpr std::uint32_t kChoice = 0xfffffff0u;
+
+// Each band voxel of leaf l (`band`: its voxels reached in one step or more) chooses, among its face neighbours one
+// step nearer the inside, the one with the least |φ| (the first of −x, +x, −y, +y, −z, +z on a tie), and stores
+// kChoice + its direction in its label. With AVX-512 a row of 8 voxels along z at once: along x and y a row's
+// neighbours are one row of 8 (in this leaf or the next); along z the row shifted by one, its end voxel from the
+// next leaf.
+void chooseNeighbours(const LeafTable& t, const Step* steps, std::uint32_t* labels, std::size_t l, const LeafMask& band) {
+    std::uint32_t* own = labels + l * kLeafVoxels;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-    auto labelsOf = [&](int leaf) { return labels + std::size_t(leaf) * kLeafVoxels; };
-    auto phiOf = [&](int leaf) { return t.data[std::size_t(leaf)]; };
+    auto stepsOf = [&](int leaf, int row) {
+        return _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(steps + std::size_t(leaf) * kLeafVoxels + row * 8)));
+    };
+    auto phiOf = [&](int leaf, int row) { return _mm256_loadu_ps(t.data[std::size_t(leaf)] + row * 8); };
     const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
-    const int self = int(l);
     for (int q = 0; q < 64; ++q) {
-        const int want = candidates.getWord<std::uint8_t>(openvdb::Index(q));
+        const __mmask8 want = band.getWord<std::uint8_t>(openvdb::Index(q));
         if (want == 0) continue;
+        const __m256i ownSteps = stepsOf(int(l), q);
+        const __m256 ownPhi = phiOf(int(l), q);
         __m256 closest = _mm256_set1_ps(std::numeric_limits<float>::max());
-        __m256i best = _mm256_set1_epi32(int(none));
-        auto consider = [&](__m256i label, __m256 phi) {
-            const __mmask8 labelled = _mm256_cmpneq_epi32_mask(label, _mm256_set1_epi32(int(none)));
+        __m256i best = _mm256_setzero_si256();
+        auto consider = [&](int direction, __m256i step, __m256 phi) {
+            const __mmask8 nearer = _mm256_cmplt_epi32_mask(step, ownSteps);
             const __m256 a = _mm256_and_ps(phi, absMask);
-            const __mmask8 better = labelled & _mm256_cmp_ps_mask(a, closest, _CMP_LT_OQ);
+            const __mmask8 better = nearer & _mm256_cmp_ps_mask(a, closest, _CMP_LT_OQ);
             closest = _mm256_mask_blend_ps(better, closest, a);
-            best = _mm256_mask_blend_epi32(better, best, label);
+            best = _mm256_mask_blend_epi32(better, best, _mm256_set1_epi32(direction));
         };
         for (int k = 0; k < 4; ++k) {  // along x and y: the neighbouring row, if there is one
             const auto [leaf, row] = rowBeside(t.next, l, q, k);
-            if (leaf >= 0)
-                consider(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(labelsOf(leaf) + row * 8)),
-                         _mm256_loadu_ps(phiOf(leaf) + row * 8));
+            if (leaf >= 0) consider(k, stepsOf(leaf, row), phiOf(leaf, row));
         }
         // Along z: this row shifted by one voxel, the voxel beyond the leaf's face from the next leaf (or none).
-        const __m256i ownLabel = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(labelsOf(self) + q * 8));
-        const __m256 ownPhi = _mm256_loadu_ps(phiOf(self) + q * 8);
         for (int up = 0; up < 2; ++up) {
             const int next = t.next[l][std::size_t(4 + up)];
             const int edge = up ? 7 : 0, from = up ? 0 : 7;  // the lane fed by the next leaf, and its voxel there
-            const std::uint32_t edgeLabel = next < 0 ? none : labelsOf(next)[q * 8 + from];
-            const float edgePhi = next < 0 ? 0.f : phiOf(next)[q * 8 + from];
+            const int edgeStep = next < 0 ? kUnreached : steps[std::size_t(next) * kLeafVoxels + std::size_t(q * 8 + from)];
+            const float edgePhi = next < 0 ? 0.f : t.data[std::size_t(next)][q * 8 + from];
             const __m256i shift = up ? _mm256_setr_epi32(1, 2, 3, 4, 5, 6, 7, 7) : _mm256_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6);
             const __mmask8 lane = __mmask8(1u << edge);
-            consider(_mm256_mask_blend_epi32(lane, _mm256_permutevar8x32_epi32(ownLabel, shift), _mm256_set1_epi32(int(edgeLabel))),
+            consider(4 + up, _mm256_mask_blend_epi32(lane, _mm256_permutevar8x32_epi32(ownSteps, shift), _mm256_set1_epi32(edgeStep)),
                      _mm256_mask_blend_ps(lane, _mm256_permutevar8x32_ps(ownPhi, shift), _mm256_set1_ps(edgePhi)));
         }
-        alignas(32) std::uint32_t found[8];
-        _mm256_store_si256(reinterpret_cast<__m256i*>(found), best);
-        for (int z = 0; z < 8; ++z)
-            if ((want >> z & 1) && found[z] != none) out.push_back({q * 8 + z, found[z]});
+        _mm256_mask_storeu_epi32(own + q * 8, want, _mm256_add_epi32(best, _mm256_set1_epi32(int(kChoice))));
     }
 #else
-    for (auto on = candidates.beginOn(); on; ++on) {
+    const Step* ownSteps = steps + l * kLeafVoxels;
+    for (auto on = band.beginOn(); on; ++on) {
         const int i = int(on.pos());
         float closest = std::numeric_limits<float>::max();
-        std::uint32_t label = none;
+        int choice = 0;
         for (int k = 0; k < 6; ++k) {
             const int n = neighbour(t, int(l), i, k);
-            if (n < 0 || labels[std::size_t(n)] == none) continue;
+            if (n < 0 || !(steps[std::size_t(n)] < ownSteps[i])) continue;
             const float a = std::abs(t.data[std::size_t(n / kLeafVoxels)][n % kLeafVoxels]);
-            if (a < closest) closest = a, label = labels[std::size_t(n)];
+            if (a < closest) closest = a, choice = k;
         }
-        if (label != none) out.push_back({i, label});
+        own[i] = kChoice + std::uint32_t(choice);
     }
 #endif
 }
 
 }  // namespace
 
-// Outwards from the inside, one face step per pass (Jacobi: a pass reads only the labels of earlier passes). A
-// voxel that gets a label in a pass borders one labelled in the pass before (else it would have been labelled
-// then), so each pass looks only at the unlabelled active voxels beside the last pass's labels, found as bits.
+// In three passes over the band, the labels of a pass per step outwards that takes, for each voxel reached, the
+// label of its labelled neighbour with the least |φ| (Jacobi: a pass reads only the labels of earlier passes):
+// 1. the steps, as bits a pass per step (the voxels reached in step k border one reached in step k − 1, and no
+//    earlier one, else they would have been reached then; so the neighbours labelled when a voxel is reached are
+//    those one step nearer the inside);
+// 2. each band voxel's choice among those neighbours, from |φ| (chooseNeighbours);
+// 3. each band voxel's label, by following the choices to the inside. A label read there is either a choice or a
+//    final label, both of which lead to the same end, so the leaves resolve in parallel (relaxed atomic loads and
+//    stores, as a neighbouring leaf may be writing the labels being read).
+// φ and the labels are read once, where a pass per step read both around every voxel it reached.
 void LevelSetPieces::labelBand() {
-    using Mask = openvdb::util::NodeMask<3>;
+    if (count_ >= kChoice) throw std::length_error("LevelSetPieces: more pieces than labels");
     const std::size_t L = table_.leaves.size();
-    std::vector<Mask> pending(L), fresh(L);  // active and unlabelled; labelled in the last pass (first: all)
+    std::unique_ptr<Step[]> steps(new Step[L * kLeafVoxels]);  // written whole in the first pass
+    std::vector<LeafMask> pending(L), fresh(L), next(L), band(L);  // active and not reached; reached in the last step
     tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
         const std::uint32_t* labels = &labels_[l * kLeafVoxels];
+        Step* s = &steps[l * kLeafVoxels];
+        for (int i = 0; i < kLeafVoxels; ++i) s[i] = labels[i] != kNone ? 0 : kUnreached;
         fresh[l] = voxelsWhere([&](int i) { return labels[i] != kNone; });
         pending[l] = table_.leaves[l]->getValueMask() & !fresh[l];
     });
-    std::vector<std::vector<std::pair<int, std::uint32_t>>> found(L);
-    for (bool any = true; any;) {
+    for (Step k = 1; k <= kLastStep; ++k) {
+        std::atomic<bool> any{false};
         tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
-            found[l].clear();
+            next[l].setOff();
             if (pending[l].isOff()) return;
-            labelFromNeighbours(table_, labels_.get(), l, pending[l] & faceDilation(table_.next, fresh, l), found[l]);
+            next[l] = pending[l] & faceDilation(table_.next, fresh, l);
+            if (next[l].isOff()) return;
+            pending[l] &= !next[l];
+            band[l] |= next[l];
+            for (auto on = next[l].beginOn(); on; ++on) steps[l * kLeafVoxels + on.pos()] = k;
+            any.store(true, std::memory_order_relaxed);
         });
-        tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {  // each leaf writes only its own labels and bits
-            fresh[l].setOff();
-            for (const auto& [i, label] : found[l]) {
-                labels_[l * kLeafVoxels + std::size_t(i)] = label;
-                pending[l].setOff(openvdb::Index(i)), fresh[l].setOn(openvdb::Index(i));
-            }
-        });
-        any = std::any_of(found.begin(), found.end(), [](const auto& f) { return !f.empty(); });
+        fresh.swap(next);
+        if (!any) break;
     }
+    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
+        if (!band[l].isOff()) chooseNeighbours(table_, steps.get(), labels_.get(), l, band[l]);
+    });
+    steps.reset();
+    std::uint32_t* labels = labels_.get();
+    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
+        std::array<int, kLastStep + 1> path;
+        for (auto on = band[l].beginOn(); on; ++on) {
+            int u = int(l) * kLeafVoxels + int(on.pos()), n = 0;
+            std::uint32_t label = __atomic_load_n(&labels[u], __ATOMIC_RELAXED);
+            while (label >= kChoice && label != kNone) {
+                path[std::size_t(n++)] = u;
+                u = neighbour(table_, u / kLeafVoxels, u % kLeafVoxels, int(label - kChoice));
+                label = __atomic_load_n(&labels[u], __ATOMIC_RELAXED);
+            }
+            for (int j = 0; j < n; ++j) __atomic_store_n(&labels[path[std::size_t(j)]], label, __ATOMIC_RELAXED);
+        }
+    });
 }
 
 std::uint32_t LevelSetPieces::tileAt(const openvdb::Coord& ijk) const {

@@ -11,6 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <random>
+#include <vector>
+
 namespace {
 
 using swirl::LevelSetPieces;
@@ -45,6 +49,83 @@ TEST(LevelSetPieces, SeparateBallsAreSeparatePiecesTheirInsidesIncluded) {
     EXPECT_EQ(pieces.pieceAt(between), LevelSetPieces::kNone);
     // A band voxel just outside the small ball takes its piece.
     EXPECT_EQ(pieces.pieceAt(openvdb::Coord(86, 0, 0)), small);
+}
+
+// The band's rule, written out: outwards from the inside's voxels, one face step per pass, each active voxel reached
+// takes the label of its labelled face neighbour with the least |φ| (the first of −x, +x, −y, +y, −z, +z on a tie),
+// a pass reading only the labels of the passes before it. Over the leaves' voxels; the inside's labels are
+// LevelSetPieces' own (pieceAt).
+std::map<openvdb::Coord, std::uint32_t> bandLabelsByTheRule(const openvdb::FloatGrid& grid, const LevelSetPieces& pieces) {
+    std::map<openvdb::Coord, std::uint32_t> label;
+    std::vector<openvdb::Coord> pending;
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf)
+        for (openvdb::Index i = 0; i < leaf->SIZE; ++i) {
+            const openvdb::Coord ijk = leaf->offsetToGlobalCoord(i);
+            if (leaf->getValue(i) < 0) label[ijk] = pieces.pieceAt(ijk);
+            else if (leaf->isValueOn(i)) pending.push_back(ijk);
+        }
+    const auto acc = grid.getConstAccessor();
+    const openvdb::Coord steps[6] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+    for (bool any = true; any;) {
+        std::vector<std::pair<openvdb::Coord, std::uint32_t>> found;
+        std::vector<openvdb::Coord> left;
+        for (const openvdb::Coord& ijk : pending) {
+            float closest = std::numeric_limits<float>::max();
+            std::uint32_t best = LevelSetPieces::kNone;
+            for (const openvdb::Coord& s : steps) {
+                const auto it = label.find(ijk + s);
+                if (it == label.end() || !acc.probeConstLeaf(ijk + s)) continue;
+                const float a = std::abs(acc.getValue(ijk + s));
+                if (a < closest) closest = a, best = it->second;
+            }
+            if (best != LevelSetPieces::kNone) found.push_back({ijk, best});
+            else left.push_back(ijk);
+        }
+        for (const auto& [ijk, l] : found) label[ijk] = l;
+        pending.swap(left);
+        any = !found.empty();
+    }
+    return label;
+}
+
+TEST(LevelSetPieces, BandVoxelsTakeTheLabelOfTheirNeighbourNearestTheSurfaceStepByStep) {
+    // Small balls 2–7 voxels apart, so that their bands meet and the band's voxels choose between pieces (the
+    // balls' symmetry gives exact ties too).
+    auto grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(0.04f, openvdb::Vec3f(0, 0, 0), kVoxel, kHalfWidth);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> radius(0.015f, 0.05f), gap(0.02f, 0.07f), jitter(-0.02f, 0.02f);
+    openvdb::Vec3f at(0, 0, 0);
+    for (int i = 0; i < 24; ++i) {
+        const float r = radius(rng);
+        at += openvdb::Vec3f(gap(rng) + 2 * r, jitter(rng), jitter(rng));
+        if (i % 6 == 5) at = openvdb::Vec3f(jitter(rng), at.y() + 0.12f, at.z() + jitter(rng));
+        auto ball = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(r, at, kVoxel, kHalfWidth);
+        openvdb::tools::csgUnion(*grid, *ball);
+    }
+    const LevelSetPieces pieces(*grid);
+    ASSERT_GT(pieces.count(), 15u);
+    const auto expected = bandLabelsByTheRule(*grid, pieces);
+    std::size_t band = 0, differ = 0, between = 0;
+    for (auto v = grid->cbeginValueOn(); v; ++v) {
+        if (*v < 0) continue;
+        const auto it = expected.find(v.getCoord());
+        const std::uint32_t want = it == expected.end() ? LevelSetPieces::kNone : it->second;
+        differ += pieces.pieceAt(v.getCoord()) != want;
+        ++band;
+        // Voxels with neighbours of two pieces at hand: where the rule's choice matters.
+        std::uint32_t seen = LevelSetPieces::kNone;
+        bool two = false;
+        for (const openvdb::Coord& s : {openvdb::Coord(-1, 0, 0), openvdb::Coord(1, 0, 0), openvdb::Coord(0, -1, 0),
+                                        openvdb::Coord(0, 1, 0), openvdb::Coord(0, 0, -1), openvdb::Coord(0, 0, 1)}) {
+            const auto n = expected.find(v.getCoord() + s);
+            if (n == expected.end()) continue;
+            if (seen != LevelSetPieces::kNone && n->second != seen) two = true;
+            seen = n->second;
+        }
+        between += two;
+    }
+    EXPECT_EQ(differ, 0u) << "of " << band << " band voxels";
+    EXPECT_GT(between, 100u);  // the bands meet
 }
 
 TEST(LevelSetPieces, CachedLookupAnswersAsPieceAtOverEveryVoxel) {
