@@ -47,10 +47,10 @@ constexpr int kTileDim[3] = {int(Internal1::DIM), int(Internal2::DIM), int(Leaf:
 // Returns the count. As bits (word x holds (y, z) at bit 8y + z): each component grows from the least voxel not yet
 // taken, one face step at a time within the negative voxels, so the components come in the order of their least
 // voxels.
-std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label) {
+std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label, LeafMask& negative) {
     using Word = LeafMask::Word;
     const float* phi = leaf.buffer().data();
-    const LeafMask negative = voxelsWhere([&](int i) { return phi[i] < 0; });
+    negative = voxelsWhere([&](int i) { return phi[i] < 0; });
     LeafMask left = negative;
     std::fill(label, label + kLeafVoxels, LevelSetPieces::kNone);
     std::uint32_t n = 0;
@@ -71,17 +71,17 @@ std::uint32_t labelLeaf(const Leaf& leaf, std::uint32_t* label) {
 }  // namespace
 
 LevelSetPieces::LevelSetPieces(openvdb::FloatGrid& grid) : grid_(grid), table_(leafTable(grid.tree())) {
-    labelInside();
-    labelBand();
+    labelBand(labelInside());
 }
 
 // Components within each leaf first (in parallel), then one union–find over those and the negative tiles:
 // leaf faces against the neighbouring leaf or tile, tile faces against the neighbouring tiles.
-void LevelSetPieces::labelInside() {
+std::vector<LeafMask> LevelSetPieces::labelInside() {
     const std::size_t L = table_.leaves.size();
     labels_.reset(new std::uint32_t[L * kLeafVoxels]);
     std::vector<std::uint32_t> base(L + 1, 0);
-    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) { base[l + 1] = labelLeaf(*table_.leaves[l], &labels_[l * kLeafVoxels]); });
+    std::vector<LeafMask> inside(L);
+    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) { base[l + 1] = labelLeaf(*table_.leaves[l], &labels_[l * kLeafVoxels], inside[l]); });
     std::partial_sum(base.begin(), base.end(), base.begin());
     std::vector<openvdb::CoordBBox> tileBoxes;
     auto tile = grid_.tree().cbeginValueAll();
@@ -106,13 +106,20 @@ void LevelSetPieces::labelInside() {
         for (int k = 0; k < 6; ++k) {
             const int next = table_.next[l][std::size_t(k)];
             if (next >= 0 && !(k & 1)) continue;
+            // Only the face's voxel pairs inside on both sides join components; a face with none is left out
+            // before its tile lookup or its neighbour's labels are read.
+            const int shift = 7 * kOffsetStride[k >> 1];
+            const std::array<int, 64> face = faceOffsets(k);
+            auto insideOnBothSides = [&](int i) {
+                return inside[l].isOn(openvdb::Index(i)) && (next < 0 || inside[std::size_t(next)].isOn(openvdb::Index(i - shift)));
+            };
+            if (std::none_of(face.begin(), face.end(), insideOnBothSides)) continue;
             const std::uint32_t t = next < 0 ? tileAt(table_.leaves[l]->origin() + step[k]) : kNone;
             if (next < 0 && t == kNone) continue;
-            const int shift = 7 * kOffsetStride[k >> 1];
             std::uint32_t lastA = kNone, lastB = kNone;  // most of a face's 64 voxel pairs join the same two components
-            for (int i : faceOffsets(k)) {
+            for (int i : face) {
+                if (!insideOnBothSides(i)) continue;
                 const std::uint32_t a = labels_[l * kLeafVoxels + std::size_t(i)];
-                if (a == kNone) continue;
                 const std::uint32_t b = next < 0 ? t : labels_[std::size_t(next) * kLeafVoxels + std::size_t(i - shift)];
                 if (b == kNone || (a == lastA && b == lastB)) continue;
                 lastA = a, lastB = b;
@@ -147,6 +154,7 @@ void LevelSetPieces::labelInside() {
         }
     });
     for (auto& entry : tiles_) entry.second = labelOf[entry.second];
+    return inside;
 }
 
 namespace {
@@ -232,16 +240,18 @@ void chooseNeighbours(const LeafTable& t, const Step* steps, std::uint32_t* labe
 //    final label, both of which lead to the same end, so the leaves resolve in parallel (relaxed atomic loads and
 //    stores, as a neighbouring leaf may be writing the labels being read).
 // φ and the labels are read once, where a pass per step read both around every voxel it reached.
-void LevelSetPieces::labelBand() {
+void LevelSetPieces::labelBand(std::vector<LeafMask> inside) {
     if (count_ >= kChoice) throw std::length_error("LevelSetPieces: more pieces than labels");
     const std::size_t L = table_.leaves.size();
     std::unique_ptr<Step[]> steps(new Step[L * kLeafVoxels]);  // written whole in the first pass
-    std::vector<LeafMask> pending(L), fresh(L), next(L), band(L);  // active and not reached; reached in the last step
+    // Active and not reached; reached in the last step (first: the labelled voxels, those inside); in the band.
+    std::vector<LeafMask> pending(L), fresh = std::move(inside), next(L), band(L);
     tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
-        const std::uint32_t* labels = &labels_[l * kLeafVoxels];
         Step* s = &steps[l * kLeafVoxels];
-        for (int i = 0; i < kLeafVoxels; ++i) s[i] = labels[i] != kNone ? 0 : kUnreached;
-        fresh[l] = voxelsWhere([&](int i) { return labels[i] != kNone; });
+        for (openvdb::Index x = 0; x < 8; ++x) {
+            const LeafMask::Word w = fresh[l].getWord<LeafMask::Word>(x);
+            for (int b = 0; b < 64; ++b) s[x * 64 + std::size_t(b)] = (w >> b & 1) ? 0 : kUnreached;
+        }
         pending[l] = table_.leaves[l]->getValueMask() & !fresh[l];
     });
     for (Step k = 1; k <= kLastStep; ++k) {

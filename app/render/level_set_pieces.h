@@ -62,8 +62,9 @@ public:
     void forEachLabelledVoxel(F f) const;
 
 private:
-    void labelInside();
-    void labelBand();
+    // Returns each leaf's voxels inside (φ < 0), which labelBand starts from.
+    std::vector<vdb_leaves::LeafMask> labelInside();
+    void labelBand(std::vector<vdb_leaves::LeafMask> inside);
     // The entry of the negative tile holding ijk (its node while labelling, then its piece), or kNone.
     std::uint32_t tileAt(const openvdb::Coord& ijk) const;
     // The same, given the depth and value the tree or an accessor reads at ijk (kNone unless a negative tile).
