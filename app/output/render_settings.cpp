@@ -22,6 +22,7 @@ VdbSettings vdbSettingsFrom(const Json& outputs) {
     s.fieldVoxelSize = o["field_voxel_size"].get<double>();
     s.points = o["points"].get<bool>();
     s.halfFloat = o["half_float"].get<bool>();
+    s.compression = o["compression"].get<std::string>();
     s.mesh = o["mesh"].get<std::string>();
     s.meshAdaptivity = o["mesh_adaptivity"].get<double>();
     return s;

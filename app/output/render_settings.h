@@ -45,6 +45,7 @@ struct VdbSettings {
     double fieldVoxelSize = 0;  // m; 0: the particle spacing 2r
     bool points = false;
     bool halfFloat = false;     // the float grids written as 16-bit floats (the points keep their own encoding)
+    std::string compression = "auto";  // the values' codec: "auto", "blosc" or "none" (writeVdb)
     std::string mesh = "none";  // "none", "ply" or "obj"
     double meshAdaptivity = 0;  // volumeToMesh adaptivity in [0, 1]; 0 keeps every quad
     double fieldVoxelSizeFor(double r) const { return fieldVoxelSize > 0 ? fieldVoxelSize : 2 * r; }

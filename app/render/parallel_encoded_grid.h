@@ -2,7 +2,9 @@
 
 #include <openvdb/openvdb.h>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -57,6 +59,30 @@ public:
         }
     }
 };
+
+// The bytes OpenVDB's writer gives the leaves' buffers of every `every`-th leaf of `grid` (in the tree's order)
+// under the stream flags `compression`: a sample, to weigh one encoding against another (a sum, so the same on
+// any number of threads).
+template <class GridT>
+std::size_t sampledLeafBytes(const GridT& grid, std::uint32_t compression, std::size_t every) {
+    using Leaf = typename GridT::TreeType::LeafNodeType;
+    std::vector<const Leaf*> sample;
+    std::size_t n = 0;
+    for (auto it = grid.constTree().cbeginLeaf(); it; ++it, ++n)
+        if (n % every == 0) sample.push_back(it.getLeaf());
+    const auto& background = grid.constTree().background();
+    const bool toHalf = grid.saveFloatAsHalf();
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, sample.size(), 64), std::size_t(0),
+        [&](const tbb::blocked_range<std::size_t>& r, std::size_t bytes) {
+            std::ostringstream out(std::ios_base::binary);
+            openvdb::io::setDataCompression(out, compression);
+            openvdb::io::setGridBackgroundValuePtr(out, &background);
+            for (std::size_t i = r.begin(); i != r.end(); ++i) sample[i]->writeBuffers(out, toHalf);
+            return bytes + std::size_t(out.tellp());
+        },
+        [](std::size_t a, std::size_t b) { return a + b; });
+}
 
 // g wrapped in a ParallelEncodedGrid where it is a FloatGrid or a Vec3SGrid (the surface, density, vel, omega),
 // else g itself.

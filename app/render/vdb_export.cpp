@@ -385,7 +385,33 @@ std::string encodeMeshObj(const SurfaceMesh& m) {
     return s;
 }
 
-void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInfo& info) {
+namespace {
+
+// Blosc earns its time where the band's values repeat (a resting pool: half the bytes) and not where they do not
+// (a 1M-particle splash frame: 3.7 % of its bytes for 80 of its 1,100 ms; docs/outputs.md).
+constexpr double kBloscWorth = 0.1;      // the least share of the bytes Blosc must save
+constexpr std::size_t kSampleEvery = 16;  // leaves
+
+std::uint32_t fileCompression(const openvdb::GridPtrVec& grids, const std::string& mode) {
+    const std::uint32_t plain = openvdb::io::COMPRESS_ACTIVE_MASK, blosc = plain | openvdb::io::COMPRESS_BLOSC;
+    if (mode == "none") return plain;
+    if (mode == "blosc") return blosc;
+    std::size_t without = 0, with = 0;
+    for (const auto& g : grids) {
+        auto weigh = [&](const auto& grid) {
+            without += sampledLeafBytes(grid, plain, kSampleEvery);
+            with += sampledLeafBytes(grid, blosc, kSampleEvery);
+        };
+        if (auto f = openvdb::GridBase::constGrid<openvdb::FloatGrid>(g)) weigh(*f);
+        else if (auto v = openvdb::GridBase::constGrid<openvdb::Vec3SGrid>(g)) weigh(*v);
+        else return blosc;  // a points grid: its attributes are OpenVDB's to encode
+    }
+    return double(with) <= (1 - kBloscWorth) * double(without) ? blosc : plain;
+}
+
+}  // namespace
+
+void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInfo& info, const std::string& compression) {
     initOpenVdb();
     openvdb::MetaMap meta;
     meta.insertMeta("frame", openvdb::Int32Metadata(info.frame));
@@ -397,12 +423,14 @@ void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInf
         for (auto it = meta.beginMeta(); it != meta.endMeta(); ++it) g->insertMeta(it->first, *it->second);
         written.push_back(withParallelEncoding(g));  // the same bytes, sooner
     }
-    openvdb::io::Stream(os).write(written, meta);
+    openvdb::io::Stream stream(os);
+    stream.setCompression(fileCompression(grids, compression));
+    stream.write(written, meta);
 }
 
-std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info) {
+std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info, const std::string& compression) {
     std::ostringstream os(std::ios_base::binary);
-    writeVdb(os, grids, info);
+    writeVdb(os, grids, info, compression);
     return os.str();
 }
 
@@ -430,7 +458,7 @@ openvdb::FloatGrid::Ptr writeVdbFrame(const ParticleView& p, const VdbSettings& 
     // Streamed to the file: building the 22 MB of a 1M-particle spray frame in a string first cost 60-165 ms of
     // its 245 ms encoding (the string's growth and copies; docs/performance.md).
     writeFileAtomically((d / frameFileName("fluid", info.frame, "vdb")).string(),
-                        [&](std::ostream& os) { writeVdb(os, grids, info); });
+                        [&](std::ostream& os) { writeVdb(os, grids, info, s.compression); });
     laps.lap("encoding and writing");
     if (s.mesh != "none") {
         const SurfaceMesh m = meshSurface(*surface, s.meshAdaptivity);

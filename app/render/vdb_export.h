@@ -55,10 +55,13 @@ struct FrameInfo {
     double particleRadius = 0;
 };
 
-// Writes the .vdb file of these grids to `os`, with the frame's metadata on the file.
-void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInfo& info);
+// Writes the .vdb file of these grids to `os`, with the frame's metadata on the file. `compression` (the file's
+// codec for the voxel values, on top of OpenVDB's active-mask encoding): "blosc" (LZ4, OpenVDB's default), "none",
+// or "auto": Blosc where a sample of the float and vec3 grids' leaves (every 16th) shows it saving at least a tenth
+// of their bytes, and always for a file with a points grid.
+void writeVdb(std::ostream& os, const openvdb::GridPtrVec& grids, const FrameInfo& info, const std::string& compression = "auto");
 // The same file's bytes.
-std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info);
+std::string encodeVdb(const openvdb::GridPtrVec& grids, const FrameInfo& info, const std::string& compression = "auto");
 
 
 // Builds and atomically writes this frame's files into `dir`; returns the surface (the preview reuses it).

@@ -330,6 +330,10 @@ std::vector<ParamSpec> buildRegistry() {
     p.push_back(leaf("outputs.vdb.half_float", T::Boolean, false, "", -inf, inf,
                      "store the surface and vel, omega, density as 16-bit floats (OpenVDB's half-float files, as "
                      "Houdini's 16-bit option): 0.5-0.65 of the bytes of a large frame, each value rounded to 11 significant bits"));
+    p.push_back(choice("outputs.vdb.compression", "auto", {"auto", "blosc", "none"},
+                       "codec of the voxel values beyond OpenVDB's active mask: blosc (LZ4, OpenVDB's default), none, or "
+                       "auto: Blosc where it saves at least a tenth of the grids' bytes (it halves a resting pool's file; on "
+                       "a splash frame it would save 3.7 % for 7 % of the export's time)"));
     p.push_back(choice("outputs.vdb.mesh", "none", {"none", "ply", "obj"},
                        "surface mesh per frame (volumeToMesh): fluid_mesh.0001.ply (binary) or .obj"));
     p.push_back(leaf("outputs.vdb.mesh_adaptivity", T::Number, 0.0, "", 0, 1,

@@ -1,11 +1,12 @@
 // VDB export benchmark: time per frame and file size, per million particles, for the surface alone and for the
 // surface with every grid and the points (the mesh separately). Prints a Markdown table for docs/performance.md.
 //   bench_vdb_export [--particles N] [--frame particles.NNNN.ply --radius R] [--repeats K] [--threads T]
-//                    [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float] [--stages]
+//                    [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float]
+//                    [--compression auto|blosc|none] [--stages]
 // --stages also prints, per input, the surface-only export's stages (cell index, band mask, φ, redistancing, …,
 // encoding and writing: writeVdbFrame's StageTimer), each the median over the repeats. --shape prints the surface's area and volume (OpenVDB's LevelSetMeasure) instead of timings: on a frame of
 // flowing water, a grainier surface has more area. --half-float writes the float grids as 16-bit floats
-// (outputs.vdb.half_float).
+// (outputs.vdb.half_float); --compression picks the values' codec (outputs.vdb.compression).
 // Default input: a resting cube of N = 1,000,000 particles (100³, r = 5 mm) with a shear flow, and the same
 // particles with every layer above half height thrown up as spray (random jitter of 20 r), the hard case for
 // the narrow band.
@@ -150,7 +151,7 @@ int main(int argc, char** argv) {
     if (!std::getenv("SWIRL_BENCH_DEFAULT_MALLOC")) reuseLargeAllocationsAcrossFrames();  // as the swirl binary does
     std::size_t n = 1000000;
     int repeats = 3, threads = 0;
-    std::string framePath, method = "spheres";
+    std::string framePath, method = "spheres", compression = "auto";
     bool surfaceOnlyRows = false, shapeOnly = false, halfFloat = false, stageRows = false;
     double frameRadius = 0;
     for (int i = 1; i < argc; ++i) {
@@ -163,9 +164,10 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--surface-only")) surfaceOnlyRows = true;
         else if (!std::strcmp(argv[i], "--shape")) shapeOnly = true;
         else if (!std::strcmp(argv[i], "--half-float")) halfFloat = true;
+        else if (!std::strcmp(argv[i], "--compression") && i + 1 < argc) compression = argv[++i];
         else if (!std::strcmp(argv[i], "--stages")) stageRows = true;
         else {
-            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float] [--stages]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--particles N] [--frame FILE.ply --radius R] [--repeats K] [--threads T] [--method spheres|zhu_bridson|yu_turk] [--surface-only] [--shape] [--half-float] [--compression auto|blosc|none] [--stages]\n", argv[0]);
             return 2;
         }
     }
@@ -192,6 +194,7 @@ int main(int argc, char** argv) {
     surfaceOnly.enabled = true;
     surfaceOnly.surface.method = method;
     surfaceOnly.halfFloat = halfFloat;
+    surfaceOnly.compression = compression;
     VdbSettings full = surfaceOnly;
     full.velocity = full.omega = full.density = full.points = true;
     VdbSettings mesh = surfaceOnly;

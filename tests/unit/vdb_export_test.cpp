@@ -12,6 +12,7 @@
 #include <openvdb/points/PointCount.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <gtest/gtest.h>
@@ -576,4 +577,52 @@ TEST(VdbFile, ParallelEncodingWritesOpenVdbsOwnBytes) {
             EXPECT_TRUE(own == exporter) << what << ": " << own.size() << " against " << exporter.size() << " bytes";
             EXPECT_TRUE(own == small) << what << ": " << own.size() << " against " << small.size() << " bytes";
         }
+}
+
+namespace {
+
+// The codec named in a file's `file_compression` metadata for its first grid, and whether every grid read back has
+// the values and active voxels of the one written.
+std::string codecOfAndSameGrids(const std::string& bytes, const openvdb::GridPtrVec& written, bool& same) {
+    std::istringstream in(bytes, std::ios_base::binary);
+    openvdb::io::Stream stream(in);
+    const openvdb::GridPtrVecPtr read = stream.getGrids();
+    same = read && read->size() == written.size();
+    for (std::size_t g = 0; same && g < written.size(); ++g) {
+        auto a = openvdb::GridBase::grid<openvdb::FloatGrid>(written[g]), b = openvdb::GridBase::grid<openvdb::FloatGrid>((*read)[g]);
+        same = a && b && a->tree().hasSameTopology(b->tree());
+        for (auto v = a->cbeginValueAll(); same && v; ++v) same = b->tree().getValue(v.getCoord()) == *v;
+    }
+    return read && !read->empty() ? (*read)[0]->metaValue<std::string>("file_compression") : "";
+}
+
+}  // namespace
+
+TEST(VdbFile, AutoCompressionUsesBloscWhereItSavesATenthAndLosesNothingWithout) {
+    // A level-set box (its flat faces repeat the band's values, as calm water's do: Blosc halves them) and a band of
+    // white noise (nothing to compress, as in a splash's band), each written with "auto", "blosc" and "none".
+    auto box = openvdb::tools::createLevelSetBox<openvdb::FloatGrid>(
+        openvdb::math::BBox<openvdb::Vec3s>(openvdb::Vec3s(-40.5f), openvdb::Vec3s(40.5f)), *openvdb::math::Transform::createLinearTransform(1.0));
+    box->setName("surface");
+    auto noise = box->deepCopy();
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> u(-3.f, 3.f);
+    for (auto v = noise->beginValueOn(); v; ++v) v.setValue(u(rng));
+    const FrameInfo info{1, 0, "codec", kRadius};
+    for (const auto& [grid, autoCodec] : {std::make_pair(box, std::string("blosc + active values")),
+                                          std::make_pair(noise, std::string("active values"))}) {
+        const openvdb::GridPtrVec grids{grid};
+        bool same = false;
+        const std::string automatic = encodeVdb(grids, info, "auto"), blosc = encodeVdb(grids, info, "blosc"),
+                          none = encodeVdb(grids, info, "none");
+        EXPECT_EQ(codecOfAndSameGrids(automatic, grids, same), autoCodec);
+        EXPECT_TRUE(same);
+        EXPECT_EQ(codecOfAndSameGrids(blosc, grids, same), "blosc + active values");
+        EXPECT_TRUE(same);
+        EXPECT_EQ(codecOfAndSameGrids(none, grids, same), "active values");
+        EXPECT_TRUE(same);
+        EXPECT_EQ(automatic.size(), autoCodec == "active values" ? none.size() : blosc.size());
+        if (grid == box) EXPECT_LT(double(blosc.size()), 0.9 * double(none.size()));
+        else EXPECT_GT(double(blosc.size()), 0.9 * double(none.size()));
+    }
 }
