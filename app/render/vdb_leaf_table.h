@@ -32,7 +32,9 @@ inline int findLeaf(const LeafOrigins& byOrigin, const openvdb::Coord& ijk) {
     return it != byOrigin.end() && it->first == o ? it->second : -1;
 }
 
-// Each leaf's six face neighbours, from the leaves' origins (any leaf type of 8³ voxels).
+// Each leaf's six face neighbours, from the leaves' origins (any leaf type of 8³ voxels). The origins shifted by one
+// step keep their sorted order, so each direction is one merge of the sorted list against itself shifted: a
+// binary search per leaf and direction (a cache miss per step of it) took 20–25 ms of a splash frame's 55,000 leaves.
 template <class LeafT>
 void faceNeighbours(const std::vector<LeafT*>& leaves, LeafOrigins& byOrigin, FaceNeighbours& next) {
     byOrigin.resize(leaves.size());
@@ -41,8 +43,14 @@ void faceNeighbours(const std::vector<LeafT*>& leaves, LeafOrigins& byOrigin, Fa
     const int d = int(Leaf::DIM);
     const openvdb::Coord step[6] = {{-d, 0, 0}, {d, 0, 0}, {0, -d, 0}, {0, d, 0}, {0, 0, -d}, {0, 0, d}};
     next.resize(leaves.size());
-    for (std::size_t l = 0; l < leaves.size(); ++l)
-        for (int k = 0; k < 6; ++k) next[l][std::size_t(k)] = findLeaf(byOrigin, leaves[l]->origin() + step[k]);
+    for (int k = 0; k < 6; ++k) {
+        std::size_t at = 0;
+        for (const auto& [origin, l] : byOrigin) {
+            const openvdb::Coord want = origin + step[k];
+            while (at < byOrigin.size() && byOrigin[at].first < want) ++at;
+            next[std::size_t(l)][std::size_t(k)] = at < byOrigin.size() && byOrigin[at].first == want ? byOrigin[at].second : -1;
+        }
+    }
 }
 
 // The leaves in the tree's order and, per leaf, the indices of its six face neighbours.
