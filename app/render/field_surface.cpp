@@ -474,6 +474,11 @@ openvdb::FloatGrid::Ptr buildFieldSurface(const ParticleView& p, double dx, doub
             laps.lap("band mask");
             grid = phi(cells, *mask, seeds, wideBand);
             laps.lap("phi");
+            // The mask's leaves freed on this thread, which allocated them: OpenVDB's tree frees its leaves in
+            // parallel, and the other thread's frees into this thread's heap took 11 ms against 4.
+            std::vector<openvdb::MaskTree::LeafNodeType*> leaves;
+            mask->tree().stealNodes(leaves);
+            for (auto* leaf : leaves) delete leaf;
         }
         laps.lap("freeing the cell index and mask");
         // The raw φ is not a distance: solve |∇φ| = 1 from the zero crossing over the active voxels, without
