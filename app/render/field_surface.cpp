@@ -348,12 +348,13 @@ std::vector<double> particleVolumePerPiece(const ParticleView& p, const LevelSet
     return volume;
 }
 
-// φ − δ_s on every voxel of piece s, then clipped to the tanks (clamped to ±band); returns per piece whether the
-// clip changed any of its voxels.
+// φ − δ_s on every voxel of piece s, then clipped to the tanks (clamped to ±band; a piece with δ_s = 0 is left as it
+// is, clipped already); returns per piece whether the clip changed any of its voxels.
 std::vector<std::uint8_t> shiftPieces(const LevelSetPieces& pieces, const std::vector<float>& delta,
                                       const openvdb::math::Transform& xf, const std::vector<Aabb>& tanks, float band) {
     std::vector<std::atomic<std::uint8_t>> clipped(pieces.count());
     pieces.forEachLabelledVoxel([&](std::uint32_t s, const Coord& ijk, float& phi) {
+        if (delta[s] == 0) return;  // already clipped: the clip would change nothing
         phi -= delta[s];
         if (clipVoxelToTanks(phi, ijk, xf, tanks, band)) clipped[s].store(1, std::memory_order_relaxed);
     });
@@ -386,12 +387,14 @@ void conserveVolumePerPiece(openvdb::FloatGrid& grid, const ParticleView& p, dou
             delta[s] = float(std::clamp((target[s] - before[s].volume) / before[s].area, -maxOffset, maxOffset));
     const std::vector<std::uint8_t> clipped = shiftPieces(pieces, delta, grid.transform(), tanks, band);
     laps.lap("pieces: shifts");
-    if (std::find(clipped.begin(), clipped.end(), 1) == clipped.end()) return;
-    const std::vector<LevelSetPieces::Measure> after = pieces.measure();
+    std::vector<std::uint8_t> remeasure(pieces.count());  // the clipped pieces that moved
+    for (std::size_t s = 0; s < remeasure.size(); ++s) remeasure[s] = clipped[s] && delta[s] != 0;
+    if (std::find(remeasure.begin(), remeasure.end(), 1) == remeasure.end()) return;
+    const std::vector<LevelSetPieces::Measure> after = pieces.measure(&remeasure);
     laps.lap("pieces: measures");
     std::vector<float> rest(pieces.count(), 0.f);
     for (std::size_t s = 0; s < rest.size(); ++s) {
-        if (!clipped[s] || delta[s] == 0) continue;
+        if (!remeasure[s]) continue;
         const double freeArea = (after[s].volume - before[s].volume) / delta[s];
         if (freeArea > 0.05 * before[s].area)
             rest[s] = float(std::clamp(delta[s] + (target[s] - after[s].volume) / freeArea, -2 * maxOffset, 2 * maxOffset) - delta[s]);

@@ -354,7 +354,7 @@ inline __m512d smearedDelta(__m512d x) {
 
 }  // namespace
 
-std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
+std::vector<LevelSetPieces::Measure> LevelSetPieces::measure(const std::vector<std::uint8_t>* only) const {
     const std::size_t L = table_.leaves.size();
     const double dx = grid_.voxelSize()[0];
     std::vector<std::vector<std::pair<std::uint32_t, Measure>>> perLeaf(L);
@@ -405,7 +405,10 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 const __mmask8 labelled = _mm256_cmpneq_epi32_mask(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(label)),
                                                                    _mm256_set1_epi32(int(kNone)));
                 const __m512d x = _mm512_div_pd(widen(_mm256_loadu_ps(phi + q * 8)), vdx);
-                const __mmask8 take = __mmask8(on) & labelled & _mm512_cmp_pd_mask(_mm512_abs_pd(x), _mm512_set1_pd(kDeltaHalfWidth), _CMP_LE_OQ);
+                __mmask8 take = __mmask8(on) & labelled & _mm512_cmp_pd_mask(_mm512_abs_pd(x), _mm512_set1_pd(kDeltaHalfWidth), _CMP_LE_OQ);
+                if (only)
+                    for (int z = 0; z < 8; ++z)
+                        if ((take >> z & 1) && !(*only)[label[z]]) take = __mmask8(take & ~(1u << z));
                 if (take == 0) continue;
                 const __m512d c[3] = {_mm512_set1_pd(o.x() + (q >> 3)), _mm512_set1_pd(o.y() + (q & 7)),
                                       _mm512_add_pd(_mm512_set1_pd(o.z()), lanes)};
@@ -434,7 +437,7 @@ std::vector<LevelSetPieces::Measure> LevelSetPieces::measure() const {
                 const int i = int(on.pos());
                 const std::uint32_t label = labels_[l * kLeafVoxels + std::size_t(i)];
                 const double x = phi[i] / dx;
-                if (label == kNone || std::abs(x) > kDeltaHalfWidth) continue;
+                if (label == kNone || std::abs(x) > kDeltaHalfWidth || (only && !(*only)[label])) continue;
                 const openvdb::Coord c = leaf.offsetToGlobalCoord(openvdb::Index(i));
                 double xg = 0, g2 = 0;
                 for (int a = 0; a < 3; ++a) {

@@ -55,7 +55,8 @@ public:
     struct Measure {
         double area = 0, volume = 0;
     };
-    std::vector<Measure> measure() const;
+    // With `only`, the pieces s with only[s] = 0 are left at zero (their voxels skipped); the others as without.
+    std::vector<Measure> measure(const std::vector<std::uint8_t>* only = nullptr) const;
 
     // Calls f(piece, ijk, φ&) for every labelled active voxel, in parallel over leaves (f may change only φ).
     template <class F>
