@@ -159,10 +159,21 @@ std::vector<LeafMask> LevelSetPieces::labelInside() {
 
 namespace {
 
-// The band's steps outwards (labelBand): 0 for the voxels labelled inside, k for an active voxel first reached k
-// face steps out through active voxels, kUnreached where no step reaches.
-using Step = std::uint8_t;
-constexpr Step kUnreached = 0xff, kLastStep = 0xfe;
+// The band's steps outwards (labelBand), 2 bits per voxel, 16 per row of 8 along z: the step modulo 3 (0 for the
+// voxels labelled inside, k mod 3 for an active voxel first reached k face steps out through active voxels), 3
+// where no step reaches. Face neighbours both reached lie at most one step apart, so n is one step nearer the
+// inside than v exactly when its phase is v's minus one, modulo 3: a quarter of the bytes of the steps themselves.
+using Phases = std::vector<std::uint16_t>;  // per leaf, per row q = x·8 + y
+constexpr std::uint16_t kUnreachedRow = 0xffff;
+// A row's 8 bits (bit z) spread to its 2-bit fields (bit 2z), from a table; times a value 0–3 that fills the fields.
+constexpr std::array<std::uint16_t, 256> kSpread = [] {
+    std::array<std::uint16_t, 256> t{};
+    for (unsigned b = 0; b < 256; ++b)
+        for (unsigned z = 0; z < 8; ++z) t[b] = std::uint16_t(t[b] | ((b >> z) & 1u) << (2 * z));
+    return t;
+}();
+inline std::uint16_t spread(unsigned bits, unsigned value) { return std::uint16_t(kSpread[bits] * value); }
+inline int phaseAt(const Phases& phases, int n) { return phases[std::size_t(n >> 3)] >> (2 * (n & 7)) & 3; }
 // While the band is labelled, a band voxel's label holds its choice (the direction, 0–5, to the neighbour whose
 // label it takes) as kChoice + direction.
 constexpr std::uint32_t kChoice = 0xfffffff0u;
@@ -172,23 +183,27 @@ constexpr std::uint32_t kChoice = 0xfffffff0u;
 // kChoice + its direction in its label. With AVX-512 a row of 8 voxels along z at once: along x and y a row's
 // neighbours are one row of 8 (in this leaf or the next); along z the row shifted by one, its end voxel from the
 // next leaf.
-void chooseNeighbours(const LeafTable& t, const Step* steps, std::uint32_t* labels, std::size_t l, const LeafMask& band) {
+void chooseNeighbours(const LeafTable& t, const Phases& phases, std::uint32_t* labels, std::size_t l, const LeafMask& band) {
     std::uint32_t* own = labels + l * kLeafVoxels;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-    auto stepsOf = [&](int leaf, int row) {
-        return _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(steps + std::size_t(leaf) * kLeafVoxels + row * 8)));
+    const __m256i fields = _mm256_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14), three = _mm256_set1_epi32(3);
+    auto phasesOf = [&](int leaf, int row) {
+        return _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32(phases[std::size_t(leaf) * 64 + std::size_t(row)]), fields), three);
     };
     auto phiOf = [&](int leaf, int row) { return _mm256_loadu_ps(t.data[std::size_t(leaf)] + row * 8); };
     const __m256 absMask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     for (int q = 0; q < 64; ++q) {
         const __mmask8 want = band.getWord<std::uint8_t>(openvdb::Index(q));
         if (want == 0) continue;
-        const __m256i ownSteps = stepsOf(int(l), q);
+        const __m256i ownPhases = phasesOf(int(l), q);
+        // The phase one step nearer: own − 1 modulo 3 (own + 2, less 3 where that reaches 3).
+        const __m256i plus2 = _mm256_add_epi32(ownPhases, _mm256_set1_epi32(2));
+        const __m256i nearerPhase = _mm256_mask_sub_epi32(plus2, _mm256_cmpge_epi32_mask(plus2, three), plus2, three);
         const __m256 ownPhi = phiOf(int(l), q);
         __m256 closest = _mm256_set1_ps(std::numeric_limits<float>::max());
         __m256i best = _mm256_setzero_si256();
-        auto consider = [&](int direction, __m256i step, __m256 phi) {
-            const __mmask8 nearer = _mm256_cmplt_epi32_mask(step, ownSteps);
+        auto consider = [&](int direction, __m256i phase, __m256 phi) {
+            const __mmask8 nearer = _mm256_cmpeq_epi32_mask(phase, nearerPhase);
             const __m256 a = _mm256_and_ps(phi, absMask);
             const __mmask8 better = nearer & _mm256_cmp_ps_mask(a, closest, _CMP_LT_OQ);
             closest = _mm256_mask_blend_ps(better, closest, a);
@@ -196,30 +211,30 @@ void chooseNeighbours(const LeafTable& t, const Step* steps, std::uint32_t* labe
         };
         for (int k = 0; k < 4; ++k) {  // along x and y: the neighbouring row, if there is one
             const auto [leaf, row] = rowBeside(t.next, l, q, k);
-            if (leaf >= 0) consider(k, stepsOf(leaf, row), phiOf(leaf, row));
+            if (leaf >= 0) consider(k, phasesOf(leaf, row), phiOf(leaf, row));
         }
         // Along z: this row shifted by one voxel, the voxel beyond the leaf's face from the next leaf (or none).
         for (int up = 0; up < 2; ++up) {
             const int next = t.next[l][std::size_t(4 + up)];
             const int edge = up ? 7 : 0, from = up ? 0 : 7;  // the lane fed by the next leaf, and its voxel there
-            const int edgeStep = next < 0 ? kUnreached : steps[std::size_t(next) * kLeafVoxels + std::size_t(q * 8 + from)];
+            const int edgePhase = next < 0 ? 3 : phaseAt(phases, next * kLeafVoxels + q * 8 + from);
             const float edgePhi = next < 0 ? 0.f : t.data[std::size_t(next)][q * 8 + from];
             const __m256i shift = up ? _mm256_setr_epi32(1, 2, 3, 4, 5, 6, 7, 7) : _mm256_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6);
             const __mmask8 lane = __mmask8(1u << edge);
-            consider(4 + up, _mm256_mask_blend_epi32(lane, _mm256_permutevar8x32_epi32(ownSteps, shift), _mm256_set1_epi32(edgeStep)),
+            consider(4 + up, _mm256_mask_blend_epi32(lane, _mm256_permutevar8x32_epi32(ownPhases, shift), _mm256_set1_epi32(edgePhase)),
                      _mm256_mask_blend_ps(lane, _mm256_permutevar8x32_ps(ownPhi, shift), _mm256_set1_ps(edgePhi)));
         }
         _mm256_mask_storeu_epi32(own + q * 8, want, _mm256_add_epi32(best, _mm256_set1_epi32(int(kChoice))));
     }
 #else
-    const Step* ownSteps = steps + l * kLeafVoxels;
     for (auto on = band.beginOn(); on; ++on) {
-        const int i = int(on.pos());
+        const int i = int(on.pos()), v = int(l) * kLeafVoxels + i;
+        const int nearerPhase = (phaseAt(phases, v) + 2) % 3;
         float closest = std::numeric_limits<float>::max();
         int choice = 0;
         for (int k = 0; k < 6; ++k) {
             const int n = neighbour(t, int(l), i, k);
-            if (n < 0 || !(steps[std::size_t(n)] < ownSteps[i])) continue;
+            if (n < 0 || phaseAt(phases, n) != nearerPhase) continue;
             const float a = std::abs(t.data[std::size_t(n / kLeafVoxels)][n % kLeafVoxels]);
             if (a < closest) closest = a, choice = k;
         }
@@ -243,18 +258,16 @@ void chooseNeighbours(const LeafTable& t, const Step* steps, std::uint32_t* labe
 void LevelSetPieces::labelBand(std::vector<LeafMask> inside) {
     if (count_ >= kChoice) throw std::length_error("LevelSetPieces: more pieces than labels");
     const std::size_t L = table_.leaves.size();
-    std::unique_ptr<Step[]> steps(new Step[L * kLeafVoxels]);  // written whole in the first pass
+    Phases phases(L * 64);
     // Active and not reached; reached in the last step (first: the labelled voxels, those inside); in the band.
     std::vector<LeafMask> pending(L), fresh = std::move(inside), next(L), band(L);
     tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
-        Step* s = &steps[l * kLeafVoxels];
-        for (openvdb::Index x = 0; x < 8; ++x) {
-            const LeafMask::Word w = fresh[l].getWord<LeafMask::Word>(x);
-            for (int b = 0; b < 64; ++b) s[x * 64 + std::size_t(b)] = (w >> b & 1) ? 0 : kUnreached;
-        }
+        for (int q = 0; q < 64; ++q)  // inside: phase 0; the rest unreached
+            phases[l * 64 + std::size_t(q)] = std::uint16_t(kUnreachedRow & ~spread(fresh[l].getWord<std::uint8_t>(openvdb::Index(q)), 3));
         pending[l] = table_.leaves[l]->getValueMask() & !fresh[l];
     });
-    for (Step k = 1; k <= kLastStep; ++k) {
+    std::size_t steps = 0;  // taken
+    for (unsigned k = 1;; ++k) {
         std::atomic<bool> any{false};
         tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
             next[l].setOff();
@@ -263,29 +276,37 @@ void LevelSetPieces::labelBand(std::vector<LeafMask> inside) {
             if (next[l].isOff()) return;
             pending[l] &= !next[l];
             band[l] |= next[l];
-            for (auto on = next[l].beginOn(); on; ++on) steps[l * kLeafVoxels + on.pos()] = k;
+            for (int q = 0; q < 64; ++q) {
+                const unsigned reached = next[l].getWord<std::uint8_t>(openvdb::Index(q));
+                if (!reached) continue;
+                std::uint16_t& row = phases[l * 64 + std::size_t(q)];
+                row = std::uint16_t((row & ~spread(reached, 3)) | spread(reached, k % 3));
+            }
             any.store(true, std::memory_order_relaxed);
         });
         fresh.swap(next);
         if (!any) break;
+        steps = k;
     }
     tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
-        if (!band[l].isOff()) chooseNeighbours(table_, steps.get(), labels_.get(), l, band[l]);
+        if (!band[l].isOff()) chooseNeighbours(table_, phases, labels_.get(), l, band[l]);
     });
-    steps.reset();
+    Phases().swap(phases);
     std::uint32_t* labels = labels_.get();
-    tbb::parallel_for(std::size_t(0), L, [&](std::size_t l) {
-        std::array<int, kLastStep + 1> path;
-        for (auto on = band[l].beginOn(); on; ++on) {
-            int u = int(l) * kLeafVoxels + int(on.pos()), n = 0;
-            std::uint32_t label = __atomic_load_n(&labels[u], __ATOMIC_RELAXED);
-            while (label >= kChoice && label != kNone) {
-                path[std::size_t(n++)] = u;
-                u = neighbour(table_, u / kLeafVoxels, u % kLeafVoxels, int(label - kChoice));
-                label = __atomic_load_n(&labels[u], __ATOMIC_RELAXED);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, L, 64), [&](const tbb::blocked_range<std::size_t>& r) {
+        std::vector<int> path(steps);  // a chain of choices is at most one per step
+        for (std::size_t l = r.begin(); l != r.end(); ++l)
+            for (auto on = band[l].beginOn(); on; ++on) {
+                int u = int(l) * kLeafVoxels + int(on.pos());
+                std::size_t n = 0;
+                std::uint32_t label = __atomic_load_n(&labels[u], __ATOMIC_RELAXED);
+                while (label >= kChoice && label != kNone) {
+                    path[n++] = u;
+                    u = neighbour(table_, u / kLeafVoxels, u % kLeafVoxels, int(label - kChoice));
+                    label = __atomic_load_n(&labels[u], __ATOMIC_RELAXED);
+                }
+                for (std::size_t j = 0; j < n; ++j) __atomic_store_n(&labels[path[j]], label, __ATOMIC_RELAXED);
             }
-            for (int j = 0; j < n; ++j) __atomic_store_n(&labels[path[std::size_t(j)]], label, __ATOMIC_RELAXED);
-        }
     });
 }
 
