@@ -284,8 +284,8 @@ void trimToBand(openvdb::FloatGrid& grid, float band) {
     tbb::parallel_for(leaves.leafRange(), [&](const LeafRange& range) {
         for (auto leaf = range.begin(); leaf; ++leaf) {
             const int sign = trimLeafToBand(*leaf, band);
-            if (sign != 0 && leaf->isEmpty()) leaf->fill(sign * band, false);
-            floodFillLeaf(*leaf, band);
+            if (sign != 0 && leaf->isEmpty()) leaf->fill(sign * band, false);  // what the fill would leave there
+            else floodFillLeaf(*leaf, band);
         }
     });
     setRootBackground(grid.tree(), band);
@@ -435,7 +435,7 @@ void floodFillLeaf(openvdb::FloatTree::LeafNodeType& leaf, float band) {
         // a segmented scan in three doubling steps, no shift crossing a row.
         Word value = ((n << 1) & kNotZ0) | starts, known = ((a << 1) & kNotZ0) | kZ0;
         for (int k = 1; k < 8; k *= 2) {
-            const Word inRow = Word(0x0101010101010101ull) * Word((0xff << k) & 0xff);
+            const Word inRow = kZ0 * Word((0xff << k) & 0xff);  // each row's bits but its k lowest
             value = (value & known) | ((value << k) & inRow & ~known);
             known |= (known << k) & inRow;
         }

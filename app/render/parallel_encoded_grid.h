@@ -30,6 +30,33 @@ namespace swirl {
 //
 // Why: OpenVDB encodes the leaves one after the other, and a 1M-particle splash frame's surface spent most of its
 // 218 ms of encoding and writing there, on one of the two cores (docs/performance.md).
+namespace parallel_encoding {
+
+// The leaves of `tree` in its order (the order OpenVDB's root and internal nodes visit them), every `every`-th.
+template <class TreeT>
+std::vector<const typename TreeT::LeafNodeType*> leavesOf(const TreeT& tree, std::size_t every = 1) {
+    std::vector<const typename TreeT::LeafNodeType*> leaves;
+    leaves.reserve(tree.leafCount() / every + 1);
+    std::size_t n = 0;
+    for (auto it = tree.cbeginLeaf(); it; ++it, ++n)
+        if (n % every == 0) leaves.push_back(it.getLeaf());
+    return leaves;
+}
+
+// The bytes OpenVDB's writer gives leaves[b, e)'s buffers under the compression flags and background, the only
+// stream settings a leaf reads.
+template <class Leaf>
+std::string encoded(const std::vector<const Leaf*>& leaves, std::size_t b, std::size_t e, std::uint32_t compression,
+                    const void* background, bool toHalf) {
+    std::ostringstream out(std::ios_base::binary);
+    openvdb::io::setDataCompression(out, compression);
+    openvdb::io::setGridBackgroundValuePtr(out, background);
+    for (std::size_t l = b; l < e; ++l) leaves[l]->writeBuffers(out, toHalf);
+    return std::move(out).str();
+}
+
+}  // namespace parallel_encoding
+
 template <class GridT, std::size_t Run = 256, std::size_t Batch = 32>  // leaves per string, strings per batch
 class ParallelEncodedGrid : public GridT {
 public:
@@ -37,25 +64,18 @@ public:
 
     void writeBuffers(std::ostream& os) const override {
         if (this->hasMultiPassIO()) return GridT::writeBuffers(os);
-        using Leaf = typename GridT::TreeType::LeafNodeType;
-        std::vector<const Leaf*> leaves;
-        leaves.reserve(this->constTree().leafCount());
-        for (auto it = this->constTree().cbeginLeaf(); it; ++it) leaves.push_back(it.getLeaf());
+        const auto leaves = parallel_encoding::leavesOf(this->constTree());
         const std::uint32_t compression = openvdb::io::getDataCompression(os);
         const void* background = openvdb::io::getGridBackgroundValuePtr(os);
         const bool toHalf = this->saveFloatAsHalf();
-        std::vector<std::string> encoded(Batch);
+        std::vector<std::string> runsBytes(Batch);
         for (std::size_t first = 0; first < leaves.size(); first += Run * Batch) {
             const std::size_t runs = std::min(Batch, (leaves.size() - first + Run - 1) / Run);
             tbb::parallel_for(std::size_t(0), runs, [&](std::size_t r) {
-                std::ostringstream out(std::ios_base::binary);
-                openvdb::io::setDataCompression(out, compression);
-                openvdb::io::setGridBackgroundValuePtr(out, background);
                 const std::size_t b = first + r * Run, e = std::min(leaves.size(), b + Run);
-                for (std::size_t l = b; l < e; ++l) leaves[l]->writeBuffers(out, toHalf);
-                encoded[r] = std::move(out).str();
+                runsBytes[r] = parallel_encoding::encoded(leaves, b, e, compression, background, toHalf);
             });
-            for (std::size_t r = 0; r < runs; ++r) os.write(encoded[r].data(), std::streamsize(encoded[r].size()));
+            for (std::size_t r = 0; r < runs; ++r) os.write(runsBytes[r].data(), std::streamsize(runsBytes[r].size()));
         }
     }
 };
@@ -65,21 +85,13 @@ public:
 // any number of threads).
 template <class GridT>
 std::size_t sampledLeafBytes(const GridT& grid, std::uint32_t compression, std::size_t every) {
-    using Leaf = typename GridT::TreeType::LeafNodeType;
-    std::vector<const Leaf*> sample;
-    std::size_t n = 0;
-    for (auto it = grid.constTree().cbeginLeaf(); it; ++it, ++n)
-        if (n % every == 0) sample.push_back(it.getLeaf());
-    const auto& background = grid.constTree().background();
+    const auto sample = parallel_encoding::leavesOf(grid.constTree(), every);
+    const void* background = &grid.constTree().background();
     const bool toHalf = grid.saveFloatAsHalf();
     return tbb::parallel_reduce(
         tbb::blocked_range<std::size_t>(0, sample.size(), 64), std::size_t(0),
         [&](const tbb::blocked_range<std::size_t>& r, std::size_t bytes) {
-            std::ostringstream out(std::ios_base::binary);
-            openvdb::io::setDataCompression(out, compression);
-            openvdb::io::setGridBackgroundValuePtr(out, &background);
-            for (std::size_t i = r.begin(); i != r.end(); ++i) sample[i]->writeBuffers(out, toHalf);
-            return bytes + std::size_t(out.tellp());
+            return bytes + parallel_encoding::encoded(sample, r.begin(), r.end(), compression, background, toHalf).size();
         },
         [](std::size_t a, std::size_t b) { return a + b; });
 }
